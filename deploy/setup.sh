@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package KABouM needs to build, test and run. Idempotent and
+# non-interactive; run as root (or with sudo available). Only apt-get is assumed.
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain
+  build-essential cmake ninja-build pkg-config git ccache ca-certificates
+  # design card
+  libeigen3-dev libfcl-dev libccd-dev libassimp-dev liburdfdom-dev
+  cyclonedds-dev cyclonedds-tools libddsc0debian
+  nlohmann-json3-dev libspdlog-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # well-kept extras: Qhull (robust convex hulls), CLI11 (CLIs), libsystemd (sd_notify)
+  libqhull-dev libcli11-dev libsystemd-dev
+  # test data from Debian (real meshes), openssl (test PKI for DDS Security)
+  assimp-testmodels openssl
+  # fuzzing / sanitizer runtime
+  clang libclang-rt-14-dev
+)
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then SUDO="sudo"; else
+    echo "deploy/setup.sh: needs root (or sudo) to install packages" >&2; exit 1; fi
+fi
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "deploy/setup.sh: all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+echo "deploy/setup.sh: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "deploy/setup.sh: done"

@@ -1,0 +1,81 @@
+# Tests: tests/unit/<module>/*_test.cc -> one executable per module (kaboum_<module>_tests),
+# tests/integration/*_test.cc -> kaboum_integration_tests (real processes, real DDS),
+# tests/bench/*_bench.cc -> one Google Benchmark executable each, smoke-run by ctest,
+# tests/fuzz/*_fuzz.cc -> libFuzzer targets (KABOUM_BUILD_FUZZERS, clang only).
+set(KABOUM_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Optional shared real-world data (robots, meshes, benchmarks); tests skip without it")
+
+add_subdirectory(support)
+
+# `cmake --build ... --target kaboum_unit_tests` builds every unit-test executable (the
+# sanitizer run in .ci/run uses it).
+add_custom_target(kaboum_unit_tests)
+
+# kaboum_add_test_suite(<name> <glob dir> LIBS ...)
+function(kaboum_add_test_suite name dir)
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cc)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(${name} ${sources})
+  if(ARG_LABEL STREQUAL "unit")
+    add_dependencies(kaboum_unit_tests ${name})
+  endif()
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} kaboum::test_support GTest::gtest
+                        GTest::gmock GTest::gtest_main kaboum::options)
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${ARG_LABEL}" TIMEOUT ${ARG_TIMEOUT})
+endfunction()
+
+kaboum_add_test_suite(kaboum_common_tests unit/common LABEL unit LIBS kaboum::common)
+kaboum_add_test_suite(kaboum_geometry_tests unit/geometry LABEL unit LIBS kaboum::geometry)
+kaboum_add_test_suite(kaboum_planner_tests unit/planner LABEL unit LIBS kaboum::planner)
+if(TARGET kaboum::tamp)
+  kaboum_add_test_suite(kaboum_tamp_tests unit/tamp LABEL unit LIBS kaboum::tamp)
+endif()
+kaboum_add_test_suite(kaboum_protocol_tests unit/protocol LABEL unit LIBS kaboum::protocol)
+kaboum_add_test_suite(kaboum_drivers_tests unit/drivers LABEL unit LIBS kaboum::drivers)
+kaboum_add_test_suite(kaboum_server_tests unit/server LABEL unit LIBS kaboum::server)
+kaboum_add_test_suite(kaboum_client_tests unit/client LABEL unit LIBS kaboum::client)
+kaboum_add_test_suite(kaboum_integration_tests integration LABEL integration TIMEOUT 600
+  LIBS kaboum::client kaboum::protocol)
+
+# The dependency-direction check is a test too, so the README's test command runs it.
+add_test(NAME dependency_direction
+         COMMAND bash ${PROJECT_SOURCE_DIR}/.ci/check_deps.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(dependency_direction PROPERTIES LABELS "unit;lint")
+add_test(NAME dependency_direction_selftest
+         COMMAND bash ${PROJECT_SOURCE_DIR}/.ci/check_deps_selftest.sh)
+set_tests_properties(dependency_direction_selftest PROPERTIES LABELS "unit;lint")
+
+if(KABOUM_BUILD_BENCHMARKS)
+  file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
+  foreach(src ${bench_sources})
+    get_filename_component(stem ${src} NAME_WE)
+    add_executable(kaboum_${stem} ${src})
+    target_link_libraries(kaboum_${stem} PRIVATE kaboum::test_support benchmark::benchmark
+                          kaboum::geometry kaboum::planner kaboum::options)
+    if(TARGET kaboum::tamp)
+      target_link_libraries(kaboum_${stem} PRIVATE kaboum::tamp)
+    endif()
+    # Smoke run: every benchmark once, minimal time (numbers come from deploy/bench.sh).
+    add_test(NAME bench_smoke.${stem} COMMAND kaboum_${stem} --benchmark_min_time=0.0001)
+    set_tests_properties(bench_smoke.${stem} PROPERTIES LABELS bench
+                         ENVIRONMENT "KABOUM_BENCH_SMOKE=1" TIMEOUT 600)
+  endforeach()
+endif()
+
+if(KABOUM_BUILD_FUZZERS)
+  file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzz.cc)
+  foreach(src ${fuzz_sources})
+    get_filename_component(stem ${src} NAME_WE)
+    add_executable(kaboum_${stem} ${src})
+    target_compile_options(kaboum_${stem} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(kaboum_${stem} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(kaboum_${stem} PRIVATE kaboum::planner kaboum::protocol)
+  endforeach()
+endif()
