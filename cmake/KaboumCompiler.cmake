@@ -2,7 +2,8 @@
 add_library(kaboum_options INTERFACE)
 add_library(kaboum::options ALIAS kaboum_options)
 target_compile_options(kaboum_options INTERFACE
-  -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor -Wno-missing-field-initializers
+  -Wall -Wextra -Wpedantic -Wshadow=local -Wno-missing-field-initializers
+  $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor>
   $<$<BOOL:${KABOUM_WERROR}>:-Werror>)
 if(KABOUM_SANITIZE)
   target_compile_options(kaboum_options INTERFACE

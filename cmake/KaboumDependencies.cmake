@@ -12,7 +12,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(spdlog 1.10 REQUIRED)
 find_package(CLI11 REQUIRED)          # CLI parsing for kaboum/kaboumd/kaboum-exec
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)   # sd_notify for Type=notify units
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)   # sd_notify for Type=notify units
 
 if(NOT TARGET urdfdom::urdfdom)
   add_library(urdfdom_all INTERFACE)

@@ -2,7 +2,7 @@
 # DDS endpoints, journal.
 kaboum_add_library(kaboum_server ALIAS kaboum::server
   DEPS_PUBLIC kaboum::common kaboum::protocol kaboum::planner
-  DEPS_PRIVATE spdlog::spdlog Threads::Threads)
+  DEPS_PRIVATE spdlog::spdlog Threads::Threads PkgConfig::SYSTEMD)
 if(TARGET kaboum::tamp)
   target_link_libraries(kaboum_server PUBLIC kaboum::tamp)
 endif()
