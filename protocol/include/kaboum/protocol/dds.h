@@ -1,0 +1,132 @@
+#pragma once
+/// @file
+/// Thin typed wrappers over the Cyclone DDS C API: a Participant owning the domain, typed
+/// Writer<M> / Reader<M> for every message of messages.h (topic and QoS from topics.h), and a
+/// WaitSet to block on several readers with a wake-up for shutdown.
+///
+/// Thread safety: Cyclone entities are thread safe; a Writer or Reader may be used from
+/// several threads. Objects must not outlive their Participant.
+/// Errors: DDS failures throw kaboum::IoError naming the call and Cyclone's return code.
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstddef>
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "kaboum/protocol/messages.h"
+#include "kaboum/protocol/topics.h"
+
+namespace kaboum::protocol {
+
+/// One DDS domain participant. Creates the Cyclone domain from config.xml if the process
+/// has not done so yet (several Participants of one process share it).
+class Participant {
+ public:
+  /// Throws IoError if the domain or participant cannot be created (bad XML, ports taken).
+  explicit Participant(const DdsConfig& config);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  dds_entity_t handle() const { return participant_; }
+  std::uint32_t domain_id() const { return domain_id_; }
+
+  /// The topic `name` of type `descriptor` (created once per participant).
+  dds_entity_t Topic(const dds_topic_descriptor_t* descriptor, const char* name);
+
+ private:
+  std::uint32_t domain_id_;
+  dds_entity_t participant_ = 0;
+  std::mutex mutex_;
+  std::map<std::string, dds_entity_t> topics_;
+};
+
+namespace internal {
+/// Per-message codec, specialised in protocol/src (topic, QoS, descriptor, conversions).
+template <typename M>
+struct Codec;
+dds_qos_t* MakeQos(QosProfile profile);
+}  // namespace internal
+
+/// Typed writer of message M on its topic with its profile's QoS.
+template <typename M>
+class Writer {
+ public:
+  explicit Writer(Participant& participant);
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  /// Publishes one sample. Throws IoError on a DDS failure. Note: a sample written before
+  /// any reader matched is lost for kCommand topics; call WaitForReaders first.
+  void Write(const M& message);
+  /// Unregisters the instance with message's keys (removes it from durable history).
+  void Dispose(const M& message);
+  /// Blocks until at least `count` readers matched or `timeout` passed; returns whether
+  /// they did.
+  bool WaitForReaders(std::size_t count, std::chrono::milliseconds timeout);
+  /// Readers currently matched.
+  std::size_t matched_readers() const;
+  dds_entity_t handle() const { return writer_; }
+
+ private:
+  dds_entity_t writer_ = 0;
+};
+
+/// Typed reader of message M on its topic with its profile's QoS.
+template <typename M>
+class Reader {
+ public:
+  explicit Reader(Participant& participant);
+  ~Reader();
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  /// Removes and returns up to max_samples available samples (oldest first).
+  std::vector<M> Take(std::size_t max_samples = 64);
+  /// Blocks until a sample is available or `timeout` passed; returns whether one is.
+  bool WaitForData(std::chrono::milliseconds timeout);
+  /// Blocks until at least `count` writers matched or `timeout` passed.
+  bool WaitForWriters(std::size_t count, std::chrono::milliseconds timeout);
+  /// Writers currently matched / currently alive (liveliness).
+  std::size_t matched_writers() const;
+  std::size_t alive_writers() const;
+  /// Read condition that triggers while samples are available (for WaitSet).
+  dds_entity_t condition() const { return condition_; }
+  dds_entity_t handle() const { return reader_; }
+
+ private:
+  dds_entity_t reader_ = 0;
+  dds_entity_t condition_ = 0;
+  dds_entity_t waitset_ = 0;
+};
+
+/// Blocks on the read conditions of several readers; Wake() interrupts a wait from any
+/// thread (for shutdown).
+class WaitSet {
+ public:
+  explicit WaitSet(Participant& participant);
+  ~WaitSet();
+  WaitSet(const WaitSet&) = delete;
+  WaitSet& operator=(const WaitSet&) = delete;
+
+  template <typename M>
+  void Attach(const Reader<M>& reader) {
+    AttachCondition(reader.condition());
+  }
+  void AttachCondition(dds_entity_t condition);
+  /// Waits until a condition triggers, Wake() was called, or timeout; returns true unless
+  /// it timed out. Clears a pending Wake().
+  bool Wait(std::chrono::milliseconds timeout);
+  void Wake();
+
+ private:
+  dds_entity_t waitset_ = 0;
+  dds_entity_t guard_ = 0;
+};
+
+}  // namespace kaboum::protocol

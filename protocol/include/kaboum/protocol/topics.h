@@ -1,0 +1,72 @@
+#pragma once
+/// @file
+/// Topic names, QoS profiles and DDS domain configuration of the KABouM protocol: the one
+/// place that says how each message travels.
+///
+/// | topic                    | message         | profile                               |
+/// |--------------------------|-----------------|---------------------------------------|
+/// | kaboum/plan_request      | PlanRequest     | kCommand  (reliable, volatile, keep all) |
+/// | kaboum/cancel            | Cancel          | kCommand                              |
+/// | kaboum/command           | Command         | kCommand                              |
+/// | kaboum/sensing           | SensingUpdate   | kCommand                              |
+/// | kaboum/reply             | Reply           | kStream   (reliable, transient local, keep all) |
+/// | kaboum/plan_status       | PlanStatus      | kState    (reliable, transient local, last value per key) |
+/// | kaboum/execution_status  | ExecutionStatus | kState                                |
+/// | kaboum/plan_result       | PlanResult      | kStream                               |
+/// | kaboum/plan_branch       | PlanBranch      | kBranch   (kStream + liveliness lease: the executor stops when the daemon disappears) |
+/// | kaboum/scene_chunk       | SceneChunk      | kStream                               |
+
+#include <cstdint>
+#include <string>
+
+namespace kaboum::protocol {
+
+namespace topic {
+inline constexpr const char* kPlanRequest = "kaboum/plan_request";
+inline constexpr const char* kCancel = "kaboum/cancel";
+inline constexpr const char* kCommand = "kaboum/command";
+inline constexpr const char* kSensing = "kaboum/sensing";
+inline constexpr const char* kReply = "kaboum/reply";
+inline constexpr const char* kPlanStatus = "kaboum/plan_status";
+inline constexpr const char* kExecutionStatus = "kaboum/execution_status";
+inline constexpr const char* kPlanResult = "kaboum/plan_result";
+inline constexpr const char* kPlanBranch = "kaboum/plan_branch";
+inline constexpr const char* kSceneChunk = "kaboum/scene_chunk";
+}  // namespace topic
+
+/// How a topic's samples travel (see the table above).
+enum class QosProfile {
+  kCommand,  ///< RELIABLE, VOLATILE, KEEP_ALL: each sample is an order to act once
+  kState,    ///< RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: late joiners see current state
+  kStream,   ///< RELIABLE, TRANSIENT_LOCAL, KEEP_ALL: late joiners see the whole stream
+  kBranch,   ///< kStream + AUTOMATIC liveliness with kLivelinessLeaseMs
+};
+
+/// Liveliness lease of the daemon's branch writer: an executor whose daemon has been silent
+/// this long stops the robot.
+inline constexpr std::int64_t kLivelinessLeaseMs = 1000;
+
+/// Payloads larger than this travel as SceneChunk samples of at most this many bytes.
+inline constexpr std::size_t kChunkBytes = 64 * 1024;
+
+/// Which DDS domain a process joins and how Cyclone DDS is configured.
+struct DdsConfig {
+  /// DDS domain id, 0..230 (Cyclone derives UDP ports from it: 7400 + 250 * id + ...).
+  std::uint32_t domain_id = 0;
+  /// Cyclone XML configuration (an inline <CycloneDDS> document). Empty: Cyclone's own
+  /// configuration ($CYCLONEDDS_URI or its built-in defaults).
+  std::string xml;
+};
+
+/// A Cyclone configuration bound to 127.0.0.1, without multicast, discovering peers by
+/// unicast on loopback, with participant indices 0..max_processes-1 and the discovery
+/// `tag` (empty: none) so that concurrent tests on one machine cannot see each other.
+/// Throws InvalidArgument if max_processes is 0 or above 120.
+std::string LoopbackXml(const std::string& tag = "", int max_processes = 32);
+
+/// The default configuration used by kaboumd, kaboum-exec and kaboum: domain from
+/// $KABOUM_DDS_DOMAIN (default 0), XML from $KABOUM_DDS_XML if set, else LoopbackXml with
+/// tag $KABOUM_DDS_TAG. Throws InvalidArgument on a malformed $KABOUM_DDS_DOMAIN.
+DdsConfig DefaultDdsConfig();
+
+}  // namespace kaboum::protocol
