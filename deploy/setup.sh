@@ -16,6 +16,8 @@ PACKAGES=(
   zlib1g-dev libminizip-dev libssl-dev
   # test data from Debian (real meshes), openssl (test PKI for DDS Security)
   assimp-testmodels openssl
+  # systemd-analyze (unit verification in the tests)
+  systemd
   # fuzzing / sanitizer runtime
   clang libclang-rt-14-dev
 )

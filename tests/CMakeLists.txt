@@ -79,3 +79,8 @@ if(KABOUM_BUILD_FUZZERS)
     target_link_libraries(kaboum_${stem} PRIVATE kaboum::planner kaboum::protocol)
   endforeach()
 endif()
+
+# systemd units: generated with installed paths, verified against this build's binaries.
+add_test(NAME systemd_units_verify
+         COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/systemd/verify-units.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(systemd_units_verify PROPERTIES LABELS "deploy" SKIP_RETURN_CODE 77)

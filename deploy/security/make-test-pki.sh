@@ -1,0 +1,154 @@
+#!/usr/bin/env bash
+# Makes a TEST public-key infrastructure for KABouM's secure DDS profile (DDS Security 1.1,
+# Cyclone's builtin PKI-DH authentication, access control and AES-GCM crypto plugins):
+#   identity_ca.pem / permissions_ca.pem     two separate CAs (self-signed, EC P-256)
+#   <role>/identity.pem, <role>/key.pem      one identity per role: daemon, executor, client
+#   governance.p7s                           signed by the permissions CA: authenticated
+#                                            participants only, encrypted discovery and data
+#   <role>/permissions.p7s                   least privilege per role, by topic
+#   rogue/...                                a client whose identity comes from ANOTHER CA,
+#   client-noreq/...                         and a client lacking the request topic (for the
+#                                            negative tests)
+#   <role>/cyclonedds.xml                    a ready Cyclone configuration per role
+# Usage: make-test-pki.sh OUT_DIR [DOMAIN_ID]      Not for production keys.
+set -euo pipefail
+out="${1:?usage: make-test-pki.sh OUT_DIR [DOMAIN_ID]}"
+domain="${2:-0}"
+plugins="${KABOUM_DDS_SECURITY_PLUGIN_DIR:-/usr/lib/x86_64-linux-gnu/libddsc0debian}"
+mkdir -p "$out"
+out="$(cd "$out" && pwd)"
+cd "$out"
+
+# Topic names: protocol/include/kaboum/protocol/topics.h is the authority; the secure
+# profile lists them here by prefix so permissions stay least-privilege per role.
+P="${KABOUM_TOPIC_PREFIX:-kaboum}"
+not_before="2020-01-01T00:00:00"
+not_after="2040-01-01T00:00:00"
+
+make_ca() {  # name subject
+  openssl ecparam -name prime256v1 -genkey -noout -out "$1_key.pem" 2>/dev/null
+  openssl req -x509 -new -key "$1_key.pem" -sha256 -days 3650 -subj "$2" -out "$1.pem"
+}
+make_identity() {  # dir CN ca
+  mkdir -p "$1"
+  openssl ecparam -name prime256v1 -genkey -noout -out "$1/key.pem" 2>/dev/null
+  openssl req -new -key "$1/key.pem" -subj "/C=DE/O=KABouM test/CN=$2" -out "$1/req.csr"
+  openssl x509 -req -in "$1/req.csr" -CA "$3.pem" -CAkey "$3_key.pem" -CAcreateserial \
+    -sha256 -days 3650 -out "$1/identity.pem" 2>/dev/null
+  rm -f "$1/req.csr"
+}
+sign() {  # in.xml out.p7s
+  openssl smime -sign -in "$1" -text -out "$2" -signer permissions_ca.pem \
+    -inkey permissions_ca_key.pem
+}
+grant() {  # dir CN publish-topics subscribe-topics
+  local pub="" sub="" t
+  for t in $3; do pub+="<topic>$t</topic>"; done
+  for t in $4; do sub+="<topic>$t</topic>"; done
+  cat > "$1/permissions.xml" <<XML
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
+  <permissions>
+    <grant name="$2">
+      <subject_name>/C=DE/O=KABouM test/CN=$2</subject_name>
+      <validity><not_before>$not_before</not_before><not_after>$not_after</not_after></validity>
+      <allow_rule>
+        <domains><id>$domain</id></domains>
+        <publish><topics>$pub</topics></publish>
+        <subscribe><topics>$sub</topics></subscribe>
+      </allow_rule>
+      <default>DENY</default>
+    </grant>
+  </permissions>
+</dds>
+XML
+  sign "$1/permissions.xml" "$1/permissions.p7s"
+}
+config() {  # dir identity-ca
+  cat > "$1/cyclonedds.xml" <<XML
+<?xml version="1.0" encoding="UTF-8"?>
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain Id="any">
+    <General>
+      <Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+    </General>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>
+      <Peers><Peer address="127.0.0.1"/></Peers>
+    </Discovery>
+    <Security>
+      <Authentication>
+        <Library path="$plugins/libdds_security_auth.so" initFunction="init_authentication" finalizeFunction="finalize_authentication"/>
+        <IdentityCA>file:$2</IdentityCA>
+        <IdentityCertificate>file:$out/$1/identity.pem</IdentityCertificate>
+        <PrivateKey>file:$out/$1/key.pem</PrivateKey>
+      </Authentication>
+      <AccessControl>
+        <Library path="$plugins/libdds_security_ac.so" initFunction="init_access_control" finalizeFunction="finalize_access_control"/>
+        <PermissionsCA>file:$out/permissions_ca.pem</PermissionsCA>
+        <Governance>file:$out/governance.p7s</Governance>
+        <Permissions>file:$out/$1/permissions.p7s</Permissions>
+      </AccessControl>
+      <Cryptographic>
+        <Library path="$plugins/libdds_security_crypto.so" initFunction="init_crypto" finalizeFunction="finalize_crypto"/>
+      </Cryptographic>
+    </Security>
+  </Domain>
+</CycloneDDS>
+XML
+}
+
+make_ca identity_ca "/C=DE/O=KABouM test/CN=KABouM identity CA"
+make_ca permissions_ca "/C=DE/O=KABouM test/CN=KABouM permissions CA"
+make_ca rogue_ca "/C=DE/O=Elsewhere/CN=Rogue CA"
+
+cat > governance.xml <<XML
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      <domains><id>$domain</id></domains>
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <rtps_protection_kind>NONE</rtps_protection_kind>
+      <topic_access_rules>
+        <topic_rule>
+          <topic_expression>*</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
+          <data_protection_kind>ENCRYPT</data_protection_kind>
+        </topic_rule>
+      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+XML
+sign governance.xml governance.p7s
+
+# Least privilege: what each role may publish / subscribe (topic name patterns).
+make_identity daemon kaboumd identity_ca
+grant daemon kaboumd "${P}_plan_status ${P}_plan_result ${P}_plan_branch ${P}_scene_status" \
+  "${P}_plan_request ${P}_sensing_update ${P}_execution_status ${P}_cancel ${P}_scene_*"
+make_identity executor kaboum-exec identity_ca
+grant executor kaboum-exec "${P}_sensing_update ${P}_execution_status" \
+  "${P}_plan_branch ${P}_plan_status"
+make_identity client kaboum-client identity_ca
+grant client kaboum-client "${P}_plan_request ${P}_cancel ${P}_scene_*" \
+  "${P}_plan_status ${P}_plan_result ${P}_plan_branch ${P}_execution_status ${P}_scene_status"
+make_identity client-noreq kaboum-client-noreq identity_ca
+grant client-noreq kaboum-client-noreq "${P}_cancel" "${P}_plan_status"
+make_identity rogue kaboum-client rogue_ca
+cp client/permissions.p7s rogue/permissions.p7s
+for role in daemon executor client client-noreq; do config "$role" "$out/identity_ca.pem"; done
+config rogue "$out/rogue_ca.pem"
+rm -f ./*.srl
+echo "test PKI for domain $domain written to $out (roles: daemon executor client client-noreq rogue)"
