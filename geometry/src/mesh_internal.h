@@ -1,0 +1,27 @@
+#pragma once
+// Internal helpers shared by the mesh algorithms (not installed).
+
+#include <cstdint>
+#include <vector>
+
+#include "kaboum/geometry/mesh.h"
+
+namespace kaboum::geometry::internal {
+
+inline std::uint64_t EdgeKey(std::uint32_t a, std::uint32_t b) {
+  return a < b ? (static_cast<std::uint64_t>(a) << 32) | b
+               : (static_cast<std::uint64_t>(b) << 32) | a;
+}
+
+/// One directed triangle edge: triangle `triangle`, from corner `corner` to the next one.
+struct HalfEdgeRecord {
+  std::uint64_t key;
+  std::uint32_t triangle;
+  std::uint8_t corner;
+  bool forward;  ///< the edge runs from the smaller to the larger vertex index
+};
+
+/// All directed edges sorted by undirected key, then triangle.
+std::vector<HalfEdgeRecord> CollectHalfEdges(const TriangleMesh& mesh);
+
+}  // namespace kaboum::geometry::internal

@@ -1,0 +1,181 @@
+#include "kaboum/geometry/mesh_io.h"
+
+#include <algorithm>
+#include <cctype>
+#include <memory>
+#include <sstream>
+#include <system_error>
+
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include "kaboum/common/error.h"
+#include "kaboum/geometry/convex_hull.h"
+
+namespace kaboum::geometry {
+namespace {
+
+std::string Lower(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return text;
+}
+
+[[noreturn]] void Fail(const std::filesystem::path& path, const std::string& problem) {
+  throw IoError(path.string() + ": " + problem);
+}
+
+void Flatten(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
+             double scale, TriangleMesh& out, const std::filesystem::path& path) {
+  const aiMatrix4x4 transform = parent * node.mTransformation;
+  for (unsigned m = 0; m < node.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
+    const auto base = static_cast<std::uint32_t>(out.vertices.size());
+    for (unsigned i = 0; i < mesh.mNumVertices; ++i) {
+      const aiVector3D p = transform * mesh.mVertices[i];
+      Eigen::Vector3d v(p.x, p.y, p.z);
+      if (!v.allFinite()) {
+        std::ostringstream msg;
+        msg << "vertex " << i << " of solid " << node.mMeshes[m] << " has a non-finite "
+            << "coordinate (" << mesh.mVertices[i].x << " " << mesh.mVertices[i].y << " "
+            << mesh.mVertices[i].z << "), expected finite numbers";
+        Fail(path, msg.str());
+      }
+      out.vertices.push_back(v * scale);
+    }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines carry no surface
+      out.triangles.push_back({base + face.mIndices[0], base + face.mIndices[1],
+                               base + face.mIndices[2]});
+    }
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c) {
+    Flatten(scene, *node.mChildren[c], transform, scale, out, path);
+  }
+}
+
+// Fills an aiMesh from a triangle mesh (single precision, as assimp stores it).
+aiMesh* MakeAiMesh(const TriangleMesh& mesh, const std::string& name) {
+  auto* out = new aiMesh();
+  out->mName = aiString(name);
+  out->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
+  out->mMaterialIndex = 0;
+  out->mNumVertices = static_cast<unsigned>(mesh.vertices.size());
+  out->mVertices = new aiVector3D[mesh.vertices.size()];
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const auto& v = mesh.vertices[i];
+    out->mVertices[i] = aiVector3D(static_cast<ai_real>(v.x()), static_cast<ai_real>(v.y()),
+                                   static_cast<ai_real>(v.z()));
+  }
+  out->mNumFaces = static_cast<unsigned>(mesh.triangles.size());
+  out->mFaces = new aiFace[mesh.triangles.size()];
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    aiFace& face = out->mFaces[t];
+    face.mNumIndices = 3;
+    face.mIndices = new unsigned[3];
+    for (int k = 0; k < 3; ++k) face.mIndices[k] = mesh.triangles[t][k];
+  }
+  return out;
+}
+
+void Export(const std::vector<const TriangleMesh*>& meshes, const std::filesystem::path& path) {
+  const std::string ext = Lower(path.extension().string());
+  std::string format;
+  if (ext == ".stl") format = "stlb";
+  else if (ext == ".ply") format = "plyb";
+  else if (ext == ".obj") format = "obj";
+  else if (ext == ".gltf") format = "gltf2";
+  else if (ext == ".glb") format = "glb2";
+  else Fail(path, "unknown output format '" + ext + "', expected .stl, .ply, .obj, .gltf or .glb");
+  auto scene = std::make_unique<aiScene>();
+  scene->mNumMaterials = 1;
+  scene->mMaterials = new aiMaterial*[1];
+  scene->mMaterials[0] = new aiMaterial();
+  scene->mNumMeshes = static_cast<unsigned>(meshes.size());
+  scene->mMeshes = new aiMesh*[meshes.size()];
+  scene->mRootNode = new aiNode();
+  scene->mRootNode->mName = aiString("root");
+  const bool one_node_per_piece = meshes.size() > 1 || format.rfind("gl", 0) == 0;
+  if (one_node_per_piece) {
+    scene->mRootNode->mNumChildren = static_cast<unsigned>(meshes.size());
+    scene->mRootNode->mChildren = new aiNode*[meshes.size()];
+  }
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    const std::string name = "piece_" + std::to_string(i);
+    scene->mMeshes[i] = MakeAiMesh(*meshes[i], name);
+    if (one_node_per_piece) {
+      auto* node = new aiNode();
+      node->mName = aiString(name);
+      node->mParent = scene->mRootNode;
+      node->mNumMeshes = 1;
+      node->mMeshes = new unsigned[1]{static_cast<unsigned>(i)};
+      scene->mRootNode->mChildren[i] = node;
+    }
+  }
+  if (!one_node_per_piece) {
+    scene->mRootNode->mNumMeshes = 1;
+    scene->mRootNode->mMeshes = new unsigned[1]{0};
+  }
+  Assimp::Exporter exporter;
+  if (exporter.Export(scene.get(), format, path.string()) != AI_SUCCESS) {
+    Fail(path, std::string("cannot write: ") + exporter.GetErrorString());
+  }
+}
+
+}  // namespace
+
+LoadedMesh LoadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
+  if (!(options.scale > 0.0) || !std::isfinite(options.scale)) {
+    throw InvalidArgument("LoadMesh: scale = " + std::to_string(options.scale) +
+                          ", expected a finite number > 0");
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) Fail(path, "no such file");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) Fail(path, "cannot read: " + ec.message());
+  if (size == 0) Fail(path, "empty file (0 bytes), expected a mesh");
+  Assimp::Importer importer;
+  const std::string ext = Lower(path.extension().string());
+  if (ext.empty() || !importer.IsExtensionSupported(ext)) {
+    Fail(path, "unknown mesh format '" + ext +
+                   "', expected one assimp reads (.stl, .obj, .ply, .dae, .gltf, .glb, ...)");
+  }
+  // Triangulate only: welding is ours (assimp's join also compares normals).
+  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate);
+  if (scene == nullptr || scene->mRootNode == nullptr) {
+    Fail(path, std::string("cannot parse: ") + importer.GetErrorString());
+  }
+  LoadedMesh loaded;
+  loaded.solids = scene->mNumMeshes;
+  Flatten(*scene, *scene->mRootNode, aiMatrix4x4(), options.scale, loaded.mesh, path);
+  if (loaded.mesh.triangles.empty()) Fail(path, "contains no triangles");
+  try {
+    loaded.repair = RepairMesh(loaded.mesh, options.repair);
+  } catch (const InvalidArgument& e) {
+    Fail(path, e.what());
+  }
+  if (loaded.mesh.triangles.empty()) {
+    Fail(path, "zero-area mesh: all " + std::to_string(loaded.repair.input_triangles) +
+                   " triangles are degenerate, expected a surface");
+  }
+  return loaded;
+}
+
+void SaveMesh(const TriangleMesh& mesh, const std::filesystem::path& path) {
+  Export({&mesh}, path);
+}
+
+void SaveConvexSet(const ConvexSet& pieces, const std::filesystem::path& path) {
+  std::vector<TriangleMesh> meshes;
+  meshes.reserve(pieces.size());
+  for (const auto& piece : pieces) meshes.push_back(ConvexToMesh(piece));
+  std::vector<const TriangleMesh*> pointers;
+  for (const auto& m : meshes) pointers.push_back(&m);
+  if (pointers.empty()) Fail(path, "empty convex set, nothing to write");
+  Export(pointers, path);
+}
+
+}  // namespace kaboum::geometry
