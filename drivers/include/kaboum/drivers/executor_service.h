@@ -1,0 +1,52 @@
+#pragma once
+/// @file
+/// kaboum-exec's DDS service: receives PlanBranch samples from kaboumd, runs each request's
+/// plan on a fresh SimulatedDriver (world from the request's execution context, sensing from
+/// the hidden world), reports ExecutionStatus for every step, sends SensingUpdate after each
+/// sensing step (or "failed" after a failed step) and follows the branch the daemon answers
+/// with. Requests run one at a time in arrival order. It stops the robot when the request is
+/// cancelled or when the daemon's liveliness is lost.
+
+#include <atomic>
+#include <chrono>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "kaboum/drivers/simulated_driver.h"
+#include "kaboum/protocol/topics.h"
+
+namespace kaboum::drivers {
+
+/// Configuration of kaboum-exec (deploy/config/kaboum-exec.json documents every key).
+struct ExecutorOptions {
+  protocol::DdsConfig dds;
+  /// Identifies this executor in SensingUpdate. Default "exec".
+  std::string executor_id = "exec";
+  /// The hidden world (see simulated_driver.h); null = nothing sensable.
+  nlohmann::json hidden_world;
+  SimulatedDriverOptions simulation;
+  /// How long to wait for the daemon's next branch after a sensing update. Default 30 s.
+  std::chrono::milliseconds branch_timeout{30000};
+};
+
+/// Loads an ExecutorOptions JSON file ({"executor_id", "hidden_world" (path),
+/// "time_scale", "control_rate_hz", "branch_timeout_ms"}) over `defaults`. Throws IoError if
+/// unreadable, ParseError on bad JSON, InvalidArgument on bad values.
+ExecutorOptions LoadExecutorOptions(const std::string& path, ExecutorOptions defaults = {});
+/// Reads a hidden-world JSON file. Throws IoError / ParseError.
+nlohmann::json LoadHiddenWorld(const std::string& path);
+
+/// Counters of one executor run (for logs and tests).
+struct ExecutorStats {
+  std::size_t requests_run = 0;
+  std::size_t requests_succeeded = 0;
+  std::size_t steps_run = 0;
+  std::size_t sensing_updates = 0;
+};
+
+/// Runs the executor until `stop` becomes true (SIGTERM/SIGINT in main). Throws IoError if
+/// DDS cannot start. Returns the counters.
+ExecutorStats RunExecutor(const ExecutorOptions& options, const std::atomic<bool>& stop);
+
+}  // namespace kaboum::drivers

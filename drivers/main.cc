@@ -1,0 +1,49 @@
+// kaboum-exec: the executor process (see drivers/include/kaboum/drivers/executor_service.h).
+#include <csignal>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "kaboum/common/error.h"
+#include "kaboum/drivers/executor_service.h"
+#include "kaboum/protocol/dds.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void OnSignal(int) { g_stop = true; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"kaboum-exec: follows KABouM plan trees on the robot drivers"};
+  std::string config, hidden, level = "info", xml, tag;
+  int domain = -1;
+  double time_scale = -1.0;
+  app.add_option("-c,--config", config, "JSON configuration (deploy/config/kaboum-exec.json)");
+  app.add_option("--hidden-world", hidden, "hidden-world JSON answering sensing (simulation)");
+  app.add_option("--time-scale", time_scale, "simulated seconds per second (0 = instant)");
+  app.add_option("--domain", domain, "DDS domain id (default $KABOUM_DDS_DOMAIN or 0)");
+  app.add_option("--dds-tag", tag, "discovery tag of the loopback configuration");
+  app.add_option("--dds-xml", xml, "Cyclone XML configuration (overrides loopback)");
+  app.add_option("--log-level", level, "trace|debug|info|warn|error");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    spdlog::set_default_logger(spdlog::default_logger()->clone("kaboum-exec"));
+    spdlog::set_level(spdlog::level::from_str(level));
+    kaboum::drivers::ExecutorOptions options;
+    options.dds = kaboum::protocol::DefaultDdsConfig();
+    if (!config.empty()) options = kaboum::drivers::LoadExecutorOptions(config, options);
+    if (!hidden.empty()) options.hidden_world = kaboum::drivers::LoadHiddenWorld(hidden);
+    if (time_scale >= 0.0) options.simulation.time_scale = time_scale;
+    if (domain >= 0) options.dds.domain_id = static_cast<std::uint32_t>(domain);
+    if (!tag.empty()) options.dds.xml = kaboum::protocol::LoopbackXml(tag);
+    if (!xml.empty()) options.dds.xml = xml;
+    std::signal(SIGTERM, OnSignal);
+    std::signal(SIGINT, OnSignal);
+    kaboum::drivers::RunExecutor(options, g_stop);
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "kaboum-exec: error: " << e.what() << "\n";
+    return 1;
+  }
+}

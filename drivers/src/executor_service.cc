@@ -1,0 +1,320 @@
+#include "kaboum/drivers/executor_service.h"
+
+#include <deque>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
+#include "kaboum/common/error.h"
+#include "kaboum/drivers/plan_follower.h"
+#include "kaboum/protocol/dds.h"
+#include "kaboum/protocol/plan_tree.h"
+
+namespace kaboum::drivers {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+using protocol::ExecutionStatus;
+using protocol::PlanBranch;
+using protocol::PlanStatus;
+using protocol::SensingUpdate;
+using protocol::StepState;
+
+using Key = std::pair<std::string, std::string>;  // (client id, request id)
+
+json ReadJsonFile(const std::string& path, const char* what) {
+  std::ifstream in(path);
+  if (!in) throw IoError(std::string("cannot read ") + what + " '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  try {
+    return json::parse(ss.str());
+  } catch (const json::parse_error& e) {
+    throw ParseError({path, 1, e.byte}, std::string("invalid JSON in ") + what + ": " + e.what());
+  }
+}
+
+struct RequestRun {
+  json context;
+  std::map<std::pair<std::uint32_t, std::uint32_t>, json> branches;  // (epoch, id) -> branch
+  bool terminal = false;  // daemon says the request is over (cancelled, failed, ...)
+  std::string terminal_reason;
+};
+
+class Service {
+ public:
+  Service(const ExecutorOptions& options, const std::atomic<bool>& stop)
+      : options_(options),
+        stop_(stop),
+        participant_(options.dds),
+        branches_(participant_),
+        statuses_(participant_),
+        exec_status_(participant_),
+        sensing_(participant_),
+        waitset_(participant_) {
+    waitset_.Attach(branches_);
+    waitset_.Attach(statuses_);
+  }
+
+  ExecutorStats Run() {
+    spdlog::info("kaboum-exec '{}' on DDS domain {}: ready", options_.executor_id,
+                 participant_.domain_id());
+    while (!stop_) {
+      Poll();
+      if (!queue_.empty()) {
+        const Key key = queue_.front();
+        queue_.pop_front();
+        Execute(key);
+        continue;
+      }
+      waitset_.Wait(100ms);
+    }
+    spdlog::info("kaboum-exec: stopping ({} requests run)", stats_.requests_run);
+    return stats_;
+  }
+
+ private:
+  const ExecutorOptions& options_;
+  const std::atomic<bool>& stop_;
+  protocol::Participant participant_;
+  protocol::Reader<PlanBranch> branches_;
+  protocol::Reader<PlanStatus> statuses_;
+  protocol::Writer<ExecutionStatus> exec_status_;
+  protocol::Writer<SensingUpdate> sensing_;
+  protocol::WaitSet waitset_;
+  std::map<Key, RequestRun> runs_;
+  std::set<Key> finished_;
+  std::deque<Key> queue_;
+  ExecutorStats stats_;
+
+  // Takes every available branch and status sample into runs_.
+  void Poll() {
+    for (auto& b : branches_.Take(256)) {
+      const Key key{b.client_id, b.request_id};
+      if (finished_.count(key)) continue;
+      json branch;
+      try {
+        branch = json::parse(b.branch_json);
+      } catch (const json::exception& e) {
+        spdlog::warn("request {}/{}: malformed branch {}: {}", key.first, key.second,
+                     b.branch_id, e.what());
+        continue;
+      }
+      const bool is_new = !runs_.count(key);
+      RequestRun& run = runs_[key];
+      if (!b.context_json.empty()) {
+        try {
+          run.context = json::parse(b.context_json);
+        } catch (const json::exception& e) {
+          spdlog::warn("request {}/{}: malformed context: {}", key.first, key.second, e.what());
+        }
+      }
+      run.branches[{b.epoch, b.branch_id}] = std::move(branch);
+      if (is_new) queue_.push_back(key);
+    }
+    for (auto& s : statuses_.Take(256)) {
+      const Key key{s.client_id, s.request_id};
+      auto it = runs_.find(key);
+      if (it != runs_.end() && (s.state == protocol::RequestState::kCancelled ||
+                                s.state == protocol::RequestState::kFailed ||
+                                s.state == protocol::RequestState::kRejected)) {
+        it->second.terminal = true;
+        it->second.terminal_reason = std::string(protocol::ToString(s.state)) + ": " + s.message;
+      }
+    }
+  }
+
+  void Publish(const Key& key, const StepReport& r) {
+    ExecutionStatus s;
+    s.client_id = key.first;
+    s.request_id = key.second;
+    s.node_id = r.node_id;
+    s.action = r.label;
+    s.state = r.state;
+    s.progress = r.progress;
+    s.message = r.message;
+    s.stamp_ns = protocol::SteadyNowNs();
+    exec_status_.Write(s);
+  }
+
+  void Finish(const Key& key, bool ok, const std::string& message, const json& world) {
+    ExecutionStatus s;
+    s.client_id = key.first;
+    s.request_id = key.second;
+    s.node_id = "__end__";
+    s.action = "end";
+    s.state = ok ? StepState::kSucceeded : StepState::kFailed;
+    s.progress = 1.0;
+    s.message = message;
+    s.world_json = world.dump();
+    s.stamp_ns = protocol::SteadyNowNs();
+    exec_status_.Write(s);
+    if (ok) ++stats_.requests_succeeded;
+    spdlog::info("request {}/{}: execution {} ({})", key.first, key.second,
+                 ok ? "succeeded" : "failed", message);
+  }
+
+  bool DaemonLost() const { return branches_.alive_writers() == 0; }
+
+  // Waits until branch (epoch, id) of `key` arrived, the request ended, or timeout.
+  const json* AwaitBranch(const Key& key, std::uint32_t epoch, std::uint32_t id,
+                          std::string* why) {
+    const auto deadline = std::chrono::steady_clock::now() + options_.branch_timeout;
+    while (true) {
+      Poll();
+      RequestRun& run = runs_[key];
+      auto it = run.branches.find({epoch, id});
+      if (it != run.branches.end()) return &it->second;
+      if (run.terminal) {
+        *why = run.terminal_reason;
+        return nullptr;
+      }
+      if (stop_) {
+        *why = "executor shutting down";
+        return nullptr;
+      }
+      if (DaemonLost()) {
+        *why = "daemon lost (liveliness)";
+        return nullptr;
+      }
+      if (std::chrono::steady_clock::now() >= deadline) {
+        *why = "timed out waiting for branch " + std::to_string(id);
+        return nullptr;
+      }
+      waitset_.Wait(50ms);
+    }
+  }
+
+  void SendUpdate(const Key& key, const std::string& node, const std::string& outcome,
+                  std::uint32_t epoch, const std::string& knowledge) {
+    // The daemon's reader must be matched before writing, or the update is lost.
+    if (!sensing_.WaitForReaders(1, 5s)) {
+      spdlog::warn("request {}/{}: no daemon reading sensing updates", key.first, key.second);
+    }
+    SensingUpdate u;
+    u.client_id = key.first;
+    u.request_id = key.second;
+    u.node_id = node;
+    u.executor_id = options_.executor_id;
+    u.outcome = outcome;
+    u.epoch = epoch;
+    u.knowledge_json = knowledge;
+    sensing_.Write(u);
+    ++stats_.sensing_updates;
+  }
+
+  void Execute(const Key& key) {
+    ++stats_.requests_run;
+    RequestRun& run = runs_[key];
+    spdlog::info("request {}/{}: executing", key.first, key.second);
+    std::unique_ptr<SimulatedDriver> driver;
+    try {
+      driver = std::make_unique<SimulatedDriver>(run.context.value("world", json::object()),
+                                                 options_.hidden_world, options_.simulation);
+    } catch (const Error& e) {
+      Finish(key, false, std::string("bad execution context: ") + e.what(), json::object());
+      finished_.insert(key);
+      runs_.erase(key);
+      return;
+    }
+    driver->Start();
+    PlanFollower follower(*driver, run.context.value("actions", json::object()));
+    std::string stop_reason;
+    auto should_stop = [&]() {
+      Poll();
+      if (stop_) stop_reason = "executor shutting down";
+      else if (runs_[key].terminal) stop_reason = runs_[key].terminal_reason;
+      else if (DaemonLost()) stop_reason = "daemon lost (liveliness)";
+      return !stop_reason.empty();
+    };
+    auto report = [&](const StepReport& r) {
+      if (r.state == StepState::kRunning && r.progress == 0.0) ++stats_.steps_run;
+      Publish(key, r);
+    };
+    std::uint32_t epoch = 0;
+    std::uint32_t branch_id = 0;
+    bool ok = false;
+    std::string message;
+    while (true) {
+      std::string why;
+      const json* branch = AwaitBranch(key, epoch, branch_id, &why);
+      if (!branch) {
+        message = why;
+        break;
+      }
+      const json current = *branch;  // runs_ may rehash while we run
+      BranchOutcome out;
+      try {
+        out = follower.RunBranch(current, report, should_stop);
+      } catch (const Error& e) {
+        out.kind = BranchOutcome::Kind::kFailed;
+        out.message = e.what();
+      }
+      if (out.kind == BranchOutcome::Kind::kGoal) {
+        ok = true;
+        message = "goal reached";
+        break;
+      }
+      if (out.kind == BranchOutcome::Kind::kStopped) {
+        driver->Stop();
+        message = "stopped: " + (stop_reason.empty() ? out.message : stop_reason);
+        break;
+      }
+      if (out.kind == BranchOutcome::Kind::kSensed) {
+        const std::string outcome = out.sensed ? "true" : "false";
+        SendUpdate(key, out.node_id, outcome, epoch, json{{"node", out.node_id}}.dump());
+        branch_id = current["sense"]["outcomes"][outcome].get<std::uint32_t>();
+        continue;
+      }
+      // A failed step: tell the daemon, which replans (next epoch, branch 0) or gives up.
+      SendUpdate(key, out.node_id, "failed", epoch,
+                 json{{"node", out.node_id}, {"message", out.message}}.dump());
+      ++epoch;
+      branch_id = 0;
+      message = out.message;
+    }
+    driver->Stop();
+    Finish(key, ok, message, driver->WorldJson());
+    finished_.insert(key);
+    runs_.erase(key);
+  }
+};
+
+}  // namespace
+
+json LoadHiddenWorld(const std::string& path) { return ReadJsonFile(path, "hidden world"); }
+
+ExecutorOptions LoadExecutorOptions(const std::string& path, ExecutorOptions o) {
+  const json j = ReadJsonFile(path, "executor configuration");
+  if (!j.is_object()) throw InvalidArgument("executor configuration '" + path + "': expected an object");
+  try {
+    o.executor_id = j.value("executor_id", o.executor_id);
+    if (j.contains("hidden_world") && j["hidden_world"].is_string() &&
+        !j["hidden_world"].get<std::string>().empty()) {
+      o.hidden_world = LoadHiddenWorld(j["hidden_world"]);
+    }
+    o.simulation.time_scale = j.value("time_scale", o.simulation.time_scale);
+    o.simulation.control_rate_hz = j.value("control_rate_hz", o.simulation.control_rate_hz);
+    o.branch_timeout = std::chrono::milliseconds(
+        j.value("branch_timeout_ms", static_cast<std::int64_t>(o.branch_timeout.count())));
+  } catch (const json::exception& e) {
+    throw InvalidArgument("executor configuration '" + path + "': " + e.what());
+  }
+  if (!(o.simulation.time_scale >= 0.0) || !(o.simulation.control_rate_hz > 0.0) ||
+      o.branch_timeout.count() <= 0) {
+    throw InvalidArgument("executor configuration '" + path +
+                          "': time_scale must be >= 0, control_rate_hz > 0, branch_timeout_ms > 0");
+  }
+  return o;
+}
+
+ExecutorStats RunExecutor(const ExecutorOptions& options, const std::atomic<bool>& stop) {
+  Service service(options, stop);
+  return service.Run();
+}
+
+}  // namespace kaboum::drivers

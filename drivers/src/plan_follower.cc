@@ -1,0 +1,163 @@
+#include "kaboum/drivers/plan_follower.h"
+
+#include "kaboum/common/error.h"
+#include "kaboum/protocol/plan_tree.h"
+
+namespace kaboum::drivers {
+namespace {
+
+using nlohmann::json;
+
+// Replaces "$k" (1-based argument index) in `text` by the step's k-th argument.
+std::string Substitute(const std::string& text, const json& args) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '$' && i + 1 < text.size() && std::isdigit(static_cast<unsigned char>(text[i + 1]))) {
+      std::size_t j = i + 1;
+      std::size_t k = 0;
+      while (j < text.size() && std::isdigit(static_cast<unsigned char>(text[j]))) {
+        k = k * 10 + static_cast<std::size_t>(text[j] - '0');
+        ++j;
+      }
+      if (k == 0 || k > args.size()) {
+        throw InvalidArgument("action template '" + text + "' refers to argument $" +
+                              std::to_string(k) + " but the step has " +
+                              std::to_string(args.size()) + " arguments");
+      }
+      out += args[k - 1].is_string() ? args[k - 1].get<std::string>() : args[k - 1].dump();
+      i = j - 1;
+    } else {
+      out += text[i];
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+PlanFollower::PlanFollower(Driver& driver, const json& actions)
+    : driver_(driver), actions_(actions.is_null() ? json::object() : actions) {
+  if (!actions_.is_object()) {
+    throw InvalidArgument("plan follower: action templates must be a JSON object, got '" +
+                          actions.dump() + "'");
+  }
+}
+
+std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
+                                  const ReportFn& report, const StopFn& should_stop,
+                                  bool* stopped) {
+  StepReport r;
+  r.node_id = step.value("node", "");
+  r.label = protocol::StepLabel(step);
+  r.state = protocol::StepState::kRunning;
+  report(r);
+  auto fail = [&](const std::string& message) {
+    r.state = protocol::StepState::kFailed;
+    r.message = message;
+    report(r);
+    return message;
+  };
+  if (auto begin = driver_.BeginStep(r.label); !begin.ok) return fail(begin.message);
+  const std::string action = step.value("action", "");
+  const json args = step.value("args", json::array());
+  const json tmpl = actions_.contains(action) ? actions_[action] : json::object();
+  auto field = [&](const char* key) {
+    return tmpl.contains(key) && tmpl[key].is_string() ? Substitute(tmpl[key], args)
+                                                       : std::string();
+  };
+  const std::string robot = field("robot");
+  const std::string target = field("move_to");
+  if (!target.empty() || step.contains("path")) {
+    if (robot.empty()) return fail("template of '" + action + "' moves but names no robot");
+    std::vector<std::vector<double>> waypoints;
+    const auto state = driver_.ReadState();
+    auto it = state.joints.find(robot);
+    if (it == state.joints.end()) return fail("driver has no robot '" + robot + "'");
+    waypoints.push_back(it->second);
+    if (step.contains("path")) {
+      for (const auto& q : step["path"]) waypoints.push_back(q.get<std::vector<double>>());
+    } else {
+      auto q = driver_.ConfigAt(robot, target);
+      if (!q) return fail("no joint configuration of " + robot + " at '" + target + "'");
+      waypoints.push_back(*q);
+    }
+    QuinticTrajectory traj;
+    try {
+      traj = QuinticTrajectory::Plan(waypoints, driver_.Limits(robot));
+    } catch (const Error& e) {
+      return fail(e.what());
+    }
+    auto progress = [&](double p) {
+      // Report at most every 10 % to keep status traffic small.
+      if (p >= 1.0 || p - r.progress >= 0.1) {
+        r.progress = p;
+        report(r);
+      }
+    };
+    auto res = driver_.ExecuteTrajectory(robot, traj, target, progress, should_stop);
+    if (!res.ok) {
+      if (should_stop && should_stop()) *stopped = true;
+      return fail(res.message);
+    }
+  }
+  if (const std::string grip = field("grip"); !grip.empty()) {
+    if (grip != "open" && grip != "close") {
+      return fail("template of '" + action + "': grip is '" + grip + "', expected open/close");
+    }
+    auto res = driver_.Gripper(robot, grip == "close", field("object"));
+    if (!res.ok) return fail(res.message);
+  }
+  if (sensing) {
+    std::string literal = field("sense");
+    if (literal.empty()) literal = step.value("sensed", "");
+    if (literal.empty()) return fail("sensing step '" + r.label + "' names nothing to sense");
+    const SenseResult s = driver_.Sense(literal);
+    if (!s.ok) return fail(s.message);
+    *sensed = s.value;
+    r.message = literal + " = " + (s.value ? "true" : "false") + " (" + s.message + ")";
+  }
+  r.state = protocol::StepState::kSucceeded;
+  r.progress = 1.0;
+  report(r);
+  return "";
+}
+
+BranchOutcome PlanFollower::RunBranch(const json& branch, const ReportFn& report,
+                                      const StopFn& should_stop) {
+  if (!branch.is_object() || !branch.contains("steps") || !branch["steps"].is_array()) {
+    throw InvalidArgument("plan follower: malformed branch '" + branch.dump().substr(0, 200) + "'");
+  }
+  BranchOutcome out;
+  auto run = [&](const json& step, bool sensing) {
+    bool stopped = false;
+    bool value = false;
+    if (should_stop && should_stop()) {
+      out.kind = BranchOutcome::Kind::kStopped;
+      out.node_id = step.value("node", "");
+      out.message = "stopped before " + protocol::StepLabel(step);
+      return false;
+    }
+    const std::string err = RunStep(step, sensing, &value, report, should_stop, &stopped);
+    out.node_id = step.value("node", "");
+    if (!err.empty()) {
+      out.kind = stopped ? BranchOutcome::Kind::kStopped : BranchOutcome::Kind::kFailed;
+      out.message = err;
+      return false;
+    }
+    out.sensed = value;
+    return true;
+  };
+  for (const auto& step : branch["steps"]) {
+    if (!run(step, false)) return out;
+  }
+  if (branch.contains("sense") && !branch["sense"].is_null()) {
+    if (!run(branch["sense"], true)) return out;
+    out.kind = BranchOutcome::Kind::kSensed;
+    return out;
+  }
+  out.kind = BranchOutcome::Kind::kGoal;
+  out.node_id.clear();
+  return out;
+}
+
+}  // namespace kaboum::drivers

@@ -1,0 +1,171 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "kaboum/common/error.h"
+#include "kaboum/drivers/plan_follower.h"
+#include "kaboum/drivers/simulated_driver.h"
+#include "kaboum/drivers/trajectory.h"
+#include "kaboum/protocol/plan_tree.h"
+
+namespace kaboum::drivers {
+namespace {
+
+using nlohmann::json;
+
+json World() {
+  return json::parse(R"J({
+    "robots": {"left": {"joints": [0, 0], "max_velocity": [1, 1], "max_acceleration": [2, 2],
+                        "configs": {"loc0": [0.5, 0.2], "dw": [1.0, -0.3]}}},
+    "locations": {"loc0": [0.5, 0.0, 0.8], "dw": [0.0, 1.0, 0.8]},
+    "objects": {"b0": "loc0"},
+    "regions": {"dishwasher": {"min": [-0.2, 0.8, 0.0], "max": [0.2, 1.2, 1.5]}},
+    "sensors": {"isHeavy": {"weight_above": 0.1}}})J");
+}
+json Hidden() {
+  return json::parse(R"J({"facts": {"isEmpty(b0)": true}, "weights": {"b0": 0.3}})J");
+}
+json Templates() {
+  return json::parse(R"J({
+    "pickUp": {"robot": "$2", "move_to": "$3", "grip": "close", "object": "$1"},
+    "putDown": {"robot": "$2", "move_to": "$3", "grip": "open", "object": "$1"},
+    "senseIfEmpty": {"sense": "isEmpty($1)"}})J");
+}
+
+// Property: random quintic trajectories start and end at their waypoints and respect the
+// velocity/acceleration limits (checked by finite differences of Position, an independent
+// oracle for the analytic derivatives).
+TEST(QuinticTrajectory, RespectsLimitsAndHitsWaypoints) {
+  std::mt19937 rng(1234);
+  std::uniform_real_distribution<double> q(-3.0, 3.0), lim(0.2, 3.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    const std::size_t n = 1 + rng() % 6;
+    JointLimits limits;
+    for (std::size_t j = 0; j < n; ++j) {
+      limits.max_velocity.push_back(lim(rng));
+      limits.max_acceleration.push_back(lim(rng));
+    }
+    std::vector<std::vector<double>> wps(2 + rng() % 3, std::vector<double>(n));
+    for (auto& w : wps) for (auto& v : w) v = q(rng);
+    const auto traj = QuinticTrajectory::Plan(wps, limits);
+    for (std::size_t j = 0; j < n; ++j) {
+      EXPECT_NEAR(traj.Position(0.0)[j], wps.front()[j], 1e-12);
+      EXPECT_NEAR(traj.Position(traj.duration())[j], wps.back()[j], 1e-9);
+    }
+    const double h = traj.duration() / 4000.0;
+    for (double t = h; t < traj.duration() - h; t += 7 * h) {
+      const auto p0 = traj.Position(t - h), p1 = traj.Position(t), p2 = traj.Position(t + h);
+      const auto v = traj.Velocity(t);
+      for (std::size_t j = 0; j < n; ++j) {
+        const double fd_v = (p2[j] - p0[j]) / (2 * h);
+        const double fd_a = (p2[j] - 2 * p1[j] + p0[j]) / (h * h);
+        EXPECT_LE(std::abs(fd_v), limits.max_velocity[j] * 1.001 + 1e-9);
+        EXPECT_LE(std::abs(fd_a), limits.max_acceleration[j] * 1.01 + 1e-6);
+        EXPECT_NEAR(v[j], fd_v, 1e-3 * (1 + std::abs(fd_v)));
+      }
+    }
+  }
+}
+
+// Bad trajectory input throws InvalidArgument naming the problem.
+TEST(QuinticTrajectory, RejectsBadInput) {
+  EXPECT_THROW(QuinticTrajectory::Plan({}, {}), InvalidArgument);
+  EXPECT_THROW(QuinticTrajectory::Plan({{0.0}, {1.0, 2.0}}, {{1.0}, {1.0}}), InvalidArgument);
+  EXPECT_THROW(QuinticTrajectory::Plan({{0.0}}, {{0.0}, {1.0}}), InvalidArgument);
+  EXPECT_THROW(QuinticTrajectory::Plan({{NAN}}, {{1.0}, {1.0}}), InvalidArgument);
+}
+
+// A grasped object moves with the hand and stays where it is released.
+TEST(SimulatedDriver, GraspedObjectMovesWithTheHand) {
+  SimulatedDriver sim(World(), Hidden(), {0.0, 100.0});
+  ASSERT_TRUE(sim.Start().ok);
+  const auto limits = sim.Limits("left");
+  auto go = [&](const std::string& loc) {
+    const auto traj = QuinticTrajectory::Plan({sim.ReadState().joints["left"], *sim.ConfigAt("left", loc)}, limits);
+    return sim.ExecuteTrajectory("left", traj, loc, nullptr, nullptr);
+  };
+  EXPECT_FALSE(sim.Gripper("left", true, "b0").ok);  // not at loc0 yet
+  ASSERT_TRUE(go("loc0").ok);
+  EXPECT_EQ(sim.ReadState().joints["left"], (std::vector<double>{0.5, 0.2}));
+  ASSERT_TRUE(sim.Gripper("left", true, "b0").ok);
+  ASSERT_TRUE(go("dw").ok);
+  EXPECT_NEAR(sim.ReadState().objects["b0"][1], 1.0, 1e-9);
+  ASSERT_TRUE(sim.Gripper("left", false, "b0").ok);
+  const json world = sim.WorldJson();
+  EXPECT_EQ(world["regions"]["dishwasher"], json::array({"b0"}));
+  EXPECT_EQ(world["objects"]["b0"]["location"], "dw");
+}
+
+// Sensing answers come from the hidden world: direct facts and weight thresholds.
+TEST(SimulatedDriver, SensesFromTheHiddenWorld) {
+  SimulatedDriver sim(World(), Hidden(), {0.0, 100.0});
+  EXPECT_TRUE(sim.Sense("isEmpty(b0)").value);
+  EXPECT_TRUE(sim.Sense("isHeavy(b0)").value);
+  EXPECT_FALSE(sim.Sense("isEmpty(b9)").ok);
+}
+
+// A stop request aborts a running motion and the driver reports the failure.
+TEST(SimulatedDriver, StopAbortsMotion) {
+  SimulatedDriver sim(World(), Hidden(), {0.0, 100.0});
+  sim.Start();
+  const auto traj = QuinticTrajectory::Plan({{0, 0}, {0.5, 0.2}}, sim.Limits("left"));
+  int ticks = 0;
+  const auto res = sim.ExecuteTrajectory("left", traj, "loc0", nullptr, [&] { return ++ticks > 3; });
+  EXPECT_FALSE(res.ok);
+  EXPECT_LT(sim.ReadState().joints["left"][0], 0.5);
+}
+
+// Malformed worlds are rejected with the offending key named.
+TEST(SimulatedDriver, RejectsMalformedWorld) {
+  json w = World();
+  w["objects"]["b1"] = "nowhere";
+  EXPECT_THROW(SimulatedDriver(w, Hidden()), InvalidArgument);
+  json w2 = World();
+  w2["locations"]["loc0"] = {1, 2};
+  EXPECT_THROW(SimulatedDriver(w2, Hidden()), InvalidArgument);
+}
+
+// The follower runs a two-branch plan: sensing selects the branch, the world ends right.
+TEST(PlanFollower, FollowsSensingBranches) {
+  const json tree = json::parse(R"J({"id":"n0","kind":"action","action":"pickUp","args":["b0","left","loc0"],
+    "next":{"id":"n1","kind":"sense","action":"senseIfEmpty","args":["b0"],
+      "branches":{"true":{"id":"n2","kind":"action","action":"putDown","args":["b0","left","dw"],
+                          "next":{"id":"n3","kind":"goal"}},
+                  "false":{"id":"n4","kind":"action","action":"putDown","args":["b0","left","loc0"],
+                          "next":{"id":"n5","kind":"goal"}}}}})J");
+  const auto branches = protocol::SplitIntoBranches(tree);
+  SimulatedDriver sim(World(), Hidden(), {0.0, 100.0});
+  sim.Start();
+  PlanFollower follower(sim, Templates());
+  std::vector<StepReport> reports;
+  auto report = [&](const StepReport& r) { reports.push_back(r); };
+  auto out = follower.RunBranch(branches[0], report, nullptr);
+  ASSERT_EQ(out.kind, BranchOutcome::Kind::kSensed);
+  EXPECT_EQ(out.node_id, "n1");
+  EXPECT_TRUE(out.sensed);
+  const std::uint32_t next = branches[0]["sense"]["outcomes"]["true"];
+  out = follower.RunBranch(branches[next], report, nullptr);
+  EXPECT_EQ(out.kind, BranchOutcome::Kind::kGoal);
+  EXPECT_EQ(sim.WorldJson()["regions"]["dishwasher"], json::array({"b0"}));
+  std::set<std::string> succeeded;
+  for (const auto& r : reports) if (r.state == protocol::StepState::kSucceeded) succeeded.insert(r.node_id);
+  EXPECT_EQ(succeeded, (std::set<std::string>{"n0", "n1", "n2"}));
+}
+
+// A step listed as failing in the hidden world fails and names itself.
+TEST(PlanFollower, ReportsInjectedFailures) {
+  json hidden = Hidden();
+  hidden["fail"] = {"pickUp(b0,left,loc0)"};
+  SimulatedDriver sim(World(), hidden, {0.0, 100.0});
+  sim.Start();
+  PlanFollower follower(sim, Templates());
+  const json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "pickUp"}, {"args", {"b0", "left", "loc0"}}}}}, {"sense", nullptr}};
+  const auto out = follower.RunBranch(branch, [](const StepReport&) {}, nullptr);
+  EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
+  EXPECT_EQ(out.node_id, "n0");
+  EXPECT_NE(out.message.find("fails"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace kaboum::drivers
