@@ -1,7 +1,6 @@
 #include "kaboum/geometry/urdf_loader.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -11,13 +10,11 @@
 #include <assimp/cimport.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
-extern "C" {
-#include <libqhull_r/qhull_ra.h>
-}
 #include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include "kaboum/common/error.h"
+#include "kaboum/geometry/convex_hull.h"
 
 namespace kaboum::geometry {
 namespace {
@@ -289,39 +286,16 @@ TriangleMesh SphereMesh(double radius) {
   return m;
 }
 
-// One convex hull of the vertices (vertices + outward planes). Flat or degenerate input
-// keeps all vertices and no planes (GJK needs only vertices).
+// One convex hull of the element's vertices (geom1's ComputeConvexHull). Degenerate input
+// (collinear points) keeps all vertices and no planes: GJK needs only vertices.
 ConvexPolytope HullOf(const std::vector<Eigen::Vector3d>& points) {
-  ConvexPolytope hull;
-  std::vector<double> coords;
-  coords.reserve(points.size() * 3);
-  for (const Eigen::Vector3d& p : points) coords.insert(coords.end(), {p.x(), p.y(), p.z()});
-  // qhull's C API (the C++ wrapper's headers do not compile as C++20).
-  qhT qh_storage;
-  qhT* qh = &qh_storage;
-  FILE* devnull = std::fopen("/dev/null", "w");
-  qh_zero(qh, devnull);
-  char command[] = "qhull";
-  const int status = qh_new_qhull(qh, 3, static_cast<int>(points.size()), coords.data(), False,
-                                  command, nullptr, devnull);
-  if (status == 0) {
-    vertexT* vertex;
-    FORALLvertices {
-      const double* c = vertex->point;
-      hull.vertices.emplace_back(c[0], c[1], c[2]);
-    }
-    facetT* facet;
-    FORALLfacets {
-      hull.planes.emplace_back(facet->normal[0], facet->normal[1], facet->normal[2], facet->offset);
-    }
-  } else {
+  try {
+    return ComputeConvexHull(points);
+  } catch (const InvalidArgument&) {
+    ConvexPolytope hull;
     hull.vertices = points;
+    return hull;
   }
-  qh_freeqhull(qh, !qh_ALL);
-  int curlong = 0, totlong = 0;
-  qh_memfreeshort(qh, &curlong, &totlong);
-  if (devnull) std::fclose(devnull);
-  return hull;
 }
 
 }  // namespace
