@@ -1,0 +1,116 @@
+#include "kaboum/geometry/exact_baseline.h"
+
+#include <algorithm>
+#include <limits>
+
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/convex.h>
+
+#include "kaboum/common/error.h"
+
+namespace kaboum::geometry {
+
+struct ExactMesh::Impl {
+  std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> bvh;
+};
+
+namespace {
+
+fcl::Transform3d ToFcl(const Pose& X) {
+  fcl::Transform3d T = fcl::Transform3d::Identity();
+  T.linear() = X.linear();
+  T.translation() = X.translation();
+  return T;
+}
+
+}  // namespace
+
+ExactMesh::ExactMesh(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
+  if (mesh.triangles.empty()) throw InvalidArgument("ExactMesh: mesh has no triangles (expected >= 1)");
+  std::vector<fcl::Vector3d> vertices(mesh.vertices.begin(), mesh.vertices.end());
+  std::vector<fcl::Triangle> triangles;
+  triangles.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles) triangles.emplace_back(t[0], t[1], t[2]);
+  impl_->bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+  impl_->bvh->beginModel(static_cast<int>(triangles.size()), static_cast<int>(vertices.size()));
+  impl_->bvh->addSubModel(vertices, triangles);
+  impl_->bvh->endModel();
+  impl_->bvh->computeLocalAABB();
+}
+
+ExactMesh::~ExactMesh() = default;
+ExactMesh::ExactMesh(ExactMesh&&) noexcept = default;
+ExactMesh& ExactMesh::operator=(ExactMesh&&) noexcept = default;
+
+bool ExactCollide(const ExactMesh& a, const Pose& X_WA, const ExactMesh& b, const Pose& X_WB) {
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  fcl::collide(a.impl().bvh.get(), ToFcl(X_WA), b.impl().bvh.get(), ToFcl(X_WB), request, result);
+  return result.isCollision();
+}
+
+double ExactDistance(const ExactMesh& a, const Pose& X_WA, const ExactMesh& b, const Pose& X_WB) {
+  if (ExactCollide(a, X_WA, b, X_WB)) return 0.0;
+  fcl::DistanceRequestd request;
+  fcl::DistanceResultd result;
+  fcl::distance(a.impl().bvh.get(), ToFcl(X_WA), b.impl().bvh.get(), ToFcl(X_WB), request, result);
+  return std::max(0.0, result.min_distance);
+}
+
+ExactRobot::ExactRobot(const RobotModel& model) : model_(&model) {
+  for (const Link& link : model.links()) {
+    meshes_.push_back(link.mesh.triangles.empty() ? nullptr : std::make_unique<ExactMesh>(link.mesh));
+  }
+}
+
+bool ExactRobotCollides(const ExactRobot& robot, const std::vector<Pose>& X_WL,
+                        const std::vector<ExactObject>& objects) {
+  for (std::size_t l = 0; l < X_WL.size(); ++l) {
+    const ExactMesh* mesh = robot.link_mesh(static_cast<int>(l));
+    if (!mesh) continue;
+    for (const ExactObject& o : objects)
+      if (ExactCollide(*mesh, X_WL[l], *o.mesh, o.X_WO)) return true;
+  }
+  return false;
+}
+
+double ExactRobotDistance(const ExactRobot& robot, const std::vector<Pose>& X_WL,
+                          const std::vector<ExactObject>& objects) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t l = 0; l < X_WL.size(); ++l) {
+    const ExactMesh* mesh = robot.link_mesh(static_cast<int>(l));
+    if (!mesh) continue;
+    for (const ExactObject& o : objects) best = std::min(best, ExactDistance(*mesh, X_WL[l], *o.mesh, o.X_WO));
+  }
+  return best;
+}
+
+struct FclConvex::Impl {
+  std::shared_ptr<fcl::Convexd> convex;
+};
+
+FclConvex::FclConvex(const ConvexPolytope& polytope) : impl_(std::make_unique<Impl>()) {
+  if (polytope.faces.empty()) throw InvalidArgument("FclConvex: polytope has no faces (expected a hull with faces)");
+  auto vertices = std::make_shared<std::vector<fcl::Vector3d>>(polytope.vertices.begin(), polytope.vertices.end());
+  auto faces = std::make_shared<std::vector<int>>();
+  for (const auto& f : polytope.faces) {
+    faces->push_back(static_cast<int>(f.size()));
+    faces->insert(faces->end(), f.begin(), f.end());
+  }
+  impl_->convex = std::make_shared<fcl::Convexd>(vertices, static_cast<int>(polytope.faces.size()), faces);
+}
+FclConvex::~FclConvex() = default;
+FclConvex::FclConvex(FclConvex&&) noexcept = default;
+FclConvex& FclConvex::operator=(FclConvex&&) noexcept = default;
+
+bool FclConvexCollide(const FclConvex& a, const Pose& X_WA, const FclConvex& b, const Pose& X_WB) {
+  fcl::CollisionRequestd request;
+  request.gjk_solver_type = fcl::GST_LIBCCD;
+  fcl::CollisionResultd result;
+  fcl::collide(a.impl().convex.get(), ToFcl(X_WA), b.impl().convex.get(), ToFcl(X_WB), request, result);
+  return result.isCollision();
+}
+
+}  // namespace kaboum::geometry
