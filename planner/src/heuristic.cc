@@ -1,0 +1,287 @@
+#include "heuristic_internal.h"
+
+#include <algorithm>
+#include <functional>
+#include <queue>
+
+namespace kaboum::planner::internal {
+
+int RelaxedHeuristic::PairFact(int fterm, int value) {
+  auto [it, fresh] = pair_index_.emplace(std::make_pair(fterm, value), 0);
+  if (fresh) {
+    it->second = num_facts_++;
+    if (pairs_of_fterm_.size() <= static_cast<std::size_t>(fterm))
+      pairs_of_fterm_.resize(static_cast<std::size_t>(fterm) + 1);
+    pairs_of_fterm_[static_cast<std::size_t>(fterm)].push_back(it->second);
+  }
+  return it->second;
+}
+
+void RelaxedHeuristic::AddEffects(const std::vector<GEffect>& effects, RAction* a) {
+  for (const auto& e : effects) {
+    switch (e.kind) {
+      case GEffect::Kind::kKf:
+        if (e.add) {
+          a->add.push_back(Fact(e.index, e.positive));
+          a->del.push_back(Fact(e.index, !e.positive));
+        } else {
+          a->del.push_back(Fact(e.index, e.positive));
+        }
+        break;
+      case GEffect::Kind::kKfDyn:
+        if (e.add) sound_ = false;  // adds we cannot see: no dead-end pruning
+        break;
+      case GEffect::Kind::kAssign:
+        if (e.args[0].kind == GTerm::Kind::kFTerm && e.args[1].kind == GTerm::Kind::kConst) {
+          a->add.push_back(PairFact(e.args[0].index, e.args[1].index));
+        } else {
+          sound_ = false;
+        }
+        break;
+      case GEffect::Kind::kUnassign:
+        if (e.args[0].kind == GTerm::Kind::kFTerm && e.args[1].kind == GTerm::Kind::kConst)
+          a->del.push_back(PairFact(e.args[0].index, e.args[1].index));
+        break;
+      case GEffect::Kind::kKw:
+        if (e.add) {
+          a->add.push_back(Fact(e.index, true));
+          a->add.push_back(Fact(e.index, false));
+        }
+        break;
+      case GEffect::Kind::kKv:
+        if (e.add && e.args[0].kind == GTerm::Kind::kFTerm) {
+          const int ft = e.args[0].index;
+          for (int v : model_->objects_of_type(model_->fterm_value_type(ft)))
+            a->add.push_back(PairFact(ft, v));
+        } else if (e.add) {
+          sound_ = false;
+        }
+        break;
+      case GEffect::Kind::kKx:
+        break;
+      case GEffect::Kind::kWhen:
+        AddEffects(e.children, a);
+        break;
+    }
+  }
+}
+
+RelaxedHeuristic::RelaxedHeuristic(Evaluator& eval) : eval_(&eval), model_(&eval.model()) {
+  num_atoms_ = model_->num_atoms();
+  num_facts_ = 2 * num_atoms_;
+  for (const auto& g : model_->actions()) {
+    RAction a;
+    for (int atom : g.need_true) a.pre.push_back(Fact(atom, true));
+    for (int atom : g.need_false) a.pre.push_back(Fact(atom, false));
+    for (const auto& [ft, v] : g.need_value) a.pre.push_back(PairFact(ft, v));
+    AddEffects(g.effects, &a);
+    std::sort(a.pre.begin(), a.pre.end());
+    a.pre.erase(std::unique(a.pre.begin(), a.pre.end()), a.pre.end());
+    actions_.push_back(std::move(a));
+  }
+  // Goal literal facts (top-level conjunction) for the restore penalty.
+  const GFormula& goal = model_->goal();
+  const auto collect = [&](const GFormula& f) {
+    if (f.kind == GFormula::Kind::kLit) goal_facts_.push_back(Fact(f.index, f.positive));
+    if (f.kind == GFormula::Kind::kEq && f.positive && f.args[0].kind == GTerm::Kind::kFTerm &&
+        f.args[1].kind == GTerm::Kind::kConst)
+      goal_facts_.push_back(PairFact(f.args[0].index, f.args[1].index));
+  };
+  if (goal.kind == GFormula::Kind::kAnd)
+    for (const auto& c : goal.children) collect(c);
+  else
+    collect(goal);
+  // Function values known initially.
+  const KState& init = model_->initial_state();
+  for (std::size_t ft = 0; ft < init.values.size(); ++ft)
+    if (init.values[ft] != kUnknown && init.values[ft] < model_->num_objects())
+      PairFact(static_cast<int>(ft), init.values[ft]);
+  pre_of_.assign(static_cast<std::size_t>(num_facts_), {});
+  achievers_.assign(static_cast<std::size_t>(num_facts_), {});
+  for (std::size_t i = 0; i < actions_.size(); ++i) {
+    if (actions_[i].pre.empty()) no_pre_actions_.push_back(static_cast<int>(i));
+    for (int f : actions_[i].pre) pre_of_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
+    for (int f : actions_[i].add) achievers_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
+  }
+  cost_.resize(static_cast<std::size_t>(num_facts_));
+  supporter_.resize(static_cast<std::size_t>(num_facts_));
+  in_state_.resize(static_cast<std::size_t>(num_facts_));
+  remaining_.resize(actions_.size());
+  sum_.resize(actions_.size());
+}
+
+int RelaxedHeuristic::FormulaCost(const GFormula& f, const KState& s) const {
+  switch (f.kind) {
+    case GFormula::Kind::kTrue:
+      return 0;
+    case GFormula::Kind::kFalse:
+      return kInfinity;
+    case GFormula::Kind::kLit:
+      return cost_[static_cast<std::size_t>(Fact(f.index, f.positive))];
+    case GFormula::Kind::kKw:
+      if (eval_->InKw(s, f.index)) return 0;
+      return std::min(cost_[static_cast<std::size_t>(Fact(f.index, true))],
+                      cost_[static_cast<std::size_t>(Fact(f.index, false))]);
+    case GFormula::Kind::kEq:
+      if (f.positive && f.args[0].kind == GTerm::Kind::kFTerm && f.args[1].kind == GTerm::Kind::kConst) {
+        auto it = pair_index_.find({f.args[0].index, f.args[1].index});
+        return it == pair_index_.end() ? kInfinity : cost_[static_cast<std::size_t>(it->second)];
+      }
+      return 0;
+    case GFormula::Kind::kAnd: {
+      long total = 0;
+      for (const auto& c : f.children) {
+        total += FormulaCost(c, s);
+        if (total >= kInfinity) return kInfinity;
+      }
+      return static_cast<int>(total);
+    }
+    case GFormula::Kind::kOr: {
+      int best = kInfinity;
+      for (const auto& c : f.children) best = std::min(best, FormulaCost(c, s));
+      return best;
+    }
+    default:
+      return 0;  // negated knowledge, Kv, dynamic and extern queries: optimistic
+  }
+}
+
+void RelaxedHeuristic::MarkFormula(const GFormula& f, const KState& s, std::vector<int>* marked) const {
+  switch (f.kind) {
+    case GFormula::Kind::kLit:
+      marked->push_back(Fact(f.index, f.positive));
+      return;
+    case GFormula::Kind::kKw: {
+      if (eval_->InKw(s, f.index)) return;
+      const int t = Fact(f.index, true), n = Fact(f.index, false);
+      marked->push_back(cost_[static_cast<std::size_t>(t)] <= cost_[static_cast<std::size_t>(n)] ? t : n);
+      return;
+    }
+    case GFormula::Kind::kEq:
+      if (f.positive && f.args[0].kind == GTerm::Kind::kFTerm && f.args[1].kind == GTerm::Kind::kConst) {
+        auto it = pair_index_.find({f.args[0].index, f.args[1].index});
+        if (it != pair_index_.end()) marked->push_back(it->second);
+      }
+      return;
+    case GFormula::Kind::kAnd:
+      for (const auto& c : f.children) MarkFormula(c, s, marked);
+      return;
+    case GFormula::Kind::kOr: {
+      const GFormula* best = nullptr;
+      int best_cost = kInfinity;
+      for (const auto& c : f.children) {
+        const int cc = FormulaCost(c, s);
+        if (!best || cc < best_cost) best = &c, best_cost = cc;
+      }
+      if (best) MarkFormula(*best, s, marked);
+      return;
+    }
+    default:
+      return;
+  }
+}
+
+int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
+  if (helpful) helpful->clear();
+  std::fill(cost_.begin(), cost_.end(), kInfinity);
+  std::fill(supporter_.begin(), supporter_.end(), -1);
+  std::fill(in_state_.begin(), in_state_.end(), 0);
+  using Item = std::pair<int, int>;  // (cost, fact)
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  const auto reach = [&](int f, int c, int sup) {
+    if (c < cost_[static_cast<std::size_t>(f)]) {
+      cost_[static_cast<std::size_t>(f)] = c;
+      supporter_[static_cast<std::size_t>(f)] = sup;
+      queue.push({c, f});
+    }
+  };
+  for (int a = 0; a < num_atoms_; ++a) {
+    if (eval_->KnownTrue(s, a)) in_state_[static_cast<std::size_t>(Fact(a, true))] = 1;
+    if (eval_->KnownFalse(s, a)) in_state_[static_cast<std::size_t>(Fact(a, false))] = 1;
+  }
+  for (const auto& [key, pf] : pair_index_)
+    if (s.values[static_cast<std::size_t>(key.first)] == key.second) in_state_[static_cast<std::size_t>(pf)] = 1;
+  for (int f = 0; f < num_facts_; ++f)
+    if (in_state_[static_cast<std::size_t>(f)]) reach(f, 0, -1);
+  // Pending sensing and unresolved Kx: both outcomes reachable at cost 1 (optimistic).
+  for (int a = 0; a < num_atoms_; ++a)
+    if (eval_->InKw(s, a) && !eval_->KnownTrue(s, a) && !eval_->KnownFalse(s, a)) {
+      reach(Fact(a, true), 1, -1);
+      reach(Fact(a, false), 1, -1);
+    }
+  for (const auto& g : s.kx)
+    for (int a : g) {
+      reach(Fact(a, true), 1, -1);
+      reach(Fact(a, false), 1, -1);
+    }
+  for (std::size_t i = 0; i < actions_.size(); ++i) {
+    remaining_[i] = static_cast<int>(actions_[i].pre.size());
+    sum_[i] = 0;
+  }
+  for (int a : no_pre_actions_)
+    for (int f : actions_[static_cast<std::size_t>(a)].add) reach(f, 1, a);
+  while (!queue.empty()) {
+    const auto [c, f] = queue.top();
+    queue.pop();
+    if (c != cost_[static_cast<std::size_t>(f)]) continue;
+    for (int a : pre_of_[static_cast<std::size_t>(f)]) {
+      auto& rem = remaining_[static_cast<std::size_t>(a)];
+      if (rem <= 0) continue;
+      sum_[static_cast<std::size_t>(a)] = std::min(kInfinity, sum_[static_cast<std::size_t>(a)] + c);
+      if (--rem == 0) {
+        const int ac = std::min(kInfinity - 1, 1 + sum_[static_cast<std::size_t>(a)]);
+        for (int q : actions_[static_cast<std::size_t>(a)].add) reach(q, ac, a);
+      }
+    }
+  }
+  const GFormula& goal = model_->goal();
+  if (FormulaCost(goal, s) >= kInfinity) return sound_ ? kInfinity : 1000000;
+  // Relaxed plan extraction along best supporters.
+  std::vector<int> open;
+  MarkFormula(goal, s, &open);
+  std::vector<char> fact_done(static_cast<std::size_t>(num_facts_), 0);
+  std::vector<char> in_plan(actions_.size(), 0);
+  std::vector<int> plan;
+  while (!open.empty()) {
+    const int f = open.back();
+    open.pop_back();
+    if (fact_done[static_cast<std::size_t>(f)]) continue;
+    fact_done[static_cast<std::size_t>(f)] = 1;
+    if (in_state_[static_cast<std::size_t>(f)]) continue;
+    const int a = supporter_[static_cast<std::size_t>(f)];
+    if (a < 0 || in_plan[static_cast<std::size_t>(a)]) continue;
+    in_plan[static_cast<std::size_t>(a)] = 1;
+    plan.push_back(a);
+    for (int p : actions_[static_cast<std::size_t>(a)].pre) open.push_back(p);
+  }
+  int h = static_cast<int>(plan.size());
+  // Goals that hold now but the relaxed plan destroys must be restored.
+  if (!goal_facts_.empty()) {
+    std::vector<char> deleted(static_cast<std::size_t>(num_facts_), 0);
+    for (int a : plan)
+      for (int d : actions_[static_cast<std::size_t>(a)].del) deleted[static_cast<std::size_t>(d)] = 1;
+    for (int g : goal_facts_) {
+      if (!in_state_[static_cast<std::size_t>(g)] || !deleted[static_cast<std::size_t>(g)]) continue;
+      int best = kInfinity;
+      for (int a : achievers_[static_cast<std::size_t>(g)]) {
+        int unmet = 0;
+        for (int p : actions_[static_cast<std::size_t>(a)].pre) unmet += !in_state_[static_cast<std::size_t>(p)];
+        best = std::min(best, 1 + unmet);
+      }
+      if (best < kInfinity) h += best;
+    }
+  }
+  if (helpful)
+    for (int a : plan) {
+      bool now = true;
+      for (int p : actions_[static_cast<std::size_t>(a)].pre)
+        if (!in_state_[static_cast<std::size_t>(p)]) {
+          now = false;
+          break;
+        }
+      if (now) helpful->push_back(a);
+    }
+  return h;
+}
+
+}  // namespace kaboum::planner::internal

@@ -1,0 +1,921 @@
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+
+#include "kaboum/common/check.h"
+#include "model_internal.h"
+
+namespace kaboum::planner::internal {
+
+std::size_t KState::Hash() const {
+  std::uint64_t h = 0x9e3779b97f4a7c15ULL;
+  const auto mix = [&h](std::uint64_t v) {
+    h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+  };
+  for (std::uint64_t w : bits) mix(w);
+  for (std::int32_t v : values) mix(static_cast<std::uint64_t>(static_cast<std::uint32_t>(v)));
+  for (const auto& g : kx) {
+    mix(g.size());
+    for (int a : g) mix(static_cast<std::uint64_t>(a));
+  }
+  return static_cast<std::size_t>(h);
+}
+
+namespace {
+
+// Marks predicates and functions that some effect (or initial Kw / Kv / Kx) may change.
+void MarkChanged(const Effect& e, std::vector<char>* preds, std::vector<char>* funcs) {
+  switch (e.kind) {
+    case Effect::Kind::kWhen:
+    case Effect::Kind::kForall:
+      for (const auto& c : e.children) MarkChanged(c, preds, funcs);
+      return;
+    default:
+      break;
+  }
+  switch (e.database) {
+    case Database::kKf:
+    case Database::kKw:
+      if (e.atom.kind == Atom::Kind::kPredicate) (*preds)[static_cast<std::size_t>(e.atom.index)] = 1;
+      if (e.atom.kind == Atom::Kind::kEquals && e.atom.args[0].kind == Term::Kind::kFunction)
+        (*funcs)[static_cast<std::size_t>(e.atom.args[0].index)] = 1;
+      break;
+    case Database::kKv:
+      if (e.term.kind == Term::Kind::kFunction) (*funcs)[static_cast<std::size_t>(e.term.index)] = 1;
+      break;
+    case Database::kKx:
+      for (const auto& a : e.oneof) (*preds)[static_cast<std::size_t>(a.index)] = 1;
+      break;
+  }
+}
+
+void CollectExternsOf(const Term& t, std::vector<int>* out) {
+  if (t.kind == Term::Kind::kExtern) out->push_back(t.index);
+  for (const auto& a : t.args) CollectExternsOf(a, out);
+}
+void CollectExternsOf(const Atom& a, std::vector<int>* out) {
+  if (a.kind == Atom::Kind::kExtern) out->push_back(a.index);
+  for (const auto& t : a.args) CollectExternsOf(t, out);
+}
+void CollectExternsOf(const Formula& f, std::vector<int>* out) {
+  CollectExternsOf(f.atom, out);
+  CollectExternsOf(f.term, out);
+  for (const auto& c : f.children) CollectExternsOf(c, out);
+}
+void CollectExternsOf(const Effect& e, std::vector<int>* out) {
+  CollectExternsOf(e.atom, out);
+  CollectExternsOf(e.term, out);
+  CollectExternsOf(e.condition, out);
+  for (const auto& c : e.children) CollectExternsOf(c, out);
+}
+
+bool IsTrue(const GFormula& f) { return f.kind == GFormula::Kind::kTrue; }
+bool IsFalse(const GFormula& f) { return f.kind == GFormula::Kind::kFalse; }
+GFormula Constant(bool v) {
+  GFormula f;
+  f.kind = v ? GFormula::Kind::kTrue : GFormula::Kind::kFalse;
+  return f;
+}
+
+}  // namespace
+
+Model::Model(const Task& task) : task_(&task) {
+  const Domain& d = domain();
+  const int n_obj = num_objects();
+  type_objects_.assign(d.types.size(), {});
+  position_in_type_.assign(d.types.size(), std::vector<int>(static_cast<std::size_t>(n_obj), -1));
+  for (int o = 0; o < n_obj; ++o)
+    for (std::size_t t = 0; t < d.types.size(); ++t)
+      if (d.IsSubtype(task.object(static_cast<std::size_t>(o)).type, static_cast<int>(t))) {
+        position_in_type_[t][static_cast<std::size_t>(o)] = static_cast<int>(type_objects_[t].size());
+        type_objects_[t].push_back(o);
+      }
+  const auto count = [&](const std::vector<int>& types) {
+    std::uint64_t n = 1;
+    for (int t : types) {
+      n *= type_objects_[static_cast<std::size_t>(t)].size();
+      if (n > (1u << 26))
+        throw InvalidArgument("grounding: too many ground atoms/terms (more than 2^26) for '" +
+                              d.name + "'");
+    }
+    return static_cast<int>(n);
+  };
+  for (const auto& p : d.predicates) {
+    pred_offset_.push_back(num_atoms_);
+    num_atoms_ += count(p.parameter_types);
+  }
+  for (const auto& f : d.functions) {
+    func_offset_.push_back(num_fterms_);
+    num_fterms_ += count(f.parameter_types);
+  }
+  words_ = static_cast<std::size_t>((std::max(num_atoms_, num_fterms_) + 63) / 64);
+  if (words_ == 0) words_ = 1;
+  ComputeStatics();
+  CollectExterns();
+
+  // Initial knowledge.
+  const ExternRegistry no_externs;
+  Evaluator eval(*this, no_externs);
+  init_ = eval.EmptyState();
+  std::vector<int> binding(task.problem.goal_variables.size(), -1);
+  std::vector<GEffect> effects;
+  for (const auto& e : task.problem.init) GroundEffect(e, binding, &effects);
+  eval.ApplyEffects(effects, init_, &init_);
+  eval.Normalise(&init_);
+
+  GroundActions();
+  std::vector<int> goal_binding(task.problem.goal_variables.size(), -1);
+  goal_ = GroundFormula(task.problem.goal, goal_binding);
+}
+
+void Model::ComputeStatics() {
+  const Domain& d = domain();
+  std::vector<char> preds(d.predicates.size(), 0), funcs(d.functions.size(), 0);
+  for (const auto& a : d.actions)
+    for (const auto& e : a.effects) MarkChanged(e, &preds, &funcs);
+  for (const auto& e : task_->problem.init)
+    if (e.database != Database::kKf) MarkChanged(e, &preds, &funcs);
+  static_pred_.resize(preds.size());
+  static_func_.resize(funcs.size());
+  for (std::size_t i = 0; i < preds.size(); ++i) static_pred_[i] = !preds[i];
+  for (std::size_t i = 0; i < funcs.size(); ++i) static_func_[i] = !funcs[i];
+}
+
+void Model::CollectExterns() {
+  for (const auto& a : domain().actions) {
+    CollectExternsOf(a.precondition, &used_externs_);
+    for (const auto& e : a.effects) CollectExternsOf(e, &used_externs_);
+  }
+  CollectExternsOf(task_->problem.goal, &used_externs_);
+  std::sort(used_externs_.begin(), used_externs_.end());
+  used_externs_.erase(std::unique(used_externs_.begin(), used_externs_.end()), used_externs_.end());
+}
+
+int Model::fterm_value_type(int fterm) const {
+  int func;
+  std::vector<int> args;
+  DecodeFTerm(fterm, &func, &args);
+  return domain().functions[static_cast<std::size_t>(func)].value_type;
+}
+
+int Model::AtomId(int pred, const std::vector<int>& args) const {
+  const auto& types = domain().predicates[static_cast<std::size_t>(pred)].parameter_types;
+  if (args.size() != types.size()) return -1;
+  int id = 0;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const auto t = static_cast<std::size_t>(types[i]);
+    if (args[i] < 0 || args[i] >= num_objects()) return -1;
+    const int pos = position_in_type_[t][static_cast<std::size_t>(args[i])];
+    if (pos < 0) return -1;
+    id = id * static_cast<int>(type_objects_[t].size()) + pos;
+  }
+  return pred_offset_[static_cast<std::size_t>(pred)] + id;
+}
+
+int Model::FTermId(int func, const std::vector<int>& args) const {
+  const auto& types = domain().functions[static_cast<std::size_t>(func)].parameter_types;
+  if (args.size() != types.size()) return -1;
+  int id = 0;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const auto t = static_cast<std::size_t>(types[i]);
+    if (args[i] < 0 || args[i] >= num_objects()) return -1;
+    const int pos = position_in_type_[t][static_cast<std::size_t>(args[i])];
+    if (pos < 0) return -1;
+    id = id * static_cast<int>(type_objects_[t].size()) + pos;
+  }
+  return func_offset_[static_cast<std::size_t>(func)] + id;
+}
+
+namespace {
+void Decode(int id, const std::vector<int>& offsets, const std::vector<int>& types,
+            const std::vector<std::vector<int>>& type_objects, int index, std::vector<int>* args) {
+  int rest = id - offsets[static_cast<std::size_t>(index)];
+  args->assign(types.size(), -1);
+  for (std::size_t k = types.size(); k-- > 0;) {
+    const auto& objs = type_objects[static_cast<std::size_t>(types[k])];
+    const int n = static_cast<int>(objs.size());
+    (*args)[k] = objs[static_cast<std::size_t>(rest % n)];
+    rest /= n;
+  }
+}
+}  // namespace
+
+void Model::DecodeAtom(int atom, int* pred, std::vector<int>* args) const {
+  const auto it = std::upper_bound(pred_offset_.begin(), pred_offset_.end(), atom);
+  // The last predicate whose offset is <= atom owns it (empty predicates share offsets).
+  const int p = static_cast<int>(it - pred_offset_.begin()) - 1;
+  KABOUM_DEMAND(p >= 0);
+  *pred = p;
+  Decode(atom, pred_offset_, domain().predicates[static_cast<std::size_t>(p)].parameter_types,
+         type_objects_, p, args);
+}
+
+void Model::DecodeFTerm(int fterm, int* func, std::vector<int>* args) const {
+  const auto it = std::upper_bound(func_offset_.begin(), func_offset_.end(), fterm);
+  const int f = static_cast<int>(it - func_offset_.begin()) - 1;
+  KABOUM_DEMAND(f >= 0);
+  *func = f;
+  Decode(fterm, func_offset_, domain().functions[static_cast<std::size_t>(f)].parameter_types,
+         type_objects_, f, args);
+}
+
+namespace {
+std::string Call(const std::string& name, const std::vector<int>& args, const Task& task) {
+  if (args.empty()) return name;
+  std::string out = name + "(";
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (i) out += ", ";
+    out += task.object(static_cast<std::size_t>(args[i])).name;
+  }
+  return out + ")";
+}
+}  // namespace
+
+std::string Model::AtomName(int atom) const {
+  int p;
+  std::vector<int> args;
+  DecodeAtom(atom, &p, &args);
+  return Call(domain().predicates[static_cast<std::size_t>(p)].name, args, *task_);
+}
+
+std::string Model::FTermName(int fterm) const {
+  int f;
+  std::vector<int> args;
+  DecodeFTerm(fterm, &f, &args);
+  return Call(domain().functions[static_cast<std::size_t>(f)].name, args, *task_);
+}
+
+std::string Model::ActionName(const GroundAction& a) const {
+  std::string out = domain().actions[static_cast<std::size_t>(a.schema)].name + "(";
+  for (std::size_t i = 0; i < a.args.size(); ++i) {
+    if (i) out += ", ";
+    out += task_->object(static_cast<std::size_t>(a.args[i])).name;
+  }
+  return out + ")";
+}
+
+GTerm Model::GroundTerm(const Term& t, const std::vector<int>& binding) const {
+  GTerm g;
+  switch (t.kind) {
+    case Term::Kind::kVariable:
+      g.kind = GTerm::Kind::kConst;
+      g.index = binding[static_cast<std::size_t>(t.index)];
+      KABOUM_DEMAND(g.index >= 0);
+      return g;
+    case Term::Kind::kObject:
+      g.kind = GTerm::Kind::kConst;
+      g.index = t.index;
+      return g;
+    case Term::Kind::kFunction: {
+      std::vector<int> consts;
+      bool all_const = true;
+      for (const auto& a : t.args) {
+        g.args.push_back(GroundTerm(a, binding));
+        if (g.args.back().kind == GTerm::Kind::kConst)
+          consts.push_back(g.args.back().index);
+        else
+          all_const = false;
+      }
+      if (all_const) {
+        g.kind = GTerm::Kind::kFTerm;
+        g.index = FTermId(t.index, consts);
+        g.args.clear();
+        KABOUM_DEMAND(g.index >= 0);
+        // A static function's value is its initial value, when known.
+        if (static_func_[static_cast<std::size_t>(t.index)] && !init_.values.empty() &&
+            init_.values[static_cast<std::size_t>(g.index)] != kUnknown &&
+            init_.values[static_cast<std::size_t>(g.index)] < num_objects()) {
+          g.kind = GTerm::Kind::kConst;
+          g.index = init_.values[static_cast<std::size_t>(g.index)];
+        }
+      } else {
+        g.kind = GTerm::Kind::kFunc;
+        g.index = t.index;
+      }
+      return g;
+    }
+    case Term::Kind::kExtern:
+      g.kind = GTerm::Kind::kExtern;
+      g.index = t.index;
+      g.cached = t.cached;
+      for (const auto& a : t.args) g.args.push_back(GroundTerm(a, binding));
+      return g;
+  }
+  return g;
+}
+
+GFormula Model::GroundFormula(const Formula& f, std::vector<int>& binding) const {
+  GFormula g;
+  switch (f.kind) {
+    case Formula::Kind::kTrue:
+      return Constant(true);
+    case Formula::Kind::kFalse:
+      return Constant(false);
+    case Formula::Kind::kNot: {
+      GFormula c = GroundFormula(f.children[0], binding);
+      if (IsTrue(c)) return Constant(false);
+      if (IsFalse(c)) return Constant(true);
+      g.kind = GFormula::Kind::kNot;
+      g.children.push_back(std::move(c));
+      return g;
+    }
+    case Formula::Kind::kAnd:
+    case Formula::Kind::kOr:
+    case Formula::Kind::kForall:
+    case Formula::Kind::kExists: {
+      const bool conj = f.kind == Formula::Kind::kAnd || f.kind == Formula::Kind::kForall;
+      g.kind = conj ? GFormula::Kind::kAnd : GFormula::Kind::kOr;
+      std::vector<GFormula> parts;
+      if (f.kind == Formula::Kind::kAnd || f.kind == Formula::Kind::kOr) {
+        for (const auto& c : f.children) parts.push_back(GroundFormula(c, binding));
+      } else {
+        auto& slot = binding[static_cast<std::size_t>(f.variable)];
+        for (int o : type_objects_[static_cast<std::size_t>(f.type)]) {
+          slot = o;
+          parts.push_back(GroundFormula(f.children[0], binding));
+        }
+        slot = -1;
+      }
+      for (auto& p : parts) {
+        if (conj && IsFalse(p)) return Constant(false);
+        if (!conj && IsTrue(p)) return Constant(true);
+        if ((conj && IsTrue(p)) || (!conj && IsFalse(p))) continue;
+        if (p.kind == g.kind) {
+          for (auto& pc : p.children) g.children.push_back(std::move(pc));
+        } else {
+          g.children.push_back(std::move(p));
+        }
+      }
+      if (g.children.empty()) return Constant(conj);
+      if (g.children.size() == 1) return std::move(g.children[0]);
+      return g;
+    }
+    case Formula::Kind::kKnow:
+    case Formula::Kind::kKnowWhether: {
+      const bool kw = f.kind == Formula::Kind::kKnowWhether;
+      const Atom& atom = f.atom;
+      std::vector<GTerm> args;
+      for (const auto& a : atom.args) args.push_back(GroundTerm(a, binding));
+      if (atom.kind == Atom::Kind::kExtern) {
+        g.kind = GFormula::Kind::kExtern;
+        g.index = atom.index;
+        g.cached = atom.cached;
+        g.args = std::move(args);
+        g.positive = f.positive;
+        if (kw) {  // an extern's answer is always known once its arguments are
+          g.kind = GFormula::Kind::kExtern;
+          GFormula either;
+          either.kind = GFormula::Kind::kOr;
+          GFormula neg = g;
+          neg.positive = false;
+          g.positive = true;
+          either.children.push_back(g);
+          either.children.push_back(neg);
+          return either;
+        }
+        return g;
+      }
+      if (atom.kind == Atom::Kind::kEquals) {
+        if (kw) {
+          g.kind = GFormula::Kind::kTrue;  // unreachable: the parser rejects Kw(t = t)
+          return g;
+        }
+        if (args[0].kind == GTerm::Kind::kConst && args[1].kind == GTerm::Kind::kConst)
+          return Constant((args[0].index == args[1].index) == f.positive);
+        g.kind = GFormula::Kind::kEq;
+        g.positive = f.positive;
+        g.args = std::move(args);
+        return g;
+      }
+      bool all_const = true;
+      std::vector<int> consts;
+      for (const auto& a : args) {
+        if (a.kind == GTerm::Kind::kConst)
+          consts.push_back(a.index);
+        else
+          all_const = false;
+      }
+      g.positive = f.positive;
+      if (!all_const) {
+        g.kind = kw ? GFormula::Kind::kKwDyn : GFormula::Kind::kLitDyn;
+        g.index = atom.index;
+        g.args = std::move(args);
+        return g;
+      }
+      g.kind = kw ? GFormula::Kind::kKw : GFormula::Kind::kLit;
+      g.index = AtomId(atom.index, consts);
+      if (g.index < 0) return Constant(false);  // an argument outside the parameter's type
+      if (static_pred_[static_cast<std::size_t>(atom.index)] && !init_.bits.empty()) {
+        const std::size_t t = static_cast<std::size_t>(g.index);
+        const std::size_t fo = words_ * 64 + t;
+        const bool known_true = (init_.bits[t >> 6] >> (t & 63)) & 1;
+        const bool known_false = (init_.bits[fo >> 6] >> (fo & 63)) & 1;
+        if (kw) return Constant(known_true || known_false);
+        return Constant(f.positive ? known_true : known_false);
+      }
+      return g;
+    }
+    case Formula::Kind::kKnowValue: {
+      g.kind = GFormula::Kind::kKv;
+      g.args.push_back(GroundTerm(f.term, binding));
+      if (g.args[0].kind == GTerm::Kind::kConst) return Constant(true);
+      return g;
+    }
+  }
+  return g;
+}
+
+void Model::GroundEffect(const Effect& e, std::vector<int>& binding, std::vector<GEffect>* out) const {
+  if (e.kind == Effect::Kind::kForall) {
+    auto& slot = binding[static_cast<std::size_t>(e.variable)];
+    for (int o : type_objects_[static_cast<std::size_t>(e.type)]) {
+      slot = o;
+      GroundEffect(e.children[0], binding, out);
+    }
+    slot = -1;
+    return;
+  }
+  if (e.kind == Effect::Kind::kWhen) {
+    GFormula cond = GroundFormula(e.condition, binding);
+    if (IsFalse(cond)) return;
+    if (IsTrue(cond)) {
+      GroundEffect(e.children[0], binding, out);
+      return;
+    }
+    GEffect w;
+    w.kind = GEffect::Kind::kWhen;
+    w.condition = std::move(cond);
+    GroundEffect(e.children[0], binding, &w.children);
+    if (!w.children.empty()) out->push_back(std::move(w));
+    return;
+  }
+  GEffect g;
+  g.add = e.kind == Effect::Kind::kAdd;
+  g.positive = e.positive;
+  const auto ground_atom = [&](const Atom& atom, GEffect* into) {
+    std::vector<int> consts;
+    bool all_const = true;
+    for (const auto& a : atom.args) {
+      into->args.push_back(GroundTerm(a, binding));
+      if (into->args.back().kind == GTerm::Kind::kConst)
+        consts.push_back(into->args.back().index);
+      else
+        all_const = false;
+    }
+    if (all_const) {
+      into->index = AtomId(atom.index, consts);
+      into->args.clear();
+      return into->index >= 0;
+    }
+    into->kind = GEffect::Kind::kKfDyn;
+    into->index = atom.index;
+    return true;
+  };
+  switch (e.database) {
+    case Database::kKf:
+      if (e.atom.kind == Atom::Kind::kEquals) {
+        g.kind = g.add ? GEffect::Kind::kAssign : GEffect::Kind::kUnassign;
+        g.args.push_back(GroundTerm(e.atom.args[0], binding));
+        g.args.push_back(GroundTerm(e.atom.args[1], binding));
+        // GroundTerm folds static functions to constants; an assignment needs the fterm.
+        if (g.args[0].kind == GTerm::Kind::kConst) {
+          std::vector<int> consts;
+          for (const auto& a : e.atom.args[0].args) consts.push_back(GroundTerm(a, binding).index);
+          g.args[0].kind = GTerm::Kind::kFTerm;
+          g.args[0].index = FTermId(e.atom.args[0].index, consts);
+        }
+      } else {
+        g.kind = GEffect::Kind::kKf;
+        if (!ground_atom(e.atom, &g)) return;
+      }
+      break;
+    case Database::kKw:
+      g.kind = GEffect::Kind::kKw;
+      if (!ground_atom(e.atom, &g)) return;
+      if (g.kind == GEffect::Kind::kKfDyn)
+        throw InvalidArgument("unsupported construct: Kw effect whose arguments are function terms");
+      g.kind = GEffect::Kind::kKw;
+      break;
+    case Database::kKv:
+      g.kind = GEffect::Kind::kKv;
+      g.args.push_back(GroundTerm(e.term, binding));
+      if (g.args[0].kind == GTerm::Kind::kConst) {  // static function: keep the fterm
+        std::vector<int> consts;
+        for (const auto& a : e.term.args) consts.push_back(GroundTerm(a, binding).index);
+        g.args[0].kind = GTerm::Kind::kFTerm;
+        g.args[0].index = FTermId(e.term.index, consts);
+      }
+      break;
+    case Database::kKx:
+      g.kind = GEffect::Kind::kKx;
+      for (const auto& a : e.oneof) {
+        GEffect tmp;
+        if (!ground_atom(a, &tmp) || tmp.kind == GEffect::Kind::kKfDyn)
+          throw InvalidArgument("unsupported construct: oneof over function-term arguments");
+        g.oneof.push_back(tmp.index);
+      }
+      break;
+  }
+  out->push_back(std::move(g));
+}
+
+void Model::GroundActions() {
+  const Domain& d = domain();
+  for (std::size_t s = 0; s < d.actions.size(); ++s) {
+    const ActionDecl& a = d.actions[s];
+    std::vector<int> binding(a.variables.size(), -1);
+    const std::size_t n = static_cast<std::size_t>(a.num_parameters);
+    std::function<void(std::size_t)> rec = [&](std::size_t k) {
+      if (k == n) {
+        GroundAction g;
+        g.schema = static_cast<int>(s);
+        g.args.assign(binding.begin(), binding.begin() + static_cast<long>(n));
+        g.pre = GroundFormula(a.precondition, binding);
+        if (IsFalse(g.pre)) return;
+        for (const auto& e : a.effects) GroundEffect(e, binding, &g.effects);
+        const auto collect = [&g](const GFormula& f) {
+          if (f.kind == GFormula::Kind::kLit) (f.positive ? g.need_true : g.need_false).push_back(f.index);
+          if (f.kind == GFormula::Kind::kEq && f.positive && f.args[0].kind == GTerm::Kind::kFTerm &&
+              f.args[1].kind == GTerm::Kind::kConst)
+            g.need_value.push_back({f.args[0].index, f.args[1].index});
+          if (f.kind == GFormula::Kind::kEq && f.positive && f.args[1].kind == GTerm::Kind::kFTerm &&
+              f.args[0].kind == GTerm::Kind::kConst)
+            g.need_value.push_back({f.args[1].index, f.args[0].index});
+        };
+        if (g.pre.kind == GFormula::Kind::kAnd)
+          for (const auto& c : g.pre.children) collect(c);
+        else
+          collect(g.pre);
+        actions_.push_back(std::move(g));
+        return;
+      }
+      for (int o : type_objects_[static_cast<std::size_t>(a.variables[k].type)]) {
+        binding[k] = o;
+        rec(k + 1);
+      }
+      binding[k] = -1;
+    };
+    rec(0);
+  }
+  // Atoms and fterms that can be sensed (for validation worlds).
+  std::function<void(const std::vector<GEffect>&)> scan = [&](const std::vector<GEffect>& effects) {
+    for (const auto& e : effects) {
+      if (e.kind == GEffect::Kind::kKw && e.add) sensed_atoms_.push_back(e.index);
+      if (e.kind == GEffect::Kind::kKv && e.add && e.args[0].kind == GTerm::Kind::kFTerm)
+        sensed_fterms_.push_back(e.args[0].index);
+      if (e.kind == GEffect::Kind::kWhen) scan(e.children);
+    }
+  };
+  for (const auto& a : actions_) scan(a.effects);
+  std::sort(sensed_atoms_.begin(), sensed_atoms_.end());
+  sensed_atoms_.erase(std::unique(sensed_atoms_.begin(), sensed_atoms_.end()), sensed_atoms_.end());
+  std::sort(sensed_fterms_.begin(), sensed_fterms_.end());
+  sensed_fterms_.erase(std::unique(sensed_fterms_.begin(), sensed_fterms_.end()), sensed_fterms_.end());
+}
+
+// ---------------------------------------------------------------------------------------
+// Evaluator
+
+Evaluator::Evaluator(const Model& model, const ExternRegistry& externs)
+    : model_(&model), externs_(&externs) {}
+
+KState Evaluator::EmptyState() const {
+  KState s;
+  s.bits.assign(4 * model_->words(), 0);
+  s.values.assign(static_cast<std::size_t>(model_->num_fterms()), kUnknown);
+  return s;
+}
+
+bool Evaluator::InKv(const KState& s, int fterm) const { return Bit(s, 3, fterm); }
+void Evaluator::SetKnown(KState* s, int atom, bool value) const {
+  SetBit(s, value ? 0 : 1, atom, true);
+  SetBit(s, value ? 1 : 0, atom, false);
+}
+void Evaluator::Forget(KState* s, int atom, bool value) const { SetBit(s, value ? 0 : 1, atom, false); }
+void Evaluator::SetKw(KState* s, int atom, bool on) const { SetBit(s, 2, atom, on); }
+void Evaluator::SetKv(KState* s, int fterm, bool on) const { SetBit(s, 3, fterm, on); }
+
+const std::string& Evaluator::ValueName(int value) const {
+  if (value >= 0 && value < model_->num_objects())
+    return model_->task().object(static_cast<std::size_t>(value)).name;
+  static const std::string unknown = "<unknown>";
+  const int extra = value - model_->num_objects();
+  if (extra >= 0 && extra < static_cast<int>(extra_values_.size()))
+    return extra_values_[static_cast<std::size_t>(extra)];
+  return unknown;
+}
+
+int Evaluator::InternValue(const std::string& name) {
+  const int o = model_->task().FindObject(name);
+  if (o >= 0) return o;
+  auto it = value_ids_.find(name);
+  if (it != value_ids_.end()) return it->second;
+  const int id = model_->num_objects() + static_cast<int>(extra_values_.size());
+  extra_values_.push_back(name);
+  value_ids_.emplace(name, id);
+  return id;
+}
+
+int Evaluator::CallExtern(int ext, bool cached, const std::vector<GTerm>& args, const KState& s,
+                          bool* ok) {
+  std::vector<std::string> names;
+  names.reserve(args.size());
+  for (const auto& a : args) {
+    const int v = Value(a, s);
+    if (v == kUnknown) {
+      *ok = false;
+      return kUnknown;
+    }
+    names.push_back(ValueName(v));
+  }
+  const auto& decl = model_->domain().externs[static_cast<std::size_t>(ext)];
+  bool hit = false;
+  const ExternValue result = externs_->Call(decl.name, names, cached, &hit);
+  auto& st = stats_[decl.name];
+  if (hit)
+    ++st.cache_hits;
+  else
+    ++st.calls;
+  *ok = true;
+  if (decl.returns_truth()) {
+    if (result.kind != ExternValue::Kind::kTruth)
+      throw InvalidArgument("extern '" + decl.name + "' is declared ': bool' but returned the term '" +
+                            result.AsTermName() + "'");
+    return result.truth ? 1 : 0;
+  }
+  if (result.kind == ExternValue::Kind::kTruth)
+    throw InvalidArgument("extern '" + decl.name + "' should return a term but returned a truth value");
+  return InternValue(result.AsTermName());
+}
+
+int Evaluator::Value(const GTerm& t, const KState& s) {
+  switch (t.kind) {
+    case GTerm::Kind::kConst:
+      return t.index;
+    case GTerm::Kind::kFTerm:
+      return s.values[static_cast<std::size_t>(t.index)];
+    case GTerm::Kind::kFunc: {
+      std::vector<int> args;
+      for (const auto& a : t.args) {
+        const int v = Value(a, s);
+        if (v == kUnknown || v >= model_->num_objects()) return kUnknown;
+        args.push_back(v);
+      }
+      const int id = model_->FTermId(t.index, args);
+      return id < 0 ? kUnknown : s.values[static_cast<std::size_t>(id)];
+    }
+    case GTerm::Kind::kExtern: {
+      bool ok = false;
+      const int v = CallExtern(t.index, t.cached, t.args, s, &ok);
+      return ok ? v : kUnknown;
+    }
+  }
+  return kUnknown;
+}
+
+bool Evaluator::Holds(const GFormula& f, const KState& s) {
+  switch (f.kind) {
+    case GFormula::Kind::kTrue:
+      return true;
+    case GFormula::Kind::kFalse:
+      return false;
+    case GFormula::Kind::kLit:
+      return f.positive ? KnownTrue(s, f.index) : KnownFalse(s, f.index);
+    case GFormula::Kind::kKw:
+      return InKw(s, f.index) || KnownTrue(s, f.index) || KnownFalse(s, f.index);
+    case GFormula::Kind::kLitDyn:
+    case GFormula::Kind::kKwDyn: {
+      std::vector<int> args;
+      for (const auto& a : f.args) {
+        const int v = Value(a, s);
+        if (v == kUnknown || v >= model_->num_objects()) return false;
+        args.push_back(v);
+      }
+      const int atom = model_->AtomId(f.index, args);
+      if (atom < 0) return false;
+      if (f.kind == GFormula::Kind::kKwDyn)
+        return InKw(s, atom) || KnownTrue(s, atom) || KnownFalse(s, atom);
+      return f.positive ? KnownTrue(s, atom) : KnownFalse(s, atom);
+    }
+    case GFormula::Kind::kKv: {
+      const GTerm& t = f.args[0];
+      if (t.kind == GTerm::Kind::kFTerm)
+        return InKv(s, t.index) || s.values[static_cast<std::size_t>(t.index)] != kUnknown;
+      if (t.kind == GTerm::Kind::kFunc) {
+        std::vector<int> args;
+        for (const auto& a : t.args) {
+          const int v = Value(a, s);
+          if (v == kUnknown || v >= model_->num_objects()) return false;
+          args.push_back(v);
+        }
+        const int id = model_->FTermId(t.index, args);
+        return id >= 0 && (InKv(s, id) || s.values[static_cast<std::size_t>(id)] != kUnknown);
+      }
+      return Value(t, s) != kUnknown;
+    }
+    case GFormula::Kind::kEq: {
+      const int a = Value(f.args[0], s);
+      if (a == kUnknown) return false;
+      const int b = Value(f.args[1], s);
+      if (b == kUnknown) return false;
+      return (a == b) == f.positive;
+    }
+    case GFormula::Kind::kExtern: {
+      bool ok = false;
+      const int v = CallExtern(f.index, f.cached, f.args, s, &ok);
+      return ok && (v == 1) == f.positive;
+    }
+    case GFormula::Kind::kNot:
+      return !Holds(f.children[0], s);
+    case GFormula::Kind::kAnd:
+      for (const auto& c : f.children)
+        if (!Holds(c, s)) return false;
+      return true;
+    case GFormula::Kind::kOr:
+      for (const auto& c : f.children)
+        if (Holds(c, s)) return true;
+      return false;
+  }
+  return false;
+}
+
+bool Evaluator::Applicable(const GroundAction& a, const KState& s) {
+  for (int atom : a.need_true)
+    if (!KnownTrue(s, atom)) return false;
+  for (int atom : a.need_false)
+    if (!KnownFalse(s, atom)) return false;
+  for (const auto& [ft, v] : a.need_value)
+    if (s.values[static_cast<std::size_t>(ft)] != v) return false;
+  return Holds(a.pre, s);
+}
+
+struct Evaluator::Pending {
+  std::vector<std::pair<int, bool>> kf_add, kf_del;
+  std::vector<std::pair<int, int>> assign;  // (fterm, value)
+  std::vector<std::pair<int, int>> unassign;
+  std::vector<std::pair<int, bool>> kw, kv;  // (id, add)
+  std::vector<std::pair<std::vector<int>, bool>> kx;
+};
+
+void Evaluator::Collect(const std::vector<GEffect>& effects, const KState& s, Pending* p) {
+  for (const auto& e : effects) {
+    switch (e.kind) {
+      case GEffect::Kind::kKf:
+        (e.add ? p->kf_add : p->kf_del).push_back({e.index, e.positive});
+        break;
+      case GEffect::Kind::kKfDyn: {
+        std::vector<int> args;
+        bool ok = true;
+        for (const auto& a : e.args) {
+          const int v = Value(a, s);
+          if (v == kUnknown || v >= model_->num_objects()) ok = false;
+          args.push_back(v);
+        }
+        if (!ok) break;  // an effect on an unknown object changes no known fact
+        const int atom = model_->AtomId(e.index, args);
+        if (atom >= 0) (e.add ? p->kf_add : p->kf_del).push_back({atom, e.positive});
+        break;
+      }
+      case GEffect::Kind::kAssign:
+      case GEffect::Kind::kUnassign: {
+        int ft = -1;
+        const GTerm& lhs = e.args[0];
+        if (lhs.kind == GTerm::Kind::kFTerm) {
+          ft = lhs.index;
+        } else if (lhs.kind == GTerm::Kind::kFunc) {
+          std::vector<int> args;
+          bool ok = true;
+          for (const auto& a : lhs.args) {
+            const int v = Value(a, s);
+            if (v == kUnknown || v >= model_->num_objects()) ok = false;
+            args.push_back(v);
+          }
+          if (ok) ft = model_->FTermId(lhs.index, args);
+        }
+        if (ft < 0) break;
+        const int v = Value(e.args[1], s);
+        if (e.kind == GEffect::Kind::kAssign) {
+          if (v == kUnknown)
+            p->unassign.push_back({ft, kUnknown});  // assigned an unknown value: forget it
+          else
+            p->assign.push_back({ft, v});
+        } else {
+          p->unassign.push_back({ft, v});
+        }
+        break;
+      }
+      case GEffect::Kind::kKw:
+        p->kw.push_back({e.index, e.add});
+        break;
+      case GEffect::Kind::kKv: {
+        const GTerm& t = e.args[0];
+        int ft = t.kind == GTerm::Kind::kFTerm ? t.index : -1;
+        if (t.kind == GTerm::Kind::kFunc) {
+          std::vector<int> args;
+          bool ok = true;
+          for (const auto& a : t.args) {
+            const int v = Value(a, s);
+            if (v == kUnknown || v >= model_->num_objects()) ok = false;
+            args.push_back(v);
+          }
+          if (ok) ft = model_->FTermId(t.index, args);
+        }
+        if (ft >= 0) p->kv.push_back({ft, e.add});
+        break;
+      }
+      case GEffect::Kind::kKx:
+        p->kx.push_back({e.oneof, e.add});
+        break;
+      case GEffect::Kind::kWhen:
+        if (Holds(e.condition, s)) Collect(e.children, s, p);
+        break;
+    }
+  }
+}
+
+void Evaluator::ApplyEffects(const std::vector<GEffect>& effects, const KState& s, KState* out) {
+  Pending p;
+  Collect(effects, s, &p);
+  if (out != &s) *out = s;
+  // Deletions first, then additions (STRIPS order), all conditions read in `s`.
+  for (const auto& [atom, pos] : p.kf_del) Forget(out, atom, pos);
+  for (const auto& [ft, v] : p.unassign) {
+    auto& slot = out->values[static_cast<std::size_t>(ft)];
+    if (v == kUnknown || slot == v) slot = kUnknown;
+  }
+  for (const auto& [id, add] : p.kw)
+    if (!add) SetKw(out, id, false);
+  for (const auto& [id, add] : p.kv)
+    if (!add) SetKv(out, id, false);
+  for (const auto& [group, add] : p.kx) {
+    if (add) continue;
+    std::vector<int> g = group;
+    std::sort(g.begin(), g.end());
+    out->kx.erase(std::remove(out->kx.begin(), out->kx.end(), g), out->kx.end());
+  }
+  for (const auto& [atom, pos] : p.kf_add) SetKnown(out, atom, pos);
+  for (const auto& [ft, v] : p.assign) out->values[static_cast<std::size_t>(ft)] = v;
+  for (const auto& [id, add] : p.kw)
+    if (add) SetKw(out, id, true);
+  for (const auto& [id, add] : p.kv)
+    if (add) SetKv(out, id, true);
+  for (const auto& [group, add] : p.kx) {
+    if (!add) continue;
+    std::vector<int> g = group;
+    std::sort(g.begin(), g.end());
+    g.erase(std::unique(g.begin(), g.end()), g.end());
+    out->kx.push_back(std::move(g));
+  }
+  Normalise(out);
+}
+
+KState Evaluator::Apply(const GroundAction& a, const KState& s) {
+  KState out;
+  ApplyEffects(a.effects, s, &out);
+  return out;
+}
+
+void Evaluator::Normalise(KState* s) const {
+  // Kx inference to a fixpoint: one member known true -> the others known false; all but
+  // one known false -> the last known true. Resolved groups are dropped.
+  bool changed = true;
+  while (changed && !s->kx.empty()) {
+    changed = false;
+    for (std::size_t i = 0; i < s->kx.size();) {
+      const auto& g = s->kx[i];
+      int n_true = 0, n_false = 0, open = -1;
+      for (int a : g) {
+        if (KnownTrue(*s, a))
+          ++n_true;
+        else if (KnownFalse(*s, a))
+          ++n_false;
+        else
+          open = a;
+      }
+      const int n = static_cast<int>(g.size());
+      bool resolved = false;
+      if (n_true > 1 || n_false == n) {
+        s->inconsistent = true;
+        resolved = true;
+      } else if (n_true == 1) {
+        for (int a : g)
+          if (!KnownTrue(*s, a)) SetKnown(s, a, false);
+        resolved = true;
+      } else if (n_false == n - 1) {
+        SetKnown(s, open, true);
+        resolved = true;
+      }
+      if (resolved) {
+        s->kx.erase(s->kx.begin() + static_cast<long>(i));
+        changed = true;
+      } else {
+        ++i;
+      }
+    }
+  }
+  std::sort(s->kx.begin(), s->kx.end());
+  s->kx.erase(std::unique(s->kx.begin(), s->kx.end()), s->kx.end());
+}
+
+}  // namespace kaboum::planner::internal

@@ -1,0 +1,593 @@
+#include "kaboum/planner/search.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <functional>
+#include <queue>
+#include <unordered_map>
+
+#include "heuristic_internal.h"
+#include "kaboum/common/check.h"
+#include "model_internal.h"
+
+namespace kaboum::planner {
+
+std::string_view ToString(SearchAlgorithm algorithm) {
+  switch (algorithm) {
+    case SearchAlgorithm::kBreadthFirst:
+      return "bfs";
+    case SearchAlgorithm::kDepthFirst:
+      return "dfs";
+    case SearchAlgorithm::kIterativeDeepening:
+      return "ids";
+    case SearchAlgorithm::kGreedyBestFirst:
+      return "gbfs";
+    case SearchAlgorithm::kAStar:
+      return "astar";
+  }
+  return "?";
+}
+
+SearchAlgorithm ParseSearchAlgorithm(std::string_view name) {
+  for (auto a : {SearchAlgorithm::kBreadthFirst, SearchAlgorithm::kDepthFirst,
+                 SearchAlgorithm::kIterativeDeepening, SearchAlgorithm::kGreedyBestFirst,
+                 SearchAlgorithm::kAStar})
+    if (ToString(a) == name) return a;
+  throw InvalidArgument("unknown search algorithm '" + std::string(name) +
+                        "', expected one of: bfs, dfs, ids, gbfs, astar");
+}
+
+std::string_view ToString(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kSolved:
+      return "solved";
+    case PlanStatus::kUnsolvable:
+      return "unsolvable";
+    case PlanStatus::kLimitReached:
+      return "limit reached";
+    case PlanStatus::kCancelled:
+      return "cancelled";
+  }
+  return "?";
+}
+
+std::uint64_t SearchStatistics::extern_calls() const {
+  std::uint64_t n = 0;
+  for (const auto& [name, s] : externs) n += s.calls + s.cache_hits;
+  return n;
+}
+
+namespace {
+
+using internal::Evaluator;
+using internal::GroundAction;
+using internal::KState;
+using internal::kUnknown;
+using internal::Model;
+using internal::RelaxedHeuristic;
+
+constexpr int kInf = std::numeric_limits<int>::max() / 4;
+
+struct Stop {
+  PlanStatus status;
+  std::string limit;
+};
+
+// One way to continue from a state: an action (one child) or a branch (one child per
+// outcome).
+struct Move {
+  int action = -1;  // ground action index, -1 for a branch
+  std::string observation;
+  std::vector<std::string> outcomes;
+  std::vector<KState> children;
+};
+
+class Searcher {
+ public:
+  Searcher(const Task& task, const ExternRegistry& externs, const SearchOptions& options,
+           std::stop_token stop)
+      : model_(task), eval_(model_, externs), options_(options), stop_(std::move(stop)),
+        start_(std::chrono::steady_clock::now()) {
+    for (int e : model_.used_externs()) {
+      const std::string& name = model_.domain().externs[static_cast<std::size_t>(e)].name;
+      if (!externs.Contains(name))
+        throw InvalidArgument("extern '" + name + "' is used by domain '" + model_.domain().name +
+                              "' but not registered in the ExternRegistry");
+    }
+  }
+
+  PlanResult Run() {
+    PlanResult result;
+    try {
+      switch (options_.algorithm) {
+        case SearchAlgorithm::kIterativeDeepening:
+          RunIds(&result);
+          break;
+        default:
+          RunGraph(&result);
+          break;
+      }
+    } catch (const Stop& s) {
+      result.status = s.status;
+      result.limit = s.limit;
+      result.plan = {};
+    }
+    stats_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    stats_.externs = eval_.extern_stats();
+    result.statistics = stats_;
+    return result;
+  }
+
+ private:
+  void CheckLimits() {
+    if (stop_.stop_requested()) throw Stop{PlanStatus::kCancelled, {}};
+    if (options_.max_expansions && stats_.expansions >= options_.max_expansions)
+      throw Stop{PlanStatus::kLimitReached, "expansions"};
+    if ((stats_.expansions & 63) == 0 && std::isfinite(options_.time_limit)) {
+      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+      if (t > options_.time_limit) throw Stop{PlanStatus::kLimitReached, "time"};
+    }
+    if (options_.max_memory_bytes && memory_ > options_.max_memory_bytes)
+      throw Stop{PlanStatus::kLimitReached, "memory"};
+  }
+
+  bool IsGoal(const KState& s) { return !s.inconsistent && eval_.Holds(model_.goal(), s); }
+
+  // The moves from a (non-goal) state: a branch if sensing is pending, else the actions.
+  std::vector<Move> Moves(const KState& s) {
+    std::vector<Move> moves;
+    const std::size_t w = model_.words();
+    for (std::size_t i = 0; i < w; ++i) {
+      const std::uint64_t pending = s.bits[2 * w + i] & ~(s.bits[i] | s.bits[w + i]);
+      if (!pending) continue;
+      const int atom = static_cast<int>(i * 64 + static_cast<std::size_t>(__builtin_ctzll(pending)));
+      Move m;
+      m.observation = model_.AtomName(atom);
+      for (bool value : {true, false}) {
+        KState c = s;
+        eval_.SetKnown(&c, atom, value);
+        eval_.Normalise(&c);
+        if (c.inconsistent) continue;  // this outcome contradicts what is known
+        m.outcomes.push_back(value ? "true" : "false");
+        m.children.push_back(std::move(c));
+      }
+      moves.push_back(std::move(m));
+      return moves;
+    }
+    for (int ft = 0; ft < model_.num_fterms(); ++ft) {
+      if (!eval_.InKv(s, ft) || s.values[static_cast<std::size_t>(ft)] != kUnknown) continue;
+      Move m;
+      m.observation = model_.FTermName(ft);
+      for (int v : model_.objects_of_type(model_.fterm_value_type(ft))) {
+        KState c = s;
+        c.values[static_cast<std::size_t>(ft)] = v;
+        m.outcomes.push_back(eval_.ValueName(v));
+        m.children.push_back(std::move(c));
+      }
+      moves.push_back(std::move(m));
+      return moves;
+    }
+    const auto& actions = model_.actions();
+    for (std::size_t i = 0; i < actions.size(); ++i) {
+      if (!eval_.Applicable(actions[i], s)) continue;
+      KState c = eval_.Apply(actions[i], s);
+      if (c.inconsistent) continue;
+      Move m;
+      m.action = static_cast<int>(i);
+      m.children.push_back(std::move(c));
+      moves.push_back(std::move(m));
+    }
+    return moves;
+  }
+
+  // ---------------- explicit AND/OR graph engines (bfs, dfs, gbfs, astar) -------------
+  struct Edge {
+    int action = -1;
+    std::string observation;
+    std::vector<std::string> outcomes;
+    std::vector<int> children;
+  };
+  struct Node {
+    KState state;
+    std::size_t hash = 0;
+    int depth = 0;
+    int h = 0;
+    bool goal = false;
+    bool expanded = false;
+    bool solved = false;
+    std::vector<Edge> edges;
+    std::vector<std::pair<int, int>> parents;  // (node, edge)
+  };
+  struct OpenItem {
+    long key1, key2, order;
+    int node;
+    bool operator>(const OpenItem& o) const {
+      if (key1 != o.key1) return key1 > o.key1;
+      if (key2 != o.key2) return key2 > o.key2;
+      return order > o.order;
+    }
+  };
+
+  int Find(const KState& s, std::size_t hash) const {
+    auto it = index_.find(hash);
+    if (it == index_.end()) return -1;
+    for (int id : it->second)
+      if (nodes_[static_cast<std::size_t>(id)].state == s) return id;
+    return -1;
+  }
+
+  void MarkSolved(int id) {
+    std::vector<int> work{id};
+    while (!work.empty()) {
+      const int n = work.back();
+      work.pop_back();
+      auto& node = nodes_[static_cast<std::size_t>(n)];
+      if (node.solved) continue;
+      node.solved = true;
+      for (const auto& [p, e] : node.parents) {
+        if (nodes_[static_cast<std::size_t>(p)].solved) continue;
+        const Edge& edge = nodes_[static_cast<std::size_t>(p)].edges[static_cast<std::size_t>(e)];
+        bool all = true;
+        for (int c : edge.children) all = all && nodes_[static_cast<std::size_t>(c)].solved;
+        if (all) work.push_back(p);
+      }
+    }
+  }
+
+  void RunGraph(PlanResult* result) {
+    const bool heuristic = options_.algorithm == SearchAlgorithm::kGreedyBestFirst ||
+                           options_.algorithm == SearchAlgorithm::kAStar;
+    if (options_.algorithm == SearchAlgorithm::kAStar && !(options_.astar_weight >= 1.0))
+      throw InvalidArgument("SearchOptions::astar_weight must be >= 1, got " +
+                            std::to_string(options_.astar_weight));
+    std::unique_ptr<RelaxedHeuristic> h;
+    if (heuristic) h = std::make_unique<RelaxedHeuristic>(eval_);
+    std::deque<int> fifo;
+    std::vector<int> lifo;
+    std::priority_queue<OpenItem, std::vector<OpenItem>, std::greater<>> pq;
+    long order = 0;
+    std::vector<int> helpful;
+    std::vector<char> preferred_action(model_.actions().size(), 0);
+    bool depth_cut = false;
+
+    const auto push = [&](int id, bool preferred) {
+      auto& node = nodes_[static_cast<std::size_t>(id)];
+      switch (options_.algorithm) {
+        case SearchAlgorithm::kBreadthFirst:
+          fifo.push_back(id);
+          break;
+        case SearchAlgorithm::kDepthFirst:
+          lifo.push_back(id);
+          break;
+        case SearchAlgorithm::kGreedyBestFirst:
+          pq.push({node.h, preferred ? 0 : 1, order++, id});
+          break;
+        default: {
+          const long f = node.depth + static_cast<long>(options_.astar_weight * node.h);
+          pq.push({f, node.h, order++, id});
+          break;
+        }
+      }
+    };
+    // Creates (or finds) the node of `s`; returns its id and whether it is new.
+    const auto get = [&](KState&& s, int depth, bool* fresh) {
+      const std::size_t hash = s.Hash();
+      if (const int id = Find(s, hash); id >= 0) {
+        *fresh = false;
+        ++stats_.duplicates;
+        return id;
+      }
+      *fresh = true;
+      const int id = static_cast<int>(nodes_.size());
+      memory_ += s.bytes() + sizeof(Node);
+      nodes_.push_back(Node{});
+      Node& node = nodes_.back();
+      node.state = std::move(s);
+      node.hash = hash;
+      node.depth = depth;
+      index_[hash].push_back(id);
+      ++stats_.generated;
+      stats_.stored_states = nodes_.size();
+      node.goal = IsGoal(node.state);
+      if (heuristic && !node.goal) {
+        ++stats_.evaluations;
+        node.h = h->Evaluate(node.state, nullptr);
+      }
+      return id;
+    };
+
+    bool fresh = false;
+    const int root = get(KState(model_.initial_state()), 0, &fresh);
+    if (nodes_[0].goal) MarkSolved(root);
+    if (!nodes_[0].goal && nodes_[0].h < RelaxedHeuristic::kInfinity) push(root, true);
+    while (!nodes_[static_cast<std::size_t>(root)].solved) {
+      int id = -1;
+      if (!fifo.empty()) {
+        id = fifo.front();
+        fifo.pop_front();
+      } else if (!lifo.empty()) {
+        id = lifo.back();
+        lifo.pop_back();
+      } else if (!pq.empty()) {
+        id = pq.top().node;
+        pq.pop();
+      } else {
+        break;
+      }
+      Node* node = &nodes_[static_cast<std::size_t>(id)];
+      if (node->expanded || node->solved) continue;
+      if (node->depth >= options_.max_depth) {
+        depth_cut = true;
+        continue;
+      }
+      CheckLimits();
+      ++stats_.expansions;
+      node->expanded = true;
+      if (heuristic && options_.algorithm == SearchAlgorithm::kGreedyBestFirst) {
+        h->Evaluate(node->state, &helpful);
+        for (int a : helpful) preferred_action[static_cast<std::size_t>(a)] = 1;
+      }
+      std::vector<Move> moves = Moves(node->state);
+      const int depth = node->depth;
+      std::vector<std::pair<int, bool>> to_push;
+      for (auto& m : moves) {
+        Edge edge;
+        edge.action = m.action;
+        edge.observation = std::move(m.observation);
+        edge.outcomes = std::move(m.outcomes);
+        // Branching is not an action: its children stay at the same depth.
+        const int child_depth = m.action >= 0 ? depth + 1 : depth;
+        for (auto& c : m.children) {
+          bool is_new = false;
+          const int cid = get(std::move(c), child_depth, &is_new);
+          edge.children.push_back(cid);
+          if (is_new) {
+            const Node& cn = nodes_[static_cast<std::size_t>(cid)];
+            if (!cn.goal && cn.h < RelaxedHeuristic::kInfinity)
+              to_push.push_back({cid, m.action >= 0 && preferred_action[static_cast<std::size_t>(m.action)]});
+          }
+        }
+        node = &nodes_[static_cast<std::size_t>(id)];  // nodes_ may have grown
+        if (edge.children.empty()) continue;           // a branch with no possible outcome
+        const int e = static_cast<int>(node->edges.size());
+        for (int cid : edge.children) nodes_[static_cast<std::size_t>(cid)].parents.push_back({id, e});
+        node->edges.push_back(std::move(edge));
+      }
+      if (heuristic && options_.algorithm == SearchAlgorithm::kGreedyBestFirst)
+        for (int a : helpful) preferred_action[static_cast<std::size_t>(a)] = 0;
+      // Solved children (goals, or states solved earlier) may solve this node now.
+      for (std::size_t e = 0; e < nodes_[static_cast<std::size_t>(id)].edges.size(); ++e) {
+        bool all = true;
+        for (int c : nodes_[static_cast<std::size_t>(id)].edges[e].children)
+          all = all && nodes_[static_cast<std::size_t>(c)].solved;
+        if (all) {
+          MarkSolved(id);
+          break;
+        }
+      }
+      for (const auto& c : nodes_[static_cast<std::size_t>(id)].edges)
+        for (int cid : c.children)
+          if (nodes_[static_cast<std::size_t>(cid)].goal) MarkSolved(cid);
+      if (options_.algorithm == SearchAlgorithm::kDepthFirst)
+        std::reverse(to_push.begin(), to_push.end());
+      for (const auto& [cid, pref] : to_push) push(cid, pref);
+    }
+    if (!nodes_[static_cast<std::size_t>(root)].solved) {
+      if (depth_cut) throw Stop{PlanStatus::kLimitReached, "depth"};
+      result->status = PlanStatus::kUnsolvable;
+      return;
+    }
+    result->status = PlanStatus::kSolved;
+    result->plan = ExtractGraphPlan(root);
+  }
+
+  PlanTree ExtractGraphPlan(int root) {
+    // Height of the best solution below each solved node (Bellman-Ford style fixpoint).
+    std::vector<int> cost(nodes_.size(), kInf), best(nodes_.size(), -1);
+    for (std::size_t i = 0; i < nodes_.size(); ++i)
+      if (nodes_[i].goal) cost[i] = 0;
+    bool changed = true;
+    while (changed) {
+      changed = false;
+      for (std::size_t i = 0; i < nodes_.size(); ++i) {
+        const Node& n = nodes_[i];
+        if (!n.solved || n.goal) continue;
+        for (std::size_t e = 0; e < n.edges.size(); ++e) {
+          const Edge& edge = n.edges[e];
+          int c = 0;
+          for (int ch : edge.children) c = std::max(c, cost[static_cast<std::size_t>(ch)]);
+          if (c >= kInf) continue;
+          if (edge.action >= 0) c += 1;
+          if (c < cost[i]) {
+            cost[i] = c;
+            best[i] = static_cast<int>(e);
+            changed = true;
+          }
+        }
+      }
+    }
+    KABOUM_DEMAND(cost[static_cast<std::size_t>(root)] < kInf);
+    PlanTree plan;
+    std::unordered_map<int, std::size_t> made;
+    std::function<std::size_t(int)> build = [&](int id) -> std::size_t {
+      if (auto it = made.find(id); it != made.end()) return it->second;
+      const Node& n = nodes_[static_cast<std::size_t>(id)];
+      const std::size_t me = plan.nodes.size();
+      plan.nodes.emplace_back();
+      made[id] = me;
+      if (n.goal) {
+        plan.nodes[me].kind = PlanNode::Kind::kGoal;
+        return me;
+      }
+      const Edge& edge = n.edges[static_cast<std::size_t>(best[static_cast<std::size_t>(id)])];
+      if (edge.action >= 0) {
+        const GroundAction& a = model_.actions()[static_cast<std::size_t>(edge.action)];
+        plan.nodes[me].kind = PlanNode::Kind::kAction;
+        plan.nodes[me].action = model_.domain().actions[static_cast<std::size_t>(a.schema)].name;
+        for (int o : a.args) plan.nodes[me].arguments.push_back(model_.task().object(static_cast<std::size_t>(o)).name);
+        const std::size_t next = build(edge.children[0]);
+        plan.nodes[me].next = next;
+      } else {
+        plan.nodes[me].kind = PlanNode::Kind::kBranch;
+        plan.nodes[me].observation = edge.observation;
+        for (std::size_t k = 0; k < edge.children.size(); ++k) {
+          const std::size_t child = build(edge.children[k]);
+          plan.nodes[me].branches.push_back({edge.outcomes[k], child});
+        }
+      }
+      return me;
+    };
+    plan.root = build(root);
+    return plan;
+  }
+
+  // ---------------- iterative deepening (depth-first, transposition table) ------------
+  struct TTEntry {
+    int fail_bound = -1;   // no solution of height <= fail_bound
+    int solved_cost = kInf;
+    int move = -1;         // index into Moves() of the best move
+    bool on_path = false;
+  };
+  struct KStateEq {
+    bool operator()(const KState& a, const KState& b) const { return a == b; }
+  };
+
+  // Height of a solution of height <= bound below s, or kInf.
+  int Ids(const KState& s, int bound, bool* cutoff, bool* cycle) {
+    auto [it, fresh] = tt_.try_emplace(s);
+    TTEntry& entry = it->second;
+    if (fresh) {
+      ++stats_.generated;
+      stats_.stored_states = tt_.size();
+      memory_ += s.bytes() + sizeof(TTEntry) + 32;
+    }
+    if (entry.solved_cost <= bound) return entry.solved_cost;
+    if (entry.fail_bound >= bound) return kInf;
+    if (entry.on_path) {
+      *cycle = true;
+      return kInf;
+    }
+    if (IsGoal(s)) {
+      entry.solved_cost = 0;
+      return 0;
+    }
+    if (bound <= 0) {
+      *cutoff = true;
+      return kInf;
+    }
+    CheckLimits();
+    ++stats_.expansions;
+    entry.on_path = true;
+    std::vector<Move> moves = Moves(s);
+    bool sub_cycle = false;
+    int best = kInf, best_move = -1;
+    for (std::size_t m = 0; m < moves.size() && best == kInf; ++m) {
+      const bool is_action = moves[m].action >= 0;
+      const int child_bound = is_action ? bound - 1 : bound;
+      int height = 0;
+      for (const auto& c : moves[m].children) {
+        const int r = Ids(c, child_bound, cutoff, &sub_cycle);
+        if (r >= kInf) {
+          height = kInf;
+          break;
+        }
+        height = std::max(height, r);
+      }
+      if (height < kInf) {
+        best = height + (is_action ? 1 : 0);
+        best_move = static_cast<int>(m);
+      }
+    }
+    TTEntry& e = tt_.find(s)->second;
+    e.on_path = false;
+    if (best < kInf) {
+      e.solved_cost = best;
+      e.move = best_move;
+    } else if (!sub_cycle) {
+      e.fail_bound = std::max(e.fail_bound, bound);
+    }
+    *cycle = *cycle || sub_cycle;
+    return best;
+  }
+
+  void RunIds(PlanResult* result) {
+    const KState& init = model_.initial_state();
+    for (int bound = 0; bound <= options_.max_depth; ++bound) {
+      bool cutoff = false, cycle = false;
+      const int r = Ids(init, bound, &cutoff, &cycle);
+      if (r < kInf) {
+        result->status = PlanStatus::kSolved;
+        result->plan = ExtractIdsPlan();
+        return;
+      }
+      if (!cutoff) {
+        result->status = PlanStatus::kUnsolvable;
+        return;
+      }
+    }
+    throw Stop{PlanStatus::kLimitReached, "depth"};
+  }
+
+  PlanTree ExtractIdsPlan() {
+    PlanTree plan;
+    std::unordered_map<KState, std::size_t, internal::KStateHash, KStateEq> made;
+    std::function<std::size_t(const KState&)> build = [&](const KState& s) -> std::size_t {
+      if (auto it = made.find(s); it != made.end()) return it->second;
+      const std::size_t me = plan.nodes.size();
+      plan.nodes.emplace_back();
+      made[s] = me;
+      const TTEntry& entry = tt_.at(s);
+      if (entry.solved_cost == 0 && IsGoal(s)) {
+        plan.nodes[me].kind = PlanNode::Kind::kGoal;
+        return me;
+      }
+      std::vector<Move> moves = Moves(s);
+      KABOUM_DEMAND(entry.move >= 0 && entry.move < static_cast<int>(moves.size()));
+      Move& m = moves[static_cast<std::size_t>(entry.move)];
+      if (m.action >= 0) {
+        const GroundAction& a = model_.actions()[static_cast<std::size_t>(m.action)];
+        plan.nodes[me].kind = PlanNode::Kind::kAction;
+        plan.nodes[me].action = model_.domain().actions[static_cast<std::size_t>(a.schema)].name;
+        for (int o : a.args) plan.nodes[me].arguments.push_back(model_.task().object(static_cast<std::size_t>(o)).name);
+        const std::size_t next = build(m.children[0]);
+        plan.nodes[me].next = next;
+      } else {
+        plan.nodes[me].kind = PlanNode::Kind::kBranch;
+        plan.nodes[me].observation = m.observation;
+        for (std::size_t k = 0; k < m.children.size(); ++k) {
+          const std::size_t child = build(m.children[k]);
+          plan.nodes[me].branches.push_back({m.outcomes[k], child});
+        }
+      }
+      return me;
+    };
+    plan.root = build(model_.initial_state());
+    return plan;
+  }
+
+  Model model_;
+  Evaluator eval_;
+  SearchOptions options_;
+  std::stop_token stop_;
+  std::chrono::steady_clock::time_point start_;
+  SearchStatistics stats_;
+  std::uint64_t memory_ = 0;
+  std::deque<Node> nodes_;
+  std::unordered_map<std::size_t, std::vector<int>> index_;
+  std::unordered_map<KState, TTEntry, internal::KStateHash, KStateEq> tt_;
+};
+
+}  // namespace
+
+PlanResult Plan(const Task& task, const ExternRegistry& externs, const SearchOptions& options,
+                std::stop_token stop) {
+  if (!task.domain) throw InvalidArgument("Plan: the task has no domain");
+  if (!(options.time_limit > 0)) throw InvalidArgument("SearchOptions::time_limit must be > 0");
+  if (options.max_depth < 0) throw InvalidArgument("SearchOptions::max_depth must be >= 0");
+  Searcher searcher(task, externs, options, std::move(stop));
+  return searcher.Run();
+}
+
+}  // namespace kaboum::planner

@@ -1,0 +1,330 @@
+// Plan validation by simulation in concrete worlds. It shares the knowledge-state
+// semantics (queries, effects) with the planner but none of the search code, and checks
+// the knowledge it tracks against a concrete world at every step.
+
+#include "kaboum/planner/validate.h"
+
+#include <functional>
+#include <random>
+#include <unordered_map>
+
+#include "model_internal.h"
+
+namespace kaboum::planner {
+
+namespace {
+
+using internal::Evaluator;
+using internal::GEffect;
+using internal::GFormula;
+using internal::GroundAction;
+using internal::KState;
+using internal::kUnknown;
+using internal::Model;
+
+struct World {
+  std::vector<char> atoms;  // truth of every atom
+  std::vector<int> values;  // value of every fterm (kUnknown if irrelevant)
+};
+
+class Validator {
+ public:
+  Validator(const Task& task, const PlanTree& plan, const ExternRegistry& externs,
+            const ValidateOptions& options)
+      : model_(task), eval_(model_, externs), plan_(plan), options_(options) {
+    plan.Validate();
+    for (int a = 0; a < model_.num_atoms(); ++a) atom_by_name_[model_.AtomName(a)] = a;
+    for (int f = 0; f < model_.num_fterms(); ++f) fterm_by_name_[model_.FTermName(f)] = f;
+    actions_.resize(plan.nodes.size());
+    for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
+      const PlanNode& n = plan.nodes[i];
+      if (n.kind == PlanNode::Kind::kAction) GroundNode(i, n);
+      if (n.kind == PlanNode::Kind::kBranch && !atom_by_name_.count(n.observation) &&
+          !fterm_by_name_.count(n.observation))
+        throw InvalidArgument("plan node " + std::to_string(i) + " observes '" + n.observation +
+                              "', which is not a ground atom or function term of the task");
+    }
+  }
+
+  ValidationResult Run() {
+    ValidationResult result;
+    if (plan_.empty()) {
+      result.error = "the plan is empty";
+      return result;
+    }
+    std::vector<World> worlds;
+    result.exhaustive = MakeWorlds(&worlds);
+    for (std::size_t w = 0; w < worlds.size(); ++w) {
+      ++result.worlds_checked;
+      std::string error = Simulate(worlds[w]);
+      if (!error.empty()) {
+        result.error = "world " + std::to_string(w) + " (" + Describe(worlds[w]) + "): " + error;
+        return result;
+      }
+    }
+    result.valid = true;
+    return result;
+  }
+
+ private:
+  void GroundNode(std::size_t i, const PlanNode& n) {
+    const Domain& d = model_.domain();
+    const int schema = d.FindAction(n.action);
+    if (schema < 0)
+      throw InvalidArgument("plan node " + std::to_string(i) + ": unknown action '" + n.action + "'");
+    const ActionDecl& decl = d.actions[static_cast<std::size_t>(schema)];
+    if (static_cast<int>(n.arguments.size()) != decl.num_parameters)
+      throw InvalidArgument("plan node " + std::to_string(i) + ": action '" + n.action + "' takes " +
+                            std::to_string(decl.num_parameters) + " arguments, got " +
+                            std::to_string(n.arguments.size()));
+    std::vector<int> binding(decl.variables.size(), -1);
+    for (std::size_t k = 0; k < n.arguments.size(); ++k) {
+      const int o = model_.task().FindObject(n.arguments[k]);
+      if (o < 0)
+        throw InvalidArgument("plan node " + std::to_string(i) + ": unknown object '" +
+                              n.arguments[k] + "'");
+      if (!d.IsSubtype(model_.task().object(static_cast<std::size_t>(o)).type, decl.variables[k].type))
+        throw InvalidArgument("plan node " + std::to_string(i) + ": argument '" + n.arguments[k] +
+                              "' of '" + n.action + "' has the wrong type");
+      binding[k] = o;
+    }
+    GroundAction g;
+    g.schema = schema;
+    g.args.assign(binding.begin(), binding.begin() + decl.num_parameters);
+    g.pre = model_.GroundFormula(decl.precondition, binding);
+    for (const auto& e : decl.effects) model_.GroundEffect(e, binding, &g.effects);
+    actions_[i] = std::move(g);
+  }
+
+  // Builds the worlds; returns whether they cover every consistent world.
+  bool MakeWorlds(std::vector<World>* worlds) {
+    const KState& init = model_.initial_state();
+    World base;
+    base.atoms.assign(static_cast<std::size_t>(model_.num_atoms()), 0);
+    base.values = init.values;
+    for (int a = 0; a < model_.num_atoms(); ++a) base.atoms[static_cast<std::size_t>(a)] = eval_.KnownTrue(init, a);
+    const auto& hidden = model_.task().problem.hidden_worlds;
+    if (!hidden.empty()) {
+      for (const auto& h : hidden) {
+        World w = base;
+        for (const auto& name : h) {
+          auto it = atom_by_name_.find(name);
+          if (it == atom_by_name_.end())
+            throw InvalidArgument("hidden world names '" + name + "', not a ground atom of the task");
+          w.atoms[static_cast<std::size_t>(it->second)] = 1;
+        }
+        worlds->push_back(std::move(w));
+      }
+      return true;
+    }
+    // Free choices: unresolved Kx groups, then unknown sensed atoms outside those groups,
+    // then unknown sensed function terms.
+    std::vector<std::vector<int>> groups = init.kx;
+    std::vector<char> in_group(static_cast<std::size_t>(model_.num_atoms()), 0);
+    for (const auto& g : groups)
+      for (int a : g) in_group[static_cast<std::size_t>(a)] = 1;
+    std::vector<int> free_atoms;
+    for (int a : model_.sensed_atoms())
+      if (!in_group[static_cast<std::size_t>(a)] && !eval_.KnownTrue(init, a) && !eval_.KnownFalse(init, a))
+        free_atoms.push_back(a);
+    std::vector<int> free_fterms;
+    for (int f : model_.sensed_fterms())
+      if (init.values[static_cast<std::size_t>(f)] == kUnknown) free_fterms.push_back(f);
+    std::vector<std::size_t> radix;
+    for (const auto& g : groups) {
+      std::size_t options = 0;
+      for (int a : g) options += !eval_.KnownFalse(init, a);
+      radix.push_back(options);
+    }
+    for (std::size_t i = 0; i < free_atoms.size(); ++i) radix.push_back(2);
+    for (int f : free_fterms) radix.push_back(model_.objects_of_type(model_.fterm_value_type(f)).size());
+    long double total = 1;
+    for (std::size_t r : radix) total *= static_cast<long double>(std::max<std::size_t>(r, 1));
+    const auto make = [&](const std::vector<std::size_t>& digits) {
+      World w = base;
+      std::size_t k = 0;
+      for (const auto& g : groups) {
+        std::size_t pick = digits[k++];
+        for (int a : g) {
+          if (eval_.KnownFalse(init, a)) continue;
+          if (pick-- == 0) w.atoms[static_cast<std::size_t>(a)] = 1;
+        }
+      }
+      for (int a : free_atoms) w.atoms[static_cast<std::size_t>(a)] = digits[k++] != 0;
+      for (int f : free_fterms) {
+        const auto& vals = model_.objects_of_type(model_.fterm_value_type(f));
+        const std::size_t d = digits[k++];
+        w.values[static_cast<std::size_t>(f)] = vals.empty() ? kUnknown : vals[d];
+      }
+      return w;
+    };
+    if (total <= static_cast<long double>(options_.max_enumerated_worlds)) {
+      std::vector<std::size_t> digits(radix.size(), 0);
+      while (true) {
+        worlds->push_back(make(digits));
+        std::size_t k = 0;
+        while (k < radix.size() && ++digits[k] >= std::max<std::size_t>(radix[k], 1)) digits[k++] = 0;
+        if (k == radix.size()) break;
+      }
+      return true;
+    }
+    std::mt19937_64 rng(options_.seed);
+    for (std::uint64_t s = 0; s < options_.samples; ++s) {
+      std::vector<std::size_t> digits;
+      for (std::size_t r : radix)
+        digits.push_back(r == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, r - 1)(rng));
+      worlds->push_back(make(digits));
+    }
+    return false;
+  }
+
+  std::string Describe(const World& w) const {
+    std::string out;
+    int shown = 0;
+    for (int a : model_.sensed_atoms()) {
+      if (shown++ == 8) return out + ", ...";
+      out += (out.empty() ? "" : ", ") + std::string(w.atoms[static_cast<std::size_t>(a)] ? "" : "!") + model_.AtomName(a);
+    }
+    for (const auto& g : model_.initial_state().kx)
+      for (int a : g)
+        if (w.atoms[static_cast<std::size_t>(a)]) out += (out.empty() ? "" : ", ") + model_.AtomName(a);
+    return out.empty() ? "no unknowns" : out;
+  }
+
+  // Truth of a knowledge formula read as a statement about the world.
+  bool InWorld(const GFormula& f, const World& w, const KState& k) {
+    switch (f.kind) {
+      case GFormula::Kind::kTrue:
+        return true;
+      case GFormula::Kind::kFalse:
+        return false;
+      case GFormula::Kind::kLit:
+        return (w.atoms[static_cast<std::size_t>(f.index)] != 0) == f.positive;
+      case GFormula::Kind::kNot:
+        return !InWorld(f.children[0], w, k);
+      case GFormula::Kind::kAnd:
+        for (const auto& c : f.children)
+          if (!InWorld(c, w, k)) return false;
+        return true;
+      case GFormula::Kind::kOr:
+        for (const auto& c : f.children)
+          if (InWorld(c, w, k)) return true;
+        return false;
+      case GFormula::Kind::kEq: {
+        KState world_state = k;  // evaluate terms with the world's function values
+        for (std::size_t i = 0; i < w.values.size(); ++i)
+          if (w.values[i] != kUnknown) world_state.values[i] = w.values[i];
+        return eval_.Holds(f, world_state);
+      }
+      default:
+        return eval_.Holds(f, k);  // Kw, Kv, dynamic atoms and externs: as known
+    }
+  }
+
+  void ApplyToWorld(const std::vector<GEffect>& effects, const World& before, const KState& k, World* w) {
+    for (const auto& e : effects) {
+      switch (e.kind) {
+        case GEffect::Kind::kKf:
+          if (e.add) w->atoms[static_cast<std::size_t>(e.index)] = e.positive;
+          break;
+        case GEffect::Kind::kAssign: {
+          if (e.args[0].kind != internal::GTerm::Kind::kFTerm) break;
+          const int v = eval_.Value(e.args[1], k);
+          if (v != kUnknown) w->values[static_cast<std::size_t>(e.args[0].index)] = v;
+          break;
+        }
+        case GEffect::Kind::kWhen:
+          if (InWorld(e.condition, before, k)) ApplyToWorld(e.children, before, k, w);
+          break;
+        default:
+          break;  // del(Kf), Kw, Kv, Kx change knowledge, not the world
+      }
+    }
+  }
+
+  std::string CheckSound(const KState& k, const World& w, std::size_t node) const {
+    for (int a = 0; a < model_.num_atoms(); ++a) {
+      const bool truth = w.atoms[static_cast<std::size_t>(a)] != 0;
+      if ((eval_.KnownTrue(k, a) && !truth) || (eval_.KnownFalse(k, a) && truth))
+        return "after node " + std::to_string(node) + " the plan's knowledge says " +
+               (truth ? "!" : "") + model_.AtomName(a) + " but the world disagrees";
+    }
+    for (std::size_t f = 0; f < k.values.size(); ++f)
+      if (k.values[f] != kUnknown && w.values[f] != kUnknown && k.values[f] != w.values[f])
+        return "after node " + std::to_string(node) + " the plan's knowledge says " +
+               model_.FTermName(static_cast<int>(f)) + " = " + eval_.ValueName(k.values[f]) +
+               " but the world has " + eval_.ValueName(w.values[f]);
+    return {};
+  }
+
+  std::string Simulate(World world) {
+    KState k = model_.initial_state();
+    std::size_t i = plan_.root;
+    for (std::uint64_t steps = 0;; ++steps) {
+      if (steps > options_.max_steps) return "more than max_steps steps on one branch";
+      const PlanNode& n = plan_.nodes[i];
+      if (n.kind == PlanNode::Kind::kGoal) {
+        if (!eval_.Holds(model_.goal(), k)) return "goal not known at goal node " + std::to_string(i);
+        if (!InWorld(model_.goal(), world, k)) return "goal false in the world at goal node " + std::to_string(i);
+        return {};
+      }
+      if (n.kind == PlanNode::Kind::kAction) {
+        const GroundAction& a = actions_[i];
+        if (!eval_.Holds(a.pre, k))
+          return "precondition of " + n.ActionText() + " not known at node " + std::to_string(i);
+        const World before = world;
+        ApplyToWorld(a.effects, before, k, &world);
+        k = eval_.Apply(a, k);
+        if (std::string e = CheckSound(k, world, i); !e.empty()) return e;
+        i = n.next;
+        continue;
+      }
+      // Branch: the world decides the outcome.
+      std::string outcome;
+      if (auto it = atom_by_name_.find(n.observation); it != atom_by_name_.end()) {
+        const int a = it->second;
+        if (!eval_.InKw(k, a) && !eval_.KnownTrue(k, a) && !eval_.KnownFalse(k, a))
+          return "node " + std::to_string(i) + " branches on " + n.observation + ", which was not sensed";
+        const bool truth = world.atoms[static_cast<std::size_t>(a)] != 0;
+        outcome = truth ? "true" : "false";
+        eval_.SetKnown(&k, a, truth);
+        eval_.Normalise(&k);
+      } else {
+        const int f = fterm_by_name_.at(n.observation);
+        if (!eval_.InKv(k, f) && k.values[static_cast<std::size_t>(f)] == kUnknown)
+          return "node " + std::to_string(i) + " branches on " + n.observation + ", whose value was not sensed";
+        const int v = world.values[static_cast<std::size_t>(f)];
+        if (v == kUnknown) return "the world has no value for " + n.observation;
+        outcome = eval_.ValueName(v);
+        k.values[static_cast<std::size_t>(f)] = v;
+      }
+      if (k.inconsistent) return "knowledge became inconsistent at node " + std::to_string(i);
+      bool found = false;
+      for (const auto& e : n.branches)
+        if (e.outcome == outcome) {
+          i = e.node;
+          found = true;
+          break;
+        }
+      if (!found) return "node " + std::to_string(i) + " has no branch for " + n.observation + " = " + outcome;
+    }
+  }
+
+  Model model_;
+  Evaluator eval_;
+  const PlanTree& plan_;
+  ValidateOptions options_;
+  std::vector<GroundAction> actions_;
+  std::unordered_map<std::string, int> atom_by_name_, fterm_by_name_;
+};
+
+}  // namespace
+
+ValidationResult ValidatePlan(const Task& task, const PlanTree& plan, const ExternRegistry& externs,
+                              const ValidateOptions& options) {
+  if (!task.domain) throw InvalidArgument("ValidatePlan: the task has no domain");
+  Validator v(task, plan, externs, options);
+  return v.Run();
+}
+
+}  // namespace kaboum::planner
