@@ -1,0 +1,140 @@
+#pragma once
+/// @file
+/// Scene files: the geometric half of a robot task (the symbolic half is the .kab domain and
+/// problem). A scene lists robots (URDF path, base pose, tool link, home configuration,
+/// grasps), object types (shape), objects (type, pose, symbolic name), named locations
+/// (placement poses), regions (boxes), static obstacles, ε and sampling settings. The JSON
+/// schema is documented in docs/scenes.md.
+///
+/// Units are SI (metres, radians); every pose is X_WF (frame F in the world frame W) unless
+/// the field name says otherwise (`X_OT`: tool frame in the object frame). Loading validates
+/// every field and throws kaboum::ParseError naming the file and the JSON pointer of the
+/// bad field (e.g. `/objects/2/pose/xyz/1`), the bad value and what was expected.
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+namespace kaboum::tamp {
+
+/// A rigid pose X_AB (maps B coordinates to A); metres and radians.
+using Pose = Eigen::Isometry3d;
+
+/// A primitive solid in its own frame, centred at the origin (cylinders along z).
+struct Shape {
+  enum class Kind { kBox, kCylinder, kSphere };
+  Kind kind = Kind::kBox;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< box: full extents (m)
+  double radius = 0;                               ///< cylinder, sphere (m)
+  double length = 0;                               ///< cylinder: full length along z (m)
+};
+
+/// How one robot grasps one object type.
+struct GraspSpec {
+  std::string object_type;
+  /// The robot's tool frame in the object frame at the grasp.
+  Pose X_OT = Pose::Identity();
+  /// Pre-grasp offset of the tool, in the tool frame (m): the approach starts at
+  /// X_OT * Translation(approach) and moves straight to X_OT.
+  Eigen::Vector3d approach = Eigen::Vector3d(0, 0, -0.08);
+  /// Number of rotations of X_OT about the object's z axis tried (1 = only X_OT); useful
+  /// for rotationally symmetric objects.
+  int yaw_samples = 1;
+};
+
+/// One robot of the scene.
+struct RobotSpec {
+  std::string name;                 ///< symbolic name (a planner constant)
+  std::filesystem::path urdf;       ///< absolute after loading
+  Pose X_WB = Pose::Identity();     ///< base (URDF root link) in the world
+  std::string tool_link;            ///< empty: deepest leaf
+  std::vector<double> home;         ///< initial configuration; empty: zeros
+  std::vector<GraspSpec> grasps;    ///< per object type
+};
+
+/// A kind of object: its exact shape and properties read by generic externs.
+struct ObjectTypeSpec {
+  std::string name;
+  Shape shape;
+  /// Free-form symbolic tags (e.g. "bearing", "pipe") available to the problem generator.
+  std::vector<std::string> tags;
+};
+
+/// One object instance.
+struct ObjectSpec {
+  std::string name;       ///< symbolic name
+  std::string type;       ///< key into Scene::object_types
+  Pose X_WO = Pose::Identity();
+  std::string location;   ///< optional: the named location it stands at initially
+};
+
+/// A named placement pose (where an object's frame goes when placed there).
+struct LocationSpec {
+  std::string name;
+  Pose X_WL = Pose::Identity();
+};
+
+/// An axis-aligned box in its own frame (X_WR at its centre), used for inclusion tests.
+struct RegionSpec {
+  std::string name;
+  Pose X_WR = Pose::Identity();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< full extents (m), all > 0
+};
+
+/// A fixed obstacle (table, wall).
+struct StaticSpec {
+  std::string name;
+  Shape shape;
+  Pose X_WS = Pose::Identity();
+};
+
+/// One relative pose of two object types in an assembly: `child` at X_PC in `parent`'s frame.
+struct AssemblySpec {
+  std::string parent_type;
+  std::string child_type;
+  Pose X_PC = Pose::Identity();
+};
+
+/// Sampling and motion settings (documented defaults).
+struct SamplingSpec {
+  unsigned seed = 1;             ///< RNG seed for IK restarts and placement sampling
+  int ik_restarts = 24;          ///< random restarts of numeric IK per query (≥ 1)
+  int placement_samples = 12;    ///< candidate poses per region for placement sampling (≥ 1)
+  double lift_height = 0.15;     ///< vertical retreat after grasp / before place (m, > 0)
+  double validation_step = 0.005;  ///< dense replay: max tool displacement per sample (m)
+};
+
+/// A whole scene. Plain data; see LoadScene for validation.
+struct Scene {
+  std::filesystem::path source;  ///< the file it came from (for messages), may be empty
+  double epsilon = 0.01;         ///< ε of the bounded predicates (m, > 0)
+  SamplingSpec sampling;
+  std::vector<RobotSpec> robots;
+  std::map<std::string, ObjectTypeSpec> object_types;
+  std::vector<ObjectSpec> objects;
+  std::vector<LocationSpec> locations;
+  std::vector<RegionSpec> regions;
+  std::vector<StaticSpec> statics;
+  std::vector<AssemblySpec> assemblies;
+
+  const RobotSpec* FindRobot(const std::string& name) const;
+  const ObjectSpec* FindObject(const std::string& name) const;
+  const LocationSpec* FindLocation(const std::string& name) const;
+  const RegionSpec* FindRegion(const std::string& name) const;
+};
+
+/// Parses and validates scene JSON. `source` names the text in messages and is the base
+/// for relative URDF paths (its parent folder). Throws kaboum::ParseError
+/// ("file:line:col: error: /json/pointer: message") for syntax errors, missing or unknown
+/// fields, wrong types, NaN/inf numbers, non-unit quaternions, ε ≤ 0, zero-volume regions,
+/// unknown object types or robots, duplicate names; kaboum::IoError when a URDF is missing.
+Scene ParseScene(const std::string& json_text, const std::filesystem::path& source);
+
+/// Reads `path` and calls ParseScene. Throws kaboum::IoError if it cannot be read.
+Scene LoadScene(const std::filesystem::path& path);
+
+}  // namespace kaboum::tamp

@@ -1,0 +1,159 @@
+#include "kaboum/tamp/scene.h"
+
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "kaboum/common/error.h"
+#include "kaboum/testing/data.h"
+#include "kaboum/tamp/world.h"
+
+namespace kaboum::tamp {
+namespace {
+
+using ::testing::HasSubstr;
+using nlohmann::json;
+
+std::filesystem::path RemoveScene() {
+  return testing::SourceDir() / "scenarios" / "remove_n" / "scene.json";
+}
+
+json Base() {
+  std::ifstream in(RemoveScene());
+  return json::parse(in);
+}
+
+// Parses `j` as if it were the REMOVE scene file and returns the ParseError message.
+std::string ErrorOf(const json& j) {
+  try {
+    ParseScene(j.dump(), RemoveScene());
+  } catch (const ParseError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// The committed REMOVE scene parses with its robot, type, objects and default sampling.
+TEST(SceneTest, ParsesRemoveScene) {
+  const Scene s = LoadScene(RemoveScene());
+  ASSERT_EQ(s.robots.size(), 1u);
+  EXPECT_EQ(s.robots[0].name, "arm");
+  EXPECT_TRUE(std::filesystem::exists(s.robots[0].urdf));
+  EXPECT_EQ(s.objects.size(), 5u);
+  EXPECT_DOUBLE_EQ(s.epsilon, 0.01);
+  EXPECT_NEAR(s.objects[1].X_WO.translation().x(), 0.55, 1e-12);
+  EXPECT_EQ(s.robots[0].grasps.size(), 1u);
+}
+
+// A scene without robots is rejected naming /robots.
+TEST(SceneTest, MissingRobotNamesField) {
+  json j = Base();
+  j.erase("robots");
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/robots: expected a non-empty array"));
+}
+
+// An object of an undefined type is rejected naming the object's type field.
+TEST(SceneTest, UnknownObjectTypeNamesField) {
+  json j = Base();
+  j["objects"][2]["type"] = "teapot";
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/objects/2/type: unknown object type \"teapot\""));
+}
+
+// Non-finite numbers cannot pass: a literal NaN is a JSON syntax error reported with line
+// and column, an overflowing number (1e999) is rejected as not finite.
+TEST(SceneTest, NonFinitePoseRejected) {
+  const std::string text = Base().dump(1);
+  std::string nan_text = text;
+  const std::string from = "0.55";
+  ASSERT_NE(nan_text.find(from), std::string::npos);
+  nan_text.replace(nan_text.find(from), from.size(), "NaN");
+  try {
+    ParseScene(nan_text, RemoveScene());
+    FAIL() << "accepted NaN";
+  } catch (const ParseError& e) {
+    EXPECT_GT(e.where().line, 1u);
+    EXPECT_GT(e.where().column, 1u);
+    EXPECT_THAT(e.what(), HasSubstr("invalid JSON"));
+  }
+  std::string inf_text = text;
+  inf_text.replace(inf_text.find(from), from.size(), "1e999");
+  try {
+    ParseScene(inf_text, RemoveScene());
+    FAIL() << "accepted infinity";
+  } catch (const ParseError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("expected finite numbers"));
+  }
+}
+
+// A region with a zero extent is rejected naming the extent.
+TEST(SceneTest, ZeroVolumeRegionNamesExtent) {
+  json j = Base();
+  j["regions"] = json::array({{{"name", "bin"}, {"pose", {{"xyz", {1, 0, 0}}}}, {"size", {0.3, 0.0, 0.2}}}});
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/regions/0/size/1: region has zero volume"));
+}
+
+// ε must be positive.
+TEST(SceneTest, NonPositiveEpsilonRejected) {
+  json j = Base();
+  j["epsilon"] = 0.0;
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/epsilon: expected a number > 0"));
+  j["epsilon"] = -0.01;
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/epsilon: expected a number > 0"));
+}
+
+// Unknown fields, non-unit quaternions and duplicate names are rejected naming the field.
+TEST(SceneTest, UnknownFieldBadQuaternionDuplicateName) {
+  json j = Base();
+  j["objects"][0]["colour"] = "red";
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/objects/0/colour: unknown field"));
+  j = Base();
+  j["objects"][0]["pose"]["quat"] = {1, 1, 0, 0};
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/objects/0/pose/quat: expected a unit quaternion"));
+  j = Base();
+  j["objects"][3]["name"] = "can0";
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/objects/3/name: duplicate symbolic name \"can0\""));
+}
+
+// A missing URDF is an IoError naming the robot's urdf field and the path.
+TEST(SceneTest, MissingUrdfIsIoError) {
+  json j = Base();
+  j["robots"][0]["urdf"] = "no_such_robot.urdf";
+  try {
+    ParseScene(j.dump(), RemoveScene());
+    FAIL();
+  } catch (const IoError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/robots/0/urdf: file not found"));
+  }
+}
+
+// A location no robot can reach fails preprocessing naming the location.
+TEST(SceneTest, UnreachableLocationNamesLocation) {
+  json j = Base();
+  j["locations"] = json::array({{{"name", "near"}, {"pose", {{"xyz", {0.5, 0.1, 0.07}}}}},
+                                {{"name", "moon"}, {"pose", {{"xyz", {5.0, 0, 0.07}}}}}});
+  Scene s = ParseScene(j.dump(), RemoveScene());
+  try {
+    World w(std::move(s));
+    FAIL() << "accepted an unreachable location";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/locations/1: location \"moon\" is unreachable by every robot"));
+  }
+}
+
+// A home configuration of the wrong length names the robot's home field.
+TEST(SceneTest, BadHomeNamesField) {
+  json j = Base();
+  j["robots"][0]["home"] = {0, 0, 0};
+  try {
+    World w(ParseScene(j.dump(), RemoveScene()));
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/robots/0/home: expected 6 joint values, got 3"));
+  }
+}
+
+}  // namespace
+}  // namespace kaboum::tamp
