@@ -1,0 +1,273 @@
+#include "kaboum/geometry/predicates.h"
+
+#include <cstdlib>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "kaboum/geometry/convex_hull.h"
+#include "kaboum/geometry/exact_baseline.h"
+#include "kaboum/geometry/kinematics.h"
+#include "kaboum/geometry/urdf_loader.h"
+#include "kaboum/testing/data.h"
+
+namespace kaboum::geometry {
+namespace {
+
+// Samples per robot: small by default so CI stays fast; KABOUM_PROPERTY_SAMPLES=100000 for
+// the acceptance run.
+int PropertySamples(int fallback) {
+  if (const char* env = std::getenv("KABOUM_PROPERTY_SAMPLES")) return std::max(1, std::atoi(env));
+  return fallback;
+}
+
+TriangleMesh BoxMesh(const Eigen::Vector3d& size) {
+  std::vector<Eigen::Vector3d> corners;
+  for (int i = 0; i < 8; ++i)
+    corners.emplace_back((i & 1 ? 0.5 : -0.5) * size.x(), (i & 2 ? 0.5 : -0.5) * size.y(),
+                         (i & 4 ? 0.5 : -0.5) * size.z());
+  return ConvexToMesh(ComputeConvexHull(corners));
+}
+
+// A random convex object: a box or a hull of points on an ellipsoid, 2–30 cm.
+TriangleMesh RandomObject(std::mt19937& rng) {
+  std::uniform_real_distribution<double> size(0.02, 0.3);
+  if (rng() % 2 == 0) return BoxMesh({size(rng), size(rng), size(rng)});
+  std::normal_distribution<double> n;
+  const Eigen::Vector3d radii(size(rng) / 2, size(rng) / 2, size(rng) / 2);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 30; ++i)
+    points.push_back(Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized().cwiseProduct(radii));
+  return ConvexToMesh(ComputeConvexHull(points));
+}
+
+Pose RandomPose(std::mt19937& rng, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  std::uniform_real_distribution<double> u(0, 1);
+  Pose X = Pose::Identity();
+  std::normal_distribution<double> n;
+  X.linear() = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix();
+  X.translation() = lo + (hi - lo).cwiseProduct(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+  return X;
+}
+
+Eigen::VectorXd RandomQ(const RobotModel& m, std::mt19937& rng) {
+  Eigen::VectorXd q(m.num_dofs());
+  for (int d = 0; d < m.num_dofs(); ++d)
+    q[d] = std::uniform_real_distribution<double>(m.SamplingLower()[d], m.SamplingUpper()[d])(rng);
+  return q;
+}
+
+// Point-in-closed-mesh by ray parity (Möller–Trumbore), for the containment part of the oracle.
+bool InsideMesh(const TriangleMesh& mesh, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d dir = Eigen::Vector3d(0.5773, 0.5774, 0.5775).normalized();
+  int crossings = 0;
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d& a = mesh.vertices[t[0]];
+    const Eigen::Vector3d e1 = mesh.vertices[t[1]] - a, e2 = mesh.vertices[t[2]] - a;
+    const Eigen::Vector3d h = dir.cross(e2);
+    const double det = e1.dot(h);
+    if (std::abs(det) < 1e-15) continue;
+    const Eigen::Vector3d s = p - a;
+    const double u = s.dot(h) / det;
+    if (u < 0 || u > 1) continue;
+    const Eigen::Vector3d qv = s.cross(e1);
+    const double v = dir.dot(qv) / det;
+    if (v < 0 || u + v > 1) continue;
+    if (e2.dot(qv) / det > 0) ++crossings;
+  }
+  return crossings % 2 == 1;
+}
+
+struct Stats {
+  int samples = 0, exact_collisions = 0, false_free = 0, false_collisions = 0;
+  double max_false_collision_distance = 0;
+};
+
+// Exact oracle for one link mesh vs one object mesh: crossing surfaces or nesting.
+bool ExactLinkHit(const ExactMesh& link, const TriangleMesh& link_mesh, const Pose& X_WL,
+                  const ExactMesh& object, const TriangleMesh& object_mesh, const Pose& X_WO) {
+  if (ExactCollide(link, X_WL, object, X_WO)) return true;
+  if (InsideMesh(object_mesh, X_WO.inverse() * (X_WL * link_mesh.vertices[0]))) return true;
+  return InsideMesh(link_mesh, X_WL.inverse() * (X_WO * object_mesh.vertices[0]));
+}
+
+// Runs the one-sided property for `model`: zero false "free"; every false "collision" has
+// exact distance <= the links' convex model error (+ round-off).
+Stats RunRobotVsObjects(const RobotModel& model, int samples, std::uint32_t seed,
+                        const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const BoundedRobot robot(model);
+  const ExactRobot exact(model);
+  std::mt19937 rng(seed);
+  std::vector<Pose> X_WL;
+  Stats stats;
+  double model_error = 0;
+  for (const Link& l : model.links()) model_error = std::max(model_error, l.convex_error);
+  for (int i = 0; i < samples; ++i) {
+    ComputeLinkPoses(model, Pose::Identity(), RandomQ(model, rng), &X_WL);
+    const TriangleMesh object_mesh = RandomObject(rng);
+    // Half the objects anywhere in the workspace box, half near a random link (many
+    // near-contact cases).
+    Pose X_WO = RandomPose(rng, lo, hi);
+    if (rng() % 2 == 0) {
+      const Eigen::Vector3d c = X_WL[rng() % X_WL.size()].translation();
+      X_WO = RandomPose(rng, c - Eigen::Vector3d::Constant(0.25), c + Eigen::Vector3d::Constant(0.25));
+    }
+    const ExactMesh object(object_mesh);
+    const BoundedScene scene({{"object", MakeBoundedBody({ComputeConvexHull(object_mesh.vertices)}), X_WO}});
+    const bool bounded = RobotCollides(robot, X_WL, scene);
+    bool truth = false;
+    for (int l = 0; l < static_cast<int>(model.num_links()) && !truth; ++l) {
+      if (!exact.link_mesh(l)) continue;
+      truth = ExactLinkHit(*exact.link_mesh(l), model.links()[l].mesh, X_WL[l], object, object_mesh, X_WO);
+    }
+    ++stats.samples;
+    stats.exact_collisions += truth;
+    if (truth && !bounded) ++stats.false_free;
+    if (!truth && bounded) {
+      ++stats.false_collisions;
+      const double d = ExactRobotDistance(exact, X_WL, {{&object, X_WO}});
+      stats.max_false_collision_distance = std::max(stats.max_false_collision_distance, d);
+      if (std::isfinite(model_error)) {
+        EXPECT_LE(d, model_error + 1e-9) << "sample " << i;
+      }
+    }
+  }
+  return stats;
+}
+
+void Report(const std::string& name, const Stats& s) {
+  ::testing::Test::RecordProperty(name + "_samples", s.samples);
+  ::testing::Test::RecordProperty(name + "_exact_collisions", s.exact_collisions);
+  ::testing::Test::RecordProperty(name + "_false_collisions", s.false_collisions);
+  ::testing::Test::RecordProperty(name + "_max_false_collision_distance_um",
+                                  static_cast<int>(1e6 * s.max_false_collision_distance));
+  if (std::getenv("KABOUM_PROPERTY_REPORT")) {
+    std::printf("%s: samples %d exact collisions %d false free %d false collisions %d max exact distance of false collisions %.6f m\n",
+                name.c_str(), s.samples, s.exact_collisions, s.false_free, s.false_collisions,
+                s.max_false_collision_distance);
+  }
+}
+
+// Generated UR-like robot (exact convex pieces): bounded == exact up to round-off, never a false free.
+TEST(PredicatesTest, UrLikeRobotVsRandomObjectsIsOneSided) {
+  const RobotModel model = LoadUrdf(testing::SourceDir() / "data/robots/ur_like/ur_like.urdf");
+  const Stats s = RunRobotVsObjects(model, PropertySamples(3000), 42, {-0.9, -0.9, -0.3}, {0.9, 0.9, 1.0});
+  Report("ur_like", s);
+  EXPECT_EQ(s.false_free, 0);
+  EXPECT_GT(s.exact_collisions, s.samples / 10);
+}
+
+// UR5 from ../shared/data: never a false free (convex model = one hull per link mesh).
+TEST(PredicatesTest, Ur5VsRandomObjectsNeverMissesACollision) {
+  KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
+  const RobotModel model = LoadUrdf(testing::SharedData("robots/ur5/urdf/ur5_robot.local.urdf"));
+  const Stats s = RunRobotVsObjects(model, PropertySamples(2000), 43, {-0.9, -0.9, -0.3}, {0.9, 0.9, 1.0});
+  Report("ur5", s);
+  EXPECT_EQ(s.false_free, 0);
+  EXPECT_GT(s.exact_collisions, s.samples / 10);
+}
+
+// Panda from ../shared/data: never a false free.
+TEST(PredicatesTest, PandaVsRandomObjectsNeverMissesACollision) {
+  KABOUM_REQUIRE_SHARED_DATA("robots/panda");
+  const RobotModel model = LoadUrdf(testing::SharedData("robots/panda/urdf/panda.local.urdf"));
+  const Stats s = RunRobotVsObjects(model, PropertySamples(2000), 44, {-0.8, -0.8, -0.2}, {0.8, 0.8, 1.2});
+  Report("panda", s);
+  EXPECT_EQ(s.false_free, 0);
+  EXPECT_GT(s.exact_collisions, s.samples / 10);
+}
+
+// Self-collision never misses a collision between non-adjacent links (exact FCL oracle).
+TEST(PredicatesTest, SelfCollisionIsOneSided) {
+  const RobotModel model = LoadUrdf(testing::SourceDir() / "data/robots/ur_like/ur_like.urdf");
+  const BoundedRobot robot(model);
+  const ExactRobot exact(model);
+  std::mt19937 rng(3);
+  std::vector<Pose> X;
+  int exact_hits = 0;
+  for (int i = 0; i < PropertySamples(3000); ++i) {
+    ComputeLinkPoses(model, Pose::Identity(), RandomQ(model, rng), &X);
+    bool truth = false;
+    for (const auto& [a, b] : model.self_check_pairs())
+      truth = truth || ExactCollide(*exact.link_mesh(a), X[a], *exact.link_mesh(b), X[b]);
+    exact_hits += truth;
+    if (truth) {
+      EXPECT_TRUE(RobotSelfCollides(robot, X)) << i;
+    }
+  }
+  EXPECT_GT(exact_hits, 0);
+  // The zero configuration (arm stretched out) is free.
+  ComputeLinkPoses(model, Pose::Identity(), Eigen::VectorXd::Zero(6), &X);
+  EXPECT_FALSE(RobotSelfCollides(robot, X));
+}
+
+// A held object moves with its link and is checked against the scene.
+TEST(PredicatesTest, HeldObjectSweepsWithItsLink) {
+  const RobotModel model = LoadUrdf(testing::SourceDir() / "data/robots/ur_like/ur_like.urdf",
+                                    UrdfLoadOptions{.tool_link = "tool0"});
+  const BoundedRobot robot(model);
+  std::vector<Pose> X;
+  ComputeLinkPoses(model, Pose::Identity(), Eigen::VectorXd::Zero(6), &X);
+  const BoundedBody cup = MakeBoundedBody({ComputeConvexHull(BoxMesh({0.05, 0.05, 0.1}).vertices)});
+  const Pose X_WT = X[model.tool_link()];
+  // An obstacle 0.2 m beyond the tool along its z axis.
+  const BoundedScene scene({{"wall", MakeBoundedBody({ComputeConvexHull(BoxMesh({0.05, 0.05, 0.05}).vertices)}),
+                             X_WT * MakePose({0, 0, 0.2})}});
+  EXPECT_FALSE(RobotCollides(robot, X, scene));
+  const HeldObject held{model.tool_link(), &cup, MakePose({0, 0, 0.16})};
+  EXPECT_TRUE(RobotCollides(robot, X, scene, {}, {held}));
+  // With a 5 cm margin the bare robot is still free, with 20 cm it is not.
+  EXPECT_FALSE(RobotCollides(robot, X, scene, PredicateOptions{.margin = 0.05}));
+  EXPECT_TRUE(RobotCollides(robot, X, scene, PredicateOptions{.margin = 0.2}));
+}
+
+// Inclusion is never "inside" when the exact body is not inside (random boxes in a box).
+TEST(PredicatesTest, InclusionNeverClaimsInsideWhenNot) {
+  std::mt19937 rng(8);
+  const TriangleMesh container_mesh = BoxMesh({0.4, 0.3, 0.2});
+  const ConvexSet container = {ComputeConvexHull(container_mesh.vertices)};
+  int inside = 0, claimed = 0;
+  const int n = PropertySamples(5000);
+  for (int i = 0; i < n; ++i) {
+    const TriangleMesh object = RandomObject(rng);
+    const BoundedBody body = MakeBoundedBody({ComputeConvexHull(object.vertices)});
+    const Pose X_WI = RandomPose(rng, {-0.25, -0.2, -0.15}, {0.25, 0.2, 0.15});
+    bool truth = true;
+    for (const auto& v : object.vertices) truth = truth && ConvexContains(container[0], X_WI * v, 0.0);
+    const bool bounded = BodyInside(body, X_WI, container, Pose::Identity());
+    inside += truth;
+    claimed += bounded;
+    if (bounded) {
+      EXPECT_TRUE(truth) << i;
+    }
+    // Deeper than 1 cm inside: the bounded answer must be "inside" (ε-precise).
+    bool deep = true;
+    for (const auto& v : object.vertices) deep = deep && ConvexContains(container[0], X_WI * v, -0.01);
+    if (deep) {
+      EXPECT_TRUE(BodyInside(body, X_WI, container, Pose::Identity(), 0.0));
+    }
+    EXPECT_FALSE(BodyInside(body, X_WI, container, Pose::Identity(), 0.5));
+  }
+  EXPECT_GT(inside, n / 100);
+  EXPECT_EQ(claimed, inside);  // exact convex models: bounded == exact
+}
+
+// Distance bounds bracket the exact distance between convex bodies.
+TEST(PredicatesTest, DistanceBoundsBracketExactDistance) {
+  std::mt19937 rng(4);
+  for (int i = 0; i < 300; ++i) {
+    const TriangleMesh a = RandomObject(rng), b = RandomObject(rng);
+    const Pose X_WA = RandomPose(rng, {-0.3, -0.3, -0.3}, {0.3, 0.3, 0.3});
+    const Pose X_WB = RandomPose(rng, {-0.3, -0.3, -0.3}, {0.3, 0.3, 0.3});
+    const double exact = ExactDistance(ExactMesh(a), X_WA, ExactMesh(b), X_WB);
+    if (exact == 0) continue;
+    const DistanceBounds d = BodiesDistance(MakeBoundedBody({ComputeConvexHull(a.vertices)}), X_WA,
+                                            MakeBoundedBody({ComputeConvexHull(b.vertices)}), X_WB);
+    EXPECT_LE(d.lower, exact + 1e-9);
+    EXPECT_NEAR(d.upper, exact, 1e-6);
+  }
+}
+
+}  // namespace
+}  // namespace kaboum::geometry
