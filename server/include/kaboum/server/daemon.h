@@ -1,0 +1,67 @@
+#pragma once
+/// @file
+/// kaboumd: the planning daemon. Owns the DDS endpoints (protocol/topics.h), a bounded
+/// request queue served by worker threads, the scene store (memory + disk cache), the
+/// request journal, per-request limits and cancellation, and the branch streaming that
+/// drives kaboum-exec:
+///  - PlanRequest -> checks (size, duplicate id, options) -> journal -> queue -> worker:
+///    scene lookup/preprocessing -> PlannerBackend::Plan under the request's time limit
+///    -> PlanResult + root PlanBranch (with the scene's execution context).
+///  - SensingUpdate "true"/"false" -> the branch for that outcome; "failed" -> Replan from
+///    the executed history -> branches of the next epoch (or the request fails).
+///  - ExecutionStatus of the executor's "__end__" step -> the request succeeds or fails.
+///  - Cancel -> queued requests end at once, planning stops via its stop token, executing
+///    requests are marked cancelled (the executor stops the robot).
+///  - Command: "scene.put" (after SceneChunk upload), "scene.list", "scene.rm", "list",
+///    "stats".
+/// Every bad input gets a PlanStatus kRejected (or Reply ok=false) with a reason; nothing a
+/// client sends can stop the daemon.
+
+#include <atomic>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "kaboum/server/config.h"
+#include "kaboum/server/planner_backend.h"
+
+namespace kaboum::server {
+
+/// Monotonic counters of one daemon run.
+struct DaemonStats {
+  std::uint64_t accepted = 0;
+  std::uint64_t rejected = 0;
+  std::uint64_t succeeded = 0;
+  std::uint64_t failed = 0;
+  std::uint64_t cancelled = 0;
+  std::uint64_t branches_sent = 0;
+  std::uint64_t sensing_updates = 0;
+  std::uint64_t replans = 0;
+  std::uint64_t resumed = 0;  ///< requests re-queued from the journal at start
+  SceneStoreStats scenes;
+  nlohmann::json ToJson() const;
+};
+
+class Daemon {
+ public:
+  /// Validates the config (throws InvalidArgument), opens the state folder (IoError) and
+  /// joins DDS (IoError). Journaled requests are re-queued when Run starts.
+  Daemon(ServerConfig config, std::unique_ptr<PlannerBackend> backend);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  /// Serves until `stop` becomes true, then stops the workers (planning requests are
+  /// stopped; they stay in the journal and resume on the next start). Thread safe to call
+  /// once.
+  void Run(const std::atomic<bool>& stop);
+  /// Blocks until the DDS endpoints and workers are up (or `timeout`); true if they are.
+  bool WaitReady(std::chrono::milliseconds timeout) const;
+  DaemonStats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace kaboum::server

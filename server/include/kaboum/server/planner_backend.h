@@ -1,0 +1,85 @@
+#pragma once
+/// @file
+/// The daemon's seam to planning: a PlannerBackend turns (domain, problem, scene, options)
+/// into a protocol plan tree (protocol/plan_tree.h) or an expected failure. The knowledge-
+/// level planner backend (knowledge_backend.h) binds a scene's fact tables as externs; a
+/// TAMP binding will provide a backend whose externs call the geometry.
+
+#include <cstdint>
+#include <memory>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "kaboum/server/scene_store.h"
+
+namespace kaboum::server {
+
+/// Per-request options (PlanRequest::options_json), every key optional:
+/// {"search": "gbfs", "epsilon": 0.01, "time_limit_s": <config default>,
+///  "max_expansions": 0, "execute": true, "validate": true}
+struct RequestOptions {
+  /// bfs | dfs | ids | gbfs | astar. Default "gbfs".
+  std::string search = "gbfs";
+  /// Geometric precision ε in metres (> 0), for geometric backends. Default 0.01.
+  double epsilon = 0.01;
+  /// Planning wall-clock limit in seconds, (0, config max]; 0 here = config default.
+  double time_limit_s = 0.0;
+  /// Expansion limit (0 = none). Default 0.
+  std::uint64_t max_expansions = 0;
+  /// Send the plan to the executor. Default true.
+  bool execute = true;
+  /// Validate the plan (ValidatePlan) before accepting it. Default true.
+  bool validate = true;
+};
+
+/// Parses options JSON ("" = defaults). Throws InvalidArgument naming the bad key/value.
+RequestOptions ParseRequestOptions(const std::string& json_text);
+
+/// One planning job.
+struct PlanJob {
+  std::string domain;
+  std::string problem;
+  std::shared_ptr<const Scene> scene;  ///< may be null (no scene)
+  RequestOptions options;
+};
+
+/// A step the executor already ran (for replanning from the current knowledge state).
+struct ExecutedStep {
+  std::string action;
+  std::vector<std::string> args;
+  std::string observation;  ///< for a sensing step: the observed literal
+  std::string outcome;      ///< "true" / "false" for sensing, "" otherwise
+};
+
+struct PlanOutcome {
+  enum class Status { kSolved, kNoPlan, kLimit, kCancelled, kBadInput };
+  Status status = Status::kNoPlan;
+  /// Machine reason (protocol::reason::...) when not solved.
+  std::string reason;
+  std::string message;
+  /// kSolved: the plan in protocol form.
+  nlohmann::json tree;
+  /// Counters: expansions, extern calls, cache hits, seconds, validation.
+  nlohmann::json stats = nlohmann::json::object();
+};
+
+class PlannerBackend {
+ public:
+  virtual ~PlannerBackend() = default;
+  /// Plans; must return promptly (within a few ms) once `stop` is requested. Must not
+  /// throw for bad input: return kBadInput with reason malformed_domain/problem/bad_scene.
+  /// Called concurrently from several workers.
+  virtual PlanOutcome Plan(const PlanJob& job, std::stop_token stop) = 0;
+  /// Plans again from the knowledge state reached by executing `history` from the initial
+  /// state (after a failed step, `history` ends before it). Default: kNoPlan ("replanning
+  /// not supported by this backend").
+  virtual PlanOutcome Replan(const PlanJob& job, const std::vector<ExecutedStep>& history,
+                             const std::string& failed_action, std::stop_token stop);
+  /// Short name for logs ("knowledge", "fake").
+  virtual std::string name() const = 0;
+};
+
+}  // namespace kaboum::server

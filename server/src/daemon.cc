@@ -1,0 +1,653 @@
+#include "kaboum/server/daemon.h"
+
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "kaboum/common/check.h"
+#include "kaboum/common/error.h"
+#include "kaboum/protocol/dds.h"
+#include "kaboum/protocol/plan_tree.h"
+#include "kaboum/server/journal.h"
+
+namespace kaboum::server {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+using protocol::RequestState;
+namespace reason = protocol::reason;
+using Clock = std::chrono::steady_clock;
+using Key = std::pair<std::string, std::string>;
+
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+}  // namespace
+
+json DaemonStats::ToJson() const {
+  return {{"accepted", accepted},
+          {"rejected", rejected},
+          {"succeeded", succeeded},
+          {"failed", failed},
+          {"cancelled", cancelled},
+          {"branches_sent", branches_sent},
+          {"sensing_updates", sensing_updates},
+          {"replans", replans},
+          {"resumed", resumed},
+          {"scenes_preprocessed", scenes.preprocessed},
+          {"scene_memory_hits", scenes.memory_hits},
+          {"scene_disk_hits", scenes.disk_hits}};
+}
+
+struct Daemon::Impl {
+  struct Entry {
+    protocol::PlanRequest request;
+    RequestOptions options;
+    RequestState state = RequestState::kAccepted;
+    std::string phase = "queued";
+    std::stop_source stop;
+    bool cancel_requested = false;
+    bool timed_out = false;
+    Clock::time_point accepted_at = Clock::now();
+    Clock::time_point deadline = Clock::time_point::max();  // while planning
+    double time_limit_s = 0.0;
+    std::shared_ptr<const Scene> scene;
+    std::vector<json> branches;
+    std::uint32_t epoch = 0;
+    std::vector<ExecutedStep> history;
+    std::string failed_action;
+    bool replan = false;  // the next worker run is a replan
+    json stats = json::object();
+  };
+
+  ServerConfig config;
+  std::unique_ptr<PlannerBackend> backend;
+  SceneStore scenes;
+  Journal journal;
+  ChunkAssembler chunks;
+  protocol::Participant participant;
+  protocol::Reader<protocol::PlanRequest> requests{participant};
+  protocol::Reader<protocol::Cancel> cancels{participant};
+  protocol::Reader<protocol::SensingUpdate> sensing{participant};
+  protocol::Reader<protocol::SceneChunk> chunk_reader{participant};
+  protocol::Reader<protocol::Command> commands{participant};
+  protocol::Reader<protocol::ExecutionStatus> exec_status{participant};
+  protocol::Writer<protocol::PlanStatus> status_writer{participant};
+  protocol::Writer<protocol::PlanResult> result_writer{participant};
+  protocol::Writer<protocol::PlanBranch> branch_writer{participant};
+  protocol::Writer<protocol::Reply> reply_writer{participant};
+  protocol::WaitSet waitset{participant};
+
+  mutable std::mutex mu;
+  std::condition_variable cv;
+  std::map<Key, std::shared_ptr<Entry>> entries;
+  std::deque<std::shared_ptr<Entry>> queue;
+  bool stopping = false;
+  std::atomic<bool> ready{false};
+  DaemonStats counters;
+  // scene.put commands waiting for their chunks: (command, deadline).
+  std::vector<std::pair<protocol::Command, Clock::time_point>> pending_puts;
+  std::map<std::string, std::string> bad_scenes;  // hash -> why its chunks were rejected
+
+  Impl(ServerConfig c, std::unique_ptr<PlannerBackend> b)
+      : config((ValidateServerConfig(c), std::move(c))),
+        backend(std::move(b)),
+        scenes(config.state_dir.empty() ? std::filesystem::path{} : config.state_dir / "scenes"),
+        journal(config.state_dir.empty() ? std::filesystem::path{}
+                                         : config.state_dir / "journal.jsonl"),
+        participant(config.dds) {
+    KABOUM_DEMAND(backend != nullptr);
+    spdlog::set_level(spdlog::level::from_str(config.log_level));
+    waitset.Attach(requests);
+    waitset.Attach(cancels);
+    waitset.Attach(sensing);
+    waitset.Attach(chunk_reader);
+    waitset.Attach(commands);
+    waitset.Attach(exec_status);
+  }
+
+  // ---- status ------------------------------------------------------------------------
+
+  // Publishes the entry's status. Precondition: mu held.
+  void PublishLocked(Entry& e, const std::string& why = "", const std::string& message = "",
+                     double progress = 0.0) {
+    protocol::PlanStatus s;
+    s.client_id = e.request.client_id;
+    s.request_id = e.request.request_id;
+    s.state = e.state;
+    s.phase = e.phase;
+    s.progress = progress;
+    s.reason = why;
+    s.message = message;
+    s.stats_json = e.stats.dump();
+    s.stamp_ns = protocol::SteadyNowNs();
+    status_writer.Write(s);
+  }
+
+  // Moves an entry to `state`; terminal states are final (later transitions are ignored).
+  // Precondition: mu held.
+  void SetStateLocked(Entry& e, RequestState state, const std::string& phase,
+                      const std::string& why = "", const std::string& message = "") {
+    if (protocol::IsTerminal(e.state)) return;
+    e.state = state;
+    e.phase = phase;
+    if (protocol::IsTerminal(state)) {
+      e.stats["total_s"] = Since(e.accepted_at);
+      journal.Finished(e.request.client_id, e.request.request_id, state);
+      switch (state) {
+        case RequestState::kSucceeded: ++counters.succeeded; break;
+        case RequestState::kFailed: ++counters.failed; break;
+        case RequestState::kCancelled: ++counters.cancelled; break;
+        default: ++counters.rejected; break;
+      }
+      spdlog::info("request {}/{}: {} {} {}", e.request.client_id, e.request.request_id,
+                   protocol::ToString(state), why, message);
+    }
+    PublishLocked(e, why, message, protocol::IsTerminal(state) ? 1.0 : 0.0);
+  }
+
+  // A rejection for a message that has no (or another) entry: only a status is published.
+  void RejectKey(const std::string& client_id, const std::string& request_id,
+                 std::string_view why, const std::string& message) {
+    protocol::PlanStatus s;
+    s.client_id = client_id;
+    s.request_id = request_id;
+    s.state = RequestState::kRejected;
+    s.phase = "rejected";
+    s.progress = 1.0;
+    s.reason = std::string(why);
+    s.message = message;
+    s.stamp_ns = protocol::SteadyNowNs();
+    status_writer.Write(s);
+    std::lock_guard lock(mu);
+    ++counters.rejected;
+    spdlog::warn("rejected {}/{}: {}: {}", client_id, request_id, why, message);
+  }
+
+  // ---- DDS handlers ------------------------------------------------------------------
+
+  void Accept(const protocol::PlanRequest& r, bool resumed) {
+    const Key key{r.client_id, r.request_id};
+    if (r.client_id.empty() || r.request_id.empty()) {
+      RejectKey(r.client_id, r.request_id, reason::kBadOptions, "client_id and request_id must be non-empty");
+      return;
+    }
+    const std::size_t size = r.domain.size() + r.problem.size() + r.scene_inline.size() +
+                             r.options_json.size();
+    if (size > config.max_payload_bytes) {
+      RejectKey(r.client_id, r.request_id, reason::kPayloadTooLarge,
+                "request is " + std::to_string(size) + " bytes, limit " +
+                    std::to_string(config.max_payload_bytes) +
+                    " (upload large scenes with `kaboum scene put`)");
+      return;
+    }
+    RequestOptions options;
+    try {
+      options = ParseRequestOptions(r.options_json);
+    } catch (const Error& e) {
+      RejectKey(r.client_id, r.request_id, reason::kBadOptions, e.what());
+      return;
+    }
+    std::unique_lock lock(mu);
+    if (entries.count(key)) {
+      lock.unlock();
+      RejectKey(r.client_id, r.request_id, reason::kDuplicateRequest,
+                "request id '" + r.request_id + "' of client '" + r.client_id +
+                    "' was already submitted");
+      return;
+    }
+    if (queue.size() >= config.queue_capacity) {
+      lock.unlock();
+      RejectKey(r.client_id, r.request_id, reason::kQueueFull,
+                "queue holds " + std::to_string(config.queue_capacity) + " requests");
+      return;
+    }
+    auto e = std::make_shared<Entry>();
+    e->request = r;
+    e->options = options;
+    e->time_limit_s = options.time_limit_s > 0.0
+                          ? std::min(options.time_limit_s, config.max_time_limit_s)
+                          : config.default_time_limit_s;
+    if (!resumed) journal.Accepted(r);
+    entries[key] = e;
+    queue.push_back(e);
+    ++counters.accepted;
+    if (resumed) ++counters.resumed;
+    e->stats["queue_position"] = queue.size();
+    PublishLocked(*e);
+    cv.notify_one();
+    spdlog::info("request {}/{}: accepted{} (queue {})", r.client_id, r.request_id,
+                 resumed ? " from the journal" : "", queue.size());
+  }
+
+  void HandleCancel(const protocol::Cancel& c) {
+    std::unique_lock lock(mu);
+    auto it = entries.find({c.client_id, c.request_id});
+    if (it == entries.end()) {
+      lock.unlock();
+      RejectKey(c.client_id, c.request_id, reason::kUnknownRequest,
+                "cancel for unknown request '" + c.request_id + "'");
+      return;
+    }
+    Entry& e = *it->second;
+    if (protocol::IsTerminal(e.state)) return;
+    const std::string why = c.reason.empty() ? "cancelled by client" : c.reason;
+    e.cancel_requested = true;
+    e.stop.request_stop();
+    if (e.state == RequestState::kAccepted || e.state == RequestState::kExecuting) {
+      // Queued: the worker skips it. Executing: kaboum-exec sees the status and stops.
+      std::erase(queue, it->second);
+      SetStateLocked(e, RequestState::kCancelled, "cancelled", std::string(reason::kCancelled), why);
+    }
+    // Preprocessing / planning: the worker ends it once the backend returns.
+  }
+
+  void SendBranchLocked(Entry& e, std::uint32_t id) {
+    KABOUM_DEMAND(id < e.branches.size());
+    protocol::PlanBranch b;
+    b.client_id = e.request.client_id;
+    b.request_id = e.request.request_id;
+    b.branch_id = id;
+    b.epoch = e.epoch;
+    b.branch_json = e.branches[id].dump();
+    if (id == 0 && e.scene) b.context_json = e.scene->execution.dump();
+    if (id == 0 && !e.scene) b.context_json = json::object().dump();
+    branch_writer.Write(b);
+    ++counters.branches_sent;
+  }
+
+  void HandleSensing(const protocol::SensingUpdate& u) {
+    std::unique_lock lock(mu);
+    ++counters.sensing_updates;
+    auto it = entries.find({u.client_id, u.request_id});
+    if (it == entries.end()) {
+      lock.unlock();
+      RejectKey(u.client_id, u.request_id, reason::kUnknownRequest,
+                "sensing update for unknown request '" + u.request_id + "' (node '" +
+                    u.node_id + "')");
+      return;
+    }
+    Entry& e = *it->second;
+    if (e.state != RequestState::kExecuting || u.epoch != e.epoch) {
+      spdlog::warn("request {}/{}: ignoring sensing update for node {} (state {}, epoch {} vs {})",
+                   u.client_id, u.request_id, u.node_id, protocol::ToString(e.state), u.epoch,
+                   e.epoch);
+      return;
+    }
+    // Find the branch that contains the node.
+    for (const auto& b : e.branches) {
+      const bool at_sense = !b["sense"].is_null() && b["sense"]["node"] == u.node_id;
+      std::size_t failed_at = b["steps"].size();
+      for (std::size_t i = 0; i < b["steps"].size(); ++i) {
+        if (b["steps"][i]["node"] == u.node_id) failed_at = i;
+      }
+      if (!at_sense && failed_at == b["steps"].size()) continue;
+      auto record = [&](const json& step, const std::string& outcome) {
+        e.history.push_back({step.value("action", ""), step.value("args", std::vector<std::string>{}),
+                             step.value("sensed", ""), outcome});
+      };
+      if (u.outcome == "true" || u.outcome == "false") {
+        if (!at_sense || !b["sense"]["outcomes"].contains(u.outcome)) break;
+        for (const auto& s : b["steps"]) record(s, "");
+        record(b["sense"], u.outcome);
+        SendBranchLocked(e, b["sense"]["outcomes"][u.outcome].get<std::uint32_t>());
+        return;
+      }
+      if (u.outcome == "failed") {
+        for (std::size_t i = 0; i < failed_at && i < b["steps"].size(); ++i) record(b["steps"][i], "");
+        const json& failed = at_sense ? b["sense"] : b["steps"][failed_at];
+        e.failed_action = protocol::StepLabel(failed);
+        e.replan = true;
+        e.phase = "replanning";
+        ++counters.replans;
+        queue.push_front(it->second);
+        cv.notify_one();
+        spdlog::info("request {}/{}: step {} failed, replanning", u.client_id, u.request_id,
+                     e.failed_action);
+        return;
+      }
+      break;
+    }
+    lock.unlock();
+    RejectKey(u.client_id, u.request_id, reason::kUnknownRequest,
+              "sensing update names node '" + u.node_id + "' with outcome '" + u.outcome +
+                  "', which the plan of this request does not have");
+  }
+
+  void HandleExecStatus(const protocol::ExecutionStatus& s) {
+    if (s.node_id != "__end__") return;
+    std::lock_guard lock(mu);
+    auto it = entries.find({s.client_id, s.request_id});
+    if (it == entries.end()) return;
+    Entry& e = *it->second;
+    if (e.state != RequestState::kExecuting) return;
+    if (s.state == protocol::StepState::kSucceeded) {
+      SetStateLocked(e, RequestState::kSucceeded, "done", "", "executed: " + s.message);
+    } else {
+      SetStateLocked(e, RequestState::kFailed, "failed", std::string(reason::kExecutionFailed), s.message);
+    }
+  }
+
+  void Reply(const protocol::Command& c, bool ok, const std::string& message, const json& body = nullptr) {
+    protocol::Reply r;
+    r.client_id = c.client_id;
+    r.command_id = c.command_id;
+    r.ok = ok;
+    r.message = message;
+    r.body_json = body.is_null() ? "" : body.dump();
+    reply_writer.Write(r);
+  }
+
+  // Returns true when the put was answered.
+  bool TryScenePut(const protocol::Command& c, const json& args, bool final_attempt) {
+    const std::string hash = args.value("hash", "");
+    if (auto it = bad_scenes.find(hash); it != bad_scenes.end()) {
+      Reply(c, false, "bad scene: " + it->second);
+      return true;
+    }
+    if (auto hit = scenes.GetByHash(hash)) {
+      Reply(c, true, "scene " + hash + " stored",
+            {{"hash", hash}, {"name", hit->scene->name},
+             {"preprocess_s", hit->scene->preprocess_seconds}});
+      return true;
+    }
+    if (final_attempt) {
+      Reply(c, false, "scene " + hash + ": chunks did not arrive");
+      return true;
+    }
+    return false;
+  }
+
+  void HandleCommand(const protocol::Command& c) {
+    json args = json::object();
+    if (!c.args_json.empty()) {
+      try {
+        args = json::parse(c.args_json);
+      } catch (const json::exception& e) {
+        Reply(c, false, std::string("bad arguments: ") + e.what());
+        return;
+      }
+    }
+    if (c.verb == "scene.put") {
+      if (!TryScenePut(c, args, false)) pending_puts.emplace_back(c, Clock::now() + 10s);
+    } else if (c.verb == "scene.list") {
+      json body = json::array();
+      for (const auto& [h, n] : scenes.List()) body.push_back({{"hash", h}, {"name", n}});
+      Reply(c, true, std::to_string(body.size()) + " scenes", body);
+    } else if (c.verb == "scene.rm") {
+      const bool ok = scenes.Remove(args.value("hash", ""));
+      Reply(c, ok, ok ? "removed" : "no such scene");
+    } else if (c.verb == "list") {
+      json body = json::array();
+      std::lock_guard lock(mu);
+      for (const auto& [k, e] : entries) {
+        body.push_back({{"client_id", k.first}, {"request_id", k.second},
+                        {"state", protocol::ToString(e->state)}, {"phase", e->phase}});
+      }
+      Reply(c, true, std::to_string(body.size()) + " requests", body);
+    } else if (c.verb == "stats") {
+      Reply(c, true, "daemon counters", StatsLocked().ToJson());
+    } else {
+      Reply(c, false, "unknown command '" + c.verb + "', expected scene.put|scene.list|scene.rm|list|stats");
+    }
+  }
+
+  void HandleChunk(const protocol::SceneChunk& c) {
+    try {
+      if (auto text = chunks.Add(c, config.max_payload_bytes)) {
+        scenes.Put(*text);
+        bad_scenes.erase(c.scene_hash);
+      }
+    } catch (const Error& e) {
+      bad_scenes[c.scene_hash] = e.what();
+      chunks.Forget(c.scene_hash);
+    }
+  }
+
+  DaemonStats StatsLocked() const {
+    DaemonStats s = counters;
+    s.scenes = scenes.stats();
+    return s;
+  }
+
+  // ---- workers -----------------------------------------------------------------------
+
+  void Worker() {
+    while (true) {
+      std::shared_ptr<Entry> e;
+      {
+        std::unique_lock lock(mu);
+        cv.wait(lock, [&] { return stopping || !queue.empty(); });
+        if (stopping) return;
+        e = queue.front();
+        queue.pop_front();
+        if (protocol::IsTerminal(e->state)) continue;
+      }
+      try {
+        Process(*e);
+      } catch (const std::exception& ex) {
+        std::lock_guard lock(mu);
+        SetStateLocked(*e, RequestState::kFailed, "failed", std::string(reason::kInternal), ex.what());
+      }
+    }
+  }
+
+  void Process(Entry& e) {
+    PlanJob job;
+    bool replan = false;
+    {
+      std::lock_guard lock(mu);
+      replan = e.replan;
+      e.replan = false;
+      e.stats["queue_wait_s"] = Since(e.accepted_at);
+      if (!replan) SetStateLocked(e, RequestState::kPreprocessing, "preprocessing");
+    }
+    job.domain = e.request.domain;
+    job.problem = e.request.problem;
+    job.options = e.options;
+    if (!replan) {
+      try {
+        if (!e.request.scene_inline.empty()) {
+          const auto hit = scenes.Get(e.request.scene_inline);
+          job.scene = hit.scene;
+          e.stats["scene_source"] = ToString(hit.source);
+          e.stats["preprocess_s"] = hit.seconds;
+        } else if (!e.request.scene_hash.empty()) {
+          const auto hit = scenes.GetByHash(e.request.scene_hash);
+          if (!hit) {
+            std::lock_guard lock(mu);
+            SetStateLocked(e, RequestState::kRejected, "rejected", std::string(reason::kBadScene),
+                           "unknown scene hash '" + e.request.scene_hash + "' (upload it with `kaboum scene put`)");
+            return;
+          }
+          job.scene = hit->scene;
+          e.stats["scene_source"] = ToString(hit->source);
+          e.stats["preprocess_s"] = hit->seconds;
+        } else {
+          e.stats["scene_source"] = "none";
+          e.stats["preprocess_s"] = 0.0;
+        }
+      } catch (const Error& ex) {
+        std::lock_guard lock(mu);
+        SetStateLocked(e, RequestState::kRejected, "rejected", std::string(reason::kBadScene), ex.what());
+        return;
+      }
+      e.stats["scenes_preprocessed_total"] = scenes.stats().preprocessed;
+      e.scene = job.scene;
+    } else {
+      job.scene = e.scene;
+    }
+    std::stop_token token;
+    {
+      std::lock_guard lock(mu);
+      if (e.cancel_requested) {
+        SetStateLocked(e, RequestState::kCancelled, "cancelled", std::string(reason::kCancelled), "cancelled before planning");
+        return;
+      }
+      job.options.time_limit_s = e.time_limit_s;
+      e.deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(e.time_limit_s));
+      SetStateLocked(e, RequestState::kPlanning, replan ? "replanning" : "planning");
+      token = e.stop.get_token();
+    }
+    const auto start = Clock::now();
+    std::vector<ExecutedStep> history;
+    std::string failed_action;
+    {
+      std::lock_guard lock(mu);
+      history = e.history;
+      failed_action = e.failed_action;
+    }
+    PlanOutcome out = replan ? backend->Replan(job, history, failed_action, token)
+                             : backend->Plan(job, token);
+    const double plan_s = Since(start);
+    std::lock_guard lock(mu);
+    e.deadline = Clock::time_point::max();
+    if (stopping && !e.cancel_requested && !e.timed_out &&
+        out.status != PlanOutcome::Status::kSolved) {
+      // Stopped by the daemon's shutdown: stays in the journal and resumes on restart.
+      spdlog::info("request {}/{}: interrupted by shutdown", e.request.client_id,
+                   e.request.request_id);
+      return;
+    }
+    e.stats["plan_s"] = plan_s;
+    e.stats["planner"] = out.stats;
+    if (e.timed_out || (out.status == PlanOutcome::Status::kLimit && out.reason.empty())) {
+      out.status = PlanOutcome::Status::kLimit;
+      out.reason = std::string(reason::kTimeLimit);
+      out.message = "planning stopped after " + std::to_string(plan_s) + " s (time limit " +
+                    std::to_string(e.time_limit_s) + " s)";
+      e.stats["stopped_after_s"] = plan_s;
+      e.stats["time_limit_s"] = e.time_limit_s;
+    }
+    switch (out.status) {
+      case PlanOutcome::Status::kSolved: break;
+      case PlanOutcome::Status::kCancelled:
+        SetStateLocked(e, RequestState::kCancelled, "cancelled", std::string(reason::kCancelled),
+                       "cancelled while planning (stopped after " + std::to_string(plan_s) + " s)");
+        return;
+      case PlanOutcome::Status::kLimit:
+        SetStateLocked(e, RequestState::kFailed, "failed", out.reason, out.message);
+        return;
+      case PlanOutcome::Status::kNoPlan:
+        SetStateLocked(e, RequestState::kFailed, "failed",
+                       out.reason.empty() ? std::string(reason::kNoPlan) : out.reason, out.message);
+        return;
+      case PlanOutcome::Status::kBadInput:
+        SetStateLocked(e, RequestState::kRejected, "rejected", out.reason, out.message);
+        return;
+    }
+    if (e.cancel_requested) {
+      SetStateLocked(e, RequestState::kCancelled, "cancelled", std::string(reason::kCancelled), "cancelled while planning");
+      return;
+    }
+    try {
+      protocol::ValidatePlanTree(out.tree);
+    } catch (const Error& ex) {
+      SetStateLocked(e, RequestState::kFailed, "failed", std::string(reason::kInternal),
+                     std::string("backend produced a malformed plan: ") + ex.what());
+      return;
+    }
+    const auto tree_stats = protocol::ComputePlanTreeStats(out.tree);
+    e.stats["plan_actions"] = tree_stats.actions;
+    e.stats["plan_sensing"] = tree_stats.sensing;
+    e.stats["plan_leaves"] = tree_stats.leaves;
+    if (replan) {
+      ++e.epoch;
+      e.stats["epoch"] = e.epoch;
+    }
+    e.branches = protocol::SplitIntoBranches(out.tree);
+    protocol::PlanResult result;
+    result.client_id = e.request.client_id;
+    result.request_id = e.request.request_id;
+    result.found = true;
+    result.plan_json = out.tree.dump();
+    result.stats_json = e.stats.dump();
+    result_writer.Write(result);
+    if (!e.options.execute) {
+      SetStateLocked(e, RequestState::kSucceeded, "done", "", "plan found");
+      return;
+    }
+    e.state = RequestState::kExecuting;  // before the branch, so a fast sensing update finds it
+    e.phase = "executing";
+    SendBranchLocked(e, 0);
+    PublishLocked(e);
+  }
+
+  // Stops planning requests whose time limit passed (a few ms of slack, well under 100 ms).
+  void EnforceDeadlines() {
+    std::lock_guard lock(mu);
+    const auto now = Clock::now();
+    for (auto& [k, e] : entries) {
+      if (e->state == RequestState::kPlanning && now >= e->deadline && !e->timed_out) {
+        e->timed_out = true;
+        e->stop.request_stop();
+      }
+    }
+  }
+
+  void Run(const std::atomic<bool>& stop) {
+    for (const auto& r : journal.pending()) Accept(r, true);
+    std::vector<std::thread> workers;
+    for (int i = 0; i < config.workers; ++i) workers.emplace_back([this] { Worker(); });
+    ready = true;
+    spdlog::info("kaboumd: serving on DDS domain {} with {} workers, backend {}",
+                 participant.domain_id(), config.workers, backend->name());
+    while (!stop) {
+      waitset.Wait(10ms);
+      try {
+        for (const auto& r : requests.Take()) Accept(r, false);
+        for (const auto& c : cancels.Take()) HandleCancel(c);
+        for (const auto& u : sensing.Take()) HandleSensing(u);
+        for (const auto& c : chunk_reader.Take(256)) HandleChunk(c);
+        for (const auto& c : commands.Take()) HandleCommand(c);
+        for (const auto& s : exec_status.Take(256)) HandleExecStatus(s);
+        for (auto it = pending_puts.begin(); it != pending_puts.end();) {
+          const json args = json::parse(it->first.args_json.empty() ? "{}" : it->first.args_json);
+          if (TryScenePut(it->first, args, Clock::now() > it->second)) {
+            it = pending_puts.erase(it);
+          } else {
+            ++it;
+          }
+        }
+      } catch (const std::exception& ex) {
+        // The edge of the request handler: log and keep serving.
+        spdlog::error("kaboumd: error while handling a message: {}", ex.what());
+      }
+      EnforceDeadlines();
+    }
+    spdlog::info("kaboumd: stopping");
+    {
+      std::lock_guard lock(mu);
+      stopping = true;
+      for (auto& [k, e] : entries) e->stop.request_stop();
+    }
+    cv.notify_all();
+    for (auto& w : workers) w.join();
+  }
+};
+
+Daemon::Daemon(ServerConfig config, std::unique_ptr<PlannerBackend> backend)
+    : impl_(std::make_unique<Impl>(std::move(config), std::move(backend))) {}
+Daemon::~Daemon() = default;
+
+void Daemon::Run(const std::atomic<bool>& stop) { impl_->Run(stop); }
+
+bool Daemon::WaitReady(std::chrono::milliseconds timeout) const {
+  const auto deadline = Clock::now() + timeout;
+  while (!impl_->ready) {
+    if (Clock::now() > deadline) return false;
+    std::this_thread::sleep_for(1ms);
+  }
+  return true;
+}
+
+DaemonStats Daemon::stats() const {
+  std::lock_guard lock(impl_->mu);
+  return impl_->StatsLocked();
+}
+
+}  // namespace kaboum::server

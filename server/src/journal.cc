@@ -1,0 +1,91 @@
+#include "kaboum/server/journal.h"
+
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "kaboum/common/error.h"
+
+namespace kaboum::server {
+namespace {
+using nlohmann::json;
+
+json ToJson(const protocol::PlanRequest& r) {
+  return {{"client_id", r.client_id},   {"request_id", r.request_id},
+          {"domain", r.domain},         {"problem", r.problem},
+          {"scene_hash", r.scene_hash}, {"scene_inline", r.scene_inline},
+          {"options_json", r.options_json}};
+}
+protocol::PlanRequest FromJson(const json& j) {
+  return {j.at("client_id"),  j.at("request_id"),   j.at("domain"),      j.at("problem"),
+          j.at("scene_hash"), j.at("scene_inline"), j.at("options_json")};
+}
+}  // namespace
+
+Journal::Journal(std::filesystem::path path) : path_(std::move(path)) {
+  if (path_.empty()) return;
+  std::vector<std::string> order;
+  std::map<std::string, protocol::PlanRequest> open;
+  {
+    std::ifstream in(path_);
+    std::string line;
+    while (std::getline(in, line)) {
+      json j;
+      try {
+        j = json::parse(line);
+        const std::string key = j.at("client_id").get<std::string>() + "\n" +
+                                j.at("request_id").get<std::string>();
+        if (j.at("op") == "accepted") {
+          if (!open.count(key)) order.push_back(key);
+          open[key] = FromJson(j);
+        } else if (j.at("op") == "finished") {
+          open.erase(key);
+        }
+      } catch (const json::exception&) {
+        continue;  // a torn last line after a crash
+      }
+    }
+  }
+  for (const auto& key : order) {
+    if (open.count(key)) pending_.push_back(open[key]);
+  }
+  if (path_.has_parent_path()) std::filesystem::create_directories(path_.parent_path());
+  // Compact: rewrite only what is still pending, then append from there.
+  const auto tmp = path_.string() + ".tmp";
+  {
+    std::ofstream c(tmp, std::ios::trunc);
+    if (!c) throw IoError("cannot write journal '" + tmp + "'");
+    for (const auto& r : pending_) {
+      json j = ToJson(r);
+      j["op"] = "accepted";
+      c << j.dump() << "\n";
+    }
+  }
+  std::filesystem::rename(tmp, path_);
+  out_.open(path_, std::ios::app);
+  if (!out_) throw IoError("cannot append to journal '" + path_.string() + "'");
+}
+
+void Journal::Append(const std::string& line) {
+  if (path_.empty()) return;
+  std::lock_guard lock(mutex_);
+  out_ << line << "\n";
+  out_.flush();
+}
+
+void Journal::Accepted(const protocol::PlanRequest& request) {
+  json j = ToJson(request);
+  j["op"] = "accepted";
+  Append(j.dump());
+}
+
+void Journal::Finished(const std::string& client_id, const std::string& request_id,
+                       protocol::RequestState state) {
+  Append(json{{"op", "finished"},
+              {"client_id", client_id},
+              {"request_id", request_id},
+              {"state", std::string(protocol::ToString(state))}}
+             .dump());
+}
+
+}  // namespace kaboum::server

@@ -1,0 +1,253 @@
+#include "kaboum/server/scene_store.h"
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "kaboum/common/error.h"
+#include "kaboum/common/hash.h"
+
+namespace kaboum::server {
+namespace {
+using nlohmann::json;
+
+bool IsHash(const std::string& h) {
+  if (h.size() != 16) return false;
+  for (char c : h) {
+    if (!std::isxdigit(static_cast<unsigned char>(c))) return false;
+  }
+  return true;
+}
+}  // namespace
+
+const char* ToString(SceneSource source) {
+  switch (source) {
+    case SceneSource::kPreprocessed: return "preprocessed";
+    case SceneSource::kMemory: return "memory";
+    case SceneSource::kDisk: return "disk";
+  }
+  return "unknown";
+}
+
+std::optional<std::string> ChunkAssembler::Add(const protocol::SceneChunk& c, std::size_t max_bytes) {
+  if (!IsHash(c.scene_hash)) {
+    throw InvalidArgument("scene chunk: hash '" + c.scene_hash + "' is not 16 hex digits");
+  }
+  if (c.count == 0 || c.index >= c.count) {
+    throw InvalidArgument("scene chunk " + std::to_string(c.index) + " of " +
+                          std::to_string(c.count) + " for " + c.scene_hash + ": index out of range");
+  }
+  if (c.total_bytes > max_bytes) {
+    throw InvalidArgument("scene " + c.scene_hash + " is " + std::to_string(c.total_bytes) +
+                          " bytes, larger than the limit of " + std::to_string(max_bytes));
+  }
+  std::lock_guard lock(mutex_);
+  Partial& p = partials_[c.scene_hash];
+  if (p.parts.empty()) {
+    p.count = c.count;
+    p.total = c.total_bytes;
+  } else if (p.count != c.count || p.total != c.total_bytes) {
+    partials_.erase(c.scene_hash);
+    throw InvalidArgument("scene chunks of " + c.scene_hash + " disagree on count or size");
+  }
+  p.parts[c.index] = c.data;
+  if (p.parts.size() < p.count) return std::nullopt;
+  std::string text;
+  text.reserve(p.total);
+  for (auto& [i, part] : p.parts) text += part;
+  partials_.erase(c.scene_hash);
+  if (text.size() != c.total_bytes) {
+    throw InvalidArgument("scene " + c.scene_hash + ": chunks add up to " +
+                          std::to_string(text.size()) + " bytes, expected " +
+                          std::to_string(c.total_bytes));
+  }
+  if (ContentHasher().Add(text).hex() != c.scene_hash) {
+    throw InvalidArgument("scene " + c.scene_hash + ": content hash mismatch");
+  }
+  return text;
+}
+
+void ChunkAssembler::Forget(const std::string& hash) {
+  std::lock_guard lock(mutex_);
+  partials_.erase(hash);
+}
+
+std::vector<protocol::SceneChunk> MakeChunks(const std::string& text, std::size_t chunk_bytes) {
+  if (chunk_bytes == 0) throw InvalidArgument("MakeChunks: chunk_bytes must be > 0");
+  const std::string hash = ContentHasher().Add(text).hex();
+  const std::size_t count = std::max<std::size_t>(1, (text.size() + chunk_bytes - 1) / chunk_bytes);
+  std::vector<protocol::SceneChunk> out;
+  for (std::size_t i = 0; i < count; ++i) {
+    protocol::SceneChunk c;
+    c.scene_hash = hash;
+    c.index = static_cast<std::uint32_t>(i);
+    c.count = static_cast<std::uint32_t>(count);
+    c.total_bytes = text.size();
+    c.data = text.substr(i * chunk_bytes, chunk_bytes);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+SceneStore::SceneStore(std::filesystem::path cache_dir, Preprocessor preprocessor)
+    : cache_dir_(std::move(cache_dir)),
+      preprocessor_(preprocessor ? std::move(preprocessor) : Preprocessor(&PreprocessFactScene)) {
+  if (!cache_dir_.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(cache_dir_, ec);
+    if (ec) throw IoError("cannot create scene cache '" + cache_dir_.string() + "': " + ec.message());
+  }
+}
+
+json SceneStore::PreprocessFactScene(const json& scene) {
+  if (!scene.is_object()) throw InvalidArgument("bad scene: expected a JSON object");
+  json facts = json::object();
+  if (scene.contains("externs")) {
+    if (!scene["externs"].is_object()) {
+      throw InvalidArgument("bad scene: 'externs' must map extern names to argument tuples");
+    }
+    for (const auto& [name, table] : scene["externs"].items()) {
+      if (!table.is_array()) {
+        throw InvalidArgument("bad scene: extern '" + name + "' must be an array of tuples, got " +
+                              table.dump().substr(0, 80));
+      }
+      json rows = json::array();
+      for (const auto& row : table) {
+        if (!row.is_array()) {
+          throw InvalidArgument("bad scene: extern '" + name + "' row " + row.dump().substr(0, 80) +
+                                " is not an array of names");
+        }
+        for (const auto& a : row) {
+          if (!a.is_string()) {
+            throw InvalidArgument("bad scene: extern '" + name + "' argument " + a.dump() +
+                                  " is not a name");
+          }
+        }
+        rows.push_back(row);
+      }
+      facts[name] = rows;
+    }
+  }
+  for (const char* key : {"world", "actions"}) {
+    if (scene.contains(key) && !scene[key].is_object()) {
+      throw InvalidArgument(std::string("bad scene: '") + key + "' must be an object");
+    }
+  }
+  return {{"name", scene.value("name", "")},
+          {"facts", facts},
+          {"execution",
+           {{"world", scene.value("world", json::object())},
+            {"actions", scene.value("actions", json::object())}}}};
+}
+
+std::shared_ptr<const Scene> SceneStore::FromArtefact(const std::string& hash, const json& a) const {
+  auto scene = std::make_shared<Scene>();
+  scene->hash = hash;
+  scene->name = a.value("name", "");
+  const json facts = a.value("facts", json::object());
+  for (const auto& [name, rows] : facts.items()) {
+    auto& set = scene->facts[name];
+    for (const auto& row : rows) set.insert(row.get<std::vector<std::string>>());
+  }
+  scene->execution = a.value("execution", json::object());
+  scene->preprocess_seconds = a.value("preprocess_seconds", 0.0);
+  return scene;
+}
+
+std::filesystem::path SceneStore::PathOf(const std::string& hash) const {
+  return cache_dir_ / (hash + ".scene.json");
+}
+
+SceneLookup SceneStore::Get(const std::string& text) {
+  const std::string hash = ContentHasher().Add(text).hex();
+  if (auto hit = GetByHash(hash)) return *hit;
+  const auto start = std::chrono::steady_clock::now();
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InvalidArgument(std::string("bad scene: invalid JSON: ") + e.what());
+  }
+  json artefact = preprocessor_(doc);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  artefact["preprocess_seconds"] = seconds;
+  auto scene = FromArtefact(hash, artefact);
+  if (!cache_dir_.empty()) {
+    // Write-then-rename so a crash never leaves a half-written cache entry.
+    const auto tmp = PathOf(hash).string() + ".tmp";
+    {
+      std::ofstream out(tmp);
+      out << artefact.dump();
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, PathOf(hash), ec);
+  }
+  ++preprocessed_;
+  std::lock_guard lock(mutex_);
+  scenes_[hash] = scene;
+  return {scene, SceneSource::kPreprocessed, seconds};
+}
+
+std::optional<SceneLookup> SceneStore::GetByHash(const std::string& hash) {
+  {
+    std::lock_guard lock(mutex_);
+    auto it = scenes_.find(hash);
+    if (it != scenes_.end()) {
+      ++memory_hits_;
+      return SceneLookup{it->second, SceneSource::kMemory, 0.0};
+    }
+  }
+  if (cache_dir_.empty() || !IsHash(hash)) return std::nullopt;
+  std::ifstream in(PathOf(hash));
+  if (!in) return std::nullopt;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::shared_ptr<const Scene> scene;
+  try {
+    scene = FromArtefact(hash, json::parse(ss.str()));
+  } catch (const json::exception&) {
+    return std::nullopt;  // a corrupt cache entry is a miss; it is rewritten on the next Get
+  }
+  ++disk_hits_;
+  std::lock_guard lock(mutex_);
+  scenes_[hash] = scene;
+  return SceneLookup{scene, SceneSource::kDisk, 0.0};
+}
+
+bool SceneStore::Remove(const std::string& hash) {
+  bool existed = false;
+  {
+    std::lock_guard lock(mutex_);
+    existed = scenes_.erase(hash) > 0;
+  }
+  if (!cache_dir_.empty() && IsHash(hash)) {
+    std::error_code ec;
+    existed = std::filesystem::remove(PathOf(hash), ec) || existed;
+  }
+  return existed;
+}
+
+std::vector<std::pair<std::string, std::string>> SceneStore::List() const {
+  std::map<std::string, std::string> all;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [h, s] : scenes_) all[h] = s->name;
+  }
+  if (!cache_dir_.empty()) {
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(cache_dir_, ec)) {
+      const std::string f = e.path().filename().string();
+      if (f.size() == 16 + 11 && f.ends_with(".scene.json") && !all.count(f.substr(0, 16))) {
+        all[f.substr(0, 16)] = "";
+      }
+    }
+  }
+  return {all.begin(), all.end()};
+}
+
+SceneStoreStats SceneStore::stats() const {
+  return {preprocessed_.load(), memory_hits_.load(), disk_hits_.load()};
+}
+
+}  // namespace kaboum::server

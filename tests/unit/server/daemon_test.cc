@@ -1,0 +1,336 @@
+#include <gtest/gtest.h>
+
+#include <thread>
+#include <unistd.h>
+
+#include "kaboum/common/error.h"
+#include "kaboum/common/hash.h"
+#include "kaboum/protocol/dds.h"
+#include "kaboum/server/config.h"
+#include "kaboum/server/daemon.h"
+#include "kaboum/server/journal.h"
+#include "kaboum/server/scene_store.h"
+#include "kaboum/testing/data.h"
+
+namespace kaboum::server {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+using protocol::RequestState;
+
+const char* kScene = R"J({"name":"s","externs":{"isReachable":[["l0","left"]]},
+  "world":{"locations":{"l0":[0,0,0]}},"actions":{}})J";
+
+// ---- scene store, chunks, journal, config, options -------------------------------------
+
+// The same scene text is preprocessed once; a second store on the same folder (a daemon
+// restart) loads it from the disk cache without preprocessing.
+TEST(SceneStore, PreprocessesOnceAndReusesDiskCache) {
+  testing::TempDir dir("kaboum-scenes");
+  {
+    SceneStore store(dir.path());
+    const auto first = store.Get(kScene);
+    EXPECT_EQ(first.source, SceneSource::kPreprocessed);
+    const auto second = store.Get(kScene);
+    EXPECT_EQ(second.source, SceneSource::kMemory);
+    EXPECT_EQ(second.seconds, 0.0);
+    EXPECT_EQ(store.stats().preprocessed, 1u);
+    EXPECT_EQ(first.scene->facts.at("isReachable").count({"l0", "left"}), 1u);
+  }
+  SceneStore restarted(dir.path());
+  const auto third = restarted.Get(kScene);
+  EXPECT_EQ(third.source, SceneSource::kDisk);
+  EXPECT_EQ(restarted.stats().preprocessed, 0u);
+  EXPECT_EQ(restarted.List().size(), 1u);
+  EXPECT_TRUE(restarted.Remove(third.scene->hash));
+  EXPECT_FALSE(restarted.GetByHash(third.scene->hash).has_value());
+}
+
+// Malformed scenes are rejected with a "bad scene" message naming the problem.
+TEST(SceneStore, RejectsBadScenes) {
+  SceneStore store;
+  EXPECT_THROW(store.Get("{not json"), InvalidArgument);
+  try {
+    store.Get(R"({"externs":{"isReachable":[["l0", 3]]}})");
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("isReachable"), std::string::npos);
+  }
+}
+
+// A payload split into chunks (in any order) reassembles to the same text; a tampered or
+// oversized payload is rejected.
+TEST(Chunks, RoundTripAndRejectTampering) {
+  std::string text(200000, 'x');
+  for (std::size_t i = 0; i < text.size(); i += 7) text[i] = static_cast<char>('a' + i % 26);
+  auto chunks = MakeChunks(text, 65536);
+  ASSERT_EQ(chunks.size(), 4u);
+  ChunkAssembler a;
+  std::optional<std::string> out;
+  for (int i = 3; i >= 0; --i) out = a.Add(chunks[static_cast<std::size_t>(i)], 1 << 20);
+  ASSERT_TRUE(out.has_value());
+  EXPECT_EQ(*out, text);
+  chunks[1].data[5] ^= 1;
+  ChunkAssembler b;
+  EXPECT_THROW({ for (const auto& c : chunks) b.Add(c, 1 << 20); }, InvalidArgument);
+  ChunkAssembler c;
+  EXPECT_THROW(c.Add(chunks[0], 1000), InvalidArgument);
+}
+
+// Accepted-but-unfinished requests survive reopening the journal; finished ones do not.
+TEST(Journal, KeepsPendingRequestsAcrossRestart) {
+  testing::TempDir dir("kaboum-journal");
+  {
+    Journal j(dir.path() / "journal.jsonl");
+    j.Accepted({"c", "r1", "d", "p", "", "", ""});
+    j.Accepted({"c", "r2", "d", "p", "", "", ""});
+    j.Finished("c", "r1", RequestState::kSucceeded);
+  }
+  Journal reopened(dir.path() / "journal.jsonl");
+  ASSERT_EQ(reopened.pending().size(), 1u);
+  EXPECT_EQ(reopened.pending()[0].request_id, "r2");
+}
+
+// Configuration files reject unknown keys and out-of-range values, naming them.
+TEST(Config, ValidatesKeysAndRanges) {
+  testing::TempDir dir("kaboum-config");
+  const auto path = dir.path() / "c.json";
+  std::ofstream(path) << R"({"workers": 3, "state_dir": "/tmp/x"})";
+  const auto c = LoadServerConfig(path);
+  EXPECT_EQ(c.workers, 3);
+  EXPECT_EQ(c.state_dir, "/tmp/x");
+  std::ofstream(path) << R"({"wrokers": 3})";
+  EXPECT_THROW(LoadServerConfig(path), InvalidArgument);
+  std::ofstream(path) << R"({"workers": 0})";
+  EXPECT_THROW(LoadServerConfig(path), InvalidArgument);
+  EXPECT_THROW(LoadServerConfig(dir.path() / "missing.json"), IoError);
+}
+
+// Request options accept documented keys and reject others with the key named.
+TEST(Options, ParsesAndRejects) {
+  const auto o = ParseRequestOptions(R"({"search":"bfs","time_limit_s":2,"execute":false})");
+  EXPECT_EQ(o.search, "bfs");
+  EXPECT_EQ(o.time_limit_s, 2.0);
+  EXPECT_FALSE(o.execute);
+  EXPECT_THROW(ParseRequestOptions(R"({"serch":"bfs"})"), InvalidArgument);
+  EXPECT_THROW(ParseRequestOptions(R"({"search":"magic"})"), InvalidArgument);
+  EXPECT_THROW(ParseRequestOptions("[1]"), InvalidArgument);
+}
+
+// ---- the daemon over DDS with a fake backend -----------------------------------------
+
+// Domain "block" plans until stopped; "malformed" is bad input; anything else gets a
+// one-sensing-node plan.
+class FakeBackend : public PlannerBackend {
+ public:
+  PlanOutcome Plan(const PlanJob& job, std::stop_token stop) override {
+    PlanOutcome out;
+    if (job.domain == "block") {
+      while (!stop.stop_requested()) std::this_thread::sleep_for(1ms);
+      out.status = PlanOutcome::Status::kCancelled;
+      return out;
+    }
+    if (job.domain == "malformed") {
+      out.status = PlanOutcome::Status::kBadInput;
+      out.reason = protocol::reason::kMalformedDomain;
+      out.message = "domain:1:1: error: expected 'domain'";
+      return out;
+    }
+    out.status = PlanOutcome::Status::kSolved;
+    out.tree = json::parse(R"J({"id":"a","kind":"action","action":"pick","args":["x"],"next":
+      {"id":"s","kind":"sense","action":"look","args":["x"],"sensed":"isEmpty(x)","branches":
+        {"true":{"id":"t","kind":"action","action":"drop","args":["x"],"next":{"id":"g1","kind":"goal"}},
+         "false":{"id":"g2","kind":"goal"}}}})J");
+    return out;
+  }
+  std::string name() const override { return "fake"; }
+};
+
+class DaemonTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    config_.dds.domain_id = static_cast<std::uint32_t>(1 + ::getpid() % 99);
+    config_.dds.xml = protocol::LoopbackXml("unit-server-" + std::to_string(::getpid()), 8);
+    config_.max_payload_bytes = 64 * 1024;
+    config_.state_dir = state_.path();
+    config_.log_level = "off";
+    StartDaemon();
+    participant_ = std::make_unique<protocol::Participant>(config_.dds);
+    requests_ = std::make_unique<protocol::Writer<protocol::PlanRequest>>(*participant_);
+    cancels_ = std::make_unique<protocol::Writer<protocol::Cancel>>(*participant_);
+    sensing_ = std::make_unique<protocol::Writer<protocol::SensingUpdate>>(*participant_);
+    statuses_ = std::make_unique<protocol::Reader<protocol::PlanStatus>>(*participant_);
+    branches_ = std::make_unique<protocol::Reader<protocol::PlanBranch>>(*participant_);
+    ASSERT_TRUE(requests_->WaitForReaders(1, 10s));
+    ASSERT_TRUE(cancels_->WaitForReaders(1, 10s));
+    ASSERT_TRUE(sensing_->WaitForReaders(1, 10s));
+  }
+  void TearDown() override { StopDaemon(); }
+
+  void StartDaemon() {
+    stop_ = false;
+    daemon_ = std::make_unique<Daemon>(config_, std::make_unique<FakeBackend>());
+    thread_ = std::thread([this] { daemon_->Run(stop_); });
+    ASSERT_TRUE(daemon_->WaitReady(10s));
+  }
+  void StopDaemon() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    daemon_.reset();
+  }
+
+  void Submit(const std::string& id, const std::string& domain, std::string scene = kScene,
+              const std::string& options = R"({"execute":false})") {
+    requests_->Write({"client", id, domain, "problem", "", std::move(scene), options});
+  }
+
+  // Waits (bounded) for the first status of `id` satisfying pred.
+  protocol::PlanStatus AwaitStatus(const std::string& id,
+                                   const std::function<bool(const protocol::PlanStatus&)>& pred,
+                                   std::chrono::seconds timeout = 20s) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      for (auto& s : statuses_->Take(256)) {
+        seen_[s.request_id].push_back(s);
+      }
+      for (auto& s : seen_[id]) {
+        if (pred(s)) return s;
+      }
+      statuses_->WaitForData(50ms);
+    }
+    ADD_FAILURE() << "no matching status for " << id;
+    return {};
+  }
+  protocol::PlanStatus AwaitTerminal(const std::string& id) {
+    return AwaitStatus(id, [](const auto& s) { return protocol::IsTerminal(s.state); });
+  }
+
+  testing::TempDir state_{"kaboum-daemon"};
+  ServerConfig config_;
+  std::atomic<bool> stop_{false};
+  std::unique_ptr<Daemon> daemon_;
+  std::thread thread_;
+  std::unique_ptr<protocol::Participant> participant_;
+  std::unique_ptr<protocol::Writer<protocol::PlanRequest>> requests_;
+  std::unique_ptr<protocol::Writer<protocol::Cancel>> cancels_;
+  std::unique_ptr<protocol::Writer<protocol::SensingUpdate>> sensing_;
+  std::unique_ptr<protocol::Reader<protocol::PlanStatus>> statuses_;
+  std::unique_ptr<protocol::Reader<protocol::PlanBranch>> branches_;
+  std::map<std::string, std::vector<protocol::PlanStatus>> seen_;
+};
+
+// A request is planned; the same scene submitted again is not preprocessed again.
+TEST_F(DaemonTest, PlansAndCachesScenes) {
+  Submit("r1", "ok");
+  auto s1 = AwaitTerminal("r1");
+  EXPECT_EQ(s1.state, RequestState::kSucceeded) << s1.message;
+  EXPECT_EQ(json::parse(s1.stats_json)["scene_source"], "preprocessed");
+  Submit("r2", "ok");
+  auto s2 = AwaitTerminal("r2");
+  EXPECT_EQ(json::parse(s2.stats_json)["scene_source"], "memory");
+  EXPECT_EQ(json::parse(s2.stats_json)["preprocess_s"], 0.0);
+  EXPECT_EQ(daemon_->stats().scenes.preprocessed, 1u);
+}
+
+// With execution, the root branch goes out first; a sensing update selects the next one.
+TEST_F(DaemonTest, StreamsBranchesOnSensing) {
+  Submit("r1", "ok", kScene, "{}");
+  AwaitStatus("r1", [](const auto& s) { return s.state == RequestState::kExecuting; });
+  ASSERT_TRUE(branches_->WaitForData(10s));
+  auto b = branches_->Take();
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_EQ(b[0].branch_id, 0u);
+  EXPECT_NE(b[0].context_json.find("locations"), std::string::npos);
+  const json root = json::parse(b[0].branch_json);
+  sensing_->Write({"client", "r1", "s", "exec", "true", 0, ""});
+  ASSERT_TRUE(branches_->WaitForData(10s));
+  b = branches_->Take();
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_EQ(b[0].branch_id, root["sense"]["outcomes"]["true"].get<std::uint32_t>());
+  EXPECT_EQ(json::parse(b[0].branch_json)["steps"][0]["action"], "drop");
+}
+
+// Bad input case: a malformed domain gets a rejected status with reason malformed_domain.
+TEST_F(DaemonTest, RejectsMalformedDomain) {
+  Submit("bad", "malformed");
+  const auto s = AwaitTerminal("bad");
+  EXPECT_EQ(s.state, RequestState::kRejected);
+  EXPECT_EQ(s.reason, protocol::reason::kMalformedDomain);
+  EXPECT_NE(s.message.find("expected"), std::string::npos);
+}
+
+// Bad input case: a malformed scene gets reason bad_scene.
+TEST_F(DaemonTest, RejectsBadScene) {
+  Submit("bad", "ok", R"({"externs": 7})");
+  const auto s = AwaitTerminal("bad");
+  EXPECT_EQ(s.state, RequestState::kRejected);
+  EXPECT_EQ(s.reason, protocol::reason::kBadScene);
+}
+
+// Bad input case: a sensing update for an unknown request id gets reason unknown_request.
+TEST_F(DaemonTest, RejectsSensingForUnknownRequest) {
+  sensing_->Write({"client", "ghost", "n1", "exec", "true", 0, ""});
+  const auto s = AwaitTerminal("ghost");
+  EXPECT_EQ(s.state, RequestState::kRejected);
+  EXPECT_EQ(s.reason, protocol::reason::kUnknownRequest);
+}
+
+// Bad input case: a duplicate request id gets reason duplicate_request.
+TEST_F(DaemonTest, RejectsDuplicateRequestId) {
+  Submit("dup", "ok");
+  AwaitTerminal("dup");
+  seen_.clear();
+  Submit("dup", "ok");
+  const auto s = AwaitStatus("dup", [](const auto& st) { return st.state == RequestState::kRejected; });
+  EXPECT_EQ(s.reason, protocol::reason::kDuplicateRequest);
+}
+
+// Bad input case: an oversized payload gets reason payload_too_large; the daemon goes on.
+TEST_F(DaemonTest, RejectsOversizedPayloadAndKeepsServing) {
+  Submit("big", std::string(100 * 1024, 'x'));
+  const auto s = AwaitTerminal("big");
+  EXPECT_EQ(s.state, RequestState::kRejected);
+  EXPECT_EQ(s.reason, protocol::reason::kPayloadTooLarge);
+  Submit("after", "ok");
+  EXPECT_EQ(AwaitTerminal("after").state, RequestState::kSucceeded);
+}
+
+// Cancelling a planning request stops it and reports why; others are still served.
+TEST_F(DaemonTest, CancelsPlanningRequest) {
+  Submit("slow", "block");
+  AwaitStatus("slow", [](const auto& s) { return s.state == RequestState::kPlanning; });
+  cancels_->Write({"client", "slow", "user asked"});
+  const auto s = AwaitTerminal("slow");
+  EXPECT_EQ(s.state, RequestState::kCancelled);
+  EXPECT_EQ(s.reason, protocol::reason::kCancelled);
+  Submit("next", "ok");
+  EXPECT_EQ(AwaitTerminal("next").state, RequestState::kSucceeded);
+}
+
+// A request over its time limit is stopped and reports time_limit with the stop time.
+TEST_F(DaemonTest, EnforcesTimeLimit) {
+  Submit("slow", "block", kScene, R"({"execute":false,"time_limit_s":0.2})");
+  const auto s = AwaitTerminal("slow");
+  EXPECT_EQ(s.state, RequestState::kFailed);
+  EXPECT_EQ(s.reason, protocol::reason::kTimeLimit);
+  const json stats = json::parse(s.stats_json);
+  EXPECT_GE(stats["stopped_after_s"].get<double>(), 0.2);
+}
+
+// A request accepted before a restart (still planning when the daemon stopped) is resumed
+// from the journal by the next daemon.
+TEST_F(DaemonTest, ResumesJournaledRequestsAfterRestart) {
+  Submit("long", "block", kScene, R"({"execute":false,"time_limit_s":0.3})");
+  AwaitStatus("long", [](const auto& s) { return s.state == RequestState::kPlanning; });
+  StopDaemon();
+  StartDaemon();
+  EXPECT_EQ(daemon_->stats().resumed, 1u);
+  // The resumed request runs into its time limit again and finishes this time.
+  seen_.clear();
+  const auto s = AwaitStatus("long", [](const auto& st) { return st.state == RequestState::kFailed; });
+  EXPECT_EQ(s.reason, protocol::reason::kTimeLimit);
+}
+
+}  // namespace
+}  // namespace kaboum::server
