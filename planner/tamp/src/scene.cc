@@ -190,6 +190,11 @@ const LocationSpec* Scene::FindLocation(const std::string& name) const {
     if (l.name == name) return &l;
   return nullptr;
 }
+const ActionBindingSpec* Scene::FindAction(const std::string& name) const {
+  for (const auto& a : actions)
+    if (a.action == name) return &a;
+  return nullptr;
+}
 const RegionSpec* Scene::FindRegion(const std::string& name) const {
   for (const auto& g : regions)
     if (g.name == name) return &g;
@@ -225,7 +230,7 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
   const std::filesystem::path base = source.has_parent_path() ? source.parent_path() : ".";
   r.ExpectObject(root, "",
                  {"format", "description", "epsilon", "sampling", "robots", "object_types",
-                  "objects", "locations", "regions", "static", "assemblies"});
+                  "objects", "locations", "regions", "static", "assemblies", "actions"});
   if (root.contains("format") && root["format"] != "kaboum-scene/1")
     r.Fail("/format", "expected \"kaboum-scene/1\", got " + Reader::Dump(root["format"]));
   if (root.contains("epsilon")) scene.epsilon = r.Positive(root["epsilon"], "/epsilon");
@@ -365,6 +370,40 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
     a.X_PC = r.ReadPose(r.Member(j, at, "X_PC"), at + "/X_PC");
     scene.assemblies.push_back(a);
   });
+  if (root.contains("actions")) {
+    const json& acts = root["actions"];
+    if (!acts.is_object()) r.Fail("/actions", "expected an object mapping action names to motions");
+    for (auto it = acts.begin(); it != acts.end(); ++it) {
+      const std::string at = "/actions/" + it.key();
+      const json& j = it.value();
+      r.ExpectObject(j, at, {"motion", "robot", "object", "location", "then"});
+      ActionBindingSpec a;
+      a.action = it.key();
+      const std::string motion = r.String(r.Member(j, at, "motion"), at + "/motion");
+      using M = ActionBindingSpec::Motion;
+      static const std::map<std::string, M> kMotions = {
+          {"none", M::kNone},         {"pick", M::kPick},         {"place", M::kPlace},
+          {"grasp", M::kGrasp},       {"transfer", M::kTransfer}, {"transfer_upright", M::kTransferUpright}};
+      const auto m = kMotions.find(motion);
+      if (m == kMotions.end())
+        r.Fail(at + "/motion", "unknown motion \"" + motion +
+                                   "\" (expected none, pick, place, grasp, transfer, transfer_upright)");
+      a.motion = m->second;
+      if (j.contains("robot")) a.robot_arg = r.Int(j["robot"], at + "/robot", 0);
+      if (j.contains("object")) a.object_arg = r.Int(j["object"], at + "/object", 0);
+      if (j.contains("location")) a.location_arg = r.Int(j["location"], at + "/location", 0);
+      if (j.contains("then")) {
+        if (j["then"] != "drop") r.Fail(at + "/then", "expected \"drop\", got " + Reader::Dump(j["then"]));
+        a.drop = true;
+      }
+      if (a.motion != M::kNone && a.object_arg < 0)
+        r.Fail(at + "/object", "missing required field (the argument naming the object)");
+      if ((a.motion == M::kPlace || a.motion == M::kTransfer || a.motion == M::kTransferUpright) &&
+          a.location_arg < 0)
+        r.Fail(at + "/location", "missing required field (the argument naming the destination)");
+      scene.actions.push_back(a);
+    }
+  }
   return scene;
 }
 

@@ -55,7 +55,8 @@ std::string PoseKey(const Pose& X) {
   return k;
 }
 
-World::World(Scene scene) : scene_(std::move(scene)) {
+World::World(Scene scene, WorldOptions options)
+    : scene_(std::move(scene)), options_(options) {
   const auto t0 = Clock::now();
   for (std::size_t i = 0; i < scene_.robots.size(); ++i) {
     const RobotSpec& spec = scene_.robots[i];
@@ -173,8 +174,14 @@ std::optional<World::GraspSolution> World::SolveGrasp(int r, const std::string& 
       ++calls;
       const IkResult grasp = robot.SolveIk(X_WB, X_WT, homes_[r], scene_.sampling.ik_restarts, rng);
       if (!grasp.found) continue;
-      auto back = CartesianLine(r, X_WT, X_WT * Eigen::Translation3d(g.approach), grasp.q, &calls);
+      // Retreat line grasp → pre-grasp, then up to the transit height; the approach is its
+      // reverse, so the joint-interpolated transit only ever joins lifted poses.
+      const Pose X_pre = X_WT * Eigen::Translation3d(g.approach);
+      auto back = CartesianLine(r, X_WT, X_pre, grasp.q, &calls);
       if (!back) continue;
+      auto up = CartesianLine(r, X_pre, Lifted(X_pre, scene_.sampling.lift_height), back->back(), &calls);
+      if (!up) continue;
+      back->insert(back->end(), up->begin() + 1, up->end());
       auto lift = CartesianLine(r, X_WT, Lifted(X_WT, scene_.sampling.lift_height), grasp.q, &calls);
       if (!lift) continue;
       std::reverse(back->begin(), back->end());
@@ -233,6 +240,27 @@ std::optional<Motion> World::PickMotion(int r, const std::string& type, const Po
   ++stats_.path_calls;
   stats_.path_seconds += Since(t0);
   return m;
+}
+
+std::optional<Motion> World::GraspMotion(int r, const std::string& type, const Pose& X_WO) const {
+  const auto t0 = Clock::now();
+  const auto g = SolveGrasp(r, type, X_WO);
+  if (!g) return std::nullopt;
+  Motion m;
+  m.robot = r;
+  m.waypoints = {homes_[r]};
+  m.waypoints.insert(m.waypoints.end(), g->approach.begin(), g->approach.end());
+  m.held.assign(g->approach.size(), std::nullopt);
+  m.support.assign(g->approach.size(), false);
+  std::lock_guard lock(mutex_);
+  ++stats_.path_calls;
+  stats_.path_seconds += Since(t0);
+  return m;
+}
+
+std::size_t World::num_geometric_states() const {
+  std::lock_guard lock(mutex_);
+  return grasp_cache_.size();
 }
 
 std::optional<Motion> World::PlaceMotion(int r, const std::string& type, const Pose& X_WO) const {
@@ -361,13 +389,65 @@ struct Tag {
 };
 }  // namespace
 
-std::shared_ptr<const SweptVolume> World::Sweep(const Motion& m) const {
+std::string World::MotionKey(const Motion& m) {
   std::string key = std::to_string(m.robot) + "|";
   for (std::size_t i = 0; i < m.waypoints.size(); ++i) {
     key += QKey(m.waypoints[i]);
-    if (i < m.held.size()) key += m.held[i] ? "H" + m.held[i]->object_type + PoseKey(m.held[i]->X_TO) : "F";
+    if (i < m.held.size()) {
+      key += m.held[i] ? "H" + m.held[i]->object_type + PoseKey(m.held[i]->X_TO) : "F";
+      key += m.support[i] ? "s" : "";
+    }
     key += ";";
   }
+  return key;
+}
+
+bool World::MotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO) const {
+  const std::string key = MotionKey(m) + "#obj:" + type_name + PoseKey(X_WO);
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = predicate_cache_.find(key); it != predicate_cache_.end()) return it->second;
+  }
+  bool hit = false;
+  if (options_.exact_predicates) {
+    const auto t0 = Clock::now();
+    hit = ExactMotionHitsObject(m, type_name, X_WO);
+    std::lock_guard lock(mutex_);
+    ++stats_.collision_checks;
+    if (hit) ++stats_.positive_checks;
+    stats_.collision_seconds += Since(t0);
+  } else {
+    hit = SweepHitsObject(*Sweep(m), type_name, X_WO);
+  }
+  std::lock_guard lock(mutex_);
+  predicate_cache_[key] = hit;
+  return hit;
+}
+
+bool World::MotionHitsEnvironment(const Motion& m) const {
+  const std::string key = MotionKey(m) + "#env";
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = predicate_cache_.find(key); it != predicate_cache_.end()) return it->second;
+  }
+  bool hit = false;
+  if (options_.exact_predicates) {
+    const auto t0 = Clock::now();
+    hit = ExactMotionHitsEnvironment(m);
+    std::lock_guard lock(mutex_);
+    ++stats_.collision_checks;
+    if (hit) ++stats_.positive_checks;
+    stats_.collision_seconds += Since(t0);
+  } else {
+    hit = SweepHitsEnvironment(m, *Sweep(m));
+  }
+  std::lock_guard lock(mutex_);
+  predicate_cache_[key] = hit;
+  return hit;
+}
+
+std::shared_ptr<const SweptVolume> World::Sweep(const Motion& m) const {
+  const std::string key = MotionKey(m);
   {
     std::lock_guard lock(mutex_);
     if (auto it = sweep_cache_.find(key); it != sweep_cache_.end()) return it->second;

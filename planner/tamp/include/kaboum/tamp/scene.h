@@ -99,6 +99,19 @@ struct AssemblySpec {
   Pose X_PC = Pose::Identity();
 };
 
+/// How a symbolic action executes (and is replayed for validation): which motion primitive
+/// it runs and which action arguments (0-based) name the robot, the object and the
+/// location. Actions not listed have no motion (sensing, symbolic bookkeeping).
+struct ActionBindingSpec {
+  enum class Motion { kNone, kPick, kPlace, kGrasp, kTransfer, kTransferUpright };
+  std::string action;
+  Motion motion = Motion::kNone;
+  int robot_arg = -1;     ///< -1: the first robot that can do it
+  int object_arg = -1;
+  int location_arg = -1;  ///< kPlace / kTransfer*: the destination
+  bool drop = false;      ///< after the motion the held object leaves the scene (REMOVE)
+};
+
 /// Sampling and motion settings (documented defaults).
 struct SamplingSpec {
   unsigned seed = 1;             ///< RNG seed for IK restarts and placement sampling
@@ -120,11 +133,13 @@ struct Scene {
   std::vector<RegionSpec> regions;
   std::vector<StaticSpec> statics;
   std::vector<AssemblySpec> assemblies;
+  std::vector<ActionBindingSpec> actions;
 
   const RobotSpec* FindRobot(const std::string& name) const;
   const ObjectSpec* FindObject(const std::string& name) const;
   const LocationSpec* FindLocation(const std::string& name) const;
   const RegionSpec* FindRegion(const std::string& name) const;
+  const ActionBindingSpec* FindAction(const std::string& name) const;
 };
 
 /// Parses and validates scene JSON. `source` names the text in messages and is the base

@@ -65,6 +65,14 @@ struct SweptVolume {
 /// How a motion moves an object between two poses.
 enum class TransferMode { kJoint, kUpright };
 
+/// Options of a World.
+struct WorldOptions {
+  /// false (default): predicates on bounding swept volumes (GJK on convex bodies, ε);
+  /// true: the exact-geometry variant (dense replay against the original primitives with
+  /// FCL), for the paper's table 3 comparison.
+  bool exact_predicates = false;
+};
+
 /// A preprocessed scene and its motion / predicate primitives.
 class World {
  public:
@@ -72,7 +80,7 @@ class World {
   /// (e.g. "/robots/0/home") for a home configuration of the wrong size or outside the
   /// limits, and ("/locations/3") for a location no robot can reach with any of its grasps;
   /// rethrows ChainRobot::LoadUrdf errors prefixed with the robot's field.
-  explicit World(Scene scene);
+  explicit World(Scene scene, WorldOptions options = {});
 
   const Scene& scene() const { return scene_; }
   const ChainRobot& robot(int i) const { return robots_[i]; }
@@ -84,9 +92,12 @@ class World {
   /// The pick motion of robot `r` for an object of `type` at X_WO: home → pre-grasp → grasp
   /// (free), then grasp → lifted → home (holding it). nullopt if no grasp is reachable.
   std::optional<Motion> PickMotion(int r, const std::string& type, const Pose& X_WO) const;
+  /// The approach only: home → pre-grasp → grasp (free); the robot ends at the grasp.
+  std::optional<Motion> GraspMotion(int r, const std::string& type, const Pose& X_WO) const;
   /// The place motion: home → above → placed (holding), then → pre-grasp retreat → home.
   std::optional<Motion> PlaceMotion(int r, const std::string& type, const Pose& X_WO) const;
-  /// Moves a grasped object from X_from to X_to: kJoint interpolates joints through the
+  /// Starts at the grasp of X_from (the end of GraspMotion) and moves the object to X_to,
+  /// releases it and returns home: kJoint interpolates joints through the
   /// lifted poses; kUpright follows Cartesian straight lines with the tool orientation fixed
   /// (so the object stays upright), sampled densely and checked for joint continuity.
   std::optional<Motion> TransferMotion(int r, const std::string& type, const Pose& X_from,
@@ -106,11 +117,20 @@ class World {
   /// Exact dense replay against statics and the other robots at home.
   bool ExactMotionHitsEnvironment(const Motion& m) const;
 
+  /// The predicate the externs use: does motion `m` hit an object of `type` at X_WO?
+  /// Bounded or exact per WorldOptions; results are cached.
+  bool MotionHitsObject(const Motion& m, const std::string& type, const Pose& X_WO) const;
+  /// Likewise against statics and the other robots at home.
+  bool MotionHitsEnvironment(const Motion& m) const;
+  const WorldOptions& options() const { return options_; }
+
   /// ε-trimmed inclusion of an object of `type` at X_WO in `region`.
   bool Includes(const RegionSpec& region, const std::string& type, const Pose& X_WO) const;
 
-  /// Number of dense replay samples of the last exact queries (for reports).
+  /// Counters since construction or ResetStats().
   GeometryStats stats() const;
+  /// Distinct geometric states (grasp / placement configurations) computed so far.
+  std::size_t num_geometric_states() const;
   void ResetStats() const;
 
  private:
@@ -127,7 +147,10 @@ class World {
   std::vector<Eigen::VectorXd> DenseSamples(const Motion& m, std::size_t segment, double step_l1) const;
   double SweepStep(const Motion& m) const;
 
+  static std::string MotionKey(const Motion& m);
+
   Scene scene_;
+  WorldOptions options_;
   std::vector<ChainRobot> robots_;
   std::vector<Eigen::VectorXd> homes_;
   std::vector<ConvexBody> static_bodies_;
@@ -136,6 +159,7 @@ class World {
   mutable GeometryStats stats_;
   mutable std::map<std::string, std::optional<GraspSolution>> grasp_cache_;
   mutable std::map<std::string, std::shared_ptr<const SweptVolume>> sweep_cache_;
+  mutable std::map<std::string, bool> predicate_cache_;
 };
 
 /// A cache key for a pose (rounded to 1e-6 m / 1e-6 rad components).

@@ -1,0 +1,40 @@
+#pragma once
+/// @file
+/// The generic robotics extern library: procedures bound by name for any domain, answered
+/// by a World (one scene). Arguments are planner object names and are resolved against the
+/// scene: robots, objects (initial pose), named locations and regions. Every procedure
+/// depends only on its arguments, so domains may call them as `extern*` (memoised by the
+/// planner); the World caches IK, motions, swept volumes and predicate results below that.
+///
+/// | name | arguments | true when |
+/// |---|---|---|
+/// | isReachable | (location, robot) in any order | the robot can pick and place some grasped object type at the location (IK, motions clear of statics and other robots) |
+/// | isReachable | (object, robot) | the robot can pick the object at its initial pose |
+/// | isReachable | (robot, object, location) | pick and place of that object at that location |
+/// | graspMotionCollides | (object o, object p) | the pick motion of o (initial pose, first robot able to pick it) sweeps into p; (o, o) is true iff no robot can pick o |
+/// | graspMotionCollides | (location l, robot r, object o, object p, location lp) | r picking o at l sweeps into p standing at lp (false if p = o; true if r cannot pick o at l) |
+/// | placeMotionCollides | (location l, robot r, object o, object p, location lp) | r placing o at l sweeps into p standing at lp |
+/// | includes | (region, location) | every object type some robot grasps, placed at the location, lies in the ε-trimmed region |
+/// | includes | (region, object, location) | that object placed at the location lies in the ε-trimmed region |
+/// | canTransfer / canTransferUpright | (object, location) | the first robot able to grasp the object can carry it to the location (joint interpolation / Cartesian lines with the tool orientation fixed), clear of the environment |
+/// | transferCollides / transferUprightCollides | (object o, location l, object p) | that transfer of o to l sweeps into p at its initial pose (false if p = o) |
+///
+/// An argument that names nothing of the scene throws kaboum::InvalidArgument naming the
+/// procedure, the argument and what was expected. Thread safety: as World (safe).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "kaboum/planner/externs.h"
+#include "kaboum/tamp/world.h"
+
+namespace kaboum::tamp {
+
+/// The names RegisterGenericExterns binds.
+const std::vector<std::string>& GenericExternNames();
+
+/// Binds every generic extern on `registry`, answered by `world` (shared, kept alive).
+void RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world);
+
+}  // namespace kaboum::tamp

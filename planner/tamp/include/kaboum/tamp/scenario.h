@@ -1,0 +1,75 @@
+#pragma once
+/// @file
+/// Scenarios end to end: a folder with `domain.kab`, `problem.kab` and `scene.json` is
+/// planned with the knowledge-level planner and the generic externs only (no scenario C++),
+/// then every branch of the plan is replayed geometrically: each action's motion (from the
+/// scene's "actions" bindings) is regenerated from the replayed world state and checked
+/// densely against the exact primitives (FCL), every grasp and placement must be reachable,
+/// and planner::ValidatePlan checks that every goal holds on every branch.
+///
+/// Timing columns follow the paper's tables (seconds, wall clock, one thread).
+
+#include <filesystem>
+#include <string>
+
+#include "kaboum/planner/planner.h"
+#include "kaboum/tamp/world.h"
+
+namespace kaboum::tamp {
+
+/// The result of replaying a plan geometrically.
+struct ReplayResult {
+  bool valid = false;
+  std::size_t branches = 0;        ///< root-to-goal paths replayed
+  std::size_t motions = 0;         ///< motions regenerated and checked
+  std::size_t waypoints = 0;       ///< waypoints of all motions of the plan (shared nodes once)
+  std::string error;               ///< the first failure: branch, action, what collided
+};
+
+/// Replays every branch of `plan` in `world` (see the file comment). Never throws for an
+/// invalid plan (see ReplayResult::error); throws InvalidArgument if an action's binding
+/// names an argument index the action does not have.
+ReplayResult ReplayPlan(const World& world, const planner::Task& task, const planner::PlanTree& plan);
+
+/// Options of RunScenario.
+struct ScenarioOptions {
+  planner::SearchOptions search;   ///< default: greedy best-first, no limits
+  bool validate = true;            ///< replay + ValidatePlan after a plan is found
+  WorldOptions world;              ///< bounded (default) or exact predicates
+  /// Replaces the folder's problem.kab (e.g. generated instances); empty: use the file.
+  std::string problem_text;
+  /// Replaces the folder's scene.json; empty: use the file.
+  std::string scene_text;
+};
+
+/// Everything the paper's tables report about one run.
+struct ScenarioReport {
+  std::string name;
+  planner::PlanResult result;
+  GeometryStats geometry;
+  double total_seconds = 0;         ///< preprocessing + planning
+  double preprocessing_seconds = 0; ///< scene loading, robots, bounding bodies
+  double planning_seconds = 0;      ///< Plan() wall clock (symbolic + geometric)
+  double symbolic_seconds = 0;      ///< planning minus time spent inside externs
+  std::size_t geometric_states = 0;
+  std::size_t actions = 0;
+  std::size_t branches = 0;
+  ReplayResult replay;
+  std::string validation_error;     ///< from planner::ValidatePlan, empty if valid
+  bool validated = false;
+  /// For a run without a plan: why (status and the objects no robot can pick).
+  std::string no_plan_reason;
+  bool solved() const { return result.status == planner::PlanStatus::kSolved; }
+};
+
+/// Plans and (optionally) validates the scenario in `dir`. Throws IoError / ParseError /
+/// InvalidArgument for missing or bad files (naming them); "no plan" is a report with
+/// `no_plan_reason` set.
+ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptions& options = {});
+
+/// The report as JSON (the paper's columns plus the plan tree).
+std::string ScenarioReportToJson(const ScenarioReport& report);
+/// The report as an aligned two-column table plus the plan as indented text.
+std::string ScenarioReportToText(const ScenarioReport& report);
+
+}  // namespace kaboum::tamp

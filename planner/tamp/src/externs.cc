@@ -1,0 +1,209 @@
+#include "kaboum/tamp/externs.h"
+
+#include <set>
+
+#include "kaboum/common/error.h"
+
+namespace kaboum::tamp {
+namespace {
+
+using Args = std::span<const std::string>;
+
+class Library {
+ public:
+  explicit Library(std::shared_ptr<const World> world) : world_(std::move(world)) {}
+
+  bool IsRobot(const std::string& n) const { return world_->FindRobot(n) >= 0; }
+  bool IsObject(const std::string& n) const { return world_->scene().FindObject(n) != nullptr; }
+  bool IsLocation(const std::string& n) const { return world_->scene().FindLocation(n) != nullptr; }
+  bool IsRegion(const std::string& n) const { return world_->scene().FindRegion(n) != nullptr; }
+
+  [[noreturn]] void Bad(const char* proc, Args args, std::size_t i, const char* expected) const {
+    std::string call = std::string(proc) + "(";
+    for (std::size_t k = 0; k < args.size(); ++k) call += (k ? ", " : "") + args[k];
+    call += ")";
+    throw InvalidArgument("extern " + call + ": argument " + std::to_string(i + 1) + " '" +
+                          (i < args.size() ? args[i] : std::string()) + "' is not " + expected +
+                          " of scene " + world_->scene().source.string());
+  }
+  [[noreturn]] void BadArity(const char* proc, Args args, const char* expected) const {
+    throw InvalidArgument("extern " + std::string(proc) + ": got " + std::to_string(args.size()) +
+                          " arguments, expected " + expected);
+  }
+
+  int Robot(const char* proc, Args a, std::size_t i) const {
+    const int r = world_->FindRobot(a[i]);
+    if (r < 0) Bad(proc, a, i, "a robot");
+    return r;
+  }
+  const ObjectSpec& Object(const char* proc, Args a, std::size_t i) const {
+    const ObjectSpec* o = world_->scene().FindObject(a[i]);
+    if (!o) Bad(proc, a, i, "an object");
+    return *o;
+  }
+  // A location's placement pose; nullopt for a region name (objects are not placed at
+  // regions, they are placed at locations inside them).
+  std::optional<Pose> Location(const char* proc, Args a, std::size_t i) const {
+    if (const LocationSpec* l = world_->scene().FindLocation(a[i])) return l->X_WL;
+    if (IsRegion(a[i])) return std::nullopt;
+    Bad(proc, a, i, "a location or region");
+  }
+
+  std::set<std::string> GraspedTypes(int r) const {
+    std::set<std::string> types;
+    for (const auto& g : world_->scene().robots[r].grasps) types.insert(g.object_type);
+    return types;
+  }
+
+  bool CanPick(int r, const std::string& type, const Pose& X) const {
+    const auto m = world_->PickMotion(r, type, X);
+    return m && !world_->MotionHitsEnvironment(*m);
+  }
+  bool CanPlace(int r, const std::string& type, const Pose& X) const {
+    const auto m = world_->PlaceMotion(r, type, X);
+    return m && !world_->MotionHitsEnvironment(*m);
+  }
+  // The first robot that can pick `o` at its initial pose, or -1.
+  int Picker(const ObjectSpec& o) const {
+    for (int r = 0; r < world_->num_robots(); ++r)
+      if (CanPick(r, o.type, o.X_WO)) return r;
+    return -1;
+  }
+  int Grasper(const ObjectSpec& o) const {
+    for (int r = 0; r < world_->num_robots(); ++r) {
+      const auto m = world_->GraspMotion(r, o.type, o.X_WO);
+      if (m && !world_->MotionHitsEnvironment(*m)) return r;
+    }
+    return -1;
+  }
+
+  bool IsReachable(Args a) const {
+    constexpr const char* p = "isReachable";
+    if (a.size() == 2) {
+      const std::size_t ri = IsRobot(a[0]) ? 0 : 1;
+      const std::size_t xi = 1 - ri;
+      const int r = Robot(p, a, ri);
+      if (IsObject(a[xi])) {
+        const ObjectSpec& o = Object(p, a, xi);
+        return CanPick(r, o.type, o.X_WO);
+      }
+      const auto X = Location(p, a, xi);
+      if (!X) return false;
+      for (const auto& type : GraspedTypes(r))
+        if (CanPick(r, type, *X) && CanPlace(r, type, *X)) return true;
+      return false;
+    }
+    if (a.size() == 3) {
+      const int r = Robot(p, a, 0);
+      const ObjectSpec& o = Object(p, a, 1);
+      const auto X = Location(p, a, 2);
+      return X && CanPick(r, o.type, *X) && CanPlace(r, o.type, *X);
+    }
+    BadArity(p, a, "2 (location, robot) or 3 (robot, object, location)");
+  }
+
+  bool GraspMotionCollides(Args a) const {
+    constexpr const char* p = "graspMotionCollides";
+    if (a.size() == 2) {
+      const ObjectSpec& o = Object(p, a, 0);
+      const ObjectSpec& other = Object(p, a, 1);
+      const int r = Picker(o);
+      if (r < 0) return true;
+      if (o.name == other.name) return false;
+      return world_->MotionHitsObject(*world_->PickMotion(r, o.type, o.X_WO), other.type, other.X_WO);
+    }
+    if (a.size() == 5) return MotionCollides(p, a, /*place=*/false);
+    BadArity(p, a, "2 (object, object) or 5 (location, robot, object, object, location)");
+  }
+
+  bool MotionCollides(const char* p, Args a, bool place) const {
+    if (a.size() != 5) BadArity(p, a, "5 (location, robot, object, object, location)");
+    const auto X = Location(p, a, 0);
+    const int r = Robot(p, a, 1);
+    const ObjectSpec& o = Object(p, a, 2);
+    const ObjectSpec& other = Object(p, a, 3);
+    const auto X_other = Location(p, a, 4);
+    if (o.name == other.name || !X_other) return false;
+    if (!X) return true;
+    const auto m = place ? world_->PlaceMotion(r, o.type, *X) : world_->PickMotion(r, o.type, *X);
+    if (!m) return true;
+    return world_->MotionHitsObject(*m, other.type, *X_other);
+  }
+
+  bool Includes(Args a) const {
+    constexpr const char* p = "includes";
+    if (a.size() != 2 && a.size() != 3) BadArity(p, a, "2 (region, location) or 3 (region, object, location)");
+    const RegionSpec* region = world_->scene().FindRegion(a[0]);
+    if (!region) {
+      if (IsLocation(a[0])) return false;  // a location is a pose, it includes nothing
+      Bad(p, a, 0, "a region");
+    }
+    const auto X = Location(p, a, a.size() - 1);
+    if (!X) return false;
+    if (a.size() == 3) return world_->Includes(*region, Object(p, a, 1).type, *X);
+    std::set<std::string> types;
+    for (int r = 0; r < world_->num_robots(); ++r)
+      for (const auto& t : GraspedTypes(r)) types.insert(t);
+    if (types.empty()) return false;
+    for (const auto& t : types)
+      if (!world_->Includes(*region, t, *X)) return false;
+    return true;
+  }
+
+  std::optional<Motion> Transfer(const char* p, Args a, TransferMode mode) const {
+    const ObjectSpec& o = Object(p, a, 0);
+    const auto X = Location(p, a, 1);
+    if (!X) return std::nullopt;
+    const int r = Grasper(o);
+    if (r < 0) return std::nullopt;
+    return world_->TransferMotion(r, o.type, o.X_WO, *X, mode);
+  }
+
+  bool CanTransfer(Args a, TransferMode mode) const {
+    const char* p = mode == TransferMode::kJoint ? "canTransfer" : "canTransferUpright";
+    if (a.size() != 2) BadArity(p, a, "2 (object, location)");
+    const auto m = Transfer(p, a, mode);
+    return m && !world_->MotionHitsEnvironment(*m);
+  }
+
+  bool TransferCollides(Args a, TransferMode mode) const {
+    const char* p = mode == TransferMode::kJoint ? "transferCollides" : "transferUprightCollides";
+    if (a.size() != 3) BadArity(p, a, "3 (object, location, object)");
+    const ObjectSpec& other = Object(p, a, 2);
+    if (other.name == a[0]) return false;
+    const auto m = Transfer(p, a, mode);
+    if (!m) return true;
+    return world_->MotionHitsObject(*m, other.type, other.X_WO);
+  }
+
+ private:
+  std::shared_ptr<const World> world_;
+};
+
+}  // namespace
+
+const std::vector<std::string>& GenericExternNames() {
+  static const std::vector<std::string> kNames = {
+      "isReachable",     "graspMotionCollides", "placeMotionCollides",    "includes",
+      "canTransfer",     "canTransferUpright",  "transferCollides",       "transferUprightCollides"};
+  return kNames;
+}
+
+void RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world) {
+  if (!world) throw InvalidArgument("RegisterGenericExterns: world is null");
+  auto lib = std::make_shared<const Library>(std::move(world));
+  registry.RegisterPredicate("isReachable", [lib](Args a) { return lib->IsReachable(a); });
+  registry.RegisterPredicate("graspMotionCollides", [lib](Args a) { return lib->GraspMotionCollides(a); });
+  registry.RegisterPredicate("placeMotionCollides",
+                             [lib](Args a) { return lib->MotionCollides("placeMotionCollides", a, true); });
+  registry.RegisterPredicate("includes", [lib](Args a) { return lib->Includes(a); });
+  registry.RegisterPredicate("canTransfer", [lib](Args a) { return lib->CanTransfer(a, TransferMode::kJoint); });
+  registry.RegisterPredicate("canTransferUpright",
+                             [lib](Args a) { return lib->CanTransfer(a, TransferMode::kUpright); });
+  registry.RegisterPredicate("transferCollides",
+                             [lib](Args a) { return lib->TransferCollides(a, TransferMode::kJoint); });
+  registry.RegisterPredicate("transferUprightCollides",
+                             [lib](Args a) { return lib->TransferCollides(a, TransferMode::kUpright); });
+}
+
+}  // namespace kaboum::tamp

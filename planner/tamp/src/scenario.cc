@@ -1,0 +1,343 @@
+#include "kaboum/tamp/scenario.h"
+
+#include <chrono>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "kaboum/common/error.h"
+#include "kaboum/tamp/externs.h"
+
+namespace kaboum::tamp {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using M = ActionBindingSpec::Motion;
+
+std::string ReadFile(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  if (!in) throw IoError("cannot read " + p.string());
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The geometric world state of one replayed branch.
+struct ObjState {
+  std::string type;
+  Pose X_WO = Pose::Identity();
+  int held_by = -1;
+  bool gone = false;
+};
+using WorldState = std::map<std::string, ObjState>;
+
+class Replayer {
+ public:
+  Replayer(const World& world, const planner::PlanTree& plan) : world_(world), plan_(plan) {}
+
+  ReplayResult Run() {
+    WorldState state;
+    for (const auto& o : world_.scene().objects) state[o.name] = ObjState{o.type, o.X_WO, -1, false};
+    result_.valid = true;
+    Walk(plan_.root, state, "");
+    if (!result_.valid) result_.waypoints = 0;
+    return result_;
+  }
+
+ private:
+  void Fail(const std::string& where, const std::string& what) {
+    if (result_.valid) {
+      result_.valid = false;
+      result_.error = where + ": " + what;
+    }
+  }
+
+  // Checks motion m against the environment and every object on the table except `skip`.
+  bool Check(const Motion& m, const WorldState& state, const std::string& skip, const std::string& where) {
+    ++result_.motions;
+    if (world_.ExactMotionHitsEnvironment(m)) {
+      Fail(where, "the motion collides with a static obstacle or another robot (exact replay)");
+      return false;
+    }
+    for (const auto& [name, o] : state) {
+      if (name == skip || o.gone || o.held_by >= 0) continue;
+      if (world_.ExactMotionHitsObject(m, o.type, o.X_WO)) {
+        Fail(where, "the motion collides with object " + name + " (exact replay)");
+        return false;
+      }
+    }
+    return true;
+  }
+
+  void Walk(std::size_t node_index, WorldState state, const std::string& path) {
+    if (!result_.valid) return;
+    const planner::PlanNode& node = plan_.nodes[node_index];
+    if (node.kind == planner::PlanNode::Kind::kGoal) {
+      ++result_.branches;
+      return;
+    }
+    if (node.kind == planner::PlanNode::Kind::kBranch) {
+      for (const auto& e : node.branches)
+        Walk(e.node, state, path + "[" + node.observation + "=" + e.outcome + "] ");
+      return;
+    }
+    const std::string where = path + node.ActionText();
+    const ActionBindingSpec* b = world_.scene().FindAction(node.action);
+    if (b && b->motion != M::kNone) {
+      if (!Apply(*b, node, state, where, node_index)) return;
+    }
+    Walk(node.next, std::move(state), path + node.ActionText() + " ");
+  }
+
+  const std::string& Arg(const planner::PlanNode& node, int i) {
+    if (i < 0 || i >= static_cast<int>(node.arguments.size()))
+      throw InvalidArgument("scene action binding for '" + node.action + "' names argument " +
+                            std::to_string(i) + " but the action has " +
+                            std::to_string(node.arguments.size()));
+    return node.arguments[i];
+  }
+
+  std::optional<Pose> LocationPose(const std::string& name) {
+    if (const LocationSpec* l = world_.scene().FindLocation(name)) return l->X_WL;
+    return std::nullopt;
+  }
+
+  bool Apply(const ActionBindingSpec& b, const planner::PlanNode& node, WorldState& state,
+             const std::string& where, std::size_t node_index) {
+    const std::string& object = Arg(node, b.object_arg);
+    auto it = state.find(object);
+    if (it == state.end()) {
+      Fail(where, "'" + object + "' is not an object of the scene");
+      return false;
+    }
+    ObjState& o = it->second;
+    std::vector<int> robots;
+    if (b.robot_arg >= 0) {
+      const int r = world_.FindRobot(Arg(node, b.robot_arg));
+      if (r < 0) {
+        Fail(where, "'" + Arg(node, b.robot_arg) + "' is not a robot of the scene");
+        return false;
+      }
+      robots.push_back(r);
+    } else if (o.held_by >= 0) {
+      robots.push_back(o.held_by);
+    } else {
+      for (int r = 0; r < world_.num_robots(); ++r) robots.push_back(r);
+    }
+    std::optional<Pose> X_to;
+    if (b.location_arg >= 0) {
+      X_to = LocationPose(Arg(node, b.location_arg));
+      if (!X_to) {
+        Fail(where, "'" + Arg(node, b.location_arg) + "' is not a placement location");
+        return false;
+      }
+    }
+    // The first robot whose motion exists and is clear of the environment (what the
+    // externs chose); then the motion is checked against the objects of this branch.
+    std::optional<Motion> motion;
+    int robot = -1;
+    for (int r : robots) {
+      std::optional<Motion> m;
+      switch (b.motion) {
+        case M::kPick: m = world_.PickMotion(r, o.type, o.X_WO); break;
+        case M::kGrasp: m = world_.GraspMotion(r, o.type, o.X_WO); break;
+        case M::kPlace: m = world_.PlaceMotion(r, o.type, *X_to); break;
+        case M::kTransfer:
+        case M::kTransferUpright:
+          m = world_.TransferMotion(r, o.type, o.X_WO, *X_to,
+                                    b.motion == M::kTransfer ? TransferMode::kJoint : TransferMode::kUpright);
+          break;
+        case M::kNone: break;
+      }
+      if (m && !world_.MotionHitsEnvironment(*m)) {
+        motion = m;
+        robot = r;
+        break;
+      }
+    }
+    if (!motion) {
+      Fail(where, "no robot can perform this motion (grasp or placement unreachable)");
+      return false;
+    }
+    if ((b.motion == M::kPlace) && o.held_by != robot) {
+      Fail(where, "places " + object + " which the robot does not hold");
+      return false;
+    }
+    if (!Check(*motion, state, object, where)) return false;
+    if (counted_.insert(node_index).second) result_.waypoints += motion->waypoints.size();
+    switch (b.motion) {
+      case M::kPick:
+      case M::kGrasp: o.held_by = robot; break;
+      case M::kPlace:
+        o.held_by = -1;
+        o.X_WO = *X_to;
+        break;
+      case M::kTransfer:
+      case M::kTransferUpright: {
+        // Where the object really lands: the tool pose at the last held waypoint.
+        std::size_t last = 0;
+        for (std::size_t i = 0; i < motion->held.size(); ++i)
+          if (motion->held[i]) last = i + 1;
+        const Pose X_WT = world_.robot(robot).ToolPose(world_.scene().robots[robot].X_WB,
+                                                       motion->waypoints[last]);
+        o.X_WO = X_WT * motion->held[last - 1]->X_TO;
+        o.held_by = -1;
+        break;
+      }
+      case M::kNone: break;
+    }
+    if (b.drop) o.gone = true;
+    return true;
+  }
+
+  const World& world_;
+  const planner::PlanTree& plan_;
+  ReplayResult result_;
+  std::set<std::size_t> counted_;
+};
+
+}  // namespace
+
+ReplayResult ReplayPlan(const World& world, const planner::Task& /*task*/, const planner::PlanTree& plan) {
+  if (plan.empty()) return ReplayResult{false, 0, 0, 0, "empty plan"};
+  Replayer replayer(world, plan);
+  return replayer.Run();
+}
+
+ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptions& options) {
+  ScenarioReport report;
+  report.name = dir.filename().string();
+  if (report.name.empty()) report.name = dir.parent_path().filename().string();
+  const auto t0 = Clock::now();
+  const std::filesystem::path scene_path = dir / "scene.json";
+  Scene scene = options.scene_text.empty() ? LoadScene(scene_path)
+                                           : ParseScene(options.scene_text, scene_path);
+  auto world = std::make_shared<const World>(std::move(scene), options.world);
+  report.preprocessing_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  world->ResetStats();
+
+  const std::string domain_text = ReadFile(dir / "domain.kab");
+  const std::string problem_text =
+      options.problem_text.empty() ? ReadFile(dir / "problem.kab") : options.problem_text;
+  planner::Task task = planner::ParseTask(domain_text, (dir / "domain.kab").string(), problem_text,
+                                          (dir / "problem.kab").string());
+  planner::ExternRegistry registry;
+  RegisterGenericExterns(registry, world);
+
+  const auto t1 = Clock::now();
+  report.result = planner::Plan(task, registry, options.search);
+  report.planning_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
+  double extern_seconds = 0;
+  for (const auto& [name, st] : registry.all_stats()) extern_seconds += st.seconds;
+  report.symbolic_seconds = std::max(0.0, report.planning_seconds - extern_seconds);
+  report.geometry = world->stats();
+  report.geometry.preprocessing_seconds = report.preprocessing_seconds;
+  report.geometric_states = world->num_geometric_states();
+  report.total_seconds = report.preprocessing_seconds + report.planning_seconds;
+
+  if (!report.solved()) {
+    std::string reason = "no plan: " + std::string(planner::ToString(report.result.status));
+    if (!report.result.limit.empty()) reason += " (limit: " + report.result.limit + ")";
+    std::string unreachable;
+    for (const auto& o : world->scene().objects) {
+      bool any = false;
+      for (int r = 0; r < world->num_robots() && !any; ++r) {
+        const auto m = world->PickMotion(r, o.type, o.X_WO);
+        any = m && !world->MotionHitsEnvironment(*m);
+      }
+      if (!any) unreachable += (unreachable.empty() ? "" : ", ") + o.name;
+    }
+    if (!unreachable.empty()) reason += "; no robot can pick: " + unreachable;
+    report.no_plan_reason = reason;
+    return report;
+  }
+  report.actions = report.result.plan.num_actions();
+  report.branches = report.result.plan.num_leaves();
+  if (options.validate) {
+    report.replay = ReplayPlan(*world, task, report.result.plan);
+    const planner::ValidationResult v = planner::ValidatePlan(task, report.result.plan, registry);
+    report.validation_error = v.valid ? "" : v.error;
+    report.validated = report.replay.valid && v.valid;
+  }
+  return report;
+}
+
+std::string ScenarioReportToJson(const ScenarioReport& r) {
+  nlohmann::json j;
+  j["scenario"] = r.name;
+  j["status"] = std::string(planner::ToString(r.result.status));
+  if (!r.no_plan_reason.empty()) j["no_plan_reason"] = r.no_plan_reason;
+  const GeometryStats& g = r.geometry;
+  j["columns"] = {{"total_time_s", r.total_seconds},
+                  {"preprocessing_s", r.preprocessing_seconds},
+                  {"planning_s", r.planning_seconds},
+                  {"symbolic_planning_s", r.symbolic_seconds},
+                  {"ik_calls", g.ik_calls},
+                  {"ik_s", g.ik_seconds},
+                  {"path_planning_calls", g.path_calls},
+                  {"path_planning_s", g.path_seconds},
+                  {"swept_volume_s", g.sweep_seconds},
+                  {"convex_bodies", g.convex_bodies},
+                  {"collision_checks", g.collision_checks},
+                  {"collision_s", g.collision_seconds},
+                  {"positive_collision_checks_pct",
+                   g.collision_checks ? 100.0 * g.positive_checks / g.collision_checks : 0.0},
+                  {"geometric_states", r.geometric_states},
+                  {"actions", r.actions},
+                  {"branches", r.branches},
+                  {"waypoints", r.replay.waypoints}};
+  j["validation"] = {{"validated", r.validated},
+                     {"replay_valid", r.replay.valid},
+                     {"replay_branches", r.replay.branches},
+                     {"replay_motions", r.replay.motions},
+                     {"replay_error", r.replay.error},
+                     {"symbolic_error", r.validation_error}};
+  if (r.solved()) j["plan"] = nlohmann::json::parse(planner::PlanTreeToJson(r.result.plan));
+  return j.dump(2);
+}
+
+std::string ScenarioReportToText(const ScenarioReport& r) {
+  std::ostringstream out;
+  const GeometryStats& g = r.geometry;
+  auto row = [&](const std::string& k, const std::string& v) {
+    out << "  " << k << std::string(k.size() < 34 ? 34 - k.size() : 1, ' ') << v << "\n";
+  };
+  auto num = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof(b), "%.4f", v);
+    return std::string(b);
+  };
+  out << "scenario " << r.name << ": " << planner::ToString(r.result.status) << "\n";
+  if (!r.no_plan_reason.empty()) out << "  " << r.no_plan_reason << "\n";
+  row("Total time [s]", num(r.total_seconds));
+  row("Preprocessing [s]", num(r.preprocessing_seconds));
+  row("Symbolic planning [s]", num(r.symbolic_seconds));
+  row("Inverse kinematics [s]", num(g.ik_seconds));
+  row("Inverse kinematics calls", std::to_string(g.ik_calls));
+  row("Path planning [s]", num(g.path_seconds));
+  row("Path planning calls", std::to_string(g.path_calls));
+  row("Swept volume generation [s]", num(g.sweep_seconds));
+  row("Convex bodies generated", std::to_string(g.convex_bodies));
+  row("Collision checks", std::to_string(g.collision_checks));
+  row("Collision checking [s]", num(g.collision_seconds));
+  row("Positive collision checks [%]",
+      num(g.collision_checks ? 100.0 * g.positive_checks / g.collision_checks : 0.0));
+  row("Geometric states", std::to_string(r.geometric_states));
+  row("Actions in plan", std::to_string(r.actions));
+  row("Branches", std::to_string(r.branches));
+  row("Waypoints in plan", std::to_string(r.replay.waypoints));
+  if (r.solved()) {
+    row("Geometric validation (exact replay)",
+        r.replay.valid ? "ok, " + std::to_string(r.replay.branches) + " branches, " +
+                             std::to_string(r.replay.motions) + " motions"
+                       : "FAILED: " + r.replay.error);
+    row("Symbolic validation", r.validation_error.empty() ? "ok" : "FAILED: " + r.validation_error);
+    out << "plan:\n" << planner::PlanTreeToText(r.result.plan);
+  }
+  return out.str();
+}
+
+}  // namespace kaboum::tamp

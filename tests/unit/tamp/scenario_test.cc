@@ -1,0 +1,24 @@
+#include "kaboum/tamp/scenario.h"
+
+#include <gtest/gtest.h>
+
+#include "kaboum/testing/data.h"
+
+namespace kaboum::tamp {
+namespace {
+
+std::filesystem::path Dir(const std::string& name) { return testing::SourceDir() / "scenarios" / name; }
+
+// REMOVE n: the plan removes every can, the exact replay finds no collision and the
+// symbolic validation holds.
+TEST(ScenarioTest, RemoveNPlansAndValidates) {
+  const ScenarioReport r = RunScenario(Dir("remove_n"));
+  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  EXPECT_EQ(r.actions, 5u);
+  EXPECT_TRUE(r.replay.valid) << r.replay.error;
+  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
+  EXPECT_TRUE(r.validated);
+}
+
+}  // namespace
+}  // namespace kaboum::tamp
