@@ -168,12 +168,19 @@ class Library {
 
   bool TransferCollides(Args a, TransferMode mode) const {
     const char* p = mode == TransferMode::kJoint ? "transferCollides" : "transferUprightCollides";
-    if (a.size() != 3) BadArity(p, a, "3 (object, location, object)");
+    if (a.size() != 3 && a.size() != 4)
+      BadArity(p, a, "3 (object, location, object) or 4 (object, location, object, location)");
     const ObjectSpec& other = Object(p, a, 2);
     if (other.name == a[0]) return false;
+    Pose X_other = other.X_WO;
+    if (a.size() == 4) {
+      const auto X = Location(p, a, 3);
+      if (!X) return false;
+      X_other = *X;
+    }
     const auto m = Transfer(p, a, mode);
     if (!m) return true;
-    return world_->MotionHitsObject(*m, other.type, other.X_WO);
+    return world_->MotionHitsObject(*m, other.type, X_other);
   }
 
  private:
@@ -185,7 +192,8 @@ class Library {
 const std::vector<std::string>& GenericExternNames() {
   static const std::vector<std::string> kNames = {
       "isReachable",     "graspMotionCollides", "placeMotionCollides",    "includes",
-      "canTransfer",     "canTransferUpright",  "transferCollides",       "transferUprightCollides"};
+      "canTransfer",     "canTransferUpright",  "transferCollides",       "transferUprightCollides",
+      "transferCollidesAt", "transferUprightCollidesAt"};
   return kNames;
 }
 
@@ -203,6 +211,11 @@ void RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<c
   registry.RegisterPredicate("transferCollides",
                              [lib](Args a) { return lib->TransferCollides(a, TransferMode::kJoint); });
   registry.RegisterPredicate("transferUprightCollides",
+                             [lib](Args a) { return lib->TransferCollides(a, TransferMode::kUpright); });
+  // The language has no overloading: the 4-argument forms get their own names.
+  registry.RegisterPredicate("transferCollidesAt",
+                             [lib](Args a) { return lib->TransferCollides(a, TransferMode::kJoint); });
+  registry.RegisterPredicate("transferUprightCollidesAt",
                              [lib](Args a) { return lib->TransferCollides(a, TransferMode::kUpright); });
 }
 

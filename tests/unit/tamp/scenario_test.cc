@@ -22,3 +22,23 @@ TEST(ScenarioTest, RemoveNPlansAndValidates) {
 
 }  // namespace
 }  // namespace kaboum::tamp
+
+namespace kaboum::tamp {
+namespace {
+
+// FORCE SENSING: the plan weighs each container after grasping it and branches on the
+// outcome (4 leaves for 2 containers); spillable ones are carried upright. Every branch
+// replays without collision and validates symbolically.
+TEST(ScenarioTest, ForceSensingPlansContingentTreeAndValidates) {
+  const ScenarioReport r = RunScenario(Dir("force_sensing"));
+  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  EXPECT_EQ(r.branches, 4u);
+  EXPECT_TRUE(r.replay.valid) << r.replay.error;
+  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
+  const std::string text = planner::PlanTreeToText(r.result.plan);
+  EXPECT_NE(text.find("transferUpright"), std::string::npos) << text;
+  EXPECT_NE(text.find("senseWeight"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace kaboum::tamp

@@ -18,6 +18,10 @@
 /// | includes | (region, object, location) | that object placed at the location lies in the ε-trimmed region |
 /// | canTransfer / canTransferUpright | (object, location) | the first robot able to grasp the object can carry it to the location (joint interpolation / Cartesian lines with the tool orientation fixed), clear of the environment |
 /// | transferCollides / transferUprightCollides | (object o, location l, object p) | that transfer of o to l sweeps into p at its initial pose (false if p = o) |
+/// | transferCollidesAt / transferUprightCollidesAt | (object o, location l, object p, location lp) | that transfer sweeps into p standing at lp |
+///
+/// The language has no overloading, so a domain declares each name with one of its
+/// arities.
 ///
 /// An argument that names nothing of the scene throws kaboum::InvalidArgument naming the
 /// procedure, the argument and what was expected. Thread safety: as World (safe).
