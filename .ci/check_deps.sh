@@ -25,29 +25,27 @@ for rule in "${rules[@]}"; do
   # planner/tamp is checked by its own rule, not as part of planner.
   prune=()
   [ "$dir" = planner ] && prune=(-path planner/tamp -prune -o)
-  while IFS= read -r file; do
-    while IFS= read -r hit; do
-      line="${hit%%:*}"
-      inc="$(sed -E 's/.*#[[:space:]]*include[[:space:]]*[<"]([^>"]+)[>"].*/\1/' <<<"${hit#*:}")"
-      if [[ "$inc" == kaboum/* ]]; then
-        mod="${inc#kaboum/}"; mod="${mod%%/*}"
-        ok=0
-        for a in $allowed; do [ "$mod" = "$a" ] && ok=1; done
-        [ "$mod" = testing ] && ok=0
-        if [ $ok -eq 0 ]; then
-          echo "$file:$line: module '$dir' must not include '$inc' (allowed: $allowed)"
-          status=1
-        fi
-      else
-        for f in $forbidden; do
-          if [[ "$inc" == "$f"/* || "$inc" == "$f" || "$inc" == "$f".h ]]; then
-            echo "$file:$line: module '$dir' must not include third-party '$inc'"
-            status=1
-          fi
-        done
-      fi
-    done < <(grep -nE '^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]' "$file" || true)
-  done < <(find "$dir" "${prune[@]}" -type f \( -name '*.h' -o -name '*.cc' -o -name '*.hpp' -o -name '*.cpp' \) -print)
+  # One grep over the module: "file:line:#include <x>" -> checked in one awk pass.
+  out="$(find "$dir" "${prune[@]}" -type f \( -name '*.h' -o -name '*.cc' -o -name '*.hpp' -o -name '*.cpp' \) -print0 |
+    xargs -0 -r grep -nHE '^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]' |
+    awk -v dir="$dir" -v allowed="$allowed" -v forbidden="$forbidden" '
+      BEGIN { na = split(allowed, A, " "); nf = split(forbidden, F, " ") }
+      {
+        split($0, parts, ":"); file = parts[1]; line = parts[2]
+        inc = $0; sub(/^[^#]*#[[:space:]]*include[[:space:]]*[<"]/, "", inc); sub(/[>"].*$/, "", inc)
+        if (inc ~ /^kaboum\//) {
+          mod = inc; sub(/^kaboum\//, "", mod); sub(/\/.*$/, "", mod); ok = 0
+          for (i = 1; i <= na; i++) if (mod == A[i]) ok = 1
+          if (!ok) printf "%s:%s: module '\''%s'\'' must not include '\''%s'\'' (allowed: %s)\n", file, line, dir, inc, allowed
+        } else {
+          for (i = 1; i <= nf; i++) {
+            f = F[i]
+            if (inc == f || inc == f ".h" || index(inc, f "/") == 1)
+              printf "%s:%s: module '\''%s'\'' must not include third-party '\''%s'\''\n", file, line, dir, inc
+          }
+        }
+      }')"
+  if [ -n "$out" ]; then echo "$out"; status=1; fi
 done
 if [ $status -eq 0 ]; then echo "dependency directions: ok"; fi
 exit $status
