@@ -60,55 +60,61 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
   if (auto begin = driver_.BeginStep(r.label); !begin.ok) return fail(begin.message);
   const std::string action = step.value("action", "");
   const json args = step.value("args", json::array());
-  const json tmpl = actions_.contains(action) ? actions_[action] : json::object();
-  auto field = [&](const char* key) {
-    return tmpl.contains(key) && tmpl[key].is_string() ? Substitute(tmpl[key], args)
-                                                       : std::string();
-  };
-  const std::string robot = field("robot");
-  const std::string target = field("move_to");
-  if (!target.empty() || step.contains("path")) {
-    if (robot.empty()) return fail("template of '" + action + "' moves but names no robot");
-    std::vector<std::vector<double>> waypoints;
-    const auto state = driver_.ReadState();
-    auto it = state.joints.find(robot);
-    if (it == state.joints.end()) return fail("driver has no robot '" + robot + "'");
-    waypoints.push_back(it->second);
-    if (step.contains("path")) {
-      for (const auto& q : step["path"]) waypoints.push_back(q.get<std::vector<double>>());
-    } else {
-      auto q = driver_.ConfigAt(robot, target);
-      if (!q) return fail("no joint configuration of " + robot + " at '" + target + "'");
-      waypoints.push_back(*q);
-    }
-    QuinticTrajectory traj;
-    try {
-      traj = QuinticTrajectory::Plan(waypoints, driver_.Limits(robot));
-    } catch (const Error& e) {
-      return fail(e.what());
-    }
-    auto progress = [&](double p) {
-      // Report at most every 10 % to keep status traffic small.
-      if (p >= 1.0 || p - r.progress >= 0.1) {
-        r.progress = p;
-        report(r);
-      }
+  json parts = actions_.contains(action) ? actions_[action] : json::object();
+  if (!parts.is_array()) parts = json::array({parts});
+  std::string literal;
+  for (const json& tmpl : parts) {
+    auto field = [&](const char* key) {
+      return tmpl.contains(key) && tmpl[key].is_string() ? Substitute(tmpl[key], args)
+                                                         : std::string();
     };
-    auto res = driver_.ExecuteTrajectory(robot, traj, target, progress, should_stop);
-    if (!res.ok) {
-      if (should_stop && should_stop()) *stopped = true;
-      return fail(res.message);
+    if (literal.empty()) literal = field("sense");
+    const std::string robot = field("robot");
+    const std::string target = field("move_to");
+    if (!target.empty() || (step.contains("path") && &tmpl == &parts[0])) {
+      if (robot.empty()) return fail("template of '" + action + "' moves but names no robot");
+      std::vector<std::vector<double>> waypoints;
+      const auto state = driver_.ReadState();
+      auto it = state.joints.find(robot);
+      if (it == state.joints.end()) return fail("driver has no robot '" + robot + "'");
+      waypoints.push_back(it->second);
+      if (step.contains("path") && &tmpl == &parts[0]) {
+        for (const auto& q : step["path"]) waypoints.push_back(q.get<std::vector<double>>());
+      } else {
+        auto q = driver_.ConfigAt(robot, target);
+        if (!q) return fail("no joint configuration of " + robot + " at '" + target + "'");
+        waypoints.push_back(*q);
+      }
+      QuinticTrajectory traj;
+      try {
+        traj = QuinticTrajectory::Plan(waypoints, driver_.Limits(robot));
+      } catch (const Error& e) {
+        return fail(e.what());
+      }
+      const double base = static_cast<double>(&tmpl - &parts[0]) / static_cast<double>(parts.size());
+      auto progress = [&](double p) {
+        // Report at most every 10 % to keep status traffic small.
+        const double total = base + p / static_cast<double>(parts.size());
+        if (total >= 1.0 || total - r.progress >= 0.1) {
+          r.progress = total;
+          report(r);
+        }
+      };
+      auto res = driver_.ExecuteTrajectory(robot, traj, target, progress, should_stop);
+      if (!res.ok) {
+        if (should_stop && should_stop()) *stopped = true;
+        return fail(res.message);
+      }
     }
-  }
-  if (const std::string grip = field("grip"); !grip.empty()) {
-    if (grip != "open" && grip != "close") {
-      return fail("template of '" + action + "': grip is '" + grip + "', expected open/close");
+    if (const std::string grip = field("grip"); !grip.empty()) {
+      if (grip != "open" && grip != "close") {
+        return fail("template of '" + action + "': grip is '" + grip + "', expected open/close");
+      }
+      auto res = driver_.Gripper(robot, grip == "close", field("object"));
+      if (!res.ok) return fail(res.message);
     }
-    auto res = driver_.Gripper(robot, grip == "close", field("object"));
-    if (!res.ok) return fail(res.message);
   }
   if (sensing) {
-    std::string literal = field("sense");
     if (literal.empty()) literal = step.value("sensed", "");
     if (literal.empty()) return fail("sensing step '" + r.label + "' names nothing to sense");
     const SenseResult s = driver_.Sense(literal);

@@ -41,12 +41,13 @@ void ValidateNode(const json& node, std::set<std::string>& ids, std::size_t dept
     return;
   }
   if (!node.contains("branches") || !node["branches"].is_object() ||
-      !node["branches"].contains("true") || !node["branches"].contains("false")) {
+      node["branches"].empty()) {
     throw InvalidArgument("plan tree: sensing node '" + id +
                           "' needs branches {\"true\": ..., \"false\": ...}");
   }
-  ValidateNode(node["branches"]["true"], ids, depth + 1);
-  ValidateNode(node["branches"]["false"], ids, depth + 1);
+  for (const auto& [outcome, child] : node["branches"].items()) {
+    ValidateNode(child, ids, depth + 1);
+  }
 }
 
 json StepOf(const json& node) {
@@ -72,9 +73,16 @@ std::uint32_t Split(const json& node, std::vector<json>& out) {
       continue;
     }
     json sense = StepOf(*at);
-    const std::uint32_t t = Split((*at)["branches"]["true"], out);
-    const std::uint32_t f = Split((*at)["branches"]["false"], out);
-    sense["outcomes"] = {{"true", t}, {"false", f}};
+    sense["outcomes"] = json::object();
+    // "true" before "false", then any other outcomes (Kv values) in key order.
+    std::vector<std::string> order;
+    for (const char* o : {"true", "false"}) {
+      if ((*at)["branches"].contains(o)) order.push_back(o);
+    }
+    for (const auto& [o, child] : (*at)["branches"].items()) {
+      if (o != "true" && o != "false") order.push_back(o);
+    }
+    for (const auto& o : order) sense["outcomes"][o] = Split((*at)["branches"][o], out);
     out[my_id]["sense"] = sense;
     break;
   }
@@ -99,9 +107,9 @@ void Render(const json& node, int indent, std::ostringstream& out) {
     out << pad << "? " << StepLabel(*at);
     if (at->contains("sensed")) out << "  senses " << (*at)["sensed"].get<std::string>();
     out << "\n";
-    for (const char* outcome : {"true", "false"}) {
+    for (const auto& [outcome, child] : (*at)["branches"].items()) {
       out << pad << "  [" << outcome << "]\n";
-      Render((*at)["branches"][outcome], indent + 2, out);
+      Render(child, indent + 2, out);
     }
     return;
   }
@@ -117,8 +125,7 @@ void Stats(const json& node, std::size_t depth, PlanTreeStats& s) {
     Stats(node["next"], depth + 1, s);
   } else {
     ++s.sensing;
-    Stats(node["branches"]["true"], depth + 1, s);
-    Stats(node["branches"]["false"], depth + 1, s);
+    for (const auto& [outcome, child] : node["branches"].items()) Stats(child, depth + 1, s);
   }
 }
 

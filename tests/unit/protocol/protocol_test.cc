@@ -148,7 +148,7 @@ TEST(PlanTree, RandomTreesSplitIntoDisjointCover) {
 // Malformed trees are rejected with the offending node named.
 TEST(PlanTree, RejectsMalformedTrees) {
   json t = SampleTree();
-  t["next"]["branches"].erase("false");
+  t["next"]["branches"] = json::object();
   EXPECT_THROW(ValidatePlanTree(t), InvalidArgument);
   json dup = SampleTree();
   dup["next"]["id"] = "n0";

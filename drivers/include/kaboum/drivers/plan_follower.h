@@ -8,7 +8,8 @@
 ///   {"pickUp":  {"robot": "$2", "move_to": "$3", "grip": "close", "object": "$1"},
 ///    "putDown": {"robot": "$2", "move_to": "$3", "grip": "open",  "object": "$1"},
 ///    "senseIfEmpty": {"sense": "isEmpty($1)"}}
-/// Order inside a step: move_to (quintic trajectory from the current joints to the robot's
+/// A template may also be an array of such parts, run in order (e.g. pick, then place).
+/// Order inside a part: move_to (quintic trajectory from the current joints to the robot's
 /// configuration at that location, or the step's "motion"/"path" if the daemon sent one),
 /// then grip, then sense. A step without a template is symbolic only and succeeds at once.
 

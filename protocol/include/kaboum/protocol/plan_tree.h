@@ -9,6 +9,7 @@
 ///    "next": NODE}                                     — an ordinary action
 ///   {"id": "n4", "kind": "sense", "action": "senseIfEmpty", "args": ["b0"],
 ///    "sensed": "isEmpty(b0)", "branches": {"true": NODE, "false": NODE}}
+///                                   (Kv sensing: one branch per value name)
 ///   {"id": "n9", "kind": "goal"}                        — a leaf (the goal holds)
 /// Branch (what one PlanBranch carries):
 ///   {"branch_id": 0, "steps": [STEP...], "sense": null | STEP + {"outcomes": {"true": 1,
@@ -23,13 +24,13 @@
 
 namespace kaboum::protocol {
 
-/// Checks a plan tree against the schema above (unique ids, kinds, non-empty actions, both
-/// branches of every sensing node). Throws InvalidArgument naming the offending node.
+/// Checks a plan tree against the schema above (unique ids, kinds, non-empty actions, at
+/// least one branch per sensing node). Throws InvalidArgument naming the offending node.
 void ValidatePlanTree(const nlohmann::json& tree);
 
 /// Splits a plan tree into linear branches: branch 0 starts at the root; a branch ends at a
 /// goal leaf or at a sensing node, whose outcomes name the branch ids that follow. Branch
-/// ids are assigned depth-first (true before false). Precondition: ValidatePlanTree passes.
+/// ids are assigned depth-first ("true" before "false" before other outcomes). Precondition: ValidatePlanTree passes.
 std::vector<nlohmann::json> SplitIntoBranches(const nlohmann::json& tree);
 
 /// "pickUp(b0,left,loc0)".

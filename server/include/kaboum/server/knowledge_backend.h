@@ -1,0 +1,46 @@
+#pragma once
+/// @file
+/// The knowledge-level planner (kaboum::planner) as kaboumd's PlannerBackend. Each domain
+/// extern is bound to the scene's fact table of the same name (true iff the argument tuple
+/// is listed; for term-valued externs a row is [args..., value]). extern* results are
+/// memoised in one planner::ExternCache per scene hash, shared by every request on that
+/// scene and persisted in the state folder, so predicate answers survive restarts.
+/// Plans are validated (planner::ValidatePlan) unless the request disables it, and
+/// converted to the protocol plan-tree form (a sensing action followed by its branch node
+/// becomes one "sense" node).
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+
+#include "kaboum/server/planner_backend.h"
+
+namespace kaboum::planner {
+class ExternCache;
+struct PlanTree;
+}  // namespace kaboum::planner
+
+namespace kaboum::server {
+
+/// Converts a planner plan to the protocol JSON tree (shared subtrees are expanded; node
+/// ids are "n<index>" with a suffix for repeated visits).
+nlohmann::json PlanTreeToProtocol(const planner::PlanTree& plan);
+
+class KnowledgeBackend final : public PlannerBackend {
+ public:
+  /// `cache_dir` empty: extern* caches live in memory only.
+  explicit KnowledgeBackend(std::filesystem::path cache_dir = {});
+  PlanOutcome Plan(const PlanJob& job, std::stop_token stop) override;
+  std::string name() const override { return "knowledge"; }
+
+ private:
+  std::filesystem::path cache_dir_;
+  std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<planner::ExternCache>> caches_;
+
+  std::shared_ptr<planner::ExternCache> CacheFor(const std::string& scene_hash);
+  void Persist(const std::string& scene_hash, const planner::ExternCache& cache);
+};
+
+}  // namespace kaboum::server

@@ -1,0 +1,216 @@
+#include "kaboum/server/knowledge_backend.h"
+
+#include <fstream>
+#include <sstream>
+
+#include "kaboum/common/check.h"
+#include "kaboum/common/error.h"
+#include "kaboum/planner/planner.h"
+#include "kaboum/protocol/messages.h"
+
+namespace kaboum::server {
+namespace {
+
+using nlohmann::json;
+namespace reason = protocol::reason;
+
+json Convert(const planner::PlanTree& plan, std::size_t index, std::map<std::size_t, int>& visits,
+             std::size_t depth) {
+  if (depth > 100000) throw InvalidArgument("plan deeper than 100000 nodes");
+  KABOUM_DEMAND(index < plan.nodes.size());
+  const planner::PlanNode& node = plan.nodes[index];
+  const int visit = visits[index]++;
+  const std::string id = "n" + std::to_string(index) + (visit ? "_" + std::to_string(visit) : "");
+  auto branches = [&](const planner::PlanNode& b) {
+    json out = json::object();
+    for (const auto& edge : b.branches) out[edge.outcome] = Convert(plan, edge.node, visits, depth + 1);
+    return out;
+  };
+  switch (node.kind) {
+    case planner::PlanNode::Kind::kGoal:
+      return {{"id", id}, {"kind", "goal"}};
+    case planner::PlanNode::Kind::kBranch:
+      return {{"id", id},
+              {"kind", "sense"},
+              {"action", "observe"},
+              {"args", json::array({node.observation})},
+              {"sensed", node.observation},
+              {"branches", branches(node)}};
+    case planner::PlanNode::Kind::kAction: {
+      const planner::PlanNode& next = plan.nodes[node.next];
+      if (next.kind == planner::PlanNode::Kind::kBranch) {
+        ++visits[node.next];
+        return {{"id", id},
+                {"kind", "sense"},
+                {"action", node.action},
+                {"args", node.arguments},
+                {"sensed", next.observation},
+                {"branches", branches(next)}};
+      }
+      return {{"id", id},
+              {"kind", "action"},
+              {"action", node.action},
+              {"args", node.arguments},
+              {"next", Convert(plan, node.next, visits, depth + 1)}};
+    }
+  }
+  return {};
+}
+
+PlanOutcome Bad(std::string_view why, const std::string& message) {
+  PlanOutcome out;
+  out.status = PlanOutcome::Status::kBadInput;
+  out.reason = std::string(why);
+  out.message = message;
+  return out;
+}
+
+}  // namespace
+
+json PlanTreeToProtocol(const planner::PlanTree& plan) {
+  if (plan.empty()) throw InvalidArgument("PlanTreeToProtocol: empty plan");
+  std::map<std::size_t, int> visits;
+  return Convert(plan, plan.root, visits, 0);
+}
+
+KnowledgeBackend::KnowledgeBackend(std::filesystem::path cache_dir) : cache_dir_(std::move(cache_dir)) {
+  if (!cache_dir_.empty()) std::filesystem::create_directories(cache_dir_);
+}
+
+std::shared_ptr<planner::ExternCache> KnowledgeBackend::CacheFor(const std::string& hash) {
+  std::lock_guard lock(mutex_);
+  auto& cache = caches_[hash];
+  if (!cache) {
+    cache = std::make_shared<planner::ExternCache>();
+    if (!cache_dir_.empty() && !hash.empty()) {
+      std::ifstream in(cache_dir_ / (hash + ".externs.json"));
+      if (in) {
+        std::stringstream ss;
+        ss << in.rdbuf();
+        try {
+          cache->LoadJson(ss.str());
+        } catch (const Error&) {
+          cache->Clear();  // a corrupt cache file is only a lost optimisation
+        }
+      }
+    }
+  }
+  return cache;
+}
+
+void KnowledgeBackend::Persist(const std::string& hash, const planner::ExternCache& cache) {
+  if (cache_dir_.empty() || hash.empty()) return;
+  std::lock_guard lock(mutex_);
+  const auto path = cache_dir_ / (hash + ".externs.json");
+  const auto tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << cache.ToJson();
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+}
+
+PlanOutcome KnowledgeBackend::Plan(const PlanJob& job, std::stop_token stop) {
+  std::shared_ptr<const planner::Domain> domain;
+  try {
+    domain = planner::ParseDomain(job.domain, "<request domain>");
+  } catch (const Error& e) {
+    return Bad(reason::kMalformedDomain, e.what());
+  }
+  planner::Task task;
+  task.domain = domain;
+  try {
+    task.problem = planner::ParseProblem(job.problem, "<request problem>", *domain);
+  } catch (const Error& e) {
+    return Bad(reason::kMalformedProblem, e.what());
+  }
+  const std::string hash = job.scene ? job.scene->hash : "";
+  auto cache = CacheFor(hash);
+  planner::ExternRegistry externs(cache);
+  for (const auto& decl : domain->externs) {
+    const std::set<std::vector<std::string>>* table = nullptr;
+    if (job.scene) {
+      auto it = job.scene->facts.find(decl.name);
+      if (it != job.scene->facts.end()) table = &it->second;
+    }
+    if (!table) {
+      return Bad(reason::kBadScene, "the scene has no fact table for extern '" + decl.name +
+                                        "' declared by domain '" + domain->name + "'");
+    }
+    if (decl.returns_truth()) {
+      externs.RegisterPredicate(decl.name, [table](std::span<const std::string> args) {
+        return table->count(std::vector<std::string>(args.begin(), args.end())) > 0;
+      });
+    } else {
+      externs.RegisterFunction(decl.name, [table, name = decl.name](std::span<const std::string> args) {
+        for (const auto& row : *table) {
+          if (row.size() == args.size() + 1 && std::equal(args.begin(), args.end(), row.begin())) {
+            return row.back();
+          }
+        }
+        throw InvalidArgument("scene fact table '" + name + "' has no row for these arguments");
+      });
+    }
+  }
+  planner::SearchOptions options;
+  PlanOutcome out;
+  try {
+    options.algorithm = planner::ParseSearchAlgorithm(job.options.search);
+    options.time_limit = job.options.time_limit_s > 0 ? job.options.time_limit_s
+                                                      : std::numeric_limits<double>::infinity();
+    options.max_expansions = job.options.max_expansions;
+  } catch (const Error& e) {
+    return Bad(reason::kBadOptions, e.what());
+  }
+  planner::PlanResult result;
+  try {
+    result = planner::Plan(task, externs, options, stop);
+  } catch (const Error& e) {
+    return Bad(reason::kBadScene, std::string("planning failed on the scene's externs: ") + e.what());
+  }
+  const auto& st = result.statistics;
+  std::uint64_t hits = 0;
+  for (const auto& [name, s] : st.externs) hits += s.cache_hits;
+  out.stats = {{"expansions", st.expansions},
+               {"generated", st.generated},
+               {"search_s", st.seconds},
+               {"extern_calls", st.extern_calls()},
+               {"extern_cache_hits", hits},
+               {"extern_cache_size", cache->size()}};
+  switch (result.status) {
+    case planner::PlanStatus::kSolved: break;
+    case planner::PlanStatus::kUnsolvable:
+      out.status = PlanOutcome::Status::kNoPlan;
+      out.reason = std::string(reason::kNoPlan);
+      out.message = "the planner proved that no contingent plan exists";
+      return out;
+    case planner::PlanStatus::kCancelled:
+      out.status = PlanOutcome::Status::kCancelled;
+      return out;
+    case planner::PlanStatus::kLimitReached:
+      out.status = PlanOutcome::Status::kLimit;
+      out.reason = std::string(result.limit == "time" ? reason::kTimeLimit : reason::kExpansionLimit);
+      out.message = "planner limit reached: " + result.limit;
+      return out;
+  }
+  if (job.options.validate) {
+    const auto v = planner::ValidatePlan(task, result.plan, externs);
+    out.stats["validated"] = v.valid;
+    out.stats["validation_worlds"] = v.worlds_checked;
+    out.stats["validation_exhaustive"] = v.exhaustive;
+    if (!v.valid) {
+      out.status = PlanOutcome::Status::kNoPlan;
+      out.reason = std::string(reason::kInternal);
+      out.message = "the plan failed validation: " + v.error;
+      return out;
+    }
+  }
+  Persist(hash, *cache);
+  out.status = PlanOutcome::Status::kSolved;
+  out.tree = PlanTreeToProtocol(result.plan);
+  out.stats["plan_text"] = planner::PlanTreeToText(result.plan);
+  return out;
+}
+
+}  // namespace kaboum::server
