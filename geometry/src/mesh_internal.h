@@ -25,3 +25,11 @@ struct HalfEdgeRecord {
 std::vector<HalfEdgeRecord> CollectHalfEdges(const TriangleMesh& mesh);
 
 }  // namespace kaboum::geometry::internal
+
+namespace kaboum::geometry::internal {
+
+/// Per vertex: 1 if it touches a boundary, non-manifold or inconsistently oriented edge,
+/// or its triangle fan is not a single disk (a pinch vertex). Such vertices must not move.
+std::vector<char> IrregularVertices(const TriangleMesh& mesh);
+
+}  // namespace kaboum::geometry::internal

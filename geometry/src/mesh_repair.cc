@@ -329,4 +329,51 @@ MeshTopology AnalyzeTopology(const TriangleMesh& mesh) {
   return topo;
 }
 
+namespace internal {
+
+std::vector<char> IrregularVertices(const TriangleMesh& mesh) {
+  std::vector<char> bad(mesh.vertices.size(), 0);
+  const auto half_edges = CollectHalfEdges(mesh);
+  UnionFind corners(mesh.triangles.size() * 3);
+  for (std::size_t k = 0; k < half_edges.size();) {
+    std::size_t j = k;
+    while (j < half_edges.size() && half_edges[j].key == half_edges[k].key) ++j;
+    const auto& e0 = half_edges[k];
+    const auto& t0 = mesh.triangles[e0.triangle];
+    const std::uint32_t a = t0[e0.corner];
+    const std::uint32_t b = t0[(e0.corner + 1) % 3];
+    if (j - k != 2 || half_edges[k].forward == half_edges[k + 1].forward) {
+      bad[a] = 1;
+      bad[b] = 1;
+    } else {
+      const auto& e1 = half_edges[k + 1];
+      const auto& t1 = mesh.triangles[e1.triangle];
+      for (std::uint32_t endpoint : {a, b}) {
+        int c0 = 0;
+        int c1 = 0;
+        for (int m = 0; m < 3; ++m) {
+          if (t0[m] == endpoint) c0 = m;
+          if (t1[m] == endpoint) c1 = m;
+        }
+        corners.Unite(e0.triangle * 3 + c0, e1.triangle * 3 + c1);
+      }
+    }
+    k = j;
+  }
+  std::vector<std::uint32_t> root_of(mesh.vertices.size(), UINT32_MAX);
+  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int m = 0; m < 3; ++m) {
+      const std::uint32_t v = mesh.triangles[t][m];
+      const std::uint32_t r = corners.Find(t * 3 + m);
+      if (root_of[v] == UINT32_MAX) {
+        root_of[v] = r;
+      } else if (root_of[v] != r) {
+        bad[v] = 1;
+      }
+    }
+  }
+  return bad;
+}
+
+}  // namespace internal
 }  // namespace kaboum::geometry

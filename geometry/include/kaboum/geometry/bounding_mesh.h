@@ -1,0 +1,66 @@
+#pragma once
+/// @file
+/// Bounding mesh simplification (paper §4.1.1, Algorithms 1 and 2): quadric-error edge
+/// contraction where each new vertex v' minimises the summed squared distances to the
+/// accumulated original planes subject to lying on the outer side of every current
+/// triangle around both contracted endpoints.
+///
+/// Guarantee (see docs/geometry.md): let w_M be the generalised winding number of a mesh.
+/// Contracting with v' on the non-negative side of every plane of the removed star adds to
+/// w the indicator of the tetrahedra (star triangle, v'), so w_out(x) ≥ w_in(x) at every
+/// point x, even if the result self-intersects; hence {w_in ≥ ½} ⊆ {w_out ≥ ½}: the output
+/// encloses the input (inward variant: the output is enclosed by the input). Vertices on
+/// boundary edges (holes) or non-manifold edges/vertices are never moved, so the argument
+/// applies to every contraction and holes stay where they are.
+
+#include <cstddef>
+
+#include "kaboum/geometry/mesh.h"
+
+namespace kaboum::geometry {
+
+/// Which side the simplified mesh lies on.
+enum class BoundingDirection {
+  kOutward,  ///< result encloses the input (for collision models)
+  kInward,   ///< result is enclosed by the input (for ε-trimmed inclusion models)
+};
+
+/// Options of ComputeBoundingMesh.
+struct BoundingMeshOptions {
+  /// Error bound ε in metres: contraction stops when the cheapest contraction's quadric
+  /// cost (sum of squared distances to the accumulated original planes) reaches ε². Every
+  /// new vertex is therefore within ε of every original plane merged into it. Must be > 0.
+  double epsilon = 0.01;
+  /// Also stop once the mesh has at most this many vertices (0 = no vertex target).
+  std::size_t target_vertices = 0;
+  BoundingDirection direction = BoundingDirection::kOutward;
+  /// A contraction is rejected when a surviving triangle's normal turns by more than this
+  /// angle (fold-over guard), in radians. Range (0, π]; default 1.2 rad (~69°).
+  double max_normal_turn = 1.2;
+};
+
+/// Counts and timing of one simplification.
+struct BoundingMeshStats {
+  std::size_t input_vertices = 0;
+  std::size_t input_triangles = 0;
+  std::size_t output_vertices = 0;
+  std::size_t output_triangles = 0;
+  std::size_t contractions = 0;
+  std::size_t frozen_vertices = 0;  ///< boundary / non-manifold vertices never moved
+  std::size_t evaluations = 0;      ///< constrained contraction-point optimisations
+  std::size_t exhaustive_searches = 0;  ///< of which needed the full subset enumeration
+  double max_cost = 0.0;            ///< largest accepted cost (m²)
+  double seconds = 0.0;             ///< wall time of the contraction loop
+  double cpu_seconds = 0.0;         ///< CPU time of this thread in the contraction loop
+};
+
+/// Simplifies `mesh` into a bounding mesh. Preconditions: welded, consistently oriented
+/// (RepairMesh does both). Closed manifold input stays closed and manifold with the same
+/// Euler characteristic (link condition, valence ≥ 3 kept). Unused input vertices are
+/// dropped. Throws InvalidArgument for ε ≤ 0 or non-finite, an out-of-range option, or a
+/// mesh with out-of-range indices. Single-threaded; O(n log n); no heap allocation per
+/// contraction. Thread safe (no shared state).
+TriangleMesh ComputeBoundingMesh(const TriangleMesh& mesh, const BoundingMeshOptions& options,
+                                 BoundingMeshStats* stats = nullptr);
+
+}  // namespace kaboum::geometry

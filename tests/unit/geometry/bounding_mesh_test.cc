@@ -1,0 +1,165 @@
+#include "kaboum/geometry/bounding_mesh.h"
+
+#include <random>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "kaboum/common/error.h"
+#include "kaboum/geometry/containment.h"
+#include "kaboum/geometry/mesh_repair.h"
+#include "kaboum/geometry/mesh_shapes.h"
+
+namespace kaboum::geometry {
+namespace {
+
+double Diagonal(const TriangleMesh& m) {
+  Eigen::Vector3d lo = m.vertices.front();
+  Eigen::Vector3d hi = lo;
+  for (const auto& v : m.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  return (hi - lo).norm();
+}
+
+// Independent oracle: input vertex p is outside `outer` iff w_outer(p) < ½ and p is more
+// than tol from outer's surface (both brute force over outer's triangles).
+std::size_t CountOutside(const TriangleMesh& input, const TriangleMesh& outer, double tol) {
+  std::size_t outside = 0;
+  for (const auto& p : input.vertices) {
+    if (WindingNumber(outer, p) >= 0.5) continue;
+    if (DistanceToMeshBruteForce(outer, p) <= tol) continue;
+    ++outside;
+  }
+  return outside;
+}
+
+// Max distance from sampled points of `approx` (vertices + triangle samples) to `input`.
+double SampledHausdorff(const TriangleMesh& approx, const TriangleMesh& input, int per_tri) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double worst = 0.0;
+  for (const auto& t : approx.triangles) {
+    for (int s = 0; s < per_tri; ++s) {
+      double a = u(rng);
+      double b = u(rng);
+      if (a + b > 1.0) {
+        a = 1.0 - a;
+        b = 1.0 - b;
+      }
+      const Eigen::Vector3d p = approx.vertices[t[0]] +
+                                a * (approx.vertices[t[1]] - approx.vertices[t[0]]) +
+                                b * (approx.vertices[t[2]] - approx.vertices[t[0]]);
+      worst = std::max(worst, DistanceToMeshBruteForce(input, p));
+    }
+  }
+  return worst;
+}
+
+void ExpectBounding(const TriangleMesh& input, double eps, BoundingDirection dir,
+                    std::size_t max_output_vertices) {
+  BoundingMeshOptions options;
+  options.epsilon = eps;
+  options.direction = dir;
+  BoundingMeshStats stats;
+  const TriangleMesh out = ComputeBoundingMesh(input, options, &stats);
+  const double tol = 1e-9 * Diagonal(input);
+  EXPECT_GT(stats.contractions, 0u);
+  EXPECT_LE(out.num_vertices(), max_output_vertices);
+  const MeshTopology before = AnalyzeTopology(input);
+  const MeshTopology after = AnalyzeTopology(out);
+  if (before.closed_manifold()) {
+    EXPECT_TRUE(after.closed_manifold());
+    EXPECT_EQ(after.euler_characteristic, before.euler_characteristic);
+  }
+  if (dir == BoundingDirection::kOutward) {
+    EXPECT_EQ(CountOutside(input, out, tol), 0u);
+  } else {
+    // Inward: every output vertex lies inside (or on) the input.
+    EXPECT_EQ(CountOutside(out, input, tol), 0u);
+  }
+  EXPECT_LE(SampledHausdorff(out, input, 4), eps * 1.0001);
+}
+
+TEST(BoundingMeshTest, SphereIsEnclosedWithinEpsilonAndStaysASphere) {
+  // Property: zero input vertices outside, Hausdorff ≤ ε, same Euler characteristic (2).
+  ExpectBounding(MakeIcosphere(1.0, 4), 0.02, BoundingDirection::kOutward, 1000);
+}
+
+TEST(BoundingMeshTest, TorusKeepsGenusOne) {
+  // A torus (χ = 0) stays a closed manifold torus and encloses the input.
+  ExpectBounding(MakeTorus(1.0, 0.3, 64, 24), 0.01, BoundingDirection::kOutward, 1200);
+}
+
+TEST(BoundingMeshTest, SeededRandomBlobsAreEnclosed) {
+  // Property test over seeded lumpy blobs (non-convex): enclosure, precision, topology.
+  for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+    SCOPED_TRACE(seed);
+    ExpectBounding(MakeBlob(4, 0.35, seed), 0.02, BoundingDirection::kOutward, 2000);
+  }
+}
+
+TEST(BoundingMeshTest, InwardVariantIsEnclosedByInput) {
+  // The inward variant's vertices all lie inside the input, within ε of it.
+  ExpectBounding(MakeBlob(4, 0.3, 11), 0.02, BoundingDirection::kInward, 2000);
+}
+
+TEST(BoundingMeshTest, FlatBoxFacesCollapseToFewVertices) {
+  // Flat faces cost nothing to simplify: a finely split box reduces to a handful of
+  // vertices, still enclosing the original exactly.
+  const TriangleMesh box = MakeBox(Eigen::Vector3d(1.0, 0.5, 0.25), 6);
+  BoundingMeshOptions options;
+  options.epsilon = 1e-4;
+  const TriangleMesh out = ComputeBoundingMesh(box, options);
+  EXPECT_LE(out.num_vertices(), 40u);
+  EXPECT_EQ(CountOutside(box, out, 1e-9 * Diagonal(box)), 0u);
+  EXPECT_TRUE(AnalyzeTopology(out).closed_manifold());
+}
+
+TEST(BoundingMeshTest, OpenMeshKeepsItsBoundary) {
+  // A sphere with a hole: boundary vertices are frozen, the boundary stays, enclosure of
+  // every input vertex (winding-number definition) holds.
+  TriangleMesh sphere = MakeIcosphere(1.0, 4);
+  std::vector<std::array<std::uint32_t, 3>> kept;
+  for (const auto& t : sphere.triangles) {
+    const Eigen::Vector3d c =
+        (sphere.vertices[t[0]] + sphere.vertices[t[1]] + sphere.vertices[t[2]]) / 3.0;
+    if (c.z() < 0.8) kept.push_back(t);
+  }
+  sphere.triangles = kept;
+  RepairMesh(sphere);
+  const MeshTopology before = AnalyzeTopology(sphere);
+  ASSERT_GT(before.boundary_edges, 0u);
+  BoundingMeshOptions options;
+  options.epsilon = 0.02;
+  BoundingMeshStats stats;
+  const TriangleMesh out = ComputeBoundingMesh(sphere, options, &stats);
+  EXPECT_GT(stats.frozen_vertices, 0u);
+  EXPECT_EQ(AnalyzeTopology(out).boundary_edges, before.boundary_edges);
+  EXPECT_EQ(CountOutside(sphere, out, 1e-9 * Diagonal(sphere)), 0u);
+}
+
+TEST(BoundingMeshTest, TargetVertexCountStopsEarly) {
+  // target_vertices stops the loop at (about) the requested count.
+  BoundingMeshOptions options;
+  options.epsilon = 1.0;
+  options.target_vertices = 100;
+  const TriangleMesh out = ComputeBoundingMesh(MakeIcosphere(1.0, 4), options);
+  EXPECT_LE(out.num_vertices(), 100u);
+  EXPECT_GE(out.num_vertices(), 50u);
+}
+
+TEST(BoundingMeshTest, RejectsNonPositiveEpsilon) {
+  // ε ≤ 0 or NaN is a caller error.
+  BoundingMeshOptions options;
+  options.epsilon = 0.0;
+  EXPECT_THROW(ComputeBoundingMesh(MakeIcosphere(1.0, 1), options), InvalidArgument);
+  options.epsilon = -1.0;
+  EXPECT_THROW(ComputeBoundingMesh(MakeIcosphere(1.0, 1), options), InvalidArgument);
+  options.epsilon = NAN;
+  EXPECT_THROW(ComputeBoundingMesh(MakeIcosphere(1.0, 1), options), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace kaboum::geometry
