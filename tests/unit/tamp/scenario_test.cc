@@ -42,3 +42,24 @@ TEST(ScenarioTest, ForceSensingPlansContingentTreeAndValidates) {
 
 }  // namespace
 }  // namespace kaboum::tamp
+
+namespace kaboum::tamp {
+namespace {
+
+// BARTENDER: four sensing actions give 16 branches; in every branch each empty bottle ends
+// in the dishwasher, which needs a hand-over for bottles on the left (left arm puts a
+// bottle at loc4/loc5, right arm takes it on); every branch replays without collision.
+TEST(ScenarioTest, BartenderPlansHandoverAndValidates) {
+  const ScenarioReport r = RunScenario(Dir("bartender"));
+  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  EXPECT_EQ(r.branches, 16u);
+  EXPECT_TRUE(r.replay.valid) << r.replay.error;
+  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
+  const std::string text = planner::PlanTreeToText(r.result.plan);
+  const bool handover = text.find("putDown(robotleft, bottle0, loc4)") != std::string::npos ||
+                        text.find("putDown(robotleft, bottle0, loc5)") != std::string::npos;
+  EXPECT_TRUE(handover) << text;
+}
+
+}  // namespace
+}  // namespace kaboum::tamp
