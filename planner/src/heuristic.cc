@@ -255,6 +255,17 @@ int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
     for (int p : actions_[static_cast<std::size_t>(a)].pre) open.push_back(p);
   }
   int h = static_cast<int>(plan.size());
+  // A fact that several relaxed-plan actions need and consume (a gripper's handEmpty) must
+  // be restored between them: one more action per extra consumer.
+  {
+    std::map<int, int> consumers;
+    for (int a : plan) {
+      const RAction& ra = actions_[static_cast<std::size_t>(a)];
+      for (int p : ra.pre)
+        if (std::find(ra.del.begin(), ra.del.end(), p) != ra.del.end()) ++consumers[p];
+    }
+    for (const auto& [fact, c] : consumers) h += c - 1;
+  }
   // Goals that hold now but the relaxed plan destroys must be restored.
   if (!goal_facts_.empty()) {
     std::vector<char> deleted(static_cast<std::size_t>(num_facts_), 0);
@@ -271,7 +282,10 @@ int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
       if (best < kInfinity) h += best;
     }
   }
-  if (helpful)
+  if (helpful) {
+    // FF's helpful actions: applicable actions that add a fact the relaxed plan needs at
+    // its first layer (a needed fact whose best supporter is applicable now).
+    std::vector<char> seen(actions_.size(), 0);
     for (int a : plan) {
       bool now = true;
       for (int p : actions_[static_cast<std::size_t>(a)].pre)
@@ -279,8 +293,42 @@ int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
           now = false;
           break;
         }
-      if (now) helpful->push_back(a);
+      if (!now) continue;
+      for (int f : actions_[static_cast<std::size_t>(a)].add) {
+        if (in_state_[static_cast<std::size_t>(f)] || !fact_done[static_cast<std::size_t>(f)]) continue;
+        for (int b : achievers_[static_cast<std::size_t>(f)]) {
+          if (seen[static_cast<std::size_t>(b)]) continue;
+          bool applicable = true;
+          for (int p : actions_[static_cast<std::size_t>(b)].pre)
+            if (!in_state_[static_cast<std::size_t>(p)]) {
+              applicable = false;
+              break;
+            }
+          if (applicable) {
+            seen[static_cast<std::size_t>(b)] = 1;
+            helpful->push_back(b);
+          }
+        }
+      }
     }
+    // Helpful actions that destroy a fact true now that the relaxed plan needs later (a
+    // precondition of a relaxed-plan action not applicable yet, or a goal) go last:
+    // putting a block onto the place another goal needs clear is a trap.
+    std::vector<char> needed_later(static_cast<std::size_t>(num_facts_), 0);
+    for (int g : goal_facts_) needed_later[static_cast<std::size_t>(g)] = 1;
+    for (int a : plan) {
+      const auto& pre = actions_[static_cast<std::size_t>(a)].pre;
+      bool now = true;
+      for (int p : pre) now = now && in_state_[static_cast<std::size_t>(p)];
+      if (!now)
+        for (int p : pre) needed_later[static_cast<std::size_t>(p)] = 1;
+    }
+    std::stable_partition(helpful->begin(), helpful->end(), [&](int b) {
+      for (int d : actions_[static_cast<std::size_t>(b)].del)
+        if (in_state_[static_cast<std::size_t>(d)] && needed_later[static_cast<std::size_t>(d)]) return false;
+      return true;
+    });
+  }
   return h;
 }
 

@@ -105,6 +105,9 @@ class Searcher {
         case SearchAlgorithm::kIterativeDeepening:
           RunIds(&result);
           break;
+        case SearchAlgorithm::kGreedyBestFirst:
+          if (!RunEhc(&result)) RunGraph(&result);
+          break;
         default:
           RunGraph(&result);
           break;
@@ -135,15 +138,16 @@ class Searcher {
 
   bool IsGoal(const KState& s) { return !s.inconsistent && eval_.Holds(model_.goal(), s); }
 
-  // The moves from a (non-goal) state: a branch if sensing is pending, else the actions.
-  std::vector<Move> Moves(const KState& s) {
-    std::vector<Move> moves;
+  // A pending sensing outcome (Kw atom unknown in Kf, or Kv term without a value) as a
+  // branch move; false if there is none.
+  bool PendingBranch(const KState& s, Move* out) {
     const std::size_t w = model_.words();
     for (std::size_t i = 0; i < w; ++i) {
       const std::uint64_t pending = s.bits[2 * w + i] & ~(s.bits[i] | s.bits[w + i]);
       if (!pending) continue;
+      if (!out) return true;
       const int atom = static_cast<int>(i * 64 + static_cast<std::size_t>(__builtin_ctzll(pending)));
-      Move m;
+      Move& m = *out;
       m.observation = model_.AtomName(atom);
       for (bool value : {true, false}) {
         KState c = s;
@@ -153,12 +157,12 @@ class Searcher {
         m.outcomes.push_back(value ? "true" : "false");
         m.children.push_back(std::move(c));
       }
-      moves.push_back(std::move(m));
-      return moves;
+      return true;
     }
     for (int ft = 0; ft < model_.num_fterms(); ++ft) {
       if (!eval_.InKv(s, ft) || s.values[static_cast<std::size_t>(ft)] != kUnknown) continue;
-      Move m;
+      if (!out) return true;
+      Move& m = *out;
       m.observation = model_.FTermName(ft);
       for (int v : model_.objects_of_type(model_.fterm_value_type(ft))) {
         KState c = s;
@@ -166,7 +170,17 @@ class Searcher {
         m.outcomes.push_back(eval_.ValueName(v));
         m.children.push_back(std::move(c));
       }
-      moves.push_back(std::move(m));
+      return true;
+    }
+    return false;
+  }
+
+  // The moves from a (non-goal) state: a branch if sensing is pending, else the actions.
+  std::vector<Move> Moves(const KState& s) {
+    std::vector<Move> moves;
+    Move branch;
+    if (PendingBranch(s, &branch)) {
+      moves.push_back(std::move(branch));
       return moves;
     }
     const auto& actions = model_.actions();
@@ -180,6 +194,129 @@ class Searcher {
       moves.push_back(std::move(m));
     }
     return moves;
+  }
+
+  // ---------------- enforced hill-climbing (FF), per branch --------------------------
+  // From s: breadth-first search over helpful actions for a state with a strictly better
+  // heuristic value, commit to the path, repeat; at a pending branch recurse into every
+  // outcome. Returns the plan node of s, or -1 when stuck (the caller then runs complete
+  // AND/OR greedy best-first search).
+  long Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int guard) {
+    if (guard > 256) return -1;
+    long head = -1, tail = -1;
+    const auto attach = [&](std::size_t idx) {
+      if (tail < 0)
+        head = static_cast<long>(idx);
+      else
+        plan->nodes[static_cast<std::size_t>(tail)].next = idx;
+      tail = static_cast<long>(idx);
+    };
+    struct Item {
+      KState state;
+      int parent;
+      int action;
+      bool expandable;
+      std::vector<int> helpful;
+    };
+    std::vector<int> helpful;
+    while (true) {
+      CheckLimits();
+      if (IsGoal(s)) {
+        plan->nodes.emplace_back();
+        plan->nodes.back().kind = PlanNode::Kind::kGoal;
+        attach(plan->nodes.size() - 1);
+        return head;
+      }
+      Move branch;
+      if (PendingBranch(s, &branch)) {
+        const std::size_t idx = plan->nodes.size();
+        plan->nodes.emplace_back();
+        plan->nodes[idx].kind = PlanNode::Kind::kBranch;
+        plan->nodes[idx].observation = branch.observation;
+        attach(idx);
+        ++stats_.expansions;
+        for (std::size_t k = 0; k < branch.children.size(); ++k) {
+          ++stats_.generated;
+          const long child = Ehc(std::move(branch.children[k]), plan, heur, guard + 1);
+          if (child < 0) return -1;
+          plan->nodes[idx].branches.push_back({branch.outcomes[k], static_cast<std::size_t>(child)});
+        }
+        return head;
+      }
+      ++stats_.evaluations;
+      const int h0 = heur.Evaluate(s, &helpful);
+      if (h0 >= RelaxedHeuristic::kInfinity) return -1;
+      std::vector<Item> items;
+      items.push_back({s, -1, -1, true, helpful});
+      std::unordered_map<std::size_t, std::vector<int>> seen;
+      seen[s.Hash()].push_back(0);
+      int found = -1;
+      for (std::size_t q = 0; q < items.size() && found < 0; ++q) {
+        if (!items[q].expandable) continue;
+        CheckLimits();
+        ++stats_.expansions;
+        if (items.size() > 200000) return -1;  // a huge plateau: leave it to best-first search
+        const std::vector<int> help = std::move(items[q].helpful);
+        for (int a : help) {
+          const GroundAction& act = model_.actions()[static_cast<std::size_t>(a)];
+          if (!eval_.Applicable(act, items[q].state)) continue;
+          KState y = eval_.Apply(act, items[q].state);
+          if (y.inconsistent) continue;
+          const std::size_t hash = y.Hash();
+          auto& bucket = seen[hash];
+          bool dup = false;
+          for (int id : bucket) dup = dup || items[static_cast<std::size_t>(id)].state == y;
+          if (dup) {
+            ++stats_.duplicates;
+            continue;
+          }
+          ++stats_.generated;
+          const bool goal = IsGoal(y);
+          std::vector<int> yh;
+          int hy = 0;
+          if (!goal) {
+            ++stats_.evaluations;
+            hy = heur.Evaluate(y, &yh);
+          }
+          const bool pending = !goal && PendingBranch(y, nullptr);
+          bucket.push_back(static_cast<int>(items.size()));
+          items.push_back({std::move(y), static_cast<int>(q), a, !pending && hy < RelaxedHeuristic::kInfinity,
+                           std::move(yh)});
+          memory_ += items.back().state.bytes();
+          if (goal || hy < h0) {
+            found = static_cast<int>(items.size()) - 1;
+            break;
+          }
+        }
+      }
+      if (found < 0) return -1;
+      std::vector<int> path;
+      for (int i = found; items[static_cast<std::size_t>(i)].parent >= 0; i = items[static_cast<std::size_t>(i)].parent)
+        path.push_back(items[static_cast<std::size_t>(i)].action);
+      std::reverse(path.begin(), path.end());
+      for (int a : path) {
+        const GroundAction& act = model_.actions()[static_cast<std::size_t>(a)];
+        const std::size_t idx = plan->nodes.size();
+        plan->nodes.emplace_back();
+        plan->nodes[idx].kind = PlanNode::Kind::kAction;
+        plan->nodes[idx].action = model_.domain().actions[static_cast<std::size_t>(act.schema)].name;
+        for (int o : act.args)
+          plan->nodes[idx].arguments.push_back(model_.task().object(static_cast<std::size_t>(o)).name);
+        attach(idx);
+      }
+      s = std::move(items[static_cast<std::size_t>(found)].state);
+    }
+  }
+
+  bool RunEhc(PlanResult* result) {
+    RelaxedHeuristic heur(eval_);
+    PlanTree plan;
+    const long root = Ehc(KState(model_.initial_state()), &plan, heur, 0);
+    if (root < 0) return false;
+    plan.root = static_cast<std::size_t>(root);
+    result->status = PlanStatus::kSolved;
+    result->plan = std::move(plan);
+    return true;
   }
 
   // ---------------- explicit AND/OR graph engines (bfs, dfs, gbfs, astar) -------------

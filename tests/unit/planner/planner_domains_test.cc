@@ -156,3 +156,31 @@ TEST(PlannerDomains, StackedFourPlans) {
 
 }  // namespace
 }  // namespace kaboum::planner
+
+namespace kaboum::planner {
+namespace {
+
+TEST(PlannerDomains, StackedGreedyMatchesBreadthFirstLength) {
+  // STACKED n: greedy best-first (enforced hill-climbing on the relaxed-plan heuristic)
+  // finds plans as short as breadth-first's optimum for n <= 5, and validated plans of
+  // length 4n - 6 up to n = 20.
+  const ExternRegistry externs;
+  for (int n = 3; n <= 20; ++n) {
+    const Task task = testing::StackedTask(n);
+    SearchOptions gbfs;
+    gbfs.algorithm = SearchAlgorithm::kGreedyBestFirst;
+    const PlanResult g = PlanAndValidate(task, externs, gbfs);
+    ASSERT_EQ(g.status, PlanStatus::kSolved) << n;
+    EXPECT_EQ(g.plan.num_actions(), static_cast<std::size_t>(4 * n - 6)) << n;
+    if (n <= 5) {
+      SearchOptions bfs;
+      bfs.algorithm = SearchAlgorithm::kBreadthFirst;
+      const PlanResult b = PlanAndValidate(task, externs, bfs);
+      ASSERT_EQ(b.status, PlanStatus::kSolved) << n;
+      EXPECT_EQ(b.plan.num_actions(), g.plan.num_actions()) << n;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace kaboum::planner
