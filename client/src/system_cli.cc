@@ -1,8 +1,368 @@
+// `kaboum submit|watch|cancel|list|scene|demo`: the client side of the system (docs/cli.md).
+#include <unistd.h>
+
+#include <iomanip>
+#include <iostream>
+#include <memory>
+
 #include "kaboum/client/cli.h"
+#include "kaboum/client/client.h"
+#include "kaboum/common/error.h"
+#include "kaboum/protocol/plan_tree.h"
 
 namespace kaboum::client {
+namespace {
 
-// Placeholder: the system command family registers its subcommands here.
-void AddSystemCommands(CLI::App& /*app*/, int* /*exit_code*/) {}
+using nlohmann::json;
+using protocol::RequestState;
+using protocol::StepState;
+
+std::string Bar(double p, int width = 24) {
+  p = std::clamp(p, 0.0, 1.0);
+  const int filled = static_cast<int>(p * width + 0.5);
+  return "[" + std::string(static_cast<std::size_t>(filled), '#') +
+         std::string(static_cast<std::size_t>(width - filled), '.') + "]";
+}
+
+// Options shared by every system command.
+struct Common {
+  int domain = -1;
+  std::string tag;
+  double timeout_s = 300.0;
+  bool json = false;
+
+  void Add(CLI::App* cmd) {
+    cmd->add_option("--domain", domain, "DDS domain id (default $KABOUM_DDS_DOMAIN or 0)");
+    cmd->add_option("--dds-tag", tag, "discovery tag (default $KABOUM_DDS_TAG)");
+    cmd->add_option("--timeout", timeout_s, "seconds to wait (default 300)");
+    cmd->add_flag("--json", json, "machine-readable JSON output");
+  }
+  ClientOptions Options() const {
+    ClientOptions o;
+    if (domain >= 0) o.dds.domain_id = static_cast<std::uint32_t>(domain);
+    if (!tag.empty()) o.dds.xml = protocol::LoopbackXml(tag);
+    return o;
+  }
+  std::chrono::milliseconds timeout() const {
+    return std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  }
+};
+
+// "client/request" -> (client, request); "request" -> ("", request).
+std::pair<std::string, std::string> SplitId(const std::string& id) {
+  const auto slash = id.find('/');
+  if (slash == std::string::npos) return {"", id};
+  return {id.substr(0, slash), id.substr(slash + 1)};
+}
+
+int WatchAndReport(Client& client, const std::string& request, const std::string& owner,
+                   const Common& common) {
+  ProgressPrinter printer(std::cout, !common.json && ::isatty(STDOUT_FILENO) != 0);
+  WatchCallbacks cb = common.json ? WatchCallbacks{} : printer.callbacks();
+  const auto result = client.Watch(request, cb, common.timeout(), owner);
+  if (common.json) {
+    std::cout << WatchResultToJson(result).dump(2) << "\n";
+  } else {
+    printer.Summary(result);
+  }
+  if (result.timed_out) return 1;
+  return ExitCodeFor(result);
+}
+
+}  // namespace
+
+ProgressPrinter::ProgressPrinter(std::ostream& out, bool live) : out_(out), live_(live) {}
+
+WatchCallbacks ProgressPrinter::callbacks() {
+  WatchCallbacks cb;
+  cb.on_status = [this](const protocol::PlanStatus& s) {
+    const std::string phase = s.phase.empty() ? std::string(protocol::ToString(s.state)) : s.phase;
+    if (phase == last_phase_) return;
+    last_phase_ = phase;
+    if (!open_line_.empty()) {
+      out_ << "\n";
+      open_line_.clear();
+    }
+    out_ << "[daemon] " << std::left << std::setw(14) << phase;
+    if (s.state == RequestState::kPlanning) out_ << " searching ...";
+    if (s.state == RequestState::kPreprocessing) out_ << " scene ...";
+    if (protocol::IsTerminal(s.state)) {
+      out_ << " " << protocol::ToString(s.state);
+      if (!s.reason.empty()) out_ << " (" << s.reason << ")";
+      if (!s.message.empty()) out_ << ": " << s.message;
+    }
+    out_ << "\n";
+    out_.flush();
+  };
+  cb.on_result = [this](const protocol::PlanResult& r) {
+    try {
+      const json tree = json::parse(r.plan_json);
+      const json stats = r.stats_json.empty() ? json::object() : json::parse(r.stats_json);
+      const auto ts = protocol::ComputePlanTreeStats(tree);
+      out_ << "\nPlan tree (" << ts.actions << " actions, " << ts.sensing << " sensing, "
+           << ts.leaves << " branches";
+      if (stats.contains("plan_s")) out_ << ", planned in " << std::fixed << std::setprecision(3)
+                                         << stats["plan_s"].get<double>() << " s";
+      if (stats.contains("scene_source")) out_ << ", scene " << stats["scene_source"].get<std::string>();
+      out_ << "):\n" << protocol::RenderPlanTree(tree) << "\n";
+      out_ << std::defaultfloat;
+    } catch (const std::exception& e) {
+      out_ << "(unreadable plan: " << e.what() << ")\n";
+    }
+    out_.flush();
+  };
+  cb.on_step = [this](const protocol::ExecutionStatus& e) {
+    if (e.node_id == "__end__") return;
+    if (live_) {
+      if (!open_line_.empty() && open_line_ != e.node_id) out_ << "\n";
+      out_ << "\r[exec]   " << Bar(e.progress) << " " << std::setw(3)
+           << static_cast<int>(e.progress * 100 + 0.5) << "% " << e.action;
+      if (e.state == StepState::kSucceeded || e.state == StepState::kFailed) {
+        out_ << (e.state == StepState::kSucceeded ? "  ok" : "  FAILED");
+        if (!e.message.empty()) out_ << "  " << e.message;
+        out_ << "\n";
+        open_line_.clear();
+      } else {
+        open_line_ = e.node_id;
+      }
+    } else if (e.state != StepState::kRunning || e.progress == 0.0) {
+      out_ << "[exec]   " << std::left << std::setw(9) << protocol::ToString(e.state) << " "
+           << e.action;
+      if (!e.message.empty()) out_ << "  " << e.message;
+      out_ << "\n";
+    }
+    out_.flush();
+  };
+  return cb;
+}
+
+void ProgressPrinter::Summary(const WatchResult& r) {
+  if (!open_line_.empty()) out_ << "\n";
+  const auto& s = r.final_status;
+  out_ << "\nSummary: request " << s.client_id << "/" << s.request_id << " "
+       << (r.timed_out ? "TIMED OUT" : std::string(protocol::ToString(s.state)));
+  if (!s.reason.empty()) out_ << " (" << s.reason << ")";
+  out_ << "\n";
+  if (!s.message.empty()) out_ << "  " << s.message << "\n";
+  std::size_t ok = 0, failed = 0;
+  for (const auto& [node, step] : r.steps) {
+    if (node == "__end__") continue;
+    if (step.state == StepState::kSucceeded) ++ok;
+    if (step.state == StepState::kFailed) ++failed;
+  }
+  if (!r.steps.empty()) out_ << "  executed steps: " << ok << " succeeded, " << failed << " failed\n";
+  if (!s.stats_json.empty()) {
+    try {
+      const json st = json::parse(s.stats_json);
+      out_ << "  times: queue " << st.value("queue_wait_s", 0.0) << " s, preprocessing "
+           << st.value("preprocess_s", 0.0) << " s (scene " << st.value("scene_source", "?")
+           << "), planning " << st.value("plan_s", 0.0) << " s, total " << st.value("total_s", 0.0)
+           << " s\n";
+    } catch (const std::exception&) {
+    }
+  }
+  out_.flush();
+}
+
+json WatchResultToJson(const WatchResult& r) {
+  const auto& s = r.final_status;
+  json out = {{"client_id", s.client_id},
+              {"request_id", s.request_id},
+              {"state", r.timed_out ? "timed_out" : std::string(protocol::ToString(s.state))},
+              {"reason", s.reason},
+              {"message", s.message},
+              {"exit_code", r.timed_out ? 1 : ExitCodeFor(r)}};
+  try {
+    out["stats"] = s.stats_json.empty() ? json::object() : json::parse(s.stats_json);
+    if (r.result) out["plan"] = json::parse(r.result->plan_json);
+  } catch (const json::exception&) {
+  }
+  json steps = json::array();
+  for (const auto& e : r.step_history) {
+    if (e.state == StepState::kRunning && e.progress > 0.0) continue;
+    json step = {{"node", e.node_id}, {"action", e.action},
+                 {"state", std::string(protocol::ToString(e.state))}, {"message", e.message}};
+    if (!e.world_json.empty()) step["world"] = json::parse(e.world_json, nullptr, false);
+    steps.push_back(step);
+  }
+  out["steps"] = steps;
+  return out;
+}
+
+int ExitCodeFor(const WatchResult& r) {
+  switch (r.final_status.state) {
+    case RequestState::kSucceeded: return 0;
+    case RequestState::kRejected: return 2;
+    default: return 1;
+  }
+}
+
+void AddSystemCommands(CLI::App& app, int* exit_code) {
+  // submit
+  {
+    auto* cmd = app.add_subcommand("submit", "submit a task to kaboumd");
+    struct Args {
+      Common common;
+      std::string domain, problem, scene, scene_hash, search = "gbfs", id;
+      double time_limit = 0;
+      bool watch = false, no_execute = false, no_validate = false;
+    };
+    auto a = std::make_shared<Args>();
+    cmd->add_option("DOMAIN", a->domain, "domain file (.kab)")->required();
+    cmd->add_option("PROBLEM", a->problem, "problem file (.kab)")->required();
+    cmd->add_option("SCENE", a->scene, "scene file (JSON), sent inline");
+    cmd->add_option("--scene-hash", a->scene_hash, "a scene uploaded with `kaboum scene put`");
+    cmd->add_option("--search", a->search, "bfs|dfs|ids|gbfs|astar (default gbfs)");
+    cmd->add_option("--time-limit", a->time_limit, "planning time limit in seconds");
+    cmd->add_option("--id", a->id, "request id (default generated)");
+    cmd->add_flag("--watch", a->watch, "follow the request until it ends");
+    cmd->add_flag("--no-execute", a->no_execute, "plan only, do not send to the executor");
+    cmd->add_flag("--no-validate", a->no_validate, "skip plan validation");
+    a->common.Add(cmd);
+    cmd->callback([a, exit_code] {
+      Submission s;
+      s.domain = ReadFile(a->domain);
+      s.problem = ReadFile(a->problem);
+      if (!a->scene.empty()) s.scene_inline = ReadFile(a->scene);
+      s.scene_hash = a->scene_hash;
+      json o = {{"search", a->search}, {"execute", !a->no_execute}, {"validate", !a->no_validate}};
+      if (a->time_limit > 0) o["time_limit_s"] = a->time_limit;
+      s.options_json = o.dump();
+      s.request_id = a->id;
+      Client client(a->common.Options());
+      const std::string id = client.Submit(s);
+      if (!a->watch) {
+        if (a->common.json) {
+          std::cout << json{{"client_id", client.client_id()}, {"request_id", id}}.dump() << "\n";
+        } else {
+          std::cout << client.client_id() << "/" << id << "\n";
+        }
+        *exit_code = 0;
+        return;
+      }
+      if (!a->common.json) std::cout << "submitted " << client.client_id() << "/" << id << "\n";
+      *exit_code = WatchAndReport(client, id, "", a->common);
+    });
+  }
+  // watch
+  {
+    auto* cmd = app.add_subcommand("watch", "follow a request (CLIENT/REQUEST as printed by submit)");
+    struct Args {
+      Common common;
+      std::string id;
+    };
+    auto a = std::make_shared<Args>();
+    cmd->add_option("ID", a->id, "CLIENT/REQUEST")->required();
+    a->common.Add(cmd);
+    cmd->callback([a, exit_code] {
+      auto [owner, request] = SplitId(a->id);
+      if (owner.empty()) throw InvalidArgument("watch: ID '" + a->id + "' must be CLIENT/REQUEST");
+      Client client(a->common.Options());
+      *exit_code = WatchAndReport(client, request, owner, a->common);
+    });
+  }
+  // cancel
+  {
+    auto* cmd = app.add_subcommand("cancel", "cancel a request (CLIENT/REQUEST)");
+    struct Args {
+      Common common;
+      std::string id, reason;
+    };
+    auto a = std::make_shared<Args>();
+    a->common.timeout_s = 10;
+    cmd->add_option("ID", a->id, "CLIENT/REQUEST")->required();
+    cmd->add_option("--reason", a->reason, "why (reported in the status)");
+    a->common.Add(cmd);
+    cmd->callback([a, exit_code] {
+      auto [owner, request] = SplitId(a->id);
+      if (owner.empty()) throw InvalidArgument("cancel: ID '" + a->id + "' must be CLIENT/REQUEST");
+      Client client(a->common.Options());
+      client.Cancel(request, a->reason, owner);
+      const auto r = client.Watch(request, {}, a->common.timeout(), owner);
+      if (a->common.json) {
+        std::cout << WatchResultToJson(r).dump(2) << "\n";
+      } else {
+        std::cout << a->id << ": " << (r.timed_out ? "no answer" : std::string(protocol::ToString(r.final_status.state)))
+                  << (r.final_status.message.empty() ? "" : " (" + r.final_status.message + ")") << "\n";
+      }
+      *exit_code = (!r.timed_out && r.final_status.state == RequestState::kCancelled) ? 0 : 1;
+    });
+  }
+  // list
+  {
+    auto* cmd = app.add_subcommand("list", "list the daemon's requests");
+    auto common = std::make_shared<Common>();
+    common->timeout_s = 10;
+    common->Add(cmd);
+    cmd->callback([common, exit_code] {
+      Client client(common->Options());
+      const auto reply = client.Command("list", nullptr, common->timeout());
+      const json body = reply.body_json.empty() ? json::array() : json::parse(reply.body_json);
+      if (common->json) {
+        std::cout << body.dump(2) << "\n";
+      } else {
+        for (const auto& r : body) {
+          std::cout << std::left << std::setw(40)
+                    << (r["client_id"].get<std::string>() + "/" + r["request_id"].get<std::string>())
+                    << " " << std::setw(12) << r["state"].get<std::string>() << " "
+                    << r["phase"].get<std::string>() << "\n";
+        }
+        std::cout << reply.message << "\n";
+      }
+      *exit_code = reply.ok ? 0 : 1;
+    });
+  }
+  // scene put|list|rm
+  {
+    auto* scene = app.add_subcommand("scene", "manage the daemon's scenes");
+    scene->require_subcommand(1);
+    auto common = std::make_shared<Common>();
+    common->timeout_s = 30;
+    auto file = std::make_shared<std::string>();
+    auto hash = std::make_shared<std::string>();
+    auto* put = scene->add_subcommand("put", "upload a scene (chunked) and preprocess it");
+    put->add_option("FILE", *file, "scene JSON")->required();
+    common->Add(put);
+    put->callback([common, file, exit_code] {
+      Client client(common->Options());
+      const std::string h = client.PutScene(ReadFile(*file), common->timeout());
+      std::cout << (common->json ? json{{"hash", h}}.dump() : h) << "\n";
+      *exit_code = 0;
+    });
+    auto* ls = scene->add_subcommand("list", "list stored scenes");
+    common->Add(ls);
+    ls->callback([common, exit_code] {
+      Client client(common->Options());
+      const auto reply = client.Command("scene.list", nullptr, common->timeout());
+      const json body = reply.body_json.empty() ? json::array() : json::parse(reply.body_json);
+      if (common->json) {
+        std::cout << body.dump(2) << "\n";
+      } else {
+        for (const auto& s : body) std::cout << s["hash"].get<std::string>() << "  " << s["name"].get<std::string>() << "\n";
+      }
+      *exit_code = reply.ok ? 0 : 1;
+    });
+    auto* rm = scene->add_subcommand("rm", "remove a stored scene");
+    rm->add_option("HASH", *hash, "scene hash")->required();
+    common->Add(rm);
+    rm->callback([common, hash, exit_code] {
+      Client client(common->Options());
+      const auto reply = client.Command("scene.rm", {{"hash", *hash}}, common->timeout());
+      std::cout << reply.message << "\n";
+      *exit_code = reply.ok ? 0 : 1;
+    });
+  }
+  // demo
+  {
+    auto* cmd = app.add_subcommand("demo", "run a scenario end to end: kaboumd + kaboum-exec + client on loopback");
+    auto o = std::make_shared<DemoOptions>();
+    cmd->add_option("SCENARIO", o->scenario, "bartender (default) | force_sensing | remove_5");
+    cmd->add_option("--time-scale", o->time_scale, "simulated seconds per second (default 4)");
+    cmd->add_option("--timeout", o->timeout_s, "seconds before giving up (default 120)");
+    cmd->add_flag("--json", o->json, "also print the result as JSON");
+    cmd->add_flag("--keep-logs", o->keep_logs, "keep the daemon/executor logs");
+    cmd->callback([o, exit_code] { *exit_code = RunDemo(*o, std::cout); });
+  }
+}
 
 }  // namespace kaboum::client

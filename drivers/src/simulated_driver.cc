@@ -290,7 +290,7 @@ json SimulatedDriver::WorldJson() const {
   for (const auto& [name, region] : regions_) {
     json inside = json::array();
     for (const auto& [oname, o] : objects_) {
-      bool in = o.held_by.empty();
+      bool in = true;  // by position: a held object counts where the hand holds it
       for (int k = 0; k < 3; ++k) {
         in = in && o.position[k] >= region.min[k] && o.position[k] <= region.max[k];
       }

@@ -107,9 +107,16 @@ void Render(const json& node, int indent, std::ostringstream& out) {
     out << pad << "? " << StepLabel(*at);
     if (at->contains("sensed")) out << "  senses " << (*at)["sensed"].get<std::string>();
     out << "\n";
-    for (const auto& [outcome, child] : (*at)["branches"].items()) {
+    std::vector<std::string> order;
+    for (const char* o : {"true", "false"}) {
+      if ((*at)["branches"].contains(o)) order.push_back(o);
+    }
+    for (const auto& [o, child] : (*at)["branches"].items()) {
+      if (o != "true" && o != "false") order.push_back(o);
+    }
+    for (const auto& outcome : order) {
       out << pad << "  [" << outcome << "]\n";
-      Render(child, indent + 2, out);
+      Render((*at)["branches"][outcome], indent + 2, out);
     }
     return;
   }

@@ -57,7 +57,7 @@ class SimulatedDriver final : public Driver {
                                               const std::string& location) const override;
   /// The world as JSON: {"objects": {name: {"position": [..], "location": "..",
   /// "held_by": ".."}}, "robots": {name: {"joints": [..], "at": ".."}},
-  /// "regions": {name: [objects inside]}}.
+  /// "regions": {name: [objects whose position is inside, held or not]}}.
   nlohmann::json WorldJson() const;
   /// Steps marked to fail in the hidden world.
   const std::set<std::string>& failing_steps() const { return fail_; }

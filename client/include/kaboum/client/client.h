@@ -1,0 +1,187 @@
+#pragma once
+/// @file
+/// The KABouM client library: talks to kaboumd over DDS (submit, watch, cancel, list,
+/// scene management) and starts local processes (the `kaboum demo` job and integration
+/// tests). Every blocking call takes a timeout; nothing waits forever.
+///
+/// Thread safety: a Client is used by one thread at a time.
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "kaboum/protocol/messages.h"
+#include "kaboum/protocol/topics.h"
+
+namespace kaboum::client {
+
+struct ClientOptions {
+  protocol::DdsConfig dds = protocol::DefaultDdsConfig();
+  /// Identifies this client in every message; empty = "<host>-<pid>-<random>".
+  std::string client_id;
+  /// How long Submit / commands wait for kaboumd to be discovered. Default 15 s.
+  std::chrono::milliseconds discovery_timeout{15000};
+};
+
+/// What to plan.
+struct Submission {
+  std::string domain;        ///< domain text
+  std::string problem;       ///< problem text
+  std::string scene_inline;  ///< scene JSON text, or
+  std::string scene_hash;    ///< the hash of a scene uploaded with PutScene
+  std::string options_json;  ///< server RequestOptions ("" = defaults)
+  std::string request_id;    ///< empty: generated ("r<counter>-<random>")
+};
+
+/// Called while watching a request.
+struct WatchCallbacks {
+  std::function<void(const protocol::PlanStatus&)> on_status;
+  std::function<void(const protocol::PlanResult&)> on_result;
+  std::function<void(const protocol::ExecutionStatus&)> on_step;
+};
+
+/// Everything seen about one request.
+struct WatchResult {
+  bool timed_out = false;
+  protocol::PlanStatus final_status;
+  std::optional<protocol::PlanResult> result;
+  /// Last status of every executed step by node id (the "__end__" step included).
+  std::map<std::string, protocol::ExecutionStatus> steps;
+  /// Every status sample seen, in arrival order (for checks and logs).
+  std::vector<protocol::PlanStatus> status_history;
+  std::vector<protocol::ExecutionStatus> step_history;
+  /// Samples with this request id but another client id (skipped; counted so tests can
+  /// show that no reply is mistaken for another client's).
+  std::size_t foreign_samples = 0;
+};
+
+class Client {
+ public:
+  /// Joins DDS. Throws IoError if DDS cannot start.
+  explicit Client(ClientOptions options = {});
+  ~Client();
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  const std::string& client_id() const;
+  /// Waits until kaboumd's request reader is matched; returns whether it is.
+  bool WaitForDaemon(std::chrono::milliseconds timeout);
+  /// Sends a PlanRequest (after waiting for the daemon); returns the request id. Throws
+  /// IoError if no daemon is found within discovery_timeout.
+  std::string Submit(const Submission& submission);
+  /// Uploads a scene in chunks and waits for the daemon's confirmation; returns its hash.
+  /// Throws IoError on timeout, InvalidArgument if the daemon rejects the scene.
+  std::string PutScene(const std::string& text, std::chrono::milliseconds timeout);
+  /// Sends a management command and waits for its reply. Throws IoError on timeout.
+  protocol::Reply Command(const std::string& verb, const nlohmann::json& args,
+                          std::chrono::milliseconds timeout);
+  /// Asks the daemon to cancel a request of `client_id` (empty: this client).
+  void Cancel(const std::string& request_id, const std::string& reason = "",
+              const std::string& client_id = "");
+  /// Follows a request until it is terminal (and, if it executed, until the executor's
+  /// final step arrived) or `timeout`. `client_id` empty: this client's request.
+  WatchResult Watch(const std::string& request_id, const WatchCallbacks& callbacks,
+                    std::chrono::milliseconds timeout, const std::string& client_id = "");
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A child process with stdout/stderr sent to a log file; terminated (SIGTERM, then
+/// SIGKILL after a grace period) when destroyed.
+class ChildProcess {
+ public:
+  /// Starts `argv[0]` (a path) with `argv` and the current environment plus `env`
+  /// ("KEY=VALUE"). Throws IoError if it cannot be started.
+  ChildProcess(const std::vector<std::string>& argv, const std::vector<std::string>& env,
+               const std::string& log_path);
+  ~ChildProcess();
+  ChildProcess(const ChildProcess&) = delete;
+  ChildProcess& operator=(const ChildProcess&) = delete;
+
+  int pid() const { return pid_; }
+  /// True while the process runs.
+  bool Running();
+  /// Sends `signal`; waits up to `grace` for exit, then SIGKILLs. Returns the exit status
+  /// (as from waitpid) or -1.
+  int Stop(int signal, std::chrono::milliseconds grace);
+  const std::string& log_path() const { return log_path_; }
+
+ private:
+  int pid_ = -1;
+  int status_ = -1;
+  std::string log_path_;
+};
+
+/// Finds an executable next to the running binary (build tree: ../server/kaboumd,
+/// ../drivers/kaboum-exec; install: same folder), then on $PATH. Empty if not found.
+std::string FindSibling(const std::string& name);
+/// Finds the project's data folder (containing demo/): $KABOUM_DATA_DIR, ./data, or a
+/// "data" folder above the running binary. Empty if not found.
+std::string FindDataDir();
+/// Reads a whole file. Throws IoError naming it.
+std::string ReadFile(const std::string& path);
+
+/// The files of one demo scenario (absolute paths).
+struct DemoScenario {
+  std::string name;
+  std::string domain, problem, scene, hidden;
+};
+/// The scenario `name` (bartender | force_sensing | remove_5) under `data_dir`; nullopt if
+/// the name is unknown. Throws IoError if a file is missing.
+std::optional<DemoScenario> FindDemoScenario(const std::string& name, const std::string& data_dir);
+
+/// Prints a request's progress as it is watched: phases, the plan tree when it arrives,
+/// one line per executed step (a live progress bar on terminals), and a summary.
+class ProgressPrinter {
+ public:
+  ProgressPrinter(std::ostream& out, bool live);
+  WatchCallbacks callbacks();
+  /// Prints the final summary of `result`.
+  void Summary(const WatchResult& result);
+
+ private:
+  std::ostream& out_;
+  bool live_;
+  std::string last_phase_;
+  std::string open_line_;  // the step whose progress bar is on the current line
+};
+
+/// A WatchResult as JSON (for `--json`): request, state, reason, message, stats, plan,
+/// steps.
+nlohmann::json WatchResultToJson(const WatchResult& result);
+/// Exit code for a final state: 0 succeeded, 2 rejected, 1 otherwise (see docs/cli.md).
+int ExitCodeFor(const WatchResult& result);
+
+/// Options of `kaboum demo`.
+struct DemoOptions {
+  std::string scenario = "bartender";  ///< bartender | force_sensing | remove_5
+  double time_scale = 4.0;             ///< simulated seconds per second
+  bool json = false;                   ///< print a JSON summary instead of text
+  bool keep_logs = false;              ///< keep the daemon/executor logs folder
+  double timeout_s = 120.0;            ///< whole-demo timeout
+};
+
+/// Runs the demo end to end: starts kaboumd and kaboum-exec on a private loopback domain,
+/// submits the scenario, prints the plan tree and the execution live, checks the final
+/// simulated world against the hidden world, stops the processes. Returns the exit code
+/// (0 = success, 1 = the task failed or a check failed, 2 = setup problem).
+int RunDemo(const DemoOptions& options, std::ostream& out);
+
+/// Checks a final simulated world of a demo scenario against its hidden world: returns ""
+/// if every expectation holds, else what failed. bartender: every bottle with
+/// isEmptyBottle true is in region "dishwasher"; force_sensing: objects heavier than the
+/// isSpillable threshold are on the "shelf", the others in the "bin"; remove_5: every
+/// object is in "storage".
+std::string CheckDemoWorld(const std::string& scenario, const nlohmann::json& world,
+                           const nlohmann::json& hidden, const nlohmann::json& scene);
+
+}  // namespace kaboum::client

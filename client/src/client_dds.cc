@@ -1,0 +1,198 @@
+#include <random>
+#include <thread>
+#include <unistd.h>
+
+#include "kaboum/client/client.h"
+#include "kaboum/common/error.h"
+#include "kaboum/common/hash.h"
+#include "kaboum/protocol/dds.h"
+
+namespace kaboum::client {
+namespace {
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+std::string RandomHex(int digits) {
+  static thread_local std::mt19937_64 rng(std::random_device{}() ^
+                                          static_cast<std::uint64_t>(::getpid()));
+  static const char* kHex = "0123456789abcdef";
+  std::string out;
+  for (int i = 0; i < digits; ++i) out += kHex[rng() % 16];
+  return out;
+}
+
+std::string DefaultClientId() {
+  char host[64] = {};
+  ::gethostname(host, sizeof(host) - 1);
+  std::string id = host;
+  id.append("-").append(std::to_string(::getpid())).append("-").append(RandomHex(6));
+  return id;
+}
+
+// "<prefix><counter>-<random>" (built with append: GCC 12 warns falsely on operator+ chains).
+std::string MakeId(const char* prefix, std::uint64_t counter) {
+  std::string id = prefix;
+  id.append(std::to_string(counter)).append("-").append(RandomHex(6));
+  return id;
+}
+}  // namespace
+
+struct Client::Impl {
+  ClientOptions options;
+  protocol::Participant participant;
+  protocol::Writer<protocol::PlanRequest> requests{participant};
+  protocol::Writer<protocol::Cancel> cancels{participant};
+  protocol::Writer<protocol::Command> commands{participant};
+  protocol::Writer<protocol::SceneChunk> chunks{participant};
+  protocol::Reader<protocol::PlanStatus> statuses{participant};
+  protocol::Reader<protocol::PlanResult> results{participant};
+  protocol::Reader<protocol::ExecutionStatus> steps{participant};
+  protocol::Reader<protocol::Reply> replies{participant};
+  protocol::WaitSet waitset{participant};
+  std::uint64_t counter = 0;
+
+  explicit Impl(ClientOptions o) : options(std::move(o)), participant(options.dds) {
+    if (options.client_id.empty()) options.client_id = DefaultClientId();
+    waitset.Attach(statuses);
+    waitset.Attach(results);
+    waitset.Attach(steps);
+    waitset.Attach(replies);
+  }
+
+  template <typename W>
+  void NeedDaemon(W& writer, const char* what) {
+    if (!writer.WaitForReaders(1, options.discovery_timeout)) {
+      throw IoError(std::string("no kaboumd found on DDS domain ") +
+                    std::to_string(participant.domain_id()) + " within " +
+                    std::to_string(options.discovery_timeout.count()) + " ms (" + what +
+                    "); is the daemon running with the same domain and discovery tag?");
+    }
+  }
+};
+
+Client::Client(ClientOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+Client::~Client() = default;
+
+const std::string& Client::client_id() const { return impl_->options.client_id; }
+
+bool Client::WaitForDaemon(std::chrono::milliseconds timeout) {
+  return impl_->requests.WaitForReaders(1, timeout);
+}
+
+std::string Client::Submit(const Submission& s) {
+  impl_->NeedDaemon(impl_->requests, "submit");
+  protocol::PlanRequest r;
+  r.client_id = client_id();
+  r.request_id = s.request_id.empty() ? MakeId("r", ++impl_->counter) : s.request_id;
+  r.domain = s.domain;
+  r.problem = s.problem;
+  r.scene_inline = s.scene_inline;
+  r.scene_hash = s.scene_hash;
+  r.options_json = s.options_json;
+  impl_->requests.Write(r);
+  return r.request_id;
+}
+
+protocol::Reply Client::Command(const std::string& verb, const nlohmann::json& args,
+                                std::chrono::milliseconds timeout) {
+  impl_->NeedDaemon(impl_->commands, verb.c_str());
+  protocol::Command c;
+  c.client_id = client_id();
+  c.command_id = MakeId("c", ++impl_->counter);
+  c.verb = verb;
+  c.args_json = args.is_null() ? "" : args.dump();
+  impl_->commands.Write(c);
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    for (auto& r : impl_->replies.Take()) {
+      if (r.client_id == c.client_id && r.command_id == c.command_id) return r;
+    }
+    impl_->replies.WaitForData(50ms);
+  }
+  throw IoError("kaboumd did not answer command '" + verb + "' within " +
+                std::to_string(timeout.count()) + " ms");
+}
+
+std::string Client::PutScene(const std::string& text, std::chrono::milliseconds timeout) {
+  impl_->NeedDaemon(impl_->chunks, "scene put");
+  // Chunks first (durable, so the daemon sees them even if it matches late), then the
+  // command that asks the daemon to confirm the reassembled scene.
+  const std::size_t n = std::max<std::size_t>(1, (text.size() + protocol::kChunkBytes - 1) /
+                                                      protocol::kChunkBytes);
+  ContentHasher hasher;
+  hasher.Add(text);
+  const std::string hash = hasher.hex();
+  for (std::size_t i = 0; i < n; ++i) {
+    protocol::SceneChunk c;
+    c.scene_hash = hash;
+    c.index = static_cast<std::uint32_t>(i);
+    c.count = static_cast<std::uint32_t>(n);
+    c.total_bytes = text.size();
+    c.data = text.substr(i * protocol::kChunkBytes, protocol::kChunkBytes);
+    impl_->chunks.Write(c);
+  }
+  const auto reply = Command("scene.put", {{"hash", hash}}, timeout);
+  if (!reply.ok) throw InvalidArgument("kaboumd rejected the scene: " + reply.message);
+  return hash;
+}
+
+void Client::Cancel(const std::string& request_id, const std::string& reason,
+                    const std::string& client_id) {
+  impl_->NeedDaemon(impl_->cancels, "cancel");
+  impl_->cancels.Write({client_id.empty() ? this->client_id() : client_id, request_id, reason});
+}
+
+WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& cb,
+                          std::chrono::milliseconds timeout, const std::string& client_id) {
+  const std::string owner = client_id.empty() ? this->client_id() : client_id;
+  WatchResult out;
+  const auto deadline = Clock::now() + timeout;
+  bool terminal = false;
+  bool executed = false;
+  Clock::time_point grace_end = Clock::time_point::max();
+  // Samples of other clients' requests are expected on shared topics and skipped; count
+  // those carrying our request id under another client id (what a misrouting would be).
+  auto misrouted = [&](const std::string& c, const std::string& r) {
+    return r == request_id && c != owner;
+  };
+  while (true) {
+    for (auto& s : impl_->statuses.Take(256)) {
+      if (misrouted(s.client_id, s.request_id)) ++out.foreign_samples;
+      if (s.client_id != owner || s.request_id != request_id) continue;
+      out.status_history.push_back(s);
+      out.final_status = s;
+      if (s.state == protocol::RequestState::kExecuting) executed = true;
+      if (cb.on_status) cb.on_status(s);
+      if (protocol::IsTerminal(s.state)) terminal = true;
+    }
+    for (auto& r : impl_->results.Take(64)) {
+      if (misrouted(r.client_id, r.request_id)) ++out.foreign_samples;
+      if (r.client_id != owner || r.request_id != request_id) continue;
+      out.result = r;
+      if (cb.on_result) cb.on_result(r);
+    }
+    for (auto& e : impl_->steps.Take(256)) {
+      if (misrouted(e.client_id, e.request_id)) ++out.foreign_samples;
+      if (e.client_id != owner || e.request_id != request_id) continue;
+      executed = true;
+      out.steps[e.node_id] = e;
+      out.step_history.push_back(e);
+      if (cb.on_step) cb.on_step(e);
+    }
+    if (terminal) {
+      // The executor's last step and the daemon's verdict travel on different topics; wait
+      // briefly for the former so the caller sees every step.
+      if (!executed || out.steps.count("__end__")) break;
+      if (grace_end == Clock::time_point::max()) grace_end = Clock::now() + 2s;
+      if (Clock::now() > grace_end) break;
+    }
+    if (Clock::now() > deadline) {
+      out.timed_out = true;
+      break;
+    }
+    impl_->waitset.Wait(50ms);
+  }
+  return out;
+}
+
+}  // namespace kaboum::client

@@ -1,0 +1,186 @@
+#include <unistd.h>
+
+#include <csignal>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "kaboum/client/client.h"
+#include "kaboum/common/error.h"
+#include "kaboum/protocol/plan_tree.h"
+
+namespace kaboum::client {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+std::optional<DemoScenario> FindDemoScenario(const std::string& name, const std::string& data_dir) {
+  const fs::path d = data_dir;
+  DemoScenario s;
+  s.name = name;
+  if (name == "bartender") {
+    s = {name, d / "demo/bartender.kab", d / "domains/bartender_2.kab",
+         d / "demo/bartender.scene.json", d / "demo/bartender.hidden.json"};
+  } else if (name == "force_sensing") {
+    s = {name, d / "domains/force_sensing.kab", d / "domains/force_sensing_2.kab",
+         d / "demo/force_sensing.scene.json", d / "demo/force_sensing.hidden.json"};
+  } else if (name == "remove_5") {
+    s = {name, d / "domains/remove_n.kab", d / "demo/remove_5.kab",
+         d / "demo/remove_5.scene.json", d / "demo/remove_5.hidden.json"};
+  } else {
+    return std::nullopt;
+  }
+  for (const auto* f : {&s.domain, &s.problem, &s.scene, &s.hidden}) {
+    if (!fs::exists(*f)) throw IoError("demo scenario " + name + ": missing file '" + *f + "'");
+  }
+  return s;
+}
+
+std::string CheckDemoWorld(const std::string& scenario, const json& world, const json& hidden,
+                           const json& scene) {
+  auto in_region = [&](const std::string& region, const std::string& object) {
+    if (!world.contains("regions") || !world["regions"].contains(region)) return false;
+    for (const auto& o : world["regions"][region]) {
+      if (o == object) return true;
+    }
+    return false;
+  };
+  std::string problems;
+  if (scenario == "bartender") {
+    const json facts = hidden.value("facts", json::object());
+    for (const auto& [literal, value] : facts.items()) {
+      if (literal.rfind("isEmptyBottle(", 0) == 0 && value == true) {
+        const std::string bottle = literal.substr(14, literal.size() - 15);
+        if (!in_region("dishwasher", bottle)) problems += "empty " + bottle + " is not in the dishwasher; ";
+      }
+    }
+  } else if (scenario == "force_sensing") {
+    const double limit = scene["world"]["sensors"]["isSpillable"]["weight_above"].get<double>();
+    const json weights = hidden.value("weights", json::object());
+    for (const auto& [object, weight] : weights.items()) {
+      const std::string where = weight.get<double>() > limit ? "shelf" : "bin";
+      if (!in_region(where, object)) problems += object + " should be on the " + where + "; ";
+    }
+  } else if (scenario == "remove_5") {
+    for (const auto& [object, loc] : scene["world"]["objects"].items()) {
+      if (!in_region("storage", object)) problems += object + " is not in storage; ";
+    }
+  } else {
+    problems = "unknown scenario " + scenario;
+  }
+  return problems;
+}
+
+int RunDemo(const DemoOptions& options, std::ostream& out) {
+  const std::string data = FindDataDir();
+  if (data.empty()) {
+    out << "kaboum demo: cannot find the data folder (data/demo); run from the repository or "
+           "set KABOUM_DATA_DIR\n";
+    return 2;
+  }
+  std::optional<DemoScenario> scenario;
+  try {
+    scenario = FindDemoScenario(options.scenario, data);
+  } catch (const Error& e) {
+    out << "kaboum demo: " << e.what() << "\n";
+    return 2;
+  }
+  if (!scenario) {
+    out << "kaboum demo: unknown scenario '" << options.scenario
+        << "', expected bartender, force_sensing or remove_5\n";
+    return 2;
+  }
+  const std::string daemon_bin = FindSibling("kaboumd");
+  const std::string exec_bin = FindSibling("kaboum-exec");
+  if (daemon_bin.empty() || exec_bin.empty()) {
+    out << "kaboum demo: kaboumd or kaboum-exec not found next to kaboum; build them "
+           "(cmake --build --preset release --target kaboumd kaboum-exec)\n";
+    return 2;
+  }
+  std::string tmpl = (fs::temp_directory_path() / "kaboum-demo-XXXXXX").string();
+  const fs::path work = ::mkdtemp(tmpl.data());
+  const int pid = static_cast<int>(::getpid());
+  const std::uint32_t domain = 100 + static_cast<std::uint32_t>(pid % 120);
+  const std::string tag = "kaboum-demo-" + std::to_string(pid);
+  const std::vector<std::string> env = {"KABOUM_DDS_DOMAIN=" + std::to_string(domain),
+                                        "KABOUM_DDS_TAG=" + tag, "KABOUM_DDS_XML="};
+  std::ostringstream ts;
+  ts << options.time_scale;
+  out << "KABouM demo: " << options.scenario << " on the simulated robot\n"
+      << "  DDS: loopback only, private domain " << domain << ", discovery tag " << tag << "\n"
+      << "  logs: " << work.string() << "\n";
+  int code = 1;
+  bool keep = options.keep_logs;
+  {
+    ChildProcess daemon({daemon_bin, "--state-dir", (work / "state").string()}, env,
+                        (work / "kaboumd.log").string());
+    ChildProcess executor({exec_bin, "--hidden-world", scenario->hidden, "--time-scale", ts.str()},
+                          env, (work / "kaboum-exec.log").string());
+    out << "  started kaboumd (pid " << daemon.pid() << ") and kaboum-exec (pid "
+        << executor.pid() << ")\n";
+    try {
+      ClientOptions co;
+      co.dds.domain_id = domain;
+      co.dds.xml = protocol::LoopbackXml(tag);
+      co.client_id = "demo-" + std::to_string(pid);
+      Client client(co);
+      if (!client.WaitForDaemon(20s)) {
+        out << "kaboum demo: kaboumd did not come up; see " << (work / "kaboumd.log").string() << "\n";
+        return 2;
+      }
+      Submission sub;
+      sub.domain = ReadFile(scenario->domain);
+      sub.problem = ReadFile(scenario->problem);
+      sub.scene_inline = ReadFile(scenario->scene);
+      sub.options_json = json{{"time_limit_s", 60}}.dump();
+      const std::string id = client.Submit(sub);
+      out << "  submitted " << fs::path(scenario->domain).filename().string() << " + "
+          << fs::path(scenario->problem).filename().string() << " as " << client.client_id()
+          << "/" << id << "\n\n";
+      ProgressPrinter printer(out, ::isatty(STDOUT_FILENO) != 0);
+      const auto result = client.Watch(id, printer.callbacks(),
+                                       std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000)));
+      printer.Summary(result);
+      code = ExitCodeFor(result);
+      if (result.timed_out) {
+        out << "kaboum demo: timed out after " << options.timeout_s << " s\n";
+        code = 1;
+      }
+      auto end = result.steps.find("__end__");
+      if (code == 0 && end != result.steps.end()) {
+        const json world = json::parse(end->second.world_json);
+        const std::string problems = CheckDemoWorld(options.scenario, world,
+                                                    json::parse(ReadFile(scenario->hidden)),
+                                                    json::parse(ReadFile(scenario->scene)));
+        out << "\nFinal simulated world:\n";
+        for (const auto& [region, objects] : world["regions"].items()) {
+          out << "  region " << region << ": " << objects.dump() << "\n";
+        }
+        if (problems.empty()) {
+          out << "Check against the hidden world: OK\n";
+        } else {
+          out << "Check against the hidden world FAILED: " << problems << "\n";
+          code = 1;
+        }
+      }
+      if (options.json) out << WatchResultToJson(result).dump(2) << "\n";
+    } catch (const std::exception& e) {
+      out << "kaboum demo: error: " << e.what() << "\n";
+      code = 1;
+    }
+    executor.Stop(SIGTERM, 5s);
+    daemon.Stop(SIGTERM, 5s);
+  }
+  if (code != 0) keep = true;
+  if (!keep) {
+    std::error_code ec;
+    fs::remove_all(work, ec);
+  } else {
+    out << "logs kept in " << work.string() << "\n";
+  }
+  out << (code == 0 ? "demo: success\n" : "demo: FAILED\n");
+  return code;
+}
+
+}  // namespace kaboum::client
