@@ -1,0 +1,62 @@
+#pragma once
+/// @file
+/// Bounding convex decomposition (paper §4.1.2): a union of convex polytopes that encloses
+/// a mesh, each piece within ε of it.
+///
+/// Pipeline: (1) bounding mesh simplification of the input with ε₁ = simplify_share·ε;
+/// (2) segmentation of that bounding mesh B by recursive axis-aligned splitting of space
+/// into boxes until each box's piece hull is within ε₂ = concavity_share·ε of B's solid,
+/// then greedy merging of adjacent pieces while the merged hull stays within ε₂;
+/// (3) reduction of each hull with the bounding mesh algorithm (ε₃ = the rest of ε) and
+/// re-hulling. The hull of a box's piece is built from the vertices of B's triangles
+/// clipped to the box plus the box corners inside B: for a closed B the solid B ∩ box lies
+/// in that hull (a compact set lies in the hull of its boundary, applied to the solid, its
+/// box faces and box edges), so the union of pieces encloses B ⊇ input. Errors add up:
+/// every piece point is within ε₁ + ε₂ + ε₃ = ε of the input (ε₂ is checked by sampling).
+
+#include <cstddef>
+
+#include "kaboum/geometry/convex.h"
+#include "kaboum/geometry/mesh.h"
+
+namespace kaboum::geometry {
+
+/// Options of ComputeBoundingConvexDecomposition.
+struct DecompositionOptions {
+  /// Total error bound ε in metres (> 0). Default 0.03 (the paper's operating point).
+  double epsilon = 0.03;
+  /// Share of ε for the initial bounding mesh. Default 0.4.
+  double simplify_share = 0.4;
+  /// Share of ε for the segmentation (hull vs bounding mesh). Default 0.3. The rest of ε
+  /// (default 0.3) goes to the per-piece hull reduction. Shares must be > 0, sum ≤ 1.
+  double concavity_share = 0.3;
+  /// Deepest recursive split; pieces at this depth are kept even if they are not within
+  /// ε₂ (reported in DecompositionStats::pieces_over_budget). Default 18.
+  int max_depth = 18;
+  /// Surface samples per hull when checking ε₂. Default 300.
+  std::size_t samples_per_piece = 300;
+  /// Merge adjacent pieces while the merged hull stays within ε₂. Default true.
+  bool merge = true;
+};
+
+/// Counts of one decomposition.
+struct DecompositionStats {
+  std::size_t input_vertices = 0;
+  std::size_t input_triangles = 0;
+  std::size_t bounding_mesh_vertices = 0;   ///< after step (1)
+  std::size_t bounding_mesh_triangles = 0;
+  std::size_t pieces_before_merge = 0;
+  std::size_t pieces = 0;
+  std::size_t total_vertices = 0;           ///< sum over pieces after reduction
+  std::size_t pieces_over_budget = 0;       ///< kept at max_depth although > ε₂
+  double seconds = 0.0;
+};
+
+/// Decomposes `mesh` (welded, oriented: see RepairMesh) into bounding convex pieces, each
+/// with vertices, planes and faces. Throws InvalidArgument for ε ≤ 0 / non-finite, shares
+/// out of range or an empty mesh. Single-threaded; thread safe.
+ConvexSet ComputeBoundingConvexDecomposition(const TriangleMesh& mesh,
+                                             const DecompositionOptions& options,
+                                             DecompositionStats* stats = nullptr);
+
+}  // namespace kaboum::geometry

@@ -1,0 +1,335 @@
+#include "kaboum/geometry/convex_decomposition.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "kaboum/common/error.h"
+#include "kaboum/geometry/bounding_mesh.h"
+#include "kaboum/geometry/containment.h"
+#include "kaboum/geometry/convex_hull.h"
+#include "kaboum/geometry/mesh_metrics.h"
+
+namespace kaboum::geometry {
+namespace {
+
+struct Box {
+  Eigen::Vector3d lo, hi;
+};
+
+struct Piece {
+  Box box;
+  std::vector<Eigen::Vector3d> points;
+  ConvexPolytope hull;
+  bool over_budget = false;
+  bool alive = true;
+};
+
+// Sutherland–Hodgman: triangle ∩ box, appended to `out` (the polygon's vertices).
+void ClipTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                  const Box& box, std::vector<Eigen::Vector3d>& out) {
+  std::vector<Eigen::Vector3d> poly = {a, b, c};
+  std::vector<Eigen::Vector3d> next;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int side = 0; side < 2; ++side) {
+      const double bound = side == 0 ? box.lo[axis] : box.hi[axis];
+      auto inside = [&](const Eigen::Vector3d& p) {
+        return side == 0 ? p[axis] >= bound : p[axis] <= bound;
+      };
+      next.clear();
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        const Eigen::Vector3d& p = poly[i];
+        const Eigen::Vector3d& q = poly[(i + 1) % poly.size()];
+        const bool pin = inside(p);
+        const bool qin = inside(q);
+        if (pin) next.push_back(p);
+        if (pin != qin) {
+          const double t = (bound - p[axis]) / (q[axis] - p[axis]);
+          Eigen::Vector3d x = p + t * (q - p);
+          x[axis] = bound;  // exactly on the plane
+          next.push_back(x);
+        }
+      }
+      poly.swap(next);
+      if (poly.empty()) return;
+    }
+  }
+  out.insert(out.end(), poly.begin(), poly.end());
+}
+
+class Decomposer {
+ public:
+  Decomposer(const TriangleMesh& bounding, const DecompositionOptions& options, double eps2)
+      : mesh_(bounding), query_(bounding), options_(options), eps2_(eps2) {
+    Eigen::Vector3d lo = mesh_.vertices.front();
+    Eigen::Vector3d hi = lo;
+    for (const auto& v : mesh_.vertices) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+    diag_ = (hi - lo).norm();
+    const Eigen::Vector3d pad = Eigen::Vector3d::Constant(1e-6 * diag_);
+    root_ = {lo - pad, hi + pad};
+  }
+
+  std::vector<Piece> Run(DecompositionStats* stats) {
+    std::vector<std::uint32_t> all(mesh_.triangles.size());
+    for (std::uint32_t t = 0; t < all.size(); ++t) all[t] = t;
+    Split(root_, all, 0);
+    stats->pieces_before_merge = pieces_.size();
+    if (options_.merge) Merge();
+    std::vector<Piece> out;
+    for (auto& p : pieces_) {
+      if (p.alive) out.push_back(std::move(p));
+    }
+    return out;
+  }
+
+ private:
+  ConvexPolytope Hull(std::vector<Eigen::Vector3d>& points) const {
+    try {
+      return ComputeConvexHull(points);
+    } catch (const InvalidArgument&) {
+      // Fewer than 4 or collinear points (a sliver of surface in a corner of a box):
+      // wrap them in a tiny box of side 1e-9·diag, which still encloses them.
+      std::vector<Eigen::Vector3d> padded;
+      const double h = 0.5e-9 * diag_;
+      for (const auto& p : points) {
+        for (int k = 0; k < 8; ++k) {
+          padded.push_back(p + Eigen::Vector3d(k & 1 ? h : -h, k & 2 ? h : -h, k & 4 ? h : -h));
+        }
+      }
+      points = padded;
+      return ComputeConvexHull(points);
+    }
+  }
+
+  // Largest distance (sampled) from the hull's surface to the bounding mesh's solid;
+  // `where` receives the worst sample. Samples within eps2 of the surface need no
+  // inside test, so the brute-force winding number runs only on far samples.
+  double HullError(const ConvexPolytope& hull, Eigen::Vector3d* where = nullptr) const {
+    const TriangleMesh surface = ConvexToMesh(hull);
+    const auto samples = SampleSurface(surface, options_.samples_per_piece, 7);
+    double worst = 0.0;
+    for (const auto& s : samples) {
+      const double d = query_.Distance(s);
+      if (d <= eps2_ || d <= worst) continue;
+      if (InsideMesh(mesh_, s)) continue;
+      worst = d;
+      if (where != nullptr) *where = s;
+    }
+    return worst;
+  }
+
+  void Split(const Box& box, const std::vector<std::uint32_t>& tris, int depth) {
+    if (tris.empty()) {
+      // No surface in this box: it is entirely inside or outside the solid. Inside boxes
+      // must be covered too (thick bodies).
+      if (!InsideMesh(mesh_, 0.5 * (box.lo + box.hi))) return;
+    }
+    Piece piece;
+    piece.box = box;
+    for (auto t : tris) {
+      const auto& tri = mesh_.triangles[t];
+      ClipTriangle(mesh_.vertices[tri[0]], mesh_.vertices[tri[1]], mesh_.vertices[tri[2]], box,
+                   piece.points);
+    }
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d corner(k & 1 ? box.hi.x() : box.lo.x(), k & 2 ? box.hi.y() : box.lo.y(),
+                                   k & 4 ? box.hi.z() : box.lo.z());
+      if (InsideMesh(mesh_, corner)) piece.points.push_back(corner);
+    }
+    if (piece.points.empty()) return;
+    piece.hull = Hull(piece.points);
+    Eigen::Vector3d worst_at = 0.5 * (box.lo + box.hi);
+    const double error = HullError(piece.hull, &worst_at);
+    if (error <= eps2_ || depth >= options_.max_depth) {
+      piece.over_budget = error > eps2_;
+      pieces_.push_back(std::move(piece));
+      return;
+    }
+    int axis = 0;
+    (box.hi - box.lo).maxCoeff(&axis);
+    // Cut through the worst concavity (the deepest point under the hull's lid), kept
+    // away from the box faces so every split makes progress.
+    const double extent = box.hi[axis] - box.lo[axis];
+    const double mid = std::clamp(worst_at[axis], box.lo[axis] + 0.25 * extent,
+                                  box.hi[axis] - 0.25 * extent);
+    Box left = box;
+    Box right = box;
+    left.hi[axis] = mid;
+    right.lo[axis] = mid;
+    std::vector<std::uint32_t> lt;
+    std::vector<std::uint32_t> rt;
+    for (auto t : tris) {
+      double tmin = std::numeric_limits<double>::infinity();
+      double tmax = -tmin;
+      for (auto v : mesh_.triangles[t]) {
+        tmin = std::min(tmin, mesh_.vertices[v][axis]);
+        tmax = std::max(tmax, mesh_.vertices[v][axis]);
+      }
+      if (tmin <= mid) lt.push_back(t);
+      if (tmax >= mid) rt.push_back(t);
+    }
+    Split(left, lt, depth + 1);
+    Split(right, rt, depth + 1);
+  }
+
+  static bool Touch(const Box& a, const Box& b, double tol) {
+    for (int k = 0; k < 3; ++k) {
+      if (a.lo[k] > b.hi[k] + tol || b.lo[k] > a.hi[k] + tol) return false;
+    }
+    return true;
+  }
+
+  static double Volume(const ConvexPolytope& hull) {
+    if (hull.vertices.empty()) return 0.0;
+    const Eigen::Vector3d c = hull.vertices.front();
+    double v = 0.0;
+    for (const auto& face : hull.faces) {
+      for (std::size_t k = 1; k + 1 < face.size(); ++k) {
+        v += (hull.vertices[face[0]] - c)
+                 .dot((hull.vertices[face[k]] - c).cross(hull.vertices[face[k + 1]] - c));
+      }
+    }
+    return v / 6.0;
+  }
+
+  // Greedy: merge the adjacent pair with the smallest added hull volume whose merged hull
+  // is within eps2; cached pair results are recomputed only for the merged piece.
+  void Merge() {
+    struct Candidate {
+      std::size_t i, j;
+      double cost;
+      bool ok;
+      bool fresh;
+    };
+    std::vector<Candidate> candidates;
+    const double tol = 1e-9 * diag_;
+    auto evaluate = [&](std::size_t i, std::size_t j) {
+      Candidate c{i, j, 0.0, false, true};
+      if (!Touch(pieces_[i].box, pieces_[j].box, tol)) return c;
+      std::vector<Eigen::Vector3d> pts = pieces_[i].points;
+      pts.insert(pts.end(), pieces_[j].points.begin(), pieces_[j].points.end());
+      const ConvexPolytope hull = Hull(pts);
+      if (HullError(hull) > eps2_) return c;
+      c.ok = true;
+      c.cost = Volume(hull) - Volume(pieces_[i].hull) - Volume(pieces_[j].hull);
+      return c;
+    };
+    for (std::size_t i = 0; i < pieces_.size(); ++i) {
+      for (std::size_t j = i + 1; j < pieces_.size(); ++j) {
+        const Candidate c = evaluate(i, j);
+        if (c.ok) candidates.push_back(c);
+      }
+    }
+    while (true) {
+      const Candidate* best = nullptr;
+      for (const auto& c : candidates) {
+        if (!c.ok || !pieces_[c.i].alive || !pieces_[c.j].alive) continue;
+        if (best == nullptr || c.cost < best->cost) best = &c;
+      }
+      if (best == nullptr) break;
+      const std::size_t i = best->i;
+      const std::size_t j = best->j;
+      Piece& a = pieces_[i];
+      Piece& b = pieces_[j];
+      a.points.insert(a.points.end(), b.points.begin(), b.points.end());
+      a.box.lo = a.box.lo.cwiseMin(b.box.lo);
+      a.box.hi = a.box.hi.cwiseMax(b.box.hi);
+      a.hull = Hull(a.points);
+      // Keep only hull vertices as the piece's points (the hull is what matters now).
+      a.points = a.hull.vertices;
+      a.over_budget = a.over_budget || b.over_budget;
+      b.alive = false;
+      std::vector<Candidate> next;
+      for (const auto& c : candidates) {
+        if (c.i == i || c.j == i || c.i == j || c.j == j) continue;
+        if (pieces_[c.i].alive && pieces_[c.j].alive) next.push_back(c);
+      }
+      for (std::size_t k = 0; k < pieces_.size(); ++k) {
+        if (k == i || !pieces_[k].alive) continue;
+        const Candidate c = evaluate(std::min(i, k), std::max(i, k));
+        if (c.ok) next.push_back(c);
+      }
+      candidates.swap(next);
+    }
+  }
+
+  const TriangleMesh& mesh_;
+  MeshDistanceQuery query_;
+  DecompositionOptions options_;
+  double eps2_;
+  double diag_ = 0;
+  Box root_;
+  std::vector<Piece> pieces_;
+};
+
+// Step (3): fewer hull vertices, still enclosing the hull, within eps3 of it.
+ConvexPolytope ReduceHull(const ConvexPolytope& hull, double eps3) {
+  if (hull.num_vertices() <= 8) return hull;
+  BoundingMeshOptions options;
+  options.epsilon = eps3;
+  options.max_normal_turn = M_PI;  // the result is re-hulled: fold-overs do not matter
+  const TriangleMesh reduced = ComputeBoundingMesh(ConvexToMesh(hull), options);
+  try {
+    ConvexPolytope out = ComputeConvexHull(reduced.vertices);
+    return out.num_vertices() < hull.num_vertices() ? out : hull;
+  } catch (const InvalidArgument&) {
+    return hull;
+  }
+}
+
+}  // namespace
+
+ConvexSet ComputeBoundingConvexDecomposition(const TriangleMesh& mesh,
+                                             const DecompositionOptions& options,
+                                             DecompositionStats* stats) {
+  if (!(options.epsilon > 0.0) || !std::isfinite(options.epsilon)) {
+    throw InvalidArgument("ComputeBoundingConvexDecomposition: epsilon = " +
+                          std::to_string(options.epsilon) + ", expected a finite value > 0 (m)");
+  }
+  if (!(options.simplify_share > 0.0) || !(options.concavity_share > 0.0) ||
+      options.simplify_share + options.concavity_share >= 1.0) {
+    throw InvalidArgument("ComputeBoundingConvexDecomposition: simplify_share = " +
+                          std::to_string(options.simplify_share) + ", concavity_share = " +
+                          std::to_string(options.concavity_share) +
+                          ", expected both > 0 with a sum < 1");
+  }
+  if (mesh.triangles.empty()) {
+    throw InvalidArgument("ComputeBoundingConvexDecomposition: the mesh has no triangles");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  DecompositionStats local;
+  if (stats == nullptr) stats = &local;
+  *stats = DecompositionStats{};
+  stats->input_vertices = mesh.num_vertices();
+  stats->input_triangles = mesh.num_triangles();
+  const double eps1 = options.simplify_share * options.epsilon;
+  const double eps2 = options.concavity_share * options.epsilon;
+  const double eps3 = options.epsilon - eps1 - eps2;
+  BoundingMeshOptions simplify;
+  simplify.epsilon = eps1;
+  const TriangleMesh bounding = ComputeBoundingMesh(mesh, simplify);
+  stats->bounding_mesh_vertices = bounding.num_vertices();
+  stats->bounding_mesh_triangles = bounding.num_triangles();
+  Decomposer decomposer(bounding, options, eps2);
+  std::vector<Piece> pieces = decomposer.Run(stats);
+  ConvexSet out;
+  for (auto& piece : pieces) {
+    if (piece.over_budget) ++stats->pieces_over_budget;
+    out.push_back(ReduceHull(piece.hull, eps3));
+    stats->total_vertices += out.back().num_vertices();
+  }
+  stats->pieces = out.size();
+  stats->seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace kaboum::geometry

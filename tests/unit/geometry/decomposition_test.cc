@@ -1,0 +1,81 @@
+#include "kaboum/geometry/convex_decomposition.h"
+
+#include <filesystem>
+#include <random>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "kaboum/common/error.h"
+#include "kaboum/geometry/containment.h"
+#include "kaboum/geometry/convex_hull.h"
+#include "kaboum/geometry/mesh_io.h"
+#include "kaboum/geometry/mesh_metrics.h"
+#include "kaboum/geometry/mesh_shapes.h"
+#include "kaboum/testing/data.h"
+
+namespace kaboum::geometry {
+namespace {
+
+void ExpectDecomposition(const TriangleMesh& mesh, double eps, std::size_t max_pieces,
+                         DecompositionStats* stats_out = nullptr) {
+  DecompositionOptions options;
+  options.epsilon = eps;
+  DecompositionStats stats;
+  const ConvexSet pieces = ComputeBoundingConvexDecomposition(mesh, options, &stats);
+  ASSERT_FALSE(pieces.empty());
+  EXPECT_LE(pieces.size(), max_pieces);
+  for (const auto& piece : pieces) {
+    // Every piece is convex: all its vertices satisfy all its planes.
+    for (const auto& v : piece.vertices) EXPECT_TRUE(ConvexContains(piece, v, 1e-9));
+  }
+  MeasureOptions measure;
+  measure.samples = 4000;
+  const ApproximationReport report = MeasureApproximation(mesh, pieces, measure);
+  EXPECT_EQ(report.vertices_outside, 0u) << "worst " << report.max_outside_distance;
+  EXPECT_LE(report.hausdorff, eps);
+  if (stats_out != nullptr) *stats_out = stats;
+}
+
+TEST(DecompositionTest, TorusIsCoveredByFewConvexPiecesWithinEpsilon) {
+  // A torus (non-convex, genus 1): union of pieces encloses every vertex, Hausdorff ≤ ε.
+  ExpectDecomposition(MakeTorus(1.0, 0.3, 48, 16), 0.1, 40);
+}
+
+TEST(DecompositionTest, SeededBlobsAreEnclosed) {
+  // Property test over seeded random non-convex blobs.
+  for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+    SCOPED_TRACE(seed);
+    ExpectDecomposition(MakeBlob(3, 0.3, seed), 0.25, 60);
+  }
+}
+
+TEST(DecompositionTest, ThickBoxInteriorIsCovered) {
+  // The union covers the solid, not only the surface: the box centre and random interior
+  // points lie in some piece.
+  const TriangleMesh box = MakeBox(Eigen::Vector3d(1.0, 0.2, 0.2), 4);
+  DecompositionOptions options;
+  options.epsilon = 0.05;
+  const ConvexSet pieces = ComputeBoundingConvexDecomposition(box, options);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> ux(-1.0, 1.0);
+  std::uniform_real_distribution<double> uy(-0.2, 0.2);
+  for (int i = 0; i < 500; ++i) {
+    EXPECT_TRUE(InsideConvexSet(pieces, Eigen::Vector3d(ux(rng), uy(rng), uy(rng)), 1e-12));
+  }
+}
+
+TEST(DecompositionTest, RejectsBadOptions) {
+  // ε ≤ 0, bad shares and empty meshes throw InvalidArgument.
+  DecompositionOptions options;
+  options.epsilon = 0.0;
+  EXPECT_THROW(ComputeBoundingConvexDecomposition(MakeIcosphere(1, 1), options), InvalidArgument);
+  options.epsilon = 0.1;
+  options.simplify_share = 0.8;
+  EXPECT_THROW(ComputeBoundingConvexDecomposition(MakeIcosphere(1, 1), options), InvalidArgument);
+  EXPECT_THROW(ComputeBoundingConvexDecomposition(TriangleMesh{}, DecompositionOptions{}),
+               InvalidArgument);
+}
+
+}  // namespace
+}  // namespace kaboum::geometry
