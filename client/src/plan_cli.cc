@@ -1,8 +1,110 @@
+// `kaboum plan DOMAIN PROBLEM [--search ...] [--dot out.dot] [--json] [--hidden FILE]`:
+// offline planning with the knowledge-level planner. Prints the plan tree readably with
+// statistics (or the JSON tree with --json); exit 0 solved, 1 no plan / limit, 2 bad input.
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
 #include "kaboum/client/cli.h"
+#include "kaboum/common/error.h"
+#include "kaboum/planner/planner.h"
 
 namespace kaboum::client {
 
-// Placeholder: the plan command family registers its subcommands here.
-void AddPlanCommands(CLI::App& /*app*/, int* /*exit_code*/) {}
+namespace {
+
+struct PlanCommandOptions {
+  std::string domain, problem, hidden, search = "gbfs", dot;
+  bool json = false;
+  double time_limit = 60.0;
+  std::uint64_t max_expansions = 0;
+};
+
+std::string ReadFileOrThrow(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot read '" + path + "'");
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+int RunPlanCommand(const PlanCommandOptions& o) {
+  using namespace kaboum::planner;
+  try {
+    const SearchAlgorithm algorithm = ParseSearchAlgorithm(o.search);
+    Task task;
+    const std::string d = ReadFileOrThrow(o.domain);
+    const std::string p = ReadFileOrThrow(o.problem);
+    if (d.find("(define") != std::string::npos) {
+      const std::string h = o.hidden.empty() ? std::string() : ReadFileOrThrow(o.hidden);
+      task = ParseContingentPddl(d, o.domain, p, o.problem, h, o.hidden);
+    } else {
+      task = ParseTask(d, o.domain, p, o.problem);
+    }
+    // Offline, externs have no geometric backend: a domain that uses externs needs the
+    // daemon (kaboumd) or the TAMP binding. Plan() names the missing extern.
+    const ExternRegistry externs;
+    SearchOptions options;
+    options.algorithm = algorithm;
+    options.time_limit = o.time_limit;
+    options.max_expansions = o.max_expansions;
+    const PlanResult r = Plan(task, externs, options);
+    const auto& s = r.statistics;
+    if (o.json) {
+      std::cout << "{\"status\":\"" << ToString(r.status) << "\",\"expansions\":" << s.expansions
+                << ",\"generated\":" << s.generated << ",\"seconds\":" << s.seconds
+                << ",\"extern_calls\":" << s.extern_calls()
+                << ",\"plan\":" << (r.status == PlanStatus::kSolved ? PlanTreeToJson(r.plan) : "null") << "}\n";
+    } else {
+      std::cout << "status: " << ToString(r.status);
+      if (!r.limit.empty()) std::cout << " (" << r.limit << ")";
+      std::cout << "\nsearch: " << ToString(algorithm) << "\n";
+      if (r.status == PlanStatus::kSolved) {
+        std::cout << "plan: " << r.plan.num_actions() << " actions, " << r.plan.num_branches()
+                  << " branches, " << r.plan.num_leaves() << " leaves, depth " << r.plan.depth() << "\n"
+                  << PlanTreeToText(r.plan);
+      }
+      std::cout << "expansions: " << s.expansions << "\ngenerated states: " << s.generated
+                << "\ntime: " << s.seconds << " s\nextern calls: " << s.extern_calls() << "\n";
+      for (const auto& [name, st] : s.externs)
+        std::cout << "  " << name << ": " << st.calls << " calls, " << st.cache_hits << " cache hits, "
+                  << st.seconds << " s\n";
+    }
+    if (!o.dot.empty() && r.status == PlanStatus::kSolved) {
+      std::ofstream out(o.dot);
+      if (!out) throw IoError("cannot write '" + o.dot + "'");
+      out << PlanTreeToDot(r.plan);
+    }
+    return r.status == PlanStatus::kSolved ? 0 : 1;
+  } catch (const kaboum::ParseError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const kaboum::IoError& e) {
+    std::cerr << "kaboum plan: " << e.what() << "\n";
+    return 2;
+  } catch (const kaboum::InvalidArgument& e) {
+    std::cerr << "kaboum plan: " << e.what() << "\n";
+    return 2;
+  }
+}
+
+}  // namespace
+
+void AddPlanCommands(CLI::App& app, int* exit_code) {
+  auto options = std::make_shared<PlanCommandOptions>();
+  CLI::App* plan = app.add_subcommand("plan", "plan offline with the knowledge-level planner");
+  plan->add_option("domain", options->domain, "domain file (.kab or contingent PDDL)")->required();
+  plan->add_option("problem", options->problem, "problem file")->required();
+  plan->add_option("--search", options->search, "bfs|dfs|ids|gbfs|astar (default gbfs)")
+      ->check(CLI::IsMember({"bfs", "dfs", "ids", "gbfs", "astar"}));
+  plan->add_option("--dot", options->dot, "write the plan tree as Graphviz DOT");
+  plan->add_flag("--json", options->json, "print the result and plan tree as JSON");
+  plan->add_option("--hidden", options->hidden, "contingent PDDL hidden-state file (validation worlds)");
+  plan->add_option("--time-limit", options->time_limit, "seconds (default 60)");
+  plan->add_option("--max-expansions", options->max_expansions, "0 = no limit");
+  plan->callback([options, exit_code]() { *exit_code = RunPlanCommand(*options); });
+}
 
 }  // namespace kaboum::client

@@ -60,6 +60,7 @@ void RelaxedHeuristic::AddEffects(const std::vector<GEffect>& effects, RAction* 
       case GEffect::Kind::kKx:
         break;
       case GEffect::Kind::kWhen:
+      case GEffect::Kind::kWhenWorld:
         AddEffects(e.children, a);
         break;
     }
@@ -213,6 +214,11 @@ int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
     for (int a : g) {
       reach(Fact(a, true), 1, -1);
       reach(Fact(a, false), 1, -1);
+    }
+  for (const auto& c : s.clauses)
+    for (int lit : c) {
+      reach(Fact(lit / 2, true), 1, -1);
+      reach(Fact(lit / 2, false), 1, -1);
     }
   for (std::size_t i = 0; i < actions_.size(); ++i) {
     remaining_[i] = static_cast<int>(actions_[i].pre.size());

@@ -19,6 +19,11 @@ std::size_t KState::Hash() const {
     mix(g.size());
     for (int a : g) mix(static_cast<std::uint64_t>(a));
   }
+  mix(0xc1a05e);
+  for (const auto& g : clauses) {
+    mix(g.size());
+    for (int a : g) mix(static_cast<std::uint64_t>(a));
+  }
   return static_cast<std::size_t>(h);
 }
 
@@ -122,6 +127,19 @@ Model::Model(const Task& task) : task_(&task) {
   std::vector<GEffect> effects;
   for (const auto& e : task.problem.init) GroundEffect(e, binding, &effects);
   eval.ApplyEffects(effects, init_, &init_);
+  for (const auto& clause : task.problem.clauses) {
+    std::vector<int> lits;
+    for (const auto& [atom, positive] : clause) {
+      std::vector<int> consts;
+      for (const auto& t : atom.args) consts.push_back(t.index);
+      const int id = AtomId(atom.index, consts);
+      if (id < 0) throw InvalidArgument("initial clause: an atom's argument has the wrong type");
+      lits.push_back(id * 2 + (positive ? 0 : 1));
+    }
+    std::sort(lits.begin(), lits.end());
+    lits.erase(std::unique(lits.begin(), lits.end()), lits.end());
+    init_.clauses.push_back(std::move(lits));
+  }
   eval.Normalise(&init_);
 
   GroundActions();
@@ -136,6 +154,8 @@ void Model::ComputeStatics() {
     for (const auto& e : a.effects) MarkChanged(e, &preds, &funcs);
   for (const auto& e : task_->problem.init)
     if (e.database != Database::kKf) MarkChanged(e, &preds, &funcs);
+  for (const auto& clause : task_->problem.clauses)
+    for (const auto& lit : clause) preds[static_cast<std::size_t>(lit.first.index)] = 1;
   static_pred_.resize(preds.size());
   static_func_.resize(funcs.size());
   for (std::size_t i = 0; i < preds.size(); ++i) static_pred_[i] = !preds[i];
@@ -434,6 +454,32 @@ void Model::GroundEffect(const Effect& e, std::vector<int>& binding, std::vector
       GroundEffect(e.children[0], binding, out);
     }
     slot = -1;
+    return;
+  }
+  if (e.kind == Effect::Kind::kWhen && e.world_condition) {
+    GFormula cond = GroundFormula(e.condition, binding);
+    if (IsFalse(cond)) return;
+    if (IsTrue(cond)) {
+      GroundEffect(e.children[0], binding, out);
+      return;
+    }
+    GEffect w;
+    w.kind = GEffect::Kind::kWhenWorld;
+    const auto add_literal = [&](const GFormula& f) {
+      if (f.kind != GFormula::Kind::kLit)
+        throw InvalidArgument("unsupported construct: a PDDL when-condition must be a conjunction of literals");
+      w.condition_literals.push_back(f.index * 2 + (f.positive ? 0 : 1));
+    };
+    if (cond.kind == GFormula::Kind::kAnd)
+      for (const auto& c : cond.children) add_literal(c);
+    else
+      add_literal(cond);
+    w.condition = std::move(cond);
+    GroundEffect(e.children[0], binding, &w.children);
+    for (const auto& c : w.children)
+      if (c.kind != GEffect::Kind::kKf)
+        throw InvalidArgument("unsupported construct: a PDDL when-effect must add or delete literals");
+    if (!w.children.empty()) out->push_back(std::move(w));
     return;
   }
   if (e.kind == Effect::Kind::kWhen) {
@@ -756,6 +802,12 @@ struct Evaluator::Pending {
   std::vector<std::pair<int, int>> unassign;
   std::vector<std::pair<int, bool>> kw, kv;  // (id, add)
   std::vector<std::pair<std::vector<int>, bool>> kx;
+  struct Uncertain {
+    int atom;
+    bool positive;
+    std::vector<int> condition;  // literals
+  };
+  std::vector<Uncertain> uncertain;
 };
 
 void Evaluator::Collect(const std::vector<GEffect>& effects, const KState& s, Pending* p) {
@@ -830,6 +882,24 @@ void Evaluator::Collect(const std::vector<GEffect>& effects, const KState& s, Pe
       case GEffect::Kind::kWhen:
         if (Holds(e.condition, s)) Collect(e.children, s, p);
         break;
+      case GEffect::Kind::kWhenWorld: {
+        bool all_known = true, some_false = false;
+        for (int lit : e.condition_literals) {
+          const int atom = lit / 2;
+          const bool positive = (lit & 1) == 0;
+          if (positive ? KnownTrue(s, atom) : KnownFalse(s, atom)) continue;
+          all_known = false;
+          if (positive ? KnownFalse(s, atom) : KnownTrue(s, atom)) some_false = true;
+        }
+        if (some_false) break;
+        if (all_known) {
+          Collect(e.children, s, p);
+          break;
+        }
+        for (const auto& c : e.children)
+          if (c.add) p->uncertain.push_back({c.index, c.positive, e.condition_literals});
+        break;
+      }
     }
   }
 }
@@ -838,6 +908,27 @@ void Evaluator::ApplyEffects(const std::vector<GEffect>& effects, const KState& 
   Pending p;
   Collect(effects, s, &p);
   if (out != &s) *out = s;
+  // Constraints (Kx groups, clauses) over atoms an effect changes no longer hold: drop them.
+  {
+    std::vector<int> changed;
+    for (const auto& [atom, pos] : p.kf_del) changed.push_back(atom);
+    for (const auto& [atom, pos] : p.kf_add) changed.push_back(atom);
+    for (const auto& u : p.uncertain) changed.push_back(u.atom);
+    if (!changed.empty() && (!out->kx.empty() || !out->clauses.empty())) {
+      std::sort(changed.begin(), changed.end());
+      const auto touches_atoms = [&](const std::vector<int>& g, bool literals) {
+        for (int x : g)
+          if (std::binary_search(changed.begin(), changed.end(), literals ? x / 2 : x)) return true;
+        return false;
+      };
+      out->kx.erase(std::remove_if(out->kx.begin(), out->kx.end(),
+                                   [&](const std::vector<int>& g) { return touches_atoms(g, false); }),
+                    out->kx.end());
+      out->clauses.erase(std::remove_if(out->clauses.begin(), out->clauses.end(),
+                                        [&](const std::vector<int>& g) { return touches_atoms(g, true); }),
+                         out->clauses.end());
+    }
+  }
   // Deletions first, then additions (STRIPS order), all conditions read in `s`.
   for (const auto& [atom, pos] : p.kf_del) Forget(out, atom, pos);
   for (const auto& [ft, v] : p.unassign) {
@@ -855,6 +946,25 @@ void Evaluator::ApplyEffects(const std::vector<GEffect>& effects, const KState& 
     out->kx.erase(std::remove(out->kx.begin(), out->kx.end(), g), out->kx.end());
   }
   for (const auto& [atom, pos] : p.kf_add) SetKnown(out, atom, pos);
+  // World-conditional effects with an unknown condition: the literal becomes unknown, but
+  // "condition -> literal" holds, and "literal -> condition" if it was false before.
+  for (const auto& u : p.uncertain) {
+    const bool was = u.positive ? KnownTrue(s, u.atom) : KnownFalse(s, u.atom);
+    if (was) continue;
+    const bool was_opposite = u.positive ? KnownFalse(s, u.atom) : KnownTrue(s, u.atom);
+    Forget(out, u.atom, true);
+    Forget(out, u.atom, false);
+    const int lit = u.atom * 2 + (u.positive ? 0 : 1);
+    std::vector<int> clause{lit};
+    for (int c : u.condition) clause.push_back(c ^ 1);
+    std::sort(clause.begin(), clause.end());
+    out->clauses.push_back(std::move(clause));
+    if (was_opposite && u.condition.size() == 1) {
+      std::vector<int> back{lit ^ 1, u.condition[0]};
+      std::sort(back.begin(), back.end());
+      out->clauses.push_back(std::move(back));
+    }
+  }
   for (const auto& [ft, v] : p.assign) out->values[static_cast<std::size_t>(ft)] = v;
   for (const auto& [id, add] : p.kw)
     if (add) SetKw(out, id, true);
@@ -877,10 +987,17 @@ KState Evaluator::Apply(const GroundAction& a, const KState& s) {
 }
 
 void Evaluator::Normalise(KState* s) const {
-  // Kx inference to a fixpoint: one member known true -> the others known false; all but
-  // one known false -> the last known true. Resolved groups are dropped.
+  // Kx inference (one member known true -> the others known false; all but one known
+  // false -> the last known true) and unit propagation over clauses, to a fixpoint.
+  // Resolved groups and satisfied clauses are dropped, so equal knowledge is equal state.
+  const auto lit_true = [&](int lit) {
+    return (lit & 1) ? KnownFalse(*s, lit / 2) : KnownTrue(*s, lit / 2);
+  };
+  const auto lit_false = [&](int lit) {
+    return (lit & 1) ? KnownTrue(*s, lit / 2) : KnownFalse(*s, lit / 2);
+  };
   bool changed = true;
-  while (changed && !s->kx.empty()) {
+  while (changed && (!s->kx.empty() || !s->clauses.empty())) {
     changed = false;
     for (std::size_t i = 0; i < s->kx.size();) {
       const auto& g = s->kx[i];
@@ -913,9 +1030,35 @@ void Evaluator::Normalise(KState* s) const {
         ++i;
       }
     }
+    for (std::size_t i = 0; i < s->clauses.size();) {
+      auto& c = s->clauses[i];
+      bool satisfied = false;
+      std::vector<int> open;
+      for (int lit : c) {
+        if (lit_true(lit)) {
+          satisfied = true;
+          break;
+        }
+        if (!lit_false(lit)) open.push_back(lit);
+      }
+      if (satisfied || open.size() <= 1) {
+        if (!satisfied && open.empty()) s->inconsistent = true;
+        if (!satisfied && open.size() == 1) SetKnown(s, open[0] / 2, (open[0] & 1) == 0);
+        s->clauses.erase(s->clauses.begin() + static_cast<long>(i));
+        changed = true;
+        continue;
+      }
+      if (open.size() != c.size()) {
+        c = std::move(open);
+        changed = true;
+      }
+      ++i;
+    }
   }
   std::sort(s->kx.begin(), s->kx.end());
   s->kx.erase(std::unique(s->kx.begin(), s->kx.end()), s->kx.end());
+  std::sort(s->clauses.begin(), s->clauses.end());
+  s->clauses.erase(std::unique(s->clauses.begin(), s->clauses.end()), s->clauses.end());
 }
 
 }  // namespace kaboum::planner::internal

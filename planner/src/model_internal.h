@@ -38,7 +38,7 @@ struct GFormula {
 
 /// A ground effect.
 struct GEffect {
-  enum class Kind { kKf, kKfDyn, kAssign, kUnassign, kKw, kKv, kKx, kWhen };
+  enum class Kind { kKf, kKfDyn, kAssign, kUnassign, kKw, kKv, kKx, kWhen, kWhenWorld };
   Kind kind = Kind::kKf;
   bool add = true;
   bool positive = true;
@@ -46,6 +46,7 @@ struct GEffect {
   std::vector<GTerm> args;   // kKfDyn args; kAssign/kUnassign {function term, value}; kKv {term}
   std::vector<int> oneof;    // kKx atoms
   GFormula condition;        // kWhen
+  std::vector<int> condition_literals;  // kWhenWorld: literals (atom * 2 + negated)
   std::vector<GEffect> children;
 };
 
@@ -66,14 +67,18 @@ struct KState {
   std::vector<std::uint64_t> bits;  // [Kf true | Kf false | Kw] over atoms, then Kv over fterms
   std::vector<std::int32_t> values;  // per fterm, kUnknown or a value id
   std::vector<std::vector<int>> kx;  // unresolved exactly-one groups, each sorted
+  // Unresolved clauses (disjunctions of literals atom * 2 + negated), each sorted.
+  std::vector<std::vector<int>> clauses;
   bool inconsistent = false;
   bool operator==(const KState& o) const {
-    return bits == o.bits && values == o.values && kx == o.kx && inconsistent == o.inconsistent;
+    return bits == o.bits && values == o.values && kx == o.kx && clauses == o.clauses &&
+           inconsistent == o.inconsistent;
   }
   std::size_t Hash() const;
   std::size_t bytes() const {
     std::size_t b = sizeof(KState) + bits.size() * 8 + values.size() * 4;
     for (const auto& g : kx) b += sizeof(g) + g.size() * 4;
+    for (const auto& g : clauses) b += sizeof(g) + g.size() * 4;
     return b;
   }
 };

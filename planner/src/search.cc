@@ -586,6 +586,9 @@ class Searcher {
     int solved_cost = kInf;
     int move = -1;         // index into Moves() of the best move
     bool on_path = false;
+    int cycle_iteration = -1;
+    int cycle_fail_bound = -1;
+    bool cycle_cutoff = false;
   };
   struct KStateEq {
     bool operator()(const KState& a, const KState& b) const { return a == b; }
@@ -602,6 +605,13 @@ class Searcher {
     }
     if (entry.solved_cost <= bound) return entry.solved_cost;
     if (entry.fail_bound >= bound) return kInf;
+    if (entry.cycle_iteration == iteration_ && entry.cycle_fail_bound >= bound) {
+      // Failed earlier in this iteration below a cycle: path-dependent, so only trusted
+      // within the iteration, and it still counts as a cutoff (never proves unsolvable).
+      *cutoff = *cutoff || entry.cycle_cutoff;
+      *cycle = true;
+      return kInf;
+    }
     if (entry.on_path) {
       *cycle = true;
       return kInf;
@@ -622,6 +632,7 @@ class Searcher {
     int best = kInf, best_move = -1;
     for (std::size_t m = 0; m < moves.size() && best == kInf; ++m) {
       const bool is_action = moves[m].action >= 0;
+      if (is_action && moves[m].children[0] == s) continue;  // no change: never useful
       const int child_bound = is_action ? bound - 1 : bound;
       int height = 0;
       for (const auto& c : moves[m].children) {
@@ -644,6 +655,10 @@ class Searcher {
       e.move = best_move;
     } else if (!sub_cycle) {
       e.fail_bound = std::max(e.fail_bound, bound);
+    } else {
+      e.cycle_iteration = iteration_;
+      e.cycle_fail_bound = bound;
+      e.cycle_cutoff = true;
     }
     *cycle = *cycle || sub_cycle;
     return best;
@@ -652,6 +667,7 @@ class Searcher {
   void RunIds(PlanResult* result) {
     const KState& init = model_.initial_state();
     for (int bound = 0; bound <= options_.max_depth; ++bound) {
+      iteration_ = bound;
       bool cutoff = false, cycle = false;
       const int r = Ids(init, bound, &cutoff, &cycle);
       if (r < kInf) {
@@ -711,6 +727,7 @@ class Searcher {
   std::chrono::steady_clock::time_point start_;
   SearchStatistics stats_;
   std::uint64_t memory_ = 0;
+  int iteration_ = 0;
   std::deque<Node> nodes_;
   std::unordered_map<std::size_t, std::vector<int>> index_;
   std::unordered_map<KState, TTEntry, internal::KStateHash, KStateEq> tt_;

@@ -117,65 +117,102 @@ class Validator {
       }
       return true;
     }
-    // Free choices: unresolved Kx groups, then unknown sensed atoms outside those groups,
-    // then unknown sensed function terms.
-    std::vector<std::vector<int>> groups = init.kx;
-    std::vector<char> in_group(static_cast<std::size_t>(model_.num_atoms()), 0);
-    for (const auto& g : groups)
-      for (int a : g) in_group[static_cast<std::size_t>(a)] = 1;
+    // Free atoms: unknown atoms the plan may sense or that take part in Kx groups and
+    // clauses, plus unknown sensed function terms. Worlds are the assignments that
+    // satisfy every group (exactly one) and clause, found by backtracking.
+    std::vector<int> candidates = model_.sensed_atoms();
+    for (const auto& g : init.kx) candidates.insert(candidates.end(), g.begin(), g.end());
+    for (const auto& c : init.clauses)
+      for (int lit : c) candidates.push_back(lit / 2);
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
     std::vector<int> free_atoms;
-    for (int a : model_.sensed_atoms())
-      if (!in_group[static_cast<std::size_t>(a)] && !eval_.KnownTrue(init, a) && !eval_.KnownFalse(init, a))
-        free_atoms.push_back(a);
+    for (int a : candidates)
+      if (!eval_.KnownTrue(init, a) && !eval_.KnownFalse(init, a)) free_atoms.push_back(a);
     std::vector<int> free_fterms;
     for (int f : model_.sensed_fterms())
       if (init.values[static_cast<std::size_t>(f)] == kUnknown) free_fterms.push_back(f);
-    std::vector<std::size_t> radix;
-    for (const auto& g : groups) {
-      std::size_t options = 0;
-      for (int a : g) options += !eval_.KnownFalse(init, a);
-      radix.push_back(options);
-    }
-    for (std::size_t i = 0; i < free_atoms.size(); ++i) radix.push_back(2);
-    for (int f : free_fterms) radix.push_back(model_.objects_of_type(model_.fterm_value_type(f)).size());
-    long double total = 1;
-    for (std::size_t r : radix) total *= static_cast<long double>(std::max<std::size_t>(r, 1));
-    const auto make = [&](const std::vector<std::size_t>& digits) {
-      World w = base;
-      std::size_t k = 0;
-      for (const auto& g : groups) {
-        std::size_t pick = digits[k++];
+    std::vector<int> value_of(static_cast<std::size_t>(model_.num_atoms()), -1);  // -1 free
+    for (int a = 0; a < model_.num_atoms(); ++a)
+      if (eval_.KnownTrue(init, a)) value_of[static_cast<std::size_t>(a)] = 1;
+      else if (eval_.KnownFalse(init, a)) value_of[static_cast<std::size_t>(a)] = 0;
+      else value_of[static_cast<std::size_t>(a)] = 0;  // irrelevant unknowns: false
+    for (int a : free_atoms) value_of[static_cast<std::size_t>(a)] = -1;
+    const auto consistent = [&]() {
+      for (const auto& g : init.kx) {
+        int n_true = 0, n_free = 0;
         for (int a : g) {
-          if (eval_.KnownFalse(init, a)) continue;
-          if (pick-- == 0) w.atoms[static_cast<std::size_t>(a)] = 1;
+          n_true += value_of[static_cast<std::size_t>(a)] == 1;
+          n_free += value_of[static_cast<std::size_t>(a)] == -1;
         }
+        if (n_true > 1 || (n_true == 0 && n_free == 0)) return false;
       }
-      for (int a : free_atoms) w.atoms[static_cast<std::size_t>(a)] = digits[k++] != 0;
-      for (int f : free_fterms) {
-        const auto& vals = model_.objects_of_type(model_.fterm_value_type(f));
-        const std::size_t d = digits[k++];
-        w.values[static_cast<std::size_t>(f)] = vals.empty() ? kUnknown : vals[d];
-      }
-      return w;
-    };
-    if (total <= static_cast<long double>(options_.max_enumerated_worlds)) {
-      std::vector<std::size_t> digits(radix.size(), 0);
-      while (true) {
-        worlds->push_back(make(digits));
-        std::size_t k = 0;
-        while (k < radix.size() && ++digits[k] >= std::max<std::size_t>(radix[k], 1)) digits[k++] = 0;
-        if (k == radix.size()) break;
+      for (const auto& c : init.clauses) {
+        bool possible = false;
+        for (int lit : c) {
+          const int v = value_of[static_cast<std::size_t>(lit / 2)];
+          possible = possible || v == -1 || v == ((lit & 1) == 0 ? 1 : 0);
+        }
+        if (!possible) return false;
       }
       return true;
-    }
+    };
+    std::vector<std::vector<int>> assignments;
+    const std::uint64_t limit = options_.max_enumerated_worlds;
     std::mt19937_64 rng(options_.seed);
-    for (std::uint64_t s = 0; s < options_.samples; ++s) {
-      std::vector<std::size_t> digits;
-      for (std::size_t r : radix)
-        digits.push_back(r == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, r - 1)(rng));
-      worlds->push_back(make(digits));
+    bool randomised = false;
+    std::function<bool(std::size_t)> search = [&](std::size_t k) -> bool {
+      if (!consistent()) return false;
+      if (k == free_atoms.size()) {
+        assignments.push_back(value_of);
+        return randomised || assignments.size() > limit;  // stop when done / over the limit
+      }
+      int first = 0;
+      if (randomised) first = static_cast<int>(rng() & 1);
+      for (int t = 0; t < 2; ++t) {
+        value_of[static_cast<std::size_t>(free_atoms[k])] = first ^ t;
+        if (search(k + 1)) {
+          value_of[static_cast<std::size_t>(free_atoms[k])] = -1;
+          return true;
+        }
+      }
+      value_of[static_cast<std::size_t>(free_atoms[k])] = -1;
+      return false;
+    };
+    search(0);
+    bool exhaustive = assignments.size() <= limit;
+    if (!exhaustive) {
+      assignments.clear();
+      randomised = true;
+      for (std::uint64_t i = 0; i < options_.samples; ++i) search(0);
     }
-    return false;
+    // Function terms: every value when few enough, else seeded samples.
+    long double combos = 1;
+    for (int f : free_fterms) combos *= static_cast<long double>(std::max<std::size_t>(1, model_.objects_of_type(model_.fterm_value_type(f)).size()));
+    const bool all_values = combos * static_cast<long double>(assignments.size()) <= static_cast<long double>(limit);
+    exhaustive = exhaustive && all_values;
+    for (const auto& assignment : assignments) {
+      World w = base;
+      for (int a = 0; a < model_.num_atoms(); ++a) w.atoms[static_cast<std::size_t>(a)] = assignment[static_cast<std::size_t>(a)] == 1;
+      std::vector<std::size_t> digits(free_fterms.size(), 0);
+      while (true) {
+        World wf = w;
+        for (std::size_t k = 0; k < free_fterms.size(); ++k) {
+          const auto& vals = model_.objects_of_type(model_.fterm_value_type(free_fterms[k]));
+          std::size_t d = digits[k];
+          if (!all_values && !vals.empty()) d = std::uniform_int_distribution<std::size_t>(0, vals.size() - 1)(rng);
+          wf.values[static_cast<std::size_t>(free_fterms[k])] = vals.empty() ? kUnknown : vals[d];
+        }
+        worlds->push_back(std::move(wf));
+        if (!all_values) break;
+        std::size_t k = 0;
+        while (k < digits.size() &&
+               ++digits[k] >= std::max<std::size_t>(1, model_.objects_of_type(model_.fterm_value_type(free_fterms[k])).size()))
+          digits[k++] = 0;
+        if (k == digits.size()) break;
+      }
+    }
+    return exhaustive;
   }
 
   std::string Describe(const World& w) const {
@@ -233,7 +270,10 @@ class Validator {
           if (v != kUnknown) w->values[static_cast<std::size_t>(e.args[0].index)] = v;
           break;
         }
-        case GEffect::Kind::kWhen:
+        case GEffect::Kind::kWhen:  // a knowledge condition: fires as the planner knows
+          if (eval_.Holds(e.condition, k)) ApplyToWorld(e.children, before, k, w);
+          break;
+        case GEffect::Kind::kWhenWorld:  // a world condition (contingent PDDL)
           if (InWorld(e.condition, before, k)) ApplyToWorld(e.children, before, k, w);
           break;
         default:

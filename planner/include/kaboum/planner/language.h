@@ -121,6 +121,11 @@ struct Effect {
   /// Kx payload: exactly one of these (positive) atoms holds.
   std::vector<Atom> oneof;
   Formula condition;             ///< kWhen
+  /// kWhen from contingent PDDL: the condition (a conjunction of K literals) is about the
+  /// world. When it is unknown, the effect's literals become unknown, with the clause
+  /// "condition -> literal" (and "literal -> condition" if the literal was known false)
+  /// kept in the knowledge state.
+  bool world_condition = false;
   int variable = -1;             ///< kForall
   int type = -1;                 ///< kForall
   std::vector<Effect> children;  ///< kWhen / kForall body (one element)
@@ -174,6 +179,9 @@ struct Problem {
   /// Variables of the goal's quantifiers.
   std::vector<VariableDecl> goal_variables;
   Formula goal;
+  /// Initial disjunctions (contingent PDDL `(or ...)`): each clause lists atoms with their
+  /// polarity; kept as knowledge until an effect changes one of its atoms.
+  std::vector<std::vector<std::pair<Atom, bool>>> clauses;
   /// Optional concrete worlds for validation (contingent PDDL hidden states): each world
   /// lists the ground atoms that are true (closed world) as "pred(arg,...)" strings.
   std::vector<std::vector<std::string>> hidden_worlds;
