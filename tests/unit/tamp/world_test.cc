@@ -26,3 +26,54 @@ TEST(WorldTest, RemoveScenePicksAreReachableAndClearOfTable) {
 
 }  // namespace
 }  // namespace kaboum::tamp
+
+namespace kaboum::tamp {
+namespace {
+
+// One-sidedness (property test, seeded): whenever the exact dense replay of a pick motion
+// finds a collision with a randomly placed can, the bounded swept-volume predicate reports
+// a collision too (the bounded predicate never misses one).
+TEST(WorldTest, BoundedSweepNeverMissesAnExactCollision) {
+  const World world(LoadScene(Scenario("remove_n")));
+  const auto& target = world.scene().objects[2];
+  const auto m = world.PickMotion(0, target.type, target.X_WO);
+  ASSERT_TRUE(m.has_value());
+  const auto sweep = world.Sweep(*m);
+  std::mt19937 rng(1234);
+  std::uniform_real_distribution<double> ux(0.3, 0.9), uy(-0.4, 0.4), uz(0.05, 0.6);
+  int exact_hits = 0;
+  for (int i = 0; i < 80; ++i) {
+    Pose X = Pose::Identity();
+    X.translation() = Eigen::Vector3d(ux(rng), uy(rng), uz(rng));
+    const bool exact = world.ExactMotionHitsObject(*m, "can", X);
+    const bool bounded = world.SweepHitsObject(*sweep, "can", X);
+    if (exact) {
+      ++exact_hits;
+      EXPECT_TRUE(bounded) << X.translation().transpose();
+    }
+  }
+  EXPECT_GT(exact_hits, 3);
+}
+
+// A stationary sweep (a motion that does not move) is the robot's bounding bodies
+// enlarged by ε: it hits a can touching the gripper and misses one 2ε away.
+TEST(WorldTest, StationarySweepIsTheEnlargedShape) {
+  const World world(LoadScene(Scenario("remove_n")));
+  Motion m;
+  m.robot = 0;
+  m.waypoints = {world.home(0), world.home(0)};
+  m.held = {std::nullopt};
+  m.support = {false};
+  const auto sweep = world.Sweep(*&m);
+  const Pose X_WT = world.robot(0).ToolPose(world.scene().robots[0].X_WB, world.home(0));
+  // The hand box reaches 0.1 m behind the tool along -z_T and 0.065 m along ±y_T.
+  Pose near = X_WT;
+  near.translation() += X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.03 + 0.5 * world.scene().epsilon, -0.08);
+  Pose far = X_WT;
+  far.translation() += X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.0306 + 2.5 * world.scene().epsilon, -0.08);
+  EXPECT_TRUE(world.SweepHitsObject(*sweep, "can", near));
+  EXPECT_FALSE(world.SweepHitsObject(*sweep, "can", far));
+}
+
+}  // namespace
+}  // namespace kaboum::tamp

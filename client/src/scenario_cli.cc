@@ -1,0 +1,107 @@
+// `kaboum scenario run|check|svg DIR`: offline task and motion planning of a scenario folder
+// (domain.kab, problem.kab, scene.json) through the generic externs, printing the paper's
+// table columns. Exit codes: 0 solved and validated, 1 no plan or invalid plan, 2 bad input.
+
+#include <CLI/CLI.hpp>
+
+#include <fstream>
+#include <iostream>
+
+#include "kaboum/common/error.h"
+#include "kaboum/tamp/picture.h"
+#include "kaboum/tamp/scenario.h"
+
+namespace kaboum::client {
+
+/// Registers `kaboum scenario ...` (declared here until the lead adds it to cli.h).
+void AddScenarioCommands(CLI::App& app, int* exit_code);
+
+namespace {
+
+struct ScenarioArgs {
+  std::string dir;
+  bool json = false;
+  std::string search = "gbfs";
+  bool exact = false;
+  bool no_validate = false;
+  double time_limit = 0;
+  std::string output;
+};
+
+// Runs `body` and maps KABouM's input errors to exit code 2.
+template <typename F>
+void Guard(int* exit_code, F&& body) {
+  try {
+    *exit_code = body();
+  } catch (const IoError& e) {
+    std::cerr << "kaboum scenario: error: " << e.what() << "\n";
+    *exit_code = 2;
+  } catch (const ParseError& e) {
+    std::cerr << "kaboum scenario: error: " << e.what() << "\n";
+    *exit_code = 2;
+  } catch (const InvalidArgument& e) {
+    std::cerr << "kaboum scenario: error: " << e.what() << "\n";
+    *exit_code = 2;
+  }
+}
+
+}  // namespace
+
+void AddScenarioCommands(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<ScenarioArgs>();
+  CLI::App* scenario = app.add_subcommand("scenario", "Plan the paper's scenarios (and any scenario folder) offline");
+  scenario->require_subcommand(1);
+
+  CLI::App* run = scenario->add_subcommand("run", "Plan DIR end to end, validate every branch, print the table columns");
+  run->add_option("dir", args->dir, "Scenario folder with domain.kab, problem.kab, scene.json")->required();
+  run->add_flag("--json", args->json, "Print the report (columns, validation, plan tree) as JSON");
+  run->add_option("--search", args->search, "Search algorithm: bfs, dfs, ids, gbfs, astar")->capture_default_str();
+  run->add_flag("--exact", args->exact, "Exact-geometry predicates (dense FCL replay) instead of bounding volumes");
+  run->add_flag("--no-validate", args->no_validate, "Skip the geometric replay and symbolic validation");
+  run->add_option("--time-limit", args->time_limit, "Planning time limit in seconds (0 = none)");
+  run->callback([args, exit_code] {
+    Guard(exit_code, [&] {
+      tamp::ScenarioOptions options;
+      options.search.algorithm = planner::ParseSearchAlgorithm(args->search);
+      if (args->time_limit > 0) options.search.time_limit = args->time_limit;
+      options.world.exact_predicates = args->exact;
+      options.validate = !args->no_validate;
+      const tamp::ScenarioReport report = tamp::RunScenario(args->dir, options);
+      std::cout << (args->json ? tamp::ScenarioReportToJson(report) + "\n" : tamp::ScenarioReportToText(report));
+      if (!report.solved()) return 1;
+      return (!options.validate || report.validated) ? 0 : 1;
+    });
+  });
+
+  CLI::App* check = scenario->add_subcommand("check", "Load and validate DIR/scene.json (schema, robots, reachability)");
+  check->add_option("dir", args->dir, "Scenario folder")->required();
+  check->callback([args, exit_code] {
+    Guard(exit_code, [&] {
+      const tamp::World world(tamp::LoadScene(std::filesystem::path(args->dir) / "scene.json"));
+      std::cout << "scene ok: " << world.num_robots() << " robots, " << world.scene().objects.size()
+                << " objects, " << world.scene().locations.size() << " locations, "
+                << world.scene().regions.size() << " regions\n";
+      return 0;
+    });
+  });
+
+  CLI::App* svg = scenario->add_subcommand("svg", "Write a top-view SVG picture of DIR/scene.json");
+  svg->add_option("dir", args->dir, "Scenario folder")->required();
+  svg->add_option("-o,--output", args->output, "Output file (default: stdout)");
+  svg->callback([args, exit_code] {
+    Guard(exit_code, [&] {
+      const tamp::World world(tamp::LoadScene(std::filesystem::path(args->dir) / "scene.json"));
+      const std::string text = tamp::RenderSceneSvg(world);
+      if (args->output.empty()) {
+        std::cout << text;
+      } else {
+        std::ofstream out(args->output);
+        if (!out) throw IoError("cannot write " + args->output);
+        out << text;
+      }
+      return 0;
+    });
+  });
+}
+
+}  // namespace kaboum::client
