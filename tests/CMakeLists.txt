@@ -43,6 +43,10 @@ kaboum_add_test_suite(kaboum_server_tests unit/server LABEL unit LIBS kaboum::se
 kaboum_add_test_suite(kaboum_client_tests unit/client LABEL unit LIBS kaboum::client)
 kaboum_add_test_suite(kaboum_integration_tests integration LABEL integration TIMEOUT 600
   LIBS kaboum::client kaboum::protocol)
+# The integration tests start the real daemon and executor processes.
+if(TARGET kaboum_integration_tests AND TARGET kaboumd AND TARGET kaboum-exec)
+  add_dependencies(kaboum_integration_tests kaboumd kaboum-exec)
+endif()
 
 # The dependency-direction check is a test too, so the README's test command runs it.
 add_test(NAME dependency_direction
@@ -61,6 +65,10 @@ if(KABOUM_BUILD_BENCHMARKS)
                           kaboum::geometry kaboum::planner kaboum::options)
     if(TARGET kaboum::tamp)
       target_link_libraries(kaboum_${stem} PRIVATE kaboum::tamp)
+    endif()
+    if(stem STREQUAL "system_latency_bench")  # talks to a real kaboumd over DDS
+      target_link_libraries(kaboum_${stem} PRIVATE kaboum::client kaboum::protocol)
+      add_dependencies(kaboum_${stem} kaboumd)
     endif()
     # Smoke run: every benchmark once, minimal time (numbers come from deploy/bench.sh).
     add_test(NAME bench_smoke.${stem} COMMAND kaboum_${stem} --benchmark_min_time=0.0001)

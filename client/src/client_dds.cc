@@ -1,3 +1,4 @@
+#include <map>
 #include <random>
 #include <thread>
 #include <unistd.h>
@@ -50,6 +51,12 @@ struct Client::Impl {
   protocol::Reader<protocol::Reply> replies{participant};
   protocol::WaitSet waitset{participant};
   std::uint64_t counter = 0;
+  // Samples taken while watching one request but belonging to another request of this
+  // client (or of the watched owner), kept for a later Watch.
+  using Key = std::pair<std::string, std::string>;
+  std::map<Key, std::vector<protocol::PlanStatus>> stash_status;
+  std::map<Key, std::vector<protocol::PlanResult>> stash_result;
+  std::map<Key, std::vector<protocol::ExecutionStatus>> stash_steps;
 
   explicit Impl(ClientOptions o) : options(std::move(o)), participant(options.dds) {
     if (options.client_id.empty()) options.client_id = DefaultClientId();
@@ -150,34 +157,46 @@ WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& c
   bool terminal = false;
   bool executed = false;
   Clock::time_point grace_end = Clock::time_point::max();
-  // Samples of other clients' requests are expected on shared topics and skipped; count
-  // those carrying our request id under another client id (what a misrouting would be).
-  auto misrouted = [&](const std::string& c, const std::string& r) {
-    return r == request_id && c != owner;
+  const Impl::Key watched{owner, request_id};
+  auto keep = [&](const std::string& c, const std::string& r) {
+    if (r == request_id && c != owner) ++out.foreign_samples;
+    return c == this->client_id() || (c == owner && r == request_id);
   };
   while (true) {
     for (auto& s : impl_->statuses.Take(256)) {
-      if (misrouted(s.client_id, s.request_id)) ++out.foreign_samples;
-      if (s.client_id != owner || s.request_id != request_id) continue;
-      out.status_history.push_back(s);
-      out.final_status = s;
-      if (s.state == protocol::RequestState::kExecuting) executed = true;
-      if (cb.on_status) cb.on_status(s);
-      if (protocol::IsTerminal(s.state)) terminal = true;
+      if (keep(s.client_id, s.request_id)) impl_->stash_status[{s.client_id, s.request_id}].push_back(std::move(s));
     }
     for (auto& r : impl_->results.Take(64)) {
-      if (misrouted(r.client_id, r.request_id)) ++out.foreign_samples;
-      if (r.client_id != owner || r.request_id != request_id) continue;
-      out.result = r;
-      if (cb.on_result) cb.on_result(r);
+      if (keep(r.client_id, r.request_id)) impl_->stash_result[{r.client_id, r.request_id}].push_back(std::move(r));
     }
     for (auto& e : impl_->steps.Take(256)) {
-      if (misrouted(e.client_id, e.request_id)) ++out.foreign_samples;
-      if (e.client_id != owner || e.request_id != request_id) continue;
-      executed = true;
-      out.steps[e.node_id] = e;
-      out.step_history.push_back(e);
-      if (cb.on_step) cb.on_step(e);
+      if (keep(e.client_id, e.request_id)) impl_->stash_steps[{e.client_id, e.request_id}].push_back(std::move(e));
+    }
+    if (auto it = impl_->stash_result.find(watched); it != impl_->stash_result.end()) {
+      for (auto& r : it->second) {
+        out.result = r;
+        if (cb.on_result) cb.on_result(r);
+      }
+      impl_->stash_result.erase(it);
+    }
+    if (auto it = impl_->stash_steps.find(watched); it != impl_->stash_steps.end()) {
+      for (auto& e : it->second) {
+        executed = true;
+        out.steps[e.node_id] = e;
+        out.step_history.push_back(e);
+        if (cb.on_step) cb.on_step(e);
+      }
+      impl_->stash_steps.erase(it);
+    }
+    if (auto it = impl_->stash_status.find(watched); it != impl_->stash_status.end()) {
+      for (auto& s : it->second) {
+        out.status_history.push_back(s);
+        out.final_status = s;
+        if (s.state == protocol::RequestState::kExecuting) executed = true;
+        if (cb.on_status) cb.on_status(s);
+        if (protocol::IsTerminal(s.state)) terminal = true;
+      }
+      impl_->stash_status.erase(it);
     }
     if (terminal) {
       // The executor's last step and the daemon's verdict travel on different topics; wait
