@@ -78,6 +78,7 @@ std::vector<Eigen::VectorXd> UrIkSolver::Solve(const Pose& X_BT) const {
   const Eigen::Vector3d p06 = T.translation();
   const Eigen::Vector3d p05 = p06 - p.d6 * R.col(2);
   std::vector<Eigen::VectorXd> out;
+  out.reserve(8);
   const double rho = std::hypot(p05.x(), p05.y());
   if (rho < std::abs(p.d4) - 1e-12) return out;  // inside the shoulder-offset cylinder
   const double psi = std::atan2(p05.y(), p05.x());
