@@ -299,8 +299,8 @@ class KabParser {
     if (dom_->FindAction(action.name) >= 0) Fail(at, "action '" + action.name + "' is already declared");
     vars_ = &action.variables;
     scope_.clear();
-    ExpectPunct("(");
-    if (!PeekPunct(")")) {
+    const bool has_list = AcceptPunct("(");  // `action name` alone has no parameters
+    if (has_list && !PeekPunct(")")) {
       do {
         const Token& vt = Peek();
         if (vt.kind != Token::Kind::kVariable) Fail(vt, "expected a parameter '?name', got " + Describe(vt));
@@ -314,7 +314,7 @@ class KabParser {
         scope_.push_back(static_cast<int>(vars_->size()) - 1);
       } while (AcceptPunct(","));
     }
-    ExpectPunct(")");
+    if (has_list) ExpectPunct(")");
     action.num_parameters = static_cast<int>(vars_->size());
     action.precondition.kind = Formula::Kind::kTrue;
     if (PeekWord("preconds") && PeekPunct(":", 1)) {
