@@ -13,14 +13,22 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// One DH transform Rz(θ) Tz(d) Tx(a) Rx(α).
-Pose Dh(double theta, double d, double a, double alpha) {
-  Pose X = Pose::Identity();
-  const double ct = std::cos(theta), st = std::sin(theta), ca = std::cos(alpha), sa = std::sin(alpha);
+// One DH transform Rz(θ) Tz(d) Tx(a) Rx(α), with cos α / sin α given exactly (UR twists
+// are 0 and ±π/2, whose cosines must be exactly 0 for 1e-9 agreement).
+Pose Dh(double theta, double d, double a, double ca, double sa) {
+  Pose X;
+  const double ct = std::cos(theta), st = std::sin(theta);
   X.linear() << ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0, sa, ca;
   X.translation() << a * ct, a * st, d;
+  X.makeAffine();
   return X;
 }
+Pose Dh1(double t, const UrParameters& p) { return Dh(t, p.d1, 0, 0, 1); }
+Pose Dh2(double t, const UrParameters& p) { return Dh(t, 0, p.a2, 1, 0); }
+Pose Dh3(double t, const UrParameters& p) { return Dh(t, 0, p.a3, 1, 0); }
+Pose Dh4(double t, const UrParameters& p) { return Dh(t, p.d4, 0, 0, 1); }
+Pose Dh5(double t, const UrParameters& p) { return Dh(t, p.d5, 0, 0, -1); }
+Pose Dh6(double t, const UrParameters& p) { return Dh(t, p.d6, 0, 1, 0); }
 
 double Wrap(double x) {
   x = std::remainder(x, 2 * kPi);
@@ -37,8 +45,7 @@ Pose LinkPose(const RobotModel& model, int link, const Eigen::VectorXd& q) {
 }  // namespace
 
 Pose UrForwardKinematics(const UrParameters& p, const Eigen::Matrix<double, 6, 1>& t) {
-  return Dh(t[0], p.d1, 0, kPi / 2) * Dh(t[1], 0, p.a2, 0) * Dh(t[2], 0, p.a3, 0) *
-         Dh(t[3], p.d4, 0, kPi / 2) * Dh(t[4], p.d5, 0, -kPi / 2) * Dh(t[5], p.d6, 0, 0);
+  return Dh1(t[0], p) * Dh2(t[1], p) * Dh3(t[2], p) * Dh4(t[3], p) * Dh5(t[4], p) * Dh6(t[5], p);
 }
 
 UrIkSolver::UrIkSolver(const RobotModel& model, const UrParameters& parameters,
@@ -55,6 +62,8 @@ UrIkSolver::UrIkSolver(const RobotModel& model, const UrParameters& parameters,
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.num_dofs());
   X_RD_ = LinkPose(model, base, zero);
   X_FT_ = LinkPose(model, flange, zero).inverse() * LinkPose(model, model.tool_link(), zero);
+  X_DR_ = X_RD_.inverse(Eigen::Isometry);
+  X_TF_ = X_FT_.inverse(Eigen::Isometry);
   // Check the DH parameters against the model's own FK.
   std::mt19937 rng(12345);
   std::uniform_real_distribution<double> u(-kPi, kPi);
@@ -73,7 +82,7 @@ UrIkSolver::UrIkSolver(const RobotModel& model, const UrParameters& parameters,
 
 std::vector<Eigen::VectorXd> UrIkSolver::Solve(const Pose& X_BT) const {
   const UrParameters& p = p_;
-  const Pose T = X_RD_.inverse() * X_BT * X_FT_.inverse();  // flange in DH base
+  const Pose T = X_DR_ * X_BT * X_TF_;  // flange in DH base
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d p06 = T.translation();
   const Eigen::Vector3d p05 = p06 - p.d6 * R.col(2);
@@ -83,7 +92,7 @@ std::vector<Eigen::VectorXd> UrIkSolver::Solve(const Pose& X_BT) const {
   if (rho < std::abs(p.d4) - 1e-12) return out;  // inside the shoulder-offset cylinder
   const double psi = std::atan2(p05.y(), p05.x());
   const double phi = std::acos(std::clamp(p.d4 / rho, -1.0, 1.0));
-  const Pose T60 = T.inverse();
+  const Pose T60 = T.inverse(Eigen::Isometry);
   for (double s1sign : {1.0, -1.0}) {
     const double t1 = psi + s1sign * phi + kPi / 2;
     const double c1 = std::cos(t1), s1 = std::sin(t1);
@@ -98,24 +107,25 @@ std::vector<Eigen::VectorXd> UrIkSolver::Solve(const Pose& X_BT) const {
         t6 = std::atan2((-X.y() * s1 + Y.y() * c1) / s5, (X.x() * s1 - Y.x() * c1) / s5);
       }
       // Frame 4 in frame 1: T14 = A1^-1 · T · A6^-1 · A5^-1.
-      const Pose T14 = Dh(t1, p.d1, 0, kPi / 2).inverse() * T * Dh(t6, p.d6, 0, 0).inverse() *
-                       Dh(t5, p.d5, 0, -kPi / 2).inverse();
+      const Pose T14 = Dh1(t1, p).inverse(Eigen::Isometry) * T * Dh6(t6, p).inverse(Eigen::Isometry) *
+                       Dh5(t5, p).inverse(Eigen::Isometry);
       const double x = T14.translation().x(), y = T14.translation().y();
       const double c3 = (x * x + y * y - p.a2 * p.a2 - p.a3 * p.a3) / (2 * p.a2 * p.a3);
       if (std::abs(c3) > 1 + 1e-9) continue;
       for (double s3sign : {1.0, -1.0}) {
         const double t3 = s3sign * std::acos(std::clamp(c3, -1.0, 1.0));
         const double t2 = std::atan2(y, x) - std::atan2(p.a3 * std::sin(t3), p.a2 + p.a3 * std::cos(t3));
-        // R14 = Rz(θ2+θ3+θ4) · Rx(π/2)
-        const Eigen::Matrix3d M = T14.linear() * Eigen::AngleAxisd(-kPi / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
-        const double t234 = std::atan2(M(1, 0), M(0, 0));
+        // R14 = Rz(θ2+θ3+θ4) · Rx(π/2): Rx leaves the first column alone.
+        const double t234 = std::atan2(T14.linear()(1, 0), T14.linear()(0, 0));
         const double t4 = t234 - t2 - t3;
         Eigen::Matrix<double, 6, 1> theta;
         theta << Wrap(t1), Wrap(t2), Wrap(t3), Wrap(t4), Wrap(t5), Wrap(t6);
         // Verify by FK; drop numerically bad branches (near singularities).
         const Pose X = X_RD_ * UrForwardKinematics(p, theta) * X_FT_;
-        const PoseDistance d = MeasurePoseDistance(X, X_BT);
-        if (d.translation > 1e-9 || d.rotation > 1e-9) continue;
+        // ‖ΔR‖_F = 2√2·sin(θ/2) ≥ θ for θ ≤ 1 rad, so ≤ 1e-9 bounds the angle by 1e-9 rad.
+        if ((X.translation() - X_BT.translation()).norm() > 1e-9 ||
+            (X.linear() - X_BT.linear()).norm() > 1e-9)
+          continue;
         Eigen::VectorXd q = Eigen::VectorXd::Zero(model_->num_dofs());
         bool ok = true;
         for (int k = 0; k < 6 && ok; ++k) {

@@ -46,6 +46,8 @@ class UrIkSolver {
   UrParameters p_;
   Pose X_RD_;  // DH base in the model root frame
   Pose X_FT_;  // model tool link in the flange frame
+  Pose X_DR_;  // inverses of the two, cached
+  Pose X_TF_;
   std::vector<int> chain_;
 };
 
