@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <functional>
 #include <queue>
+#include <unordered_map>
 
 namespace kaboum::planner::internal {
 
@@ -43,10 +44,7 @@ void RelaxedHeuristic::AddEffects(const std::vector<GEffect>& effects, RAction* 
           a->del.push_back(PairFact(e.args[0].index, e.args[1].index));
         break;
       case GEffect::Kind::kKw:
-        if (e.add) {
-          a->add.push_back(Fact(e.index, true));
-          a->add.push_back(Fact(e.index, false));
-        }
+        if (e.add) a->sense.push_back(e.index);
         break;
       case GEffect::Kind::kKv:
         if (e.add && e.args[0].kind == GTerm::Kind::kFTerm) {
@@ -60,7 +58,11 @@ void RelaxedHeuristic::AddEffects(const std::vector<GEffect>& effects, RAction* 
       case GEffect::Kind::kKx:
         break;
       case GEffect::Kind::kWhen:
+        AddEffects(e.children, a);
+        break;
       case GEffect::Kind::kWhenWorld:
+        // Its uncertain case creates clauses the relaxation cannot foresee.
+        sound_ = false;
         AddEffects(e.children, a);
         break;
     }
@@ -103,6 +105,8 @@ RelaxedHeuristic::RelaxedHeuristic(Evaluator& eval) : eval_(&eval), model_(&eval
     if (actions_[i].pre.empty()) no_pre_actions_.push_back(static_cast<int>(i));
     for (int f : actions_[i].pre) pre_of_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
     for (int f : actions_[i].add) achievers_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
+    for (int atom : actions_[i].sense)
+      for (bool v : {true, false}) achievers_[static_cast<std::size_t>(Fact(atom, v))].push_back(static_cast<int>(i));
   }
   cost_.resize(static_cast<std::size_t>(num_facts_));
   supporter_.resize(static_cast<std::size_t>(num_facts_));
@@ -210,38 +214,92 @@ int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
       reach(Fact(a, true), 1, -1);
       reach(Fact(a, false), 1, -1);
     }
+  // Unresolved Kx groups and clauses relax to unit-propagation rules of cost 0: a member
+  // is known true once the others are known false, known false once another is true; a
+  // clause literal is known once every other literal is known false.
+  struct Rule {
+    std::vector<int> pre;
+    int add;
+    int remaining;
+    int sum;
+  };
+  std::vector<Rule> rules;
+  const auto lit_fact = [&](int lit) { return Fact(lit / 2, (lit & 1) == 0); };
   for (const auto& g : s.kx)
     for (int a : g) {
-      reach(Fact(a, true), 1, -1);
-      reach(Fact(a, false), 1, -1);
+      Rule r{{}, Fact(a, true), 0, 0};
+      for (int b : g)
+        if (b != a) {
+          r.pre.push_back(Fact(b, false));
+          rules.push_back({{Fact(b, true)}, Fact(a, false), 0, 0});
+        }
+      rules.push_back(std::move(r));
     }
   for (const auto& c : s.clauses)
     for (int lit : c) {
-      reach(Fact(lit / 2, true), 1, -1);
-      reach(Fact(lit / 2, false), 1, -1);
+      Rule r{{}, lit_fact(lit), 0, 0};
+      for (int other : c)
+        if (other != lit) r.pre.push_back(lit_fact(other ^ 1));
+      rules.push_back(std::move(r));
     }
+  std::unordered_map<int, std::vector<int>> rules_of;
+  for (std::size_t i = 0; i < rules.size(); ++i) {
+    rules[i].remaining = static_cast<int>(rules[i].pre.size());
+    for (int f : rules[i].pre) rules_of[f].push_back(static_cast<int>(i));
+  }
+  const auto rule_supporter = [](std::size_t i) { return -2 - static_cast<int>(i); };
   for (std::size_t i = 0; i < actions_.size(); ++i) {
     remaining_[i] = static_cast<int>(actions_[i].pre.size());
     sum_[i] = 0;
   }
-  for (int a : no_pre_actions_)
-    for (int f : actions_[static_cast<std::size_t>(a)].add) reach(f, 1, a);
+  // Sensing an atom that is already known teaches nothing.
+  const auto fire = [&](int a, int cost) {
+    const RAction& ra = actions_[static_cast<std::size_t>(a)];
+    for (int q : ra.add) reach(q, cost, a);
+    for (int atom : ra.sense)
+      if (!in_state_[static_cast<std::size_t>(Fact(atom, true))] &&
+          !in_state_[static_cast<std::size_t>(Fact(atom, false))]) {
+        reach(Fact(atom, true), cost, a);
+        reach(Fact(atom, false), cost, a);
+      }
+  };
+  for (int a : no_pre_actions_) fire(a, 1);
   while (!queue.empty()) {
     const auto [c, f] = queue.top();
     queue.pop();
     if (c != cost_[static_cast<std::size_t>(f)]) continue;
+    if (!rules.empty()) {
+      auto it = rules_of.find(f);
+      if (it != rules_of.end())
+        for (int ri : it->second) {
+          Rule& r = rules[static_cast<std::size_t>(ri)];
+          if (r.remaining <= 0) continue;
+          r.sum = std::min(kInfinity, r.sum + c);
+          if (--r.remaining == 0) reach(r.add, r.sum, rule_supporter(static_cast<std::size_t>(ri)));
+        }
+    }
     for (int a : pre_of_[static_cast<std::size_t>(f)]) {
       auto& rem = remaining_[static_cast<std::size_t>(a)];
       if (rem <= 0) continue;
       sum_[static_cast<std::size_t>(a)] = std::min(kInfinity, sum_[static_cast<std::size_t>(a)] + c);
       if (--rem == 0) {
-        const int ac = std::min(kInfinity - 1, 1 + sum_[static_cast<std::size_t>(a)]);
-        for (int q : actions_[static_cast<std::size_t>(a)].add) reach(q, ac, a);
+        fire(a, std::min(kInfinity - 1, 1 + sum_[static_cast<std::size_t>(a)]));
       }
     }
   }
   const GFormula& goal = model_->goal();
-  if (FormulaCost(goal, s) >= kInfinity) return sound_ ? kInfinity : 1000000;
+  if (FormulaCost(goal, s) >= kInfinity) {
+    if (sound_) return kInfinity;
+    // Not provably dead (the relaxation misses some effects): every applicable action is
+    // "helpful", so hill-climbing can still look around.
+    if (helpful)
+      for (std::size_t a = 0; a < actions_.size(); ++a) {
+        bool now = true;
+        for (int p : actions_[a].pre) now = now && in_state_[static_cast<std::size_t>(p)];
+        if (now) helpful->push_back(static_cast<int>(a));
+      }
+    return 1000000;
+  }
   // Relaxed plan extraction along best supporters.
   std::vector<int> open;
   MarkFormula(goal, s, &open);
@@ -255,6 +313,10 @@ int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
     fact_done[static_cast<std::size_t>(f)] = 1;
     if (in_state_[static_cast<std::size_t>(f)]) continue;
     const int a = supporter_[static_cast<std::size_t>(f)];
+    if (a <= -2) {  // derived by a rule: its premises are needed, the rule costs nothing
+      for (int p : rules[static_cast<std::size_t>(-2 - a)].pre) open.push_back(p);
+      continue;
+    }
     if (a < 0 || in_plan[static_cast<std::size_t>(a)]) continue;
     in_plan[static_cast<std::size_t>(a)] = 1;
     plan.push_back(a);
@@ -300,7 +362,12 @@ int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
           break;
         }
       if (!now) continue;
-      for (int f : actions_[static_cast<std::size_t>(a)].add) {
+      std::vector<int> adds = actions_[static_cast<std::size_t>(a)].add;
+      for (int atom : actions_[static_cast<std::size_t>(a)].sense) {
+        adds.push_back(Fact(atom, true));
+        adds.push_back(Fact(atom, false));
+      }
+      for (int f : adds) {
         if (in_state_[static_cast<std::size_t>(f)] || !fact_done[static_cast<std::size_t>(f)]) continue;
         for (int b : achievers_[static_cast<std::size_t>(f)]) {
           if (seen[static_cast<std::size_t>(b)]) continue;

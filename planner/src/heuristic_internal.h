@@ -29,6 +29,7 @@ class RelaxedHeuristic {
  private:
   struct RAction {
     std::vector<int> pre, add, del;
+    std::vector<int> sense;  // atoms sensed (Kw): both polarities, if unknown in the state
   };
   int Fact(int atom, bool positive) const { return positive ? atom : num_atoms_ + atom; }
   int PairFact(int fterm, int value);

@@ -283,7 +283,9 @@ class Searcher {
           items.push_back({std::move(y), static_cast<int>(q), a, !pending && hy < RelaxedHeuristic::kInfinity,
                            std::move(yh)});
           memory_ += items.back().state.bytes();
-          if (goal || hy < h0) {
+          // A state that branches on a sensed outcome counts as progress unless it is
+          // worse: branching only adds knowledge.
+          if (goal || hy < h0 || (pending && hy <= h0)) {
             found = static_cast<int>(items.size()) - 1;
             break;
           }
@@ -399,7 +401,10 @@ class Searcher {
           lifo.push_back(id);
           break;
         case SearchAlgorithm::kGreedyBestFirst:
-          pq.push({node.h, preferred ? 0 : 1, order++, id});
+          // After enforced hill-climbing failed: best-first on g + 2h (weighted A*, with
+          // helpful successors first among ties). Pure h ordering wanders into deep
+          // sensing subtrees of contingent tasks; the depth term keeps it complete and fast.
+          pq.push({node.depth + 2L * node.h, preferred ? 0 : 1, order++, id});
           break;
         default: {
           const long f = node.depth + static_cast<long>(options_.astar_weight * node.h);
