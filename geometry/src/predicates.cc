@@ -22,7 +22,9 @@ BoundedScene::BoundedScene(std::vector<Body> bodies) : bodies_(std::move(bodies)
   for (std::size_t b = 0; b < bodies_.size(); ++b) {
     const Body& body = bodies_[b];
     for (std::size_t k = 0; k < body.body.pieces.size(); ++k) {
-      pieces_.push_back({MakeShape(body.body.pieces[k], body.X_WO), static_cast<int>(b)});
+      const BoundingSphere& sphere = body.body.spheres[k];
+      pieces_.push_back({MakeShape(body.body.pieces[k], body.X_WO), static_cast<int>(b),
+                         body.X_WO * sphere.center, sphere.radius});
       Aabb box;
       for (const Eigen::Vector3d& v : body.body.pieces[k].vertices) {
         const Eigen::Vector3d w = body.X_WO * v;
@@ -41,6 +43,21 @@ bool BoundedScene::Collides(const ConvexShape& shape, const Aabb& box, double ma
   return tree_.Query(box, margin, [&](int i) {
     if (!GjkCollide(shape, pieces_[i].shape, options).collide) return false;
     if (hit_body) *hit_body = pieces_[i].body;
+    return true;
+  });
+}
+
+bool BoundedScene::Collides(const ConvexShape& shape, const Eigen::Vector3d& center, double radius,
+                            double margin, int* hit_body) const {
+  GjkOptions options;
+  options.margin = margin;
+  const Aabb box{center.array() - radius, center.array() + radius};
+  return tree_.Query(box, margin, [&](int i) {
+    const Piece& piece = pieces_[i];
+    const double r = radius + piece.radius + margin;
+    if ((piece.center - center).squaredNorm() > r * r) return false;
+    if (!GjkCollide(shape, piece.shape, options).collide) return false;
+    if (hit_body) *hit_body = piece.body;
     return true;
   });
 }
@@ -68,7 +85,7 @@ bool BodyVsScene(const BoundedBody& body, const Pose& X_WB, const BoundedScene& 
                  double margin) {
   for (std::size_t k = 0; k < body.pieces.size(); ++k) {
     const ConvexShape shape = MakeShape(body.pieces[k], X_WB);
-    if (scene.Collides(shape, SphereAabb(body.spheres[k], X_WB), margin)) return true;
+    if (scene.Collides(shape, X_WB * body.spheres[k].center, body.spheres[k].radius, margin)) return true;
   }
   return false;
 }

@@ -130,7 +130,10 @@ SweptVolume ComputeSweptVolume(const BoundedRobot& robot, const Pose& X_WB,
 bool SweptCollides(const SweptVolume& swept, const BoundedScene& scene,
                    const PredicateOptions& options) {
   for (const SweptPiece& piece : swept.pieces) {
-    if (scene.Collides(piece.shape(), piece.box, options.margin)) return true;
+    // A sphere around both poses' spheres (plus the piece margin) for the broad phase.
+    const Eigen::Vector3d c0 = piece.X_W0 * piece.sphere.center, c1 = piece.X_W1 * piece.sphere.center;
+    const double radius = 0.5 * (c1 - c0).norm() + piece.sphere.radius + piece.margin;
+    if (scene.Collides(piece.shape(), 0.5 * (c0 + c1), radius, options.margin)) return true;
   }
   return false;
 }

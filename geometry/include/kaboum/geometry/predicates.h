@@ -64,11 +64,17 @@ class BoundedScene {
   /// comes within `margin` of any scene piece. Sets *hit_body to the body hit, if given.
   bool Collides(const ConvexShape& shape, const Aabb& box, double margin,
                 int* hit_body = nullptr) const;
+  /// Same, with a world bounding sphere of the shape (margin included) for a cheaper
+  /// rejection of candidates whose boxes overlap.
+  bool Collides(const ConvexShape& shape, const Eigen::Vector3d& center, double radius,
+                double margin, int* hit_body = nullptr) const;
 
  private:
   struct Piece {
     ConvexShape shape;
     int body;
+    Eigen::Vector3d center;  ///< world bounding sphere
+    double radius;
   };
   std::vector<Body> bodies_;
   std::vector<Piece> pieces_;
