@@ -461,8 +461,28 @@ class Simplifier {
     });
     if (shared != 2 || common != 2 || opposite[0] == opposite[1]) return false;
     if (Valence(opposite[0]) <= 3 || Valence(opposite[1]) <= 3) return false;
-    // Fold-over and degeneracy guard on every surviving triangle.
+    // Certified side test (Shewchuk's orient3d error bound): v' must be on the outer side
+    // of every star triangle in exact arithmetic, not only of the rounded unit planes the
+    // optimiser used (slivers have badly rounded normals). This is what the enclosure
+    // proof needs: every tetrahedron (t, v') is positively oriented.
     bool ok = true;
+    auto outer_side = [&](std::uint32_t t, int) {
+      const auto& tr = tri_[t];
+      const Eigen::Vector3d e1 = pos_[tr[1]] - pos_[tr[0]];
+      const Eigen::Vector3d e2 = pos_[tr[2]] - pos_[tr[0]];
+      const Eigen::Vector3d e3 = v - pos_[tr[0]];
+      const double det = e1.cross(e2).dot(e3);
+      const double permanent = (e1.cwiseAbs().cross(e2.cwiseAbs())).cwiseAbs().dot(e3.cwiseAbs()) +
+                               (e1.y() * e2.z()) * 0.0;
+      // Bound for the rounding of the differences and the determinant (conservative).
+      const double bound = 1e-14 * (permanent + e1.norm() * e2.norm() * e3.norm());
+      if (!(det > bound)) ok = false;
+    };
+    ForEachTriangle(a, outer_side);
+    if (!ok) return false;
+    ForEachTriangle(b, outer_side);
+    if (!ok) return false;
+    // Fold-over and degeneracy guard on every surviving triangle.
     auto check = [&](std::uint32_t t, int k, std::uint32_t other) {
       const auto& tr = tri_[t];
       if (tr[(k + 1) % 3] == other || tr[(k + 2) % 3] == other) return;  // removed

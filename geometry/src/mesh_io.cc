@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <memory>
 #include <sstream>
 #include <system_error>
@@ -81,8 +85,33 @@ aiMesh* MakeAiMesh(const TriangleMesh& mesh, const std::string& name) {
   return out;
 }
 
+// OBJ is written by hand in full double precision (%.17g), so a bounding mesh written
+// as .obj keeps its exact enclosure; assimp's exporters store 32-bit floats.
+void WriteObj(const std::vector<const TriangleMesh*>& meshes, const std::filesystem::path& path) {
+  FILE* out = std::fopen(path.string().c_str(), "w");
+  if (out == nullptr) Fail(path, std::string("cannot write: ") + std::strerror(errno));
+  std::fprintf(out, "# kaboum\n");
+  std::size_t base = 1;
+  for (std::size_t i = 0; i < meshes.size(); ++i) {
+    std::fprintf(out, "o piece_%zu\n", i);
+    for (const auto& v : meshes[i]->vertices) {
+      std::fprintf(out, "v %.17g %.17g %.17g\n", v.x(), v.y(), v.z());
+    }
+    for (const auto& t : meshes[i]->triangles) {
+      std::fprintf(out, "f %zu %zu %zu\n", t[0] + base, t[1] + base, t[2] + base);
+    }
+    base += meshes[i]->vertices.size();
+  }
+  const bool ok = std::ferror(out) == 0;
+  if (std::fclose(out) != 0 || !ok) Fail(path, "write failed");
+}
+
 void Export(const std::vector<const TriangleMesh*>& meshes, const std::filesystem::path& path) {
   const std::string ext = Lower(path.extension().string());
+  if (ext == ".obj") {
+    WriteObj(meshes, path);
+    return;
+  }
   std::string format;
   if (ext == ".stl") format = "stlb";
   else if (ext == ".ply") format = "plyb";
@@ -125,6 +154,42 @@ void Export(const std::vector<const TriangleMesh*>& meshes, const std::filesyste
   }
 }
 
+// Reads back the full-precision OBJ files WriteObj produces ("# kaboum" first line);
+// assimp would parse them as 32-bit floats. Returns false for any other file.
+bool ReadKaboumObj(const std::filesystem::path& path, TriangleMesh& mesh, std::size_t* solids) {
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line) || line != "# kaboum") return false;
+  *solids = 0;
+  std::size_t number = 1;
+  while (std::getline(in, line)) {
+    ++number;
+    std::istringstream fields(line);
+    std::string tag;
+    fields >> tag;
+    if (tag == "v") {
+      Eigen::Vector3d v;
+      if (!(fields >> v.x() >> v.y() >> v.z())) Fail(path, "line " + std::to_string(number) + ": bad vertex");
+      mesh.vertices.push_back(v);
+    } else if (tag == "f") {
+      std::array<long, 3> idx{};
+      if (!(fields >> idx[0] >> idx[1] >> idx[2])) Fail(path, "line " + std::to_string(number) + ": bad face");
+      std::array<std::uint32_t, 3> t{};
+      for (int k = 0; k < 3; ++k) {
+        if (idx[k] < 1 || static_cast<std::size_t>(idx[k]) > mesh.vertices.size()) {
+          Fail(path, "line " + std::to_string(number) + ": vertex index " + std::to_string(idx[k]) +
+                         " out of range 1.." + std::to_string(mesh.vertices.size()));
+        }
+        t[k] = static_cast<std::uint32_t>(idx[k] - 1);
+      }
+      mesh.triangles.push_back(t);
+    } else if (tag == "o") {
+      ++*solids;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 LoadedMesh LoadMesh(const std::filesystem::path& path, const MeshLoadOptions& options) {
@@ -143,14 +208,23 @@ LoadedMesh LoadMesh(const std::filesystem::path& path, const MeshLoadOptions& op
     Fail(path, "unknown mesh format '" + ext +
                    "', expected one assimp reads (.stl, .obj, .ply, .dae, .gltf, .glb, ...)");
   }
-  // Triangulate only: welding is ours (assimp's join also compares normals).
-  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate);
-  if (scene == nullptr || scene->mRootNode == nullptr) {
-    Fail(path, std::string("cannot parse: ") + importer.GetErrorString());
-  }
   LoadedMesh loaded;
-  loaded.solids = scene->mNumMeshes;
-  Flatten(*scene, *scene->mRootNode, aiMatrix4x4(), options.scale, loaded.mesh, path);
+  if (ext == ".obj" && ReadKaboumObj(path, loaded.mesh, &loaded.solids)) {
+    for (std::size_t i = 0; i < loaded.mesh.vertices.size(); ++i) {
+      if (!loaded.mesh.vertices[i].allFinite()) {
+        Fail(path, "vertex " + std::to_string(i) + " has a non-finite coordinate, expected finite numbers");
+      }
+      loaded.mesh.vertices[i] *= options.scale;
+    }
+  } else {
+    // Triangulate only: welding is ours (assimp's join also compares normals).
+    const aiScene* scene = importer.ReadFile(path.string(), aiProcess_Triangulate);
+    if (scene == nullptr || scene->mRootNode == nullptr) {
+      Fail(path, std::string("cannot parse: ") + importer.GetErrorString());
+    }
+    loaded.solids = scene->mNumMeshes;
+    Flatten(*scene, *scene->mRootNode, aiMatrix4x4(), options.scale, loaded.mesh, path);
+  }
   if (loaded.mesh.triangles.empty()) Fail(path, "contains no triangles");
   try {
     loaded.repair = RepairMesh(loaded.mesh, options.repair);

@@ -38,7 +38,11 @@ struct LoadedMesh {
 LoadedMesh LoadMesh(const std::filesystem::path& path, const MeshLoadOptions& options = {});
 
 /// Writes a mesh; the format follows the extension: .stl (binary), .ply (binary), .obj,
-/// .gltf, .glb. Throws IoError (file and reason) for an unknown extension or write failure.
+/// .gltf, .glb. Only .obj keeps full double precision (written by hand with 17 digits and
+/// read back exactly by LoadMesh, which recognises its "# kaboum" header);
+/// the others store 32-bit floats (relative rounding ~6e-8, which can move a vertex
+/// across a bounding surface by that much). Throws IoError (file and reason) for an
+/// unknown extension or write failure.
 void SaveMesh(const TriangleMesh& mesh, const std::filesystem::path& path);
 
 /// Writes a convex set as a scene with one node (and one mesh) per piece, named

@@ -59,6 +59,10 @@ struct MeasureOptions {
 struct ApproximationReport {
   std::size_t vertices_tested = 0;
   std::size_t vertices_outside = 0;  ///< input vertices outside the approximation
+  /// Outside vertices where the input's own winding number is ≤ 0 (inverted or
+  /// self-intersecting input regions: not inside the input solid either, so not covered
+  /// by the enclosure guarantee). Counted here, not in vertices_outside.
+  std::size_t vertices_outside_inverted = 0;
   double max_outside_distance = 0;   ///< how far the worst of them is (metres)
   /// One-sided Hausdorff from the approximation's surface to the input solid: samples
   /// inside the input (w ≥ ½) count 0, others their distance to the input surface.
