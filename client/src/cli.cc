@@ -12,6 +12,7 @@ int RunCli(int argc, char** argv) {
   AddGeometryCommands(app, &exit_code);
   AddPlanCommands(app, &exit_code);
   AddSystemCommands(app, &exit_code);
+  AddScenarioCommands(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -16,6 +16,9 @@ void AddPlanCommands(CLI::App& app, int* exit_code);
 /// (client/src/system_cli.cc).
 void AddSystemCommands(CLI::App& app, int* exit_code);
 
+/// `kaboum scenario run|check|svg DIR ...`: TAMP scenarios offline (client/src/scenario_cli.cc).
+void AddScenarioCommands(CLI::App& app, int* exit_code);
+
 /// Runs the CLI on argv; returns the process exit code. Never throws.
 int RunCli(int argc, char** argv);
 
