@@ -1,0 +1,124 @@
+// Conformance: every search engine solves the same problems with validated plans and
+// gives the same solvability verdicts (typed over the engines).
+
+#include "planner_test_util.h"
+
+namespace kaboum::planner {
+namespace {
+
+template <SearchAlgorithm A>
+struct Engine {
+  static constexpr SearchAlgorithm kAlgorithm = A;
+};
+
+template <typename E>
+class PlannerConformance : public ::testing::Test {
+ protected:
+  PlanResult Solve(const Task& task, const ExternRegistry& externs) {
+    SearchOptions options;
+    options.algorithm = E::kAlgorithm;
+    options.time_limit = 30.0;
+    return testing::PlanAndValidate(task, externs, options);
+  }
+};
+
+using Engines = ::testing::Types<Engine<SearchAlgorithm::kBreadthFirst>, Engine<SearchAlgorithm::kDepthFirst>,
+                                 Engine<SearchAlgorithm::kIterativeDeepening>,
+                                 Engine<SearchAlgorithm::kGreedyBestFirst>, Engine<SearchAlgorithm::kAStar>>;
+TYPED_TEST_SUITE(PlannerConformance, Engines);
+
+const char* const kTinyPddlDomain = R"((define (domain lamp)
+  (:predicates (on) (broken) (fixed))
+  (:action look :observe (broken))
+  (:action repair :precondition (broken) :effect (and (fixed) (not (broken))))
+  (:action switch :precondition (not (broken)) :effect (on)))
+)";
+const char* const kTinyPddlProblem = R"((define (problem p) (:domain lamp)
+  (:init (unknown (broken)))
+  (:goal (on)))
+)";
+
+TYPED_TEST(PlannerConformance, ForceSensing) {
+  // A contingent task: four validated leaves.
+  const Task task = testing::LoadDomainTask("force_sensing", "force_sensing_2");
+  const ExternRegistry externs;
+  const PlanResult r = this->Solve(task, externs);
+  ASSERT_EQ(r.status, PlanStatus::kSolved);
+  EXPECT_EQ(r.plan.num_leaves(), 4u);
+}
+
+TYPED_TEST(PlannerConformance, BimanualAssembly) {
+  // A deterministic task with cached externs.
+  const Task task = testing::LoadDomainTask("bimanual_assembly", "bimanual_assembly_problem");
+  ExternRegistry externs;
+  externs.RegisterPredicate("canGrasp", [](std::span<const std::string> a) {
+    return a[0] == "robot1" || a[1] == "o2" || a[1] == "o3";
+  });
+  const PlanResult r = this->Solve(task, externs);
+  ASSERT_EQ(r.status, PlanStatus::kSolved);
+  EXPECT_GE(r.plan.num_actions(), 6u);
+}
+
+TYPED_TEST(PlannerConformance, StackedFive) {
+  // STACKED 5: a plan of at least the optimal 14 actions.
+  const Task task = testing::StackedTask(5);
+  const ExternRegistry externs;
+  const PlanResult r = this->Solve(task, externs);
+  ASSERT_EQ(r.status, PlanStatus::kSolved);
+  EXPECT_GE(r.plan.num_actions(), 14u);
+}
+
+TYPED_TEST(PlannerConformance, ProvesUnsolvable) {
+  // With bimanual assembly's robot2 unable to grasp anything and robot1 only the pipe,
+  // no gearbox can be built: every engine says so.
+  const Task task = testing::LoadDomainTask("bimanual_assembly", "bimanual_assembly_problem");
+  ExternRegistry externs;
+  externs.RegisterPredicate("canGrasp", [](std::span<const std::string> a) {
+    return a[0] == "robot1" && a[1] == "o1";
+  });
+  SearchOptions options;
+  options.algorithm = TypeParam::kAlgorithm;
+  const PlanResult r = Plan(task, externs, options);
+  EXPECT_EQ(r.status, PlanStatus::kUnsolvable);
+}
+
+TYPED_TEST(PlannerConformance, TinyContingentPddl) {
+  // Contingent PDDL from a fresh clone (no shared data): sense, then repair or not.
+  const Task task = ParseContingentPddl(kTinyPddlDomain, "lamp.pddl", kTinyPddlProblem, "p.pddl");
+  const ExternRegistry externs;
+  const PlanResult r = this->Solve(task, externs);
+  ASSERT_EQ(r.status, PlanStatus::kSolved);
+  EXPECT_EQ(r.plan.num_leaves(), 2u);
+  EXPECT_EQ(r.plan.num_branches(), 1u);
+}
+
+TYPED_TEST(PlannerConformance, ClgBenchmarks) {
+  // The CLG benchmarks plan and validate against their hidden states (shared data).
+  KABOUM_REQUIRE_SHARED_DATA("contingent/clg");
+  const auto dir = kaboum::testing::SharedData("contingent/clg");
+  struct Case {
+    std::string name, problem, hidden;
+  };
+  for (const Case& c : {Case{"ebtcs-10", "p.pddl", "hidden.pddl"}, Case{"medpks010", "p.pddl", ""},
+                        Case{"blocks3", "p.pddl", ""}}) {
+    if (TypeParam::kAlgorithm == SearchAlgorithm::kIterativeDeepening && c.name != "blocks3") continue;
+    if (TypeParam::kAlgorithm == SearchAlgorithm::kBreadthFirst && c.name == "medpks010") continue;
+    const auto d = dir / c.name;
+    const std::string hidden = c.hidden.empty() ? "" : testing::ReadText(d / c.hidden);
+    const Task task = ParseContingentPddl(testing::ReadText(d / "d.pddl"), (d / "d.pddl").string(),
+                                          testing::ReadText(d / c.problem), (d / c.problem).string(), hidden,
+                                          (d / "hidden.pddl").string());
+    const ExternRegistry externs;
+    const PlanResult r = this->Solve(task, externs);
+    ASSERT_EQ(r.status, PlanStatus::kSolved) << c.name;
+    const ValidationResult v = ValidatePlan(task, r.plan, externs);
+    EXPECT_TRUE(v.valid) << c.name << ": " << v.error;
+    EXPECT_TRUE(v.exhaustive) << c.name;
+    if (!task.problem.hidden_worlds.empty()) {
+      EXPECT_EQ(v.worlds_checked, task.problem.hidden_worlds.size());
+    }
+  }
+}
+
+}  // namespace
+}  // namespace kaboum::planner
