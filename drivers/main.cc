@@ -1,5 +1,10 @@
 // kaboum-exec: the executor process (see drivers/include/kaboum/drivers/executor_service.h).
+// Signals: SIGTERM/SIGINT stop the robot safely and exit.
+#include <systemd/sd-daemon.h>
+
 #include <csignal>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -16,12 +21,13 @@ extern "C" void OnSignal(int) { g_stop = true; }
 
 int main(int argc, char** argv) {
   CLI::App app{"kaboum-exec: follows KABouM plan trees on the robot drivers"};
-  std::string config, hidden, level = "info", xml, tag;
+  std::string config, hidden, level = "info", xml, tag, state_dir;
   int domain = -1;
   double time_scale = -1.0;
   app.add_option("-c,--config", config, "JSON configuration (deploy/config/kaboum-exec.json)");
   app.add_option("--hidden-world", hidden, "hidden-world JSON answering sensing (simulation)");
   app.add_option("--time-scale", time_scale, "simulated seconds per second (0 = instant)");
+  app.add_option("--state-dir", state_dir, "folder for executions.jsonl");
   app.add_option("--domain", domain, "DDS domain id (default $KABOUM_DDS_DOMAIN or 0)");
   app.add_option("--dds-tag", tag, "discovery tag of the loopback configuration");
   app.add_option("--dds-xml", xml, "Cyclone XML configuration (overrides loopback)");
@@ -38,9 +44,26 @@ int main(int argc, char** argv) {
     if (domain >= 0) options.dds.domain_id = static_cast<std::uint32_t>(domain);
     if (!tag.empty()) options.dds.xml = kaboum::protocol::LoopbackXml(tag);
     if (!xml.empty()) options.dds.xml = xml;
+    if (!state_dir.empty()) {
+      std::filesystem::create_directories(state_dir);
+      options.state_dir = state_dir;
+    }
+    // systemd (Type=notify, WatchdogSec=): no-ops when not started by systemd.
+    std::uint64_t watchdog_usec = 0;
+    const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
+    auto last_kick = std::chrono::steady_clock::now();
+    options.on_ready = [] { sd_notify(0, "READY=1\nSTATUS=following plans"); };
+    options.heartbeat = [&] {
+      const auto now = std::chrono::steady_clock::now();
+      if (watchdog && now - last_kick > std::chrono::microseconds(watchdog_usec / 2)) {
+        sd_notify(0, "WATCHDOG=1");
+        last_kick = now;
+      }
+    };
     std::signal(SIGTERM, OnSignal);
     std::signal(SIGINT, OnSignal);
     kaboum::drivers::RunExecutor(options, g_stop);
+    sd_notify(0, "STOPPING=1");
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "kaboum-exec: error: " << e.what() << "\n";

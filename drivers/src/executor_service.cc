@@ -63,7 +63,9 @@ class Service {
   ExecutorStats Run() {
     spdlog::info("kaboum-exec '{}' on DDS domain {}: ready", options_.executor_id,
                  participant_.domain_id());
+    if (options_.on_ready) options_.on_ready();
     while (!stop_) {
+      if (options_.heartbeat) options_.heartbeat();
       Poll();
       if (!queue_.empty()) {
         const Key key = queue_.front();
@@ -154,6 +156,13 @@ class Service {
     s.stamp_ns = protocol::SteadyNowNs();
     exec_status_.Write(s);
     if (ok) ++stats_.requests_succeeded;
+    if (!options_.state_dir.empty()) {
+      std::ofstream log(options_.state_dir + "/executions.jsonl", std::ios::app);
+      log << json{{"client_id", key.first}, {"request_id", key.second}, {"ok", ok},
+                  {"message", message}, {"world", world}}
+                 .dump()
+          << "\n";
+    }
     spdlog::info("request {}/{}: execution {} ({})", key.first, key.second,
                  ok ? "succeeded" : "failed", message);
   }
@@ -185,6 +194,7 @@ class Service {
         *why = "timed out waiting for branch " + std::to_string(id);
         return nullptr;
       }
+      if (options_.heartbeat) options_.heartbeat();
       waitset_.Wait(50ms);
     }
   }
@@ -225,6 +235,7 @@ class Service {
     PlanFollower follower(*driver, run.context.value("actions", json::object()));
     std::string stop_reason;
     auto should_stop = [&]() {
+      if (options_.heartbeat) options_.heartbeat();
       Poll();
       if (stop_) stop_reason = "executor shutting down";
       else if (runs_[key].terminal) stop_reason = runs_[key].terminal_reason;

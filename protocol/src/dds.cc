@@ -221,6 +221,7 @@ Participant::Participant(const DdsConfig& config) : domain_id_(config.domain_id)
     } else {
       ++it->second.second;
     }
+    owns_domain_ = true;
   }
   participant_ = dds_create_participant(domain_id_, nullptr, nullptr);
   if (participant_ < 0) {
@@ -228,14 +229,11 @@ Participant::Participant(const DdsConfig& config) : domain_id_(config.domain_id)
     participant_ = 0;
     Fail("dds_create_participant(" + std::to_string(domain_id_) + ")", rc);
   }
-  // Remember whether we took a domain reference (xml non-empty) by keeping the topic map
-  // key "" as a marker is unnecessary: the destructor re-derives it from the registry.
-  if (config.xml.empty()) domain_id_ |= 0x80000000u;  // marks "no domain reference"
 }
 
 Participant::~Participant() {
   if (participant_ > 0) dds_delete(participant_);
-  if (domain_id_ & 0x80000000u) return;
+  if (!owns_domain_) return;
   auto& reg = Domains();
   std::lock_guard lock(reg.mutex);
   auto it = reg.domains.find(domain_id_);
@@ -474,6 +472,8 @@ DdsConfig DefaultDdsConfig() {
   }
   if (const char* x = std::getenv("KABOUM_DDS_XML"); x && *x) {
     config.xml = x;
+  } else if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri && *uri) {
+    config.xml.clear();  // Cyclone reads $CYCLONEDDS_URI itself (a deployment's XML)
   } else {
     const char* tag = std::getenv("KABOUM_DDS_TAG");
     config.xml = LoopbackXml(tag ? tag : "");

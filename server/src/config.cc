@@ -48,9 +48,9 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
   if (!j.is_object()) throw InvalidArgument("kaboumd configuration '" + path.string() + "': expected an object");
   static const std::set<std::string> kKeys = {
       "workers", "queue_capacity", "max_payload_bytes", "default_time_limit_s",
-      "max_time_limit_s", "state_dir", "log_level", "dds_domain", "dds_tag", "dds_xml"};
+      "max_time_limit_s", "state_dir", "cache_dir", "log_level", "dds_domain", "dds_tag", "dds_xml"};
   for (const auto& [key, value] : j.items()) {
-    if (!kKeys.count(key)) {
+    if (!kKeys.count(key) && key.rfind('_', 0) != 0) {  // "_comment" etc. are comments
       throw InvalidArgument("kaboumd configuration '" + path.string() + "': unknown key '" + key + "'");
     }
   }
@@ -61,6 +61,7 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
     c.default_time_limit_s = j.value("default_time_limit_s", c.default_time_limit_s);
     c.max_time_limit_s = j.value("max_time_limit_s", c.max_time_limit_s);
     if (j.contains("state_dir")) c.state_dir = j["state_dir"].get<std::string>();
+    if (j.contains("cache_dir")) c.cache_dir = j["cache_dir"].get<std::string>();
     c.log_level = j.value("log_level", c.log_level);
     if (j.contains("dds_domain")) c.dds.domain_id = j["dds_domain"].get<std::uint32_t>();
     if (j.contains("dds_tag")) c.dds.xml = protocol::LoopbackXml(j["dds_tag"].get<std::string>());

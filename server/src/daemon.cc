@@ -23,6 +23,10 @@ namespace reason = protocol::reason;
 using Clock = std::chrono::steady_clock;
 using Key = std::pair<std::string, std::string>;
 
+std::filesystem::path CacheRoot(const ServerConfig& c) {
+  return c.cache_dir.empty() ? c.state_dir : c.cache_dir;
+}
+
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 }  // namespace
@@ -95,7 +99,7 @@ struct Daemon::Impl {
   Impl(ServerConfig c, std::unique_ptr<PlannerBackend> b)
       : config((ValidateServerConfig(c), std::move(c))),
         backend(std::move(b)),
-        scenes(config.state_dir.empty() ? std::filesystem::path{} : config.state_dir / "scenes"),
+        scenes(CacheRoot(config).empty() ? std::filesystem::path{} : CacheRoot(config) / "scenes"),
         journal(config.state_dir.empty() ? std::filesystem::path{}
                                          : config.state_dir / "journal.jsonl"),
         participant(config.dds) {

@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -28,6 +29,13 @@ struct ExecutorOptions {
   SimulatedDriverOptions simulation;
   /// How long to wait for the daemon's next branch after a sensing update. Default 30 s.
   std::chrono::milliseconds branch_timeout{30000};
+  /// Folder for executions.jsonl (one line per finished request: id, outcome, final
+  /// world). Empty: none. Default empty.
+  std::string state_dir;
+  /// Called from the executor's loop at least every 100 ms (systemd watchdog kicks).
+  std::function<void()> heartbeat;
+  /// Called once the DDS endpoints are up (systemd READY).
+  std::function<void()> on_ready;
 };
 
 /// Loads an ExecutorOptions JSON file ({"executor_id", "hidden_world" (path),

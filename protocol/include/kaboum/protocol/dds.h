@@ -40,6 +40,7 @@ class Participant {
 
  private:
   std::uint32_t domain_id_;
+  bool owns_domain_ = false;  // holds a reference in the process-wide domain registry
   dds_entity_t participant_ = 0;
   std::mutex mutex_;
   std::map<std::string, dds_entity_t> topics_;

@@ -65,8 +65,9 @@ struct DdsConfig {
 std::string LoopbackXml(const std::string& tag = "", int max_processes = 32);
 
 /// The default configuration used by kaboumd, kaboum-exec and kaboum: domain from
-/// $KABOUM_DDS_DOMAIN (default 0), XML from $KABOUM_DDS_XML if set, else LoopbackXml with
-/// tag $KABOUM_DDS_TAG. Throws InvalidArgument on a malformed $KABOUM_DDS_DOMAIN.
+/// $KABOUM_DDS_DOMAIN (default 0); XML from $KABOUM_DDS_XML if set, else Cyclone's own
+/// $CYCLONEDDS_URI if set (deployments, deploy/dds/), else LoopbackXml with tag
+/// $KABOUM_DDS_TAG. Throws InvalidArgument on a malformed $KABOUM_DDS_DOMAIN.
 DdsConfig DefaultDdsConfig();
 
 }  // namespace kaboum::protocol

@@ -30,13 +30,16 @@ struct ServerConfig {
   /// only (nothing survives a restart). Default empty; deploy/config sets
   /// /var/lib/kaboum.
   std::filesystem::path state_dir;
+  /// Disk caches (scenes/: preprocessed scenes, externs/: extern* results), both keyed by
+  /// scene content hash. Empty: state_dir. Default empty.
+  std::filesystem::path cache_dir;
   /// spdlog level name (trace, debug, info, warn, error, off), applied to the default
   /// logger when the Daemon is built. Default "info".
   std::string log_level = "info";
 };
 
-/// Reads a configuration file over `defaults`. Throws IoError if unreadable, ParseError on
-/// malformed JSON, InvalidArgument on an unknown key or a value out of range (naming both).
+/// Reads a configuration file over `defaults` (keys starting with '_' are comments). Throws
+/// IoError if unreadable, ParseError on malformed JSON, InvalidArgument on an unknown key or a value out of range (naming both).
 ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerConfig& defaults);
 /// LoadServerConfig over the documented defaults.
 ServerConfig LoadServerConfig(const std::filesystem::path& path);

@@ -1,0 +1,31 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  KABouM default Cyclone DDS configuration (installed to <confdir>/dds/cyclonedds.xml and
+  used by the systemd units through CYCLONEDDS_URI). Loopback only: kaboumd, kaboum-exec and
+  local `kaboum` clients talk over 127.0.0.1, without multicast, discovering each other by
+  unicast on the loopback peer. Nothing is reachable from the network.
+
+  Without CYCLONEDDS_URI the programs build the same configuration themselves
+  (kaboum::protocol::LoopbackXml, with the discovery tag $KABOUM_DDS_TAG); tests and
+  `kaboum demo` add a unique tag per run so concurrent systems never see each other.
+
+  To accept remote clients, use deployment.xml (next to this file) instead.
+-->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain id="any">
+    <General>
+      <Interfaces>
+        <NetworkInterface address="127.0.0.1"/>
+      </Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+    </General>
+    <Discovery>
+      <!-- Unicast discovery needs predictable ports: one participant index per process. -->
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>
+      <Peers>
+        <Peer address="127.0.0.1"/>
+      </Peers>
+    </Discovery>
+  </Domain>
+</CycloneDDS>

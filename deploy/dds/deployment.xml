@@ -1,0 +1,58 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  KABouM Cyclone DDS configuration for a real deployment: the robot computer runs kaboumd
+  and kaboum-exec; operators submit tasks from other machines on the robot network.
+
+  Install it as <confdir>/dds/cyclonedds.xml (or point CYCLONEDDS_URI at it) and edit:
+   1. NetworkInterface: the robot network interface (name="eth1" or address="10.0.0.5").
+   2. Discovery: keep multicast off and list every machine that may run a client in Peers
+      (unicast discovery, works across switches that drop multicast), or set
+      AllowMulticast to "spdp" on a network where multicast discovery is allowed.
+   3. Tag: a site-specific discovery tag so that other DDS systems on the same network and
+      domain id (e.g. ROS 2) are ignored. Clients must use the same tag and domain id
+      (KABOUM_DDS_DOMAIN, and this file via CYCLONEDDS_URI).
+   4. DDS Security: to authenticate and encrypt, uncomment the Security block and generate
+      certificates (deploy/security/make-test-pki.sh makes a test PKI; use your CA in
+      production). Every participant then needs its own identity certificate.
+  Firewall: allow UDP 7400 + 250 * domain .. + 250 (Cyclone's port range for the domain).
+-->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain id="any">
+    <General>
+      <Interfaces>
+        <NetworkInterface name="eth1" priority="default" multicast="false"/>
+      </Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+      <MaxMessageSize>65500B</MaxMessageSize>
+    </General>
+    <Discovery>
+      <Tag>kaboum-site</Tag>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>
+      <Peers>
+        <Peer address="127.0.0.1"/>
+        <Peer address="10.0.0.20"/>  <!-- operator workstation -->
+        <Peer address="10.0.0.21"/>  <!-- second workstation -->
+      </Peers>
+    </Discovery>
+    <!--
+    <Security>
+      <Authentication>
+        <Library path="dds_security_auth" initFunction="init_authentication" finalizeFunction="finalize_authentication"/>
+        <IdentityCA>file:/etc/kaboum/pki/ca.pem</IdentityCA>
+        <IdentityCertificate>file:/etc/kaboum/pki/kaboumd/cert.pem</IdentityCertificate>
+        <PrivateKey>file:/etc/kaboum/pki/kaboumd/key.pem</PrivateKey>
+      </Authentication>
+      <AccessControl>
+        <Library path="dds_security_ac" initFunction="init_access_control" finalizeFunction="finalize_access_control"/>
+        <PermissionsCA>file:/etc/kaboum/pki/ca.pem</PermissionsCA>
+        <Governance>file:/etc/kaboum/pki/governance.p7s</Governance>
+        <Permissions>file:/etc/kaboum/pki/kaboumd/permissions.p7s</Permissions>
+      </AccessControl>
+      <Cryptographic>
+        <Library path="dds_security_crypto" initFunction="init_crypto" finalizeFunction="finalize_crypto"/>
+      </Cryptographic>
+    </Security>
+    -->
+  </Domain>
+</CycloneDDS>
