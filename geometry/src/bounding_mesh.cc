@@ -120,7 +120,7 @@ Candidate EnumerateContraction(const Problem& p, const std::vector<Plane>& plane
   const int k = static_cast<int>(planes.size());
   auto feasible = [&](const Eigen::Vector3d& v) {
     for (const auto& pl : planes) {
-      if (pl.n.dot(v) + pl.d < 0.0) return false;
+      if (pl.n.dot(v) + pl.d < 0.5 * tau) return false;
     }
     return true;
   };
@@ -195,7 +195,7 @@ Candidate OptimiseContraction(const Problem& p, const std::vector<Plane>& planes
       const Plane* violated = nullptr;
       double most = 0.0;
       for (const auto& pl : planes) {
-        const double s = pl.n.dot(v) + pl.d;
+        const double s = pl.n.dot(v) + pl.d - 0.5 * tau;
         if (s < most) {
           bool in_set = false;
           for (int i = 0; i < m; ++i) in_set = in_set || active[i] == &pl;
@@ -261,7 +261,7 @@ class Simplifier {
     }
     centre_ = 0.5 * (lo + hi);
     diag_ = (hi - lo).norm();
-    tau_ = 1e-12 * diag_;
+    tau_ = 1e-11 * diag_;
     pos_.resize(n);
     for (std::size_t i = 0; i < n; ++i) pos_[i] = mesh.vertices[i] - centre_;
     tri_ = mesh.triangles;
@@ -472,10 +472,14 @@ class Simplifier {
       const Eigen::Vector3d e2 = pos_[tr[2]] - pos_[tr[0]];
       const Eigen::Vector3d e3 = v - pos_[tr[0]];
       const double det = e1.cross(e2).dot(e3);
-      const double permanent = (e1.cwiseAbs().cross(e2.cwiseAbs())).cwiseAbs().dot(e3.cwiseAbs()) +
-                               (e1.y() * e2.z()) * 0.0;
-      // Bound for the rounding of the differences and the determinant (conservative).
-      const double bound = 1e-14 * (permanent + e1.norm() * e2.norm() * e3.norm());
+      const Eigen::Vector3d a1 = e1.cwiseAbs();
+      const Eigen::Vector3d a2 = e2.cwiseAbs();
+      const Eigen::Vector3d a3 = e3.cwiseAbs();
+      const double permanent = a3.x() * (a1.y() * a2.z() + a1.z() * a2.y()) +
+                               a3.y() * (a1.z() * a2.x() + a1.x() * a2.z()) +
+                               a3.z() * (a1.x() * a2.y() + a1.y() * a2.x());
+      // Shewchuk's orient3d bound is 7.8e-16 · permanent; 1e-15 leaves headroom.
+      const double bound = 1e-15 * permanent;
       if (!(det > bound)) ok = false;
     };
     ForEachTriangle(a, outer_side);
