@@ -4,6 +4,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "kaboum/client/cli.h"
 #include "kaboum/client/client.h"
@@ -67,6 +68,17 @@ int WatchAndReport(Client& client, const std::string& request, const std::string
   }
   if (result.timed_out) return 1;
   return ExitCodeFor(result);
+}
+
+// Reads an input file; on failure prints why and sets exit code 2 (bad input).
+std::optional<std::string> ReadInput(const std::string& path, int* exit_code) {
+  try {
+    return ReadFile(path);
+  } catch (const IoError& e) {
+    std::cerr << "kaboum: error: " << e.what() << "\n";
+    *exit_code = 2;
+    return std::nullopt;
+  }
 }
 
 }  // namespace
@@ -221,9 +233,14 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     a->common.Add(cmd);
     cmd->callback([a, exit_code] {
       Submission s;
-      s.domain = ReadFile(a->domain);
-      s.problem = ReadFile(a->problem);
-      if (!a->scene.empty()) s.scene_inline = ReadFile(a->scene);
+      const auto domain = ReadInput(a->domain, exit_code);
+      const auto problem = domain ? ReadInput(a->problem, exit_code) : std::nullopt;
+      const auto scene = a->scene.empty() || !problem ? std::optional<std::string>("")
+                                                      : ReadInput(a->scene, exit_code);
+      if (!domain || !problem || !scene) return;
+      s.domain = *domain;
+      s.problem = *problem;
+      s.scene_inline = *scene;
       s.scene_hash = a->scene_hash;
       json o = {{"search", a->search}, {"execute", !a->no_execute}, {"validate", !a->no_validate}};
       if (a->time_limit > 0) o["time_limit_s"] = a->time_limit;
@@ -324,8 +341,17 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     put->add_option("FILE", *file, "scene JSON")->required();
     common->Add(put);
     put->callback([common, file, exit_code] {
+      const auto text = ReadInput(*file, exit_code);
+      if (!text) return;
       Client client(common->Options());
-      const std::string h = client.PutScene(ReadFile(*file), common->timeout());
+      std::string h;
+      try {
+        h = client.PutScene(*text, common->timeout());
+      } catch (const InvalidArgument& e) {
+        std::cerr << "kaboum: error: " << e.what() << "\n";
+        *exit_code = 2;
+        return;
+      }
       std::cout << (common->json ? json{{"hash", h}}.dump() : h) << "\n";
       *exit_code = 0;
     });
