@@ -5,11 +5,21 @@
 /// unknown in Kf (or Kv(t) with t's value unknown), the only move is a branch node with one
 /// child per outcome (AND node); choosing among applicable actions is an OR node.
 ///
-/// Engines: breadth-first (optimal depth), depth-first, iterative deepening (optimal depth,
-/// little memory), greedy best-first and weighted A* with a delete-relaxation heuristic
-/// over Kf (sensing relaxed optimistically: both outcomes become reachable). All detect
-/// duplicate states (canonical, hashed knowledge states) and prove unsolvability when the
-/// reachable space is exhausted.
+/// Engines (all with duplicate detection on canonical, hashed knowledge states; all prove
+/// unsolvability when the reachable space is exhausted):
+///  - kBreadthFirst: explicit AND/OR graph in breadth-first order with solve-labelling;
+///    shortest plans for deterministic tasks (for contingent tasks: the first complete
+///    solution found in breadth-first order, extracted with minimal depth).
+///  - kDepthFirst: the same graph in depth-first order.
+///  - kIterativeDeepening: depth-first AND/OR search with a transposition table and an
+///    increasing bound on actions per branch; minimal depth.
+///  - kGreedyBestFirst: FF's enforced hill-climbing with helpful actions on the
+///    relaxed-plan heuristic, recursing into every outcome of a branch; if it gets stuck,
+///    complete best-first AND/OR search ordered by g + 2h (helpful successors first).
+///  - kAStar: best-first AND/OR search on g + astar_weight * h.
+/// The heuristic relaxes Kf deletes (sensing gives both outcomes of unknown atoms, Kx
+/// groups and clauses become unit-propagation rules) and adds the cost of restoring goals
+/// and consumed shared facts the relaxed plan destroys.
 ///
 /// Thread safety: Plan() may run concurrently on the same Task and ExternRegistry.
 
