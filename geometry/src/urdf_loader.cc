@@ -14,6 +14,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "kaboum/common/error.h"
+#include "kaboum/geometry/convex_decomposition.h"
 #include "kaboum/geometry/convex_hull.h"
 
 namespace kaboum::geometry {
@@ -301,6 +302,9 @@ ConvexPolytope HullOf(const std::vector<Eigen::Vector3d>& points) {
 }  // namespace
 
 RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfLoadOptions& options) {
+  if (!(options.decomposition_epsilon >= 0) || !std::isfinite(options.decomposition_epsilon))
+    throw InvalidArgument("UrdfLoadOptions::decomposition_epsilon is " +
+                          std::to_string(options.decomposition_epsilon) + ", expected a finite value >= 0");
   if (options.cylinder_segments < 3)
     throw InvalidArgument("UrdfLoadOptions::cylinder_segments is " +
                           std::to_string(options.cylinder_segments) + ", expected >= 3");
@@ -366,8 +370,16 @@ RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfL
       }
       const Pose X_LG = ToPose(origin);
       for (Eigen::Vector3d& v : part.vertices) v = X_LG * v;
-      link.convex.push_back(HullOf(part.vertices));
-      if (is_mesh) link.convex_error = std::numeric_limits<double>::infinity();
+      if (is_mesh && options.decomposition_epsilon > 0) {
+        DecompositionOptions decomposition;
+        decomposition.epsilon = options.decomposition_epsilon;
+        const ConvexSet pieces = ComputeBoundingConvexDecomposition(part, decomposition);
+        link.convex.insert(link.convex.end(), pieces.begin(), pieces.end());
+        link.convex_error = std::max(link.convex_error, options.decomposition_epsilon);
+      } else {
+        link.convex.push_back(HullOf(part.vertices));
+        if (is_mesh) link.convex_error = std::numeric_limits<double>::infinity();
+      }
       const auto base = static_cast<std::uint32_t>(link.mesh.vertices.size());
       link.mesh.vertices.insert(link.mesh.vertices.end(), part.vertices.begin(), part.vertices.end());
       for (const auto& t : part.triangles)

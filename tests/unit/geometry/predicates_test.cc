@@ -168,6 +168,21 @@ TEST(PredicatesTest, Ur5VsRandomObjectsNeverMissesACollision) {
   EXPECT_GT(s.exact_collisions, s.samples / 10);
 }
 
+// UR5 with geom1's bounding convex decomposition (opt-in: it takes ~1 min to build; set
+// KABOUM_DECOMPOSITION_EPS=0.01): never a false free, and every false collision is within ε.
+TEST(PredicatesTest, Ur5DecomposedIsEpsilonPrecise) {
+  KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
+  const char* eps = std::getenv("KABOUM_DECOMPOSITION_EPS");
+  if (!eps) GTEST_SKIP() << "set KABOUM_DECOMPOSITION_EPS (m) to run (slow decomposition)";
+  UrdfLoadOptions options;
+  options.decomposition_epsilon = std::atof(eps);
+  const RobotModel model = LoadUrdf(testing::SharedData("robots/ur5/urdf/ur5_robot.local.urdf"), options);
+  const Stats s = RunRobotVsObjects(model, PropertySamples(2000), 43, {-0.9, -0.9, -0.3}, {0.9, 0.9, 1.0});
+  Report("ur5_decomposed", s);
+  EXPECT_EQ(s.false_free, 0);
+  EXPECT_LE(s.max_false_collision_distance, options.decomposition_epsilon + 1e-9);
+}
+
 // Panda from ../shared/data: never a false free.
 TEST(PredicatesTest, PandaVsRandomObjectsNeverMissesACollision) {
   KABOUM_REQUIRE_SHARED_DATA("robots/panda");

@@ -5,7 +5,8 @@
 /// collision geometry given as meshes (any format assimp reads), boxes, cylinders and
 /// spheres. Each link's convex model is one convex hull per collision element (it encloses
 /// the element exactly; `Link::convex_error` is 0 for primitives and +inf for meshes,
-/// whose hull may stick out of a non-convex mesh). Mesh paths are resolved against the
+/// whose hull may stick out of a non-convex mesh), or, with
+/// UrdfLoadOptions::decomposition_epsilon > 0, a bounding convex decomposition of each mesh. Mesh paths are resolved against the
 /// URDF's folder (relative), `packages` (package://name/...), or taken as absolute, and must
 /// resolve inside one of the allowed roots.
 
@@ -29,6 +30,10 @@ struct UrdfLoadOptions {
   std::string tool_link;
   /// Use <collision> geometry (default) or <visual> geometry.
   bool use_visual = false;
+  /// > 0: mesh elements get geom1's bounding convex decomposition with this ε (m) instead
+  /// of one hull, and `Link::convex_error` = ε. 0 (default): one hull per element (fast;
+  /// seconds per link otherwise).
+  double decomposition_epsilon = 0.0;
   /// Segments of the polygon that circumscribes a <cylinder> (default 24, range ≥ 3).
   int cylinder_segments = 24;
 };
