@@ -1,0 +1,115 @@
+// Acceptance on real data (issue 3, items 1, 2, 3, 5): every mesh under
+// ../shared/data/meshes (messy ones included) and every robot visual link mesh. Skips
+// cleanly without the shared data. Figures are recorded as test properties (--gtest_output).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "kaboum/geometry/bounding_mesh.h"
+#include "kaboum/geometry/convex_decomposition.h"
+#include "kaboum/geometry/mesh_io.h"
+#include "kaboum/geometry/mesh_metrics.h"
+#include "kaboum/geometry/mesh_repair.h"
+#include "kaboum/testing/data.h"
+
+namespace kaboum::geometry {
+namespace {
+
+std::vector<std::filesystem::path> MeshFiles(const std::string& relative) {
+  std::vector<std::filesystem::path> files;
+  const auto root = kaboum::testing::SharedData(relative);
+  if (root.empty()) return files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(root)) {
+    const auto ext = e.path().extension().string();
+    if (ext == ".stl" || ext == ".obj" || ext == ".ply" || ext == ".STL") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+// Bounding mesh at ε = 1% of the diagonal: enclosure (independent winding-number oracle,
+// up to 8000 evenly strided input vertices per mesh), Hausdorff ≤ ε, topology kept.
+void CheckBoundingMesh(const std::filesystem::path& path) {
+  SCOPED_TRACE(path.string());
+  const LoadedMesh in = LoadMesh(path);
+  MeasureOptions measure;
+  measure.samples = 3000;
+  measure.max_vertices = 8000;
+  Eigen::Vector3d lo = in.mesh.vertices.front();
+  Eigen::Vector3d hi = lo;
+  for (const auto& v : in.mesh.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  BoundingMeshOptions options;
+  options.epsilon = 0.01 * (hi - lo).norm();
+  BoundingMeshStats stats;
+  const TriangleMesh out = ComputeBoundingMesh(in.mesh, options, &stats);
+  const ApproximationReport r = MeasureApproximation(in.mesh, out, measure);
+  EXPECT_EQ(r.vertices_outside, 0u) << "max " << r.max_outside_distance;
+  EXPECT_LE(r.hausdorff, options.epsilon);
+  const MeshTopology before = AnalyzeTopology(in.mesh);
+  if (before.closed_manifold()) {
+    const MeshTopology after = AnalyzeTopology(out);
+    EXPECT_TRUE(after.closed_manifold());
+    EXPECT_EQ(after.euler_characteristic, before.euler_characteristic);
+  }
+  ::testing::Test::RecordProperty(path.filename().string(),
+                                  std::to_string(in.mesh.num_vertices()) + "->" +
+                                      std::to_string(out.num_vertices()) + " hausdorff " +
+                                      std::to_string(r.hausdorff) + " eps " +
+                                      std::to_string(options.epsilon) + " inverted " +
+                                      std::to_string(r.vertices_outside_inverted));
+}
+
+TEST(BoundingSharedDataTest, EveryMeshIsEnclosedWithinEpsilon) {
+  // Items 1, 2, 5 on ../shared/data/meshes (igea, bunny, mug, teapot, YCB, messy STLs).
+  KABOUM_REQUIRE_SHARED_DATA("meshes");
+  for (const auto& path : MeshFiles("meshes")) CheckBoundingMesh(path);
+}
+
+TEST(BoundingSharedDataTest, EveryRobotLinkMeshIsEnclosedWithinEpsilon) {
+  // Items 1, 2, 5 on every robot visual and collision link mesh.
+  KABOUM_REQUIRE_SHARED_DATA("robots");
+  for (const auto& path : MeshFiles("robots")) CheckBoundingMesh(path);
+}
+
+// Item 3: whole arm at ε = 0.03 m, union of pieces encloses every link vertex.
+void CheckArm(const std::string& folder, std::size_t* pieces, std::size_t* vertices) {
+  *pieces = 0;
+  *vertices = 0;
+  DecompositionOptions options;
+  options.epsilon = 0.03;
+  for (const auto& path : MeshFiles(folder)) {
+    SCOPED_TRACE(path.string());
+    const LoadedMesh in = LoadMesh(path);
+    const ConvexSet set = ComputeBoundingConvexDecomposition(in.mesh, options);
+    MeasureOptions measure;
+    measure.samples = 3000;
+    const ApproximationReport r = MeasureApproximation(in.mesh, set, measure);
+    EXPECT_EQ(r.vertices_outside, 0u);
+    EXPECT_LE(r.hausdorff, options.epsilon);
+    *pieces += set.size();
+    for (const auto& p : set) *vertices += p.num_vertices();
+  }
+}
+
+TEST(BoundingSharedDataTest, Ur5ArmDecomposesIntoFewPieces) {
+  // UR5 visual meshes at ε = 0.03 m: ≤ 30 pieces, ≤ 1000 vertices in total.
+  KABOUM_REQUIRE_SHARED_DATA("robots/ur5/meshes/ur5/visual");
+  std::size_t pieces = 0;
+  std::size_t vertices = 0;
+  CheckArm("robots/ur5/meshes/ur5/visual", &pieces, &vertices);
+  RecordProperty("ur5_pieces", std::to_string(pieces));
+  RecordProperty("ur5_vertices", std::to_string(vertices));
+  EXPECT_LE(pieces, 30u);
+  EXPECT_LE(vertices, 1000u);
+}
+
+// The Panda arm (decomposition ≈ 20 s on this machine) is measured in
+// tests/bench/decomposition_bench.cc instead, to keep this executable fast.
+
+}  // namespace
+}  // namespace kaboum::geometry
