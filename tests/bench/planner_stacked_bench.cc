@@ -66,7 +66,7 @@ void Run(benchmark::State& state, SearchAlgorithm algorithm) {
 
 void Sizes(benchmark::internal::Benchmark* b, int max_n) {
   const bool smoke = std::getenv("KABOUM_BENCH_SMOKE") != nullptr;
-  for (int n = 2; n <= (smoke ? std::min(max_n, 6) : max_n); ++n) b->Arg(n);
+  for (int n = 2; n <= (smoke ? std::min(max_n, 5) : max_n); ++n) b->Arg(n);
   b->Unit(benchmark::kMillisecond);
 }
 
