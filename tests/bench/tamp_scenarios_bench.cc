@@ -76,6 +76,52 @@ void RemoveInstance(int n, bool line, ScenarioOptions* options) {
                           "\n  goal: forallK(?o : object) K(isRemoved(?o))\nend\n";
 }
 
+// STACKED n instance: n slots per stack (left, centre, right), b1..b(n-1) on the left, g
+// in the centre; the goal stack g, b1, .., b(n-1) on the right.
+void StackedInstance(int n, ScenarioOptions* options) {
+  nlohmann::json scene = ReadJson(Dir("stacked_n") / "scene.json");
+  const double x = scene["locations"][0]["pose"]["xyz"][0];
+  const std::vector<std::pair<std::string, double>> stacks = {{"left", 0.45}, {"centre", 0.0}, {"right", -0.45}};
+  scene["locations"] = nlohmann::json::array();
+  std::ostringstream slots, init, goal, blocks;
+  init << "add(Kf, handEmpty(mobile))";
+  for (const auto& [name, y] : stacks) {
+    for (int k = 1; k <= n; ++k) {
+      std::ostringstream sn;
+      sn << name << k;
+      const std::string slot = sn.str();
+      scene["locations"].push_back({{"name", slot}, {"pose", {{"xyz", {x, y, 0.3 + 0.025 + 0.05 * (k - 1)}}}}});
+      slots << (slots.tellp() > 0 ? ", " : "") << slot;
+      if (k == 1) {
+        init << ", add(Kf, ground(" << slot << "))";
+      } else {
+        init << ", add(Kf, above(" << slot << ", " << name << (k - 1) << "))";
+      }
+      const bool occupied = (name == "left" && k < n) || (name == "centre" && k == 1);
+      init << ", add(Kf, " << (occupied ? "!" : "") << "free(" << slot << "))";
+    }
+  }
+  scene["objects"] = nlohmann::json::array();
+  for (int k = 1; k < n; ++k) {
+    std::ostringstream bn, ln;
+    bn << 'b' << k;
+    ln << "left" << k;
+    const std::string b = bn.str();
+    scene["objects"].push_back({{"name", b}, {"type", "block"}, {"location", ln.str()}});
+    blocks << b << ", ";
+    init << ", add(Kf, getObjectLocation(" << b << ") = left" << k << ")";
+    goal << " & K(right" << (k + 1) << " = getObjectLocation(" << b << "))";
+  }
+  scene["objects"].push_back({{"name", "g"}, {"type", "block"}, {"location", "centre1"}});
+  init << ", add(Kf, getObjectLocation(g) = centre1)";
+  options->scene_text = scene.dump();
+  std::ostringstream problem;
+  problem << "problem stackedGenerated for stacked\n  objects: " << blocks.str()
+          << "g : block\n  mobile : robot\n  " << slots.str() << " : slot\n  init: " << init.str()
+          << "\n  goal: K(right1 = getObjectLocation(g))" << goal.str() << "\nend\n";
+  options->problem_text = problem.str();
+}
+
 void Report(benchmark::State& state, const ScenarioReport& r) {
   if (!r.solved()) {
     state.SkipWithError(r.no_plan_reason.c_str());
@@ -122,6 +168,16 @@ void RunOnce(benchmark::State& state, const std::string& name, ScenarioOptions o
   Report(state, r);
 }
 
+void BM_StackedN(benchmark::State& state) {
+  ScenarioOptions options;
+  StackedInstance(static_cast<int>(state.range(0)), &options);
+  options.search.algorithm = state.range(1) ? kaboum::planner::SearchAlgorithm::kBreadthFirst
+                                            : kaboum::planner::SearchAlgorithm::kGreedyBestFirst;
+  options.search.time_limit = 120;
+  state.counters["n"] = static_cast<double>(state.range(0));
+  RunOnce(state, "stacked_n", options);
+}
+
 void BM_RemoveN(benchmark::State& state) {
   ScenarioOptions options;
   RemoveInstance(static_cast<int>(state.range(0)), state.range(1) != 0, &options);
@@ -156,6 +212,11 @@ int main(int argc, char** argv) {
       ->ArgNames({"n", "line", "exact"})
       ->Iterations(1)
       ->Unit(benchmark::kMillisecond);
+  auto* stacked = benchmark::RegisterBenchmark("BM_StackedN", BM_StackedN);
+  for (int n : Smoke() ? std::vector<int>{2} : std::vector<int>{2, 4, 6, 8}) stacked->Args({n, 0});
+  if (!Smoke())
+    for (int n : {2, 4, 6}) stacked->Args({n, 1});
+  stacked->ArgNames({"n", "bfs"})->Iterations(1)->Unit(benchmark::kMillisecond);
   struct Case {
     const char* label;
     const char* dir;

@@ -141,6 +141,21 @@ ChainRobot ChainRobot::LoadUrdf(const std::filesystem::path& path, const std::st
   return robot;
 }
 
+void ChainRobot::RestrictLimits(const std::string& joint_name, double lower, double upper) {
+  for (auto& j : joints_) {
+    if (j.name != joint_name) continue;
+    if (j.dof < 0) throw InvalidArgument("joint '" + joint_name + "' is fixed: it has no limits");
+    if (lower < j.lower - 1e-12 || upper > j.upper + 1e-12 || lower > upper)
+      throw InvalidArgument("joint '" + joint_name + "': limits [" + std::to_string(lower) + ", " +
+                            std::to_string(upper) + "] must lie within [" + std::to_string(j.lower) +
+                            ", " + std::to_string(j.upper) + "]");
+    j.lower = lower;
+    j.upper = upper;
+    return;
+  }
+  throw InvalidArgument("robot '" + name_ + "' has no joint '" + joint_name + "'");
+}
+
 Eigen::VectorXd ChainRobot::lower() const {
   Eigen::VectorXd v(num_dofs_);
   for (const auto& j : joints_)

@@ -271,7 +271,7 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
   if (!root.contains("robots") || !root["robots"].is_array() || root["robots"].empty())
     r.Fail("/robots", "expected a non-empty array of robots (a scene needs at least one)");
   r.Array(root, "", "robots", [&](const json& j, const std::string& at) {
-    r.ExpectObject(j, at, {"name", "urdf", "base", "tool_link", "home", "grasps"});
+    r.ExpectObject(j, at, {"name", "urdf", "base", "tool_link", "home", "grasps", "limits"});
     RobotSpec robot;
     robot.name = r.Name(r.Member(j, at, "name"), at + "/name");
     Unique(r, names, robot.name, at + "/name");
@@ -286,6 +286,16 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
     if (j.contains("home")) {
       const Eigen::VectorXd q = r.Vector(j["home"], at + "/home", -1);
       robot.home.assign(q.data(), q.data() + q.size());
+    }
+    if (j.contains("limits")) {
+      const json& lim = j["limits"];
+      if (!lim.is_object()) r.Fail(at + "/limits", "expected an object {joint: [lower, upper]}");
+      for (auto it = lim.begin(); it != lim.end(); ++it) {
+        const Eigen::VectorXd v = r.Vector(it.value(), at + "/limits/" + it.key(), 2);
+        if (v[0] > v[1])
+          r.Fail(at + "/limits/" + it.key(), "lower limit exceeds upper limit");
+        robot.limits[it.key()] = {v[0], v[1]};
+      }
     }
     r.Array(j, at, "grasps", [&](const json& g, const std::string& gat) {
       r.ExpectObject(g, gat, {"object_type", "X_OT", "approach", "yaw_samples"});

@@ -66,6 +66,13 @@ World::World(Scene scene, WorldOptions options)
     } catch (const Error& e) {
       throw InvalidArgument(scene_.source.string() + ": error: " + at + "/urdf: " + e.what());
     }
+    for (const auto& [joint, limits] : spec.limits) {
+      try {
+        robots_.back().RestrictLimits(joint, limits.first, limits.second);
+      } catch (const InvalidArgument& e) {
+        throw InvalidArgument(scene_.source.string() + ": error: " + at + "/limits/" + joint + ": " + e.what());
+      }
+    }
     const ChainRobot& robot = robots_.back();
     Eigen::VectorXd q = Eigen::VectorXd::Zero(robot.num_dofs());
     if (!spec.home.empty()) {
@@ -469,9 +476,12 @@ std::shared_ptr<const SweptVolume> World::Sweep(const Motion& m) const {
       }
       bodies.push_back(std::move(at));
     }
-    for (std::size_t k = 0; k + 1 < bodies.size(); ++k)
-      for (std::size_t b = 0; b < bodies[k].size(); ++b)
+    for (std::size_t k = 0; k + 1 < bodies.size(); ++k) {
+      for (std::size_t b = 0; b < bodies[k].size(); ++b) {
         sweep->pieces.push_back(HullOf(bodies[k][b], bodies[k + 1][b], eps));
+        sweep->resting.push_back(m.held[i] && m.support[i] && b + 1 == bodies[k].size());
+      }
+    }
     // Remember the piece layout: pieces of segment i are stored contiguously; the robot's
     // shapes come first (root first), the held object last.
   }
@@ -486,8 +496,9 @@ bool World::SweepHitsObject(const SweptVolume& sweep, const std::string& type_na
   const auto t0 = Clock::now();
   const ConvexBody obstacle = BoundingBody(type(type_name).shape, X_WO);
   bool hit = false;
-  for (const auto& p : sweep.pieces) {
-    if (BodiesIntersect(p, obstacle)) {
+  for (std::size_t i = 0; i < sweep.pieces.size(); ++i) {
+    if (sweep.resting[i]) continue;
+    if (BodiesIntersect(sweep.pieces[i], obstacle)) {
       hit = true;
       break;
     }
@@ -559,7 +570,7 @@ bool World::ExactMotionHitsObject(const Motion& m, const std::string& type_name,
     for (const auto& q : DenseSamples(m, i, step)) {
       for (const auto& [shape, X] : RobotShapes(m.robot, q, false))
         if (ExactShapesCollide(shape, X, obstacle, X_WO)) return true;
-      if (m.held[i]) {
+      if (m.held[i] && !m.support[i]) {
         const Pose X_WT = robots_[m.robot].ToolPose(X_WB, q);
         if (ExactShapesCollide(type(m.held[i]->object_type).shape, X_WT * m.held[i]->X_TO, obstacle, X_WO))
           return true;

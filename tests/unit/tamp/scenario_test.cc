@@ -63,3 +63,21 @@ TEST(ScenarioTest, BartenderPlansHandoverAndValidates) {
 
 }  // namespace
 }  // namespace kaboum::tamp
+
+namespace kaboum::tamp {
+namespace {
+
+// STACKED n (n = 4): the mobile manipulator restacks g, b1, b2, b3 on the right in 12
+// actions (the shortest plan); every pick and place is reachable and collision-free.
+TEST(ScenarioTest, StackedPlansAndValidates) {
+  ScenarioOptions options;
+  options.search.algorithm = planner::SearchAlgorithm::kBreadthFirst;
+  const ScenarioReport r = RunScenario(Dir("stacked_n"), options);
+  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  EXPECT_EQ(r.actions, 12u);
+  EXPECT_TRUE(r.replay.valid) << r.replay.error;
+  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
+}
+
+}  // namespace
+}  // namespace kaboum::tamp

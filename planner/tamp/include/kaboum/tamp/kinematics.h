@@ -57,6 +57,9 @@ class ChainRobot {
   int num_dofs() const { return num_dofs_; }
   const std::vector<ChainJoint>& joints() const { return joints_; }
   const std::vector<LinkGeometry>& root_geometry() const { return root_geometry_; }
+  /// Narrows joint `joint_name`'s limits to [lower, upper]. Throws InvalidArgument for an
+  /// unknown or fixed joint or limits outside the current ones.
+  void RestrictLimits(const std::string& joint_name, double lower, double upper);
   Eigen::VectorXd lower() const;
   Eigen::VectorXd upper() const;
   /// Largest distance (m) of any collision geometry point from any joint axis moving it

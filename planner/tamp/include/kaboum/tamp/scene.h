@@ -54,6 +54,9 @@ struct RobotSpec {
   std::string tool_link;            ///< empty: deepest leaf
   std::vector<double> home;         ///< initial configuration; empty: zeros
   std::vector<GraspSpec> grasps;    ///< per object type
+  /// Joint limit overrides by joint name (rad or m), e.g. to keep a mobile base in front
+  /// of a table; must lie inside the URDF's limits.
+  std::map<std::string, std::pair<double, double>> limits;
 };
 
 /// A kind of object: its exact shape and properties read by generic externs.

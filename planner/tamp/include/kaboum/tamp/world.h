@@ -52,7 +52,8 @@ struct Motion {
   std::vector<Eigen::VectorXd> waypoints;
   std::vector<std::optional<Held>> held;
   /// support[i]: on segment i the held object leaves or reaches its support surface, so it
-  /// is not checked against static obstacles there (it touches the table).
+  /// is not checked against static obstacles or objects there (it touches what it rests
+  /// on; a support segment is one 2 cm step of a vertical lift or descent).
   std::vector<bool> support;
   bool empty() const { return waypoints.empty(); }
 };
@@ -60,6 +61,9 @@ struct Motion {
 /// A bounding swept volume: ε-enlarged hulls of consecutive samples (paper §4.2).
 struct SweptVolume {
   std::vector<ConvexBody> pieces;
+  /// resting[i]: piece i is the held object on a support segment (leaving or reaching the
+  /// surface it rests on); object predicates skip it, since it touches its support.
+  std::vector<bool> resting;
 };
 
 /// How a motion moves an object between two poses.
