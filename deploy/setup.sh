@@ -7,7 +7,7 @@ PACKAGES=(
   # toolchain
   build-essential cmake ninja-build pkg-config git ccache ca-certificates
   # design card
-  libeigen3-dev libfcl-dev libccd-dev libassimp-dev liburdfdom-dev
+  libeigen3-dev libfcl-dev libccd-dev libassimp-dev liburdfdom-dev libtinyxml-dev
   cyclonedds-dev cyclonedds-tools libddsc0debian
   nlohmann-json3-dev libspdlog-dev libgtest-dev libgmock-dev libbenchmark-dev
   # well-kept extras: Qhull (robust convex hulls), CLI11 (CLIs), libsystemd (sd_notify)
