@@ -80,6 +80,8 @@ void RemoveInstance(int n, bool line, ScenarioOptions* options) {
 // in the centre; the goal stack g, b1, .., b(n-1) on the right.
 void StackedInstance(int n, ScenarioOptions* options) {
   nlohmann::json scene = ReadJson(Dir("stacked_n") / "scene.json");
+  // Tall stacks: a lower transit keeps the top slots reachable.
+  if (n > 6) scene["sampling"]["lift_height"] = 0.1;
   const double x = scene["locations"][0]["pose"]["xyz"][0];
   const std::vector<std::pair<std::string, double>> stacks = {{"left", 0.45}, {"centre", 0.0}, {"right", -0.45}};
   scene["locations"] = nlohmann::json::array();
@@ -158,7 +160,12 @@ void RunOnce(benchmark::State& state, const std::string& name, ScenarioOptions o
     // Validation (exact replay of every branch) is not part of the paper's timings: it
     // runs once after the timed loop for the plan's waypoint count and validity.
     options.validate = false;
-    r = RunScenario(Dir(name), options);
+    try {
+      r = RunScenario(Dir(name), options);
+    } catch (const std::exception& e) {
+      state.SkipWithError(e.what());
+      return;
+    }
     benchmark::DoNotOptimize(r.result.status);
   }
   options.validate = true;
