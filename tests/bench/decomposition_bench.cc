@@ -63,7 +63,7 @@ void Simplify(benchmark::State& state, const std::string& folder) {
   std::size_t triangles = 0;
   const auto links = Robot(folder, &triangles);
   BoundingMeshOptions options;
-  options.epsilon = 0.4 * 0.03;  // the decomposition's step-1 share
+  options.epsilon = DecompositionOptions{}.simplify_share * 0.03;  // step 1 of the pipeline
   std::size_t vertices = 0;
   for (auto _ : state) {
     vertices = 0;

@@ -108,8 +108,17 @@ TEST(BoundingSharedDataTest, Ur5ArmDecomposesIntoFewPieces) {
   EXPECT_LE(vertices, 1000u);
 }
 
-// The Panda arm (decomposition ≈ 20 s on this machine) is measured in
-// tests/bench/decomposition_bench.cc instead, to keep this executable fast.
+TEST(BoundingSharedDataTest, PandaArmDecomposesIntoFewPieces) {
+  // Panda visual meshes (links 0-7, hand, finger) at ε = 0.03 m: ≤ 30 pieces, ≤ 1000 vertices.
+  KABOUM_REQUIRE_SHARED_DATA("robots/panda/meshes/visual");
+  std::size_t pieces = 0;
+  std::size_t vertices = 0;
+  CheckArm("robots/panda/meshes/visual", &pieces, &vertices);
+  RecordProperty("panda_pieces", std::to_string(pieces));
+  RecordProperty("panda_vertices", std::to_string(vertices));
+  EXPECT_LE(pieces, 30u);
+  EXPECT_LE(vertices, 1000u);
+}
 
 }  // namespace
 }  // namespace kaboum::geometry

@@ -25,11 +25,12 @@ namespace kaboum::geometry {
 struct DecompositionOptions {
   /// Total error bound ε in metres (> 0). Default 0.03 (the paper's operating point).
   double epsilon = 0.03;
-  /// Share of ε for the initial bounding mesh. Default 0.4.
-  double simplify_share = 0.4;
-  /// Share of ε for the segmentation (hull vs bounding mesh). Default 0.3. The rest of ε
-  /// (default 0.3) goes to the per-piece hull reduction. Shares must be > 0, sum ≤ 1.
-  double concavity_share = 0.3;
+  /// Share of ε for the initial bounding mesh. Default 0.3.
+  double simplify_share = 0.3;
+  /// Share of ε for the segmentation (hull vs bounding mesh). Default 0.5. The rest of ε
+  /// (default 0.2) goes to the per-piece hull reduction. Shares must be > 0, sum < 1.
+  /// (0.3/0.5/0.2 gave the fewest pieces on the UR5 and Panda arms of 0.4/0.3/0.3 and it.)
+  double concavity_share = 0.5;
   /// Deepest recursive split; pieces at this depth are kept even if they are not within
   /// ε₂ (reported in DecompositionStats::pieces_over_budget). Default 18.
   int max_depth = 18;
