@@ -1,0 +1,82 @@
+// The `kaboum` command line as a user meets it: documented exit codes (0 success, 1 task
+// failure, 2 bad input/usage), readable output, --json and --dot exports.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "kaboum/client/cli.h"
+#include "kaboum/testing/data.h"
+
+namespace kaboum::client {
+namespace {
+
+// Runs RunCli on the given arguments and captures what it printed on stdout.
+int RunKaboum(std::vector<std::string> args, std::string* out = nullptr) {
+  args.insert(args.begin(), "kaboum");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  ::testing::internal::CaptureStdout();
+  ::testing::internal::CaptureStderr();
+  const int code = RunCli(static_cast<int>(argv.size()), argv.data());
+  const std::string captured = ::testing::internal::GetCapturedStdout();
+  ::testing::internal::GetCapturedStderr();
+  if (out) *out = captured;
+  return code;
+}
+
+std::string Domain(const std::string& name) {
+  return (kaboum::testing::SourceDir() / "data/domains" / name).string();
+}
+
+// No subcommand or an unknown option is a usage error: exit code 2, never a crash.
+TEST(CliTest, UsageErrorsExitTwo) {
+  EXPECT_EQ(RunKaboum({}), 2);
+  EXPECT_EQ(RunKaboum({"plan", "--no-such-flag"}), 2);
+  EXPECT_EQ(RunKaboum({"--help"}), 0);
+}
+
+// `kaboum plan` solves FORCE SENSING offline, prints the branching tree and exits 0.
+TEST(CliTest, PlanPrintsContingentTree) {
+  std::string out;
+  ASSERT_EQ(RunKaboum({"plan", Domain("force_sensing.kab"), Domain("force_sensing_2.kab")}, &out), 0)
+      << out;
+  EXPECT_NE(out.find("senseWeight"), std::string::npos) << out;
+  EXPECT_NE(out.find("isSpillable"), std::string::npos) << out;
+}
+
+// --json writes a plan tree document and --dot a Graphviz file.
+TEST(CliTest, PlanExportsJsonAndDot) {
+  kaboum::testing::TempDir dir;
+  const std::string dot = (dir.path() / "plan.dot").string();
+  std::string out;
+  ASSERT_EQ(RunKaboum({"plan", Domain("force_sensing.kab"), Domain("force_sensing_2.kab"), "--json",
+                 "--dot", dot},
+                &out),
+            0);
+  EXPECT_NE(out.find('{'), std::string::npos);
+  std::ifstream in(dot);
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_NE(text.str().find("digraph"), std::string::npos);
+}
+
+// A missing input file is bad input (exit 2), not a task failure.
+TEST(CliTest, MissingFileExitsTwo) {
+  EXPECT_EQ(RunKaboum({"plan", "/nonexistent/domain.kab", "/nonexistent/problem.kab"}), 2);
+}
+
+// `kaboum geometry simplify` on a bad epsilon is rejected with exit code 2.
+TEST(CliTest, GeometryRejectsNonPositiveEpsilon) {
+  kaboum::testing::TempDir dir;
+  const auto mesh = dir.path() / "tri.obj";
+  std::ofstream(mesh) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+  EXPECT_EQ(RunKaboum({"geometry", "simplify", mesh.string(), "-e", "0", "-o",
+                 (dir.path() / "out.obj").string()}),
+            2);
+}
+
+}  // namespace
+}  // namespace kaboum::client
