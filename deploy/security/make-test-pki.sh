@@ -19,8 +19,7 @@ mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 cd "$out"
 
-# Topic names: protocol/include/kaboum/protocol/topics.h is the authority; the secure
-# profile lists them here by prefix so permissions stay least-privilege per role.
+# Topic names: protocol/include/kaboum/protocol/topics.h is the authority (keep in step).
 P="${KABOUM_TOPIC_PREFIX:-kaboum}"
 not_before="2020-01-01T00:00:00"
 not_after="2040-01-01T00:00:00"
@@ -134,18 +133,18 @@ cat > governance.xml <<XML
 XML
 sign governance.xml governance.p7s
 
-# Least privilege: what each role may publish / subscribe (topic name patterns).
+# Least privilege: what each role may publish / subscribe (topics.h names, "kaboum/...").
 make_identity daemon kaboumd identity_ca
-grant daemon kaboumd "${P}_plan_status ${P}_plan_result ${P}_plan_branch ${P}_scene_status" \
-  "${P}_plan_request ${P}_sensing_update ${P}_execution_status ${P}_cancel ${P}_scene_*"
+grant daemon kaboumd "$P/plan_status $P/plan_result $P/plan_branch $P/reply" \
+  "$P/plan_request $P/cancel $P/command $P/sensing $P/execution_status $P/scene_chunk"
 make_identity executor kaboum-exec identity_ca
-grant executor kaboum-exec "${P}_sensing_update ${P}_execution_status" \
-  "${P}_plan_branch ${P}_plan_status"
+grant executor kaboum-exec "$P/sensing $P/execution_status" \
+  "$P/plan_branch $P/plan_status $P/plan_result"
 make_identity client kaboum-client identity_ca
-grant client kaboum-client "${P}_plan_request ${P}_cancel ${P}_scene_*" \
-  "${P}_plan_status ${P}_plan_result ${P}_plan_branch ${P}_execution_status ${P}_scene_status"
+grant client kaboum-client "$P/plan_request $P/cancel $P/command $P/scene_chunk" \
+  "$P/plan_status $P/plan_result $P/plan_branch $P/execution_status $P/reply"
 make_identity client-noreq kaboum-client-noreq identity_ca
-grant client-noreq kaboum-client-noreq "${P}_cancel" "${P}_plan_status"
+grant client-noreq kaboum-client-noreq "$P/cancel" "$P/plan_status $P/reply"
 make_identity rogue kaboum-client rogue_ca
 cp client/permissions.p7s rogue/permissions.p7s
 for role in daemon executor client client-noreq; do config "$role" "$out/identity_ca.pem"; done

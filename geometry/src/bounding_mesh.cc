@@ -124,7 +124,7 @@ Candidate EnumerateContraction(const Problem& p, const std::vector<Plane>& plane
     }
     return true;
   };
-  const Plane* active[3];
+  const Plane* active[3] = {nullptr, nullptr, nullptr};
   double mu[3];
   Eigen::Vector3d v;
   auto consider = [&](int m) {
