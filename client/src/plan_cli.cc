@@ -1,4 +1,5 @@
-// `kaboum plan DOMAIN PROBLEM [--search ...] [--dot out.dot] [--json] [--hidden FILE]`:
+// `kaboum plan DOMAIN PROBLEM [--search ...] [--dot out.dot] [--json] [--hidden FILE]`
+// or `kaboum plan --scenario DIR`:
 // offline planning with the knowledge-level planner. Prints the plan tree readably with
 // statistics (or the JSON tree with --json); exit 0 solved, 1 no plan / limit, 2 bad input.
 
@@ -16,7 +17,7 @@ namespace kaboum::client {
 namespace {
 
 struct PlanCommandOptions {
-  std::string domain, problem, hidden, search = "gbfs", dot;
+  std::string domain, problem, hidden, search = "gbfs", dot, scenario;
   bool json = false;
   double time_limit = 60.0;
   std::uint64_t max_expansions = 0;
@@ -32,6 +33,11 @@ std::string ReadFileOrThrow(const std::string& path) {
 
 int RunPlanCommand(const PlanCommandOptions& o) {
   using namespace kaboum::planner;
+  if (!o.scenario.empty()) return RunScenarioFolder(o.scenario, o.search, o.json, o.time_limit);
+  if (o.domain.empty() || o.problem.empty()) {
+    std::cerr << "kaboum plan: needs DOMAIN PROBLEM, or --scenario DIR\n";
+    return 2;
+  }
   try {
     const SearchAlgorithm algorithm = ParseSearchAlgorithm(o.search);
     Task task;
@@ -95,8 +101,10 @@ int RunPlanCommand(const PlanCommandOptions& o) {
 void AddPlanCommands(CLI::App& app, int* exit_code) {
   auto options = std::make_shared<PlanCommandOptions>();
   CLI::App* plan = app.add_subcommand("plan", "plan offline with the knowledge-level planner");
-  plan->add_option("domain", options->domain, "domain file (.kab or contingent PDDL)")->required();
-  plan->add_option("problem", options->problem, "problem file")->required();
+  plan->add_option("domain", options->domain, "domain file (.kab or contingent PDDL)");
+  plan->add_option("problem", options->problem, "problem file");
+  plan->add_option("--scenario", options->scenario,
+                   "plan a TAMP scenario folder end to end instead (as `kaboum scenario run`)");
   plan->add_option("--search", options->search, "bfs|dfs|ids|gbfs|astar (default gbfs)")
       ->check(CLI::IsMember({"bfs", "dfs", "ids", "gbfs", "astar"}));
   plan->add_option("--dot", options->dot, "write the plan tree as Graphviz DOT");

@@ -13,9 +13,6 @@
 
 namespace kaboum::client {
 
-/// Registers `kaboum scenario ...` (declared here until the lead adds it to cli.h).
-void AddScenarioCommands(CLI::App& app, int* exit_code);
-
 namespace {
 
 struct ScenarioArgs {
@@ -47,6 +44,24 @@ void Guard(int* exit_code, F&& body) {
 
 }  // namespace
 
+int RunScenarioFolder(const std::string& dir, const std::string& search, bool json,
+                      double time_limit, bool exact, bool validate) {
+  int exit_code = 0;
+  Guard(&exit_code, [&] {
+    tamp::ScenarioOptions options;
+    options.search.algorithm = planner::ParseSearchAlgorithm(search);
+    if (time_limit > 0) options.search.time_limit = time_limit;
+    options.world.exact_predicates = exact;
+    options.validate = validate;
+    const tamp::ScenarioReport report = tamp::RunScenario(dir, options);
+    std::cout << (json ? tamp::ScenarioReportToJson(report) + "\n"
+                       : tamp::ScenarioReportToText(report));
+    if (!report.solved()) return 1;
+    return (!options.validate || report.validated) ? 0 : 1;
+  });
+  return exit_code;
+}
+
 void AddScenarioCommands(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<ScenarioArgs>();
   CLI::App* scenario = app.add_subcommand("scenario", "Plan the paper's scenarios (and any scenario folder) offline");
@@ -60,17 +75,8 @@ void AddScenarioCommands(CLI::App& app, int* exit_code) {
   run->add_flag("--no-validate", args->no_validate, "Skip the geometric replay and symbolic validation");
   run->add_option("--time-limit", args->time_limit, "Planning time limit in seconds (0 = none)");
   run->callback([args, exit_code] {
-    Guard(exit_code, [&] {
-      tamp::ScenarioOptions options;
-      options.search.algorithm = planner::ParseSearchAlgorithm(args->search);
-      if (args->time_limit > 0) options.search.time_limit = args->time_limit;
-      options.world.exact_predicates = args->exact;
-      options.validate = !args->no_validate;
-      const tamp::ScenarioReport report = tamp::RunScenario(args->dir, options);
-      std::cout << (args->json ? tamp::ScenarioReportToJson(report) + "\n" : tamp::ScenarioReportToText(report));
-      if (!report.solved()) return 1;
-      return (!options.validate || report.validated) ? 0 : 1;
-    });
+    *exit_code = RunScenarioFolder(args->dir, args->search, args->json, args->time_limit,
+                                   args->exact, !args->no_validate);
   });
 
   CLI::App* check = scenario->add_subcommand("check", "Load and validate DIR/scene.json (schema, robots, reachability)");

@@ -80,3 +80,19 @@ TEST(CliTest, GeometryRejectsNonPositiveEpsilon) {
 
 }  // namespace
 }  // namespace kaboum::client
+
+namespace kaboum::client {
+namespace {
+
+// `kaboum plan --scenario DIR` plans a TAMP scenario end to end (bounded geometry, exact
+// replay validation) and prints the paper's table columns; without inputs it is a usage error.
+TEST(CliTest, PlanScenarioRunsEndToEnd) {
+  std::string out;
+  const std::string dir = (kaboum::testing::SourceDir() / "scenarios/remove_n").string();
+  ASSERT_EQ(RunKaboum({"plan", "--scenario", dir}, &out), 0) << out;
+  EXPECT_NE(out.find("remove("), std::string::npos) << out;
+  EXPECT_EQ(RunKaboum({"plan"}), 2);
+}
+
+}  // namespace
+}  // namespace kaboum::client

@@ -4,6 +4,8 @@
 /// a subcommand's callback stores its process exit code in `*exit_code`
 /// (0 = success, 1 = failure of the task, 2 = bad input / usage; see docs/cli.md).
 
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 namespace kaboum::client {
@@ -18,6 +20,12 @@ void AddSystemCommands(CLI::App& app, int* exit_code);
 
 /// `kaboum scenario run|check|svg DIR ...`: TAMP scenarios offline (client/src/scenario_cli.cc).
 void AddScenarioCommands(CLI::App& app, int* exit_code);
+
+/// Plans, validates and reports one scenario folder (domain.kab, problem.kab, scene.json)
+/// offline; shared by `kaboum scenario run DIR` and `kaboum plan --scenario DIR`.
+/// Returns the exit code (0 solved and validated, 1 not, 2 bad input). Never throws.
+int RunScenarioFolder(const std::string& dir, const std::string& search, bool json,
+                      double time_limit, bool exact = false, bool validate = true);
 
 /// Runs the CLI on argv; returns the process exit code. Never throws.
 int RunCli(int argc, char** argv);
