@@ -199,9 +199,13 @@ WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& c
       impl_->stash_status.erase(it);
     }
     if (terminal) {
-      // The executor's last step and the daemon's verdict travel on different topics; wait
-      // briefly for the former so the caller sees every step.
-      if (!executed || out.steps.count("__end__")) break;
+      // The verdict, the plan result and the executor's last step travel on different topics
+      // (DDS orders samples only within a topic); wait briefly for the others so the caller
+      // sees the plan of a succeeded request and every executed step.
+      const bool want_result =
+          out.final_status.state == protocol::RequestState::kSucceeded && !out.result;
+      const bool want_end = executed && !out.steps.count("__end__");
+      if (!want_result && !want_end) break;
       if (grace_end == Clock::time_point::max()) grace_end = Clock::now() + 2s;
       if (Clock::now() > grace_end) break;
     }
