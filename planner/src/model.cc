@@ -179,8 +179,7 @@ int Model::fterm_value_type(int fterm) const {
   return domain().functions[static_cast<std::size_t>(func)].value_type;
 }
 
-int Model::AtomId(int pred, const std::vector<int>& args) const {
-  const auto& types = domain().predicates[static_cast<std::size_t>(pred)].parameter_types;
+int Model::GroundIndex(const std::vector<int>& types, const std::vector<int>& args) const {
   if (args.size() != types.size()) return -1;
   int id = 0;
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -190,21 +189,17 @@ int Model::AtomId(int pred, const std::vector<int>& args) const {
     if (pos < 0) return -1;
     id = id * static_cast<int>(type_objects_[t].size()) + pos;
   }
-  return pred_offset_[static_cast<std::size_t>(pred)] + id;
+  return id;
+}
+
+int Model::AtomId(int pred, const std::vector<int>& args) const {
+  const int id = GroundIndex(domain().predicates[static_cast<std::size_t>(pred)].parameter_types, args);
+  return id < 0 ? -1 : pred_offset_[static_cast<std::size_t>(pred)] + id;
 }
 
 int Model::FTermId(int func, const std::vector<int>& args) const {
-  const auto& types = domain().functions[static_cast<std::size_t>(func)].parameter_types;
-  if (args.size() != types.size()) return -1;
-  int id = 0;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const auto t = static_cast<std::size_t>(types[i]);
-    if (args[i] < 0 || args[i] >= num_objects()) return -1;
-    const int pos = position_in_type_[t][static_cast<std::size_t>(args[i])];
-    if (pos < 0) return -1;
-    id = id * static_cast<int>(type_objects_[t].size()) + pos;
-  }
-  return func_offset_[static_cast<std::size_t>(func)] + id;
+  const int id = GroundIndex(domain().functions[static_cast<std::size_t>(func)].parameter_types, args);
+  return id < 0 ? -1 : func_offset_[static_cast<std::size_t>(func)] + id;
 }
 
 namespace {

@@ -106,6 +106,8 @@ class Model {
   /// Atom id of pred(args) (object ids), or -1 if an argument has the wrong type.
   int AtomId(int pred, const std::vector<int>& args) const;
   int FTermId(int func, const std::vector<int>& args) const;
+  /// Mixed-radix index of `args` over the objects of each parameter type; -1 if ill-typed.
+  int GroundIndex(const std::vector<int>& types, const std::vector<int>& args) const;
   void DecodeAtom(int atom, int* pred, std::vector<int>* args) const;
   void DecodeFTerm(int fterm, int* func, std::vector<int>* args) const;
   std::string AtomName(int atom) const;
