@@ -44,18 +44,12 @@ std::string RenderSceneSvg(const World& world, const SvgOptions& options) {
     std::string label;
   };
   std::vector<Item> items;
-  auto body_outline = [](const Shape& s, const Pose& X) {
-    ConvexBody b = BoundingBody(s, X);
+  auto outline = [](const std::vector<Eigen::Vector3d>& vertices, const Pose& X) {
     std::vector<Eigen::Vector2d> pts;
-    for (const auto& p : b.points) pts.emplace_back(p.x(), p.y());
-    if (b.radius > 0) {
-      const Eigen::Vector2d c = pts.front();
-      pts.clear();
-      for (int i = 0; i < 24; ++i)
-        pts.push_back(c + b.radius * Eigen::Vector2d(std::cos(i * M_PI / 12), std::sin(i * M_PI / 12)));
-    }
+    for (const auto& v : vertices) pts.push_back((X * v).head<2>());
     return Hull2d(pts);
   };
+  auto body_outline = [&](const Shape& s, const Pose& X) { return outline(ShapeMesh(s).vertices, X); };
   const Scene& scene = world.scene();
   for (const auto& s : scene.statics)
     items.push_back({body_outline(s.shape, s.X_WS), "fill:#e8dcc8;stroke:#8a7650;stroke-width:1", s.name});
@@ -65,15 +59,14 @@ std::string RenderSceneSvg(const World& world, const SvgOptions& options) {
     items.push_back({body_outline(box, g.X_WR), "fill:#cfe8ff;fill-opacity:0.5;stroke:#2a6fb0;stroke-dasharray:6,4", g.name});
   }
   for (int r = 0; r < world.num_robots(); ++r) {
-    const ChainRobot& robot = world.robot(r);
-    const auto poses = robot.LinkPoses(scene.robots[r].X_WB, world.home(r));
-    std::vector<std::pair<Shape, Pose>> shapes;
-    for (const auto& g : robot.root_geometry()) shapes.emplace_back(g.shape, poses[0] * g.X_LG);
-    for (std::size_t j = 0; j < robot.joints().size(); ++j)
-      for (const auto& g : robot.joints()[j].child_geometry) shapes.emplace_back(g.shape, poses[j + 1] * g.X_LG);
+    const geometry::RobotModel& robot = world.robot(r);
+    const auto poses = world.LinkPoses(r, world.home(r));
+    std::vector<std::vector<Eigen::Vector2d>> shapes;
+    for (std::size_t l = 0; l < robot.num_links(); ++l)
+      for (const auto& piece : robot.links()[l].convex) shapes.push_back(outline(piece.vertices, poses[l]));
     bool first = true;
-    for (const auto& [shape, X] : shapes) {
-      items.push_back({body_outline(shape, X), "fill:#9aa4b1;fill-opacity:0.7;stroke:#3b4450;stroke-width:1",
+    for (auto& shape : shapes) {
+      items.push_back({std::move(shape), "fill:#9aa4b1;fill-opacity:0.7;stroke:#3b4450;stroke-width:1",
                        first ? scene.robots[r].name : ""});
       first = false;
     }

@@ -181,8 +181,7 @@ class Replayer {
         std::size_t last = 0;
         for (std::size_t i = 0; i < motion->held.size(); ++i)
           if (motion->held[i]) last = i + 1;
-        const Pose X_WT = world_.robot(robot).ToolPose(world_.scene().robots[robot].X_WB,
-                                                       motion->waypoints[last]);
+        const Pose X_WT = world_.ToolPose(robot, motion->waypoints[last]);
         o.X_WO = X_WT * motion->held[last - 1]->X_TO;
         o.held_by = -1;
         break;

@@ -1,14 +1,42 @@
 #include "kaboum/tamp/world.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <algorithm>
 #include <functional>
+#include <tuple>
 
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
+#include "kaboum/geometry/convex_hull.h"
+#include "kaboum/geometry/ik.h"
+#include "kaboum/geometry/kinematics.h"
+#include "kaboum/geometry/mesh_shapes.h"
+#include "kaboum/geometry/path.h"
+#include "kaboum/geometry/urdf_loader.h"
 
 namespace kaboum::tamp {
+
+namespace g = kaboum::geometry;
+
+struct World::RobotData {
+  std::unique_ptr<g::RobotModel> model;
+  std::unique_ptr<g::BoundedRobot> bounded;
+  std::unique_ptr<g::ExactRobot> exact;
+  Pose X_WB = Pose::Identity();
+  Eigen::VectorXd home;
+  std::vector<bool> rigid_with_root;  // per link: no moving joint between it and the root
+  double reach = 0;                   // max link_reach over links with geometry
+  // The other robots' links at their homes (exact meshes, world poses).
+  std::vector<std::pair<const g::ExactMesh*, Pose>> others_exact;
+};
+
+struct World::TypeData {
+  g::BoundedBody body;
+  std::unique_ptr<g::ExactMesh> exact;
+  double radius = 0;  // of the bounding sphere around the object frame origin
+};
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -16,14 +44,11 @@ double Since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-double ShapeRadius(const Shape& s) {
-  switch (s.kind) {
-    case Shape::Kind::kBox: return 0.5 * s.size.norm();
-    case Shape::Kind::kCylinder: return std::hypot(s.radius, 0.5 * s.length);
-    case Shape::Kind::kSphere: return s.radius;
-  }
-  return 0;
-}
+constexpr int kCylinderSides = 24;
+constexpr double kIkPositionTolerance = 1e-5;     // m
+constexpr double kIkOrientationTolerance = 1e-4;  // rad
+constexpr double kCartesianStep = 0.02;           // m between Cartesian line samples
+constexpr double kCartesianJointJump = 0.2;       // rad: larger means an IK branch switch
 
 std::string QKey(const Eigen::VectorXd& q) {
   std::string k;
@@ -41,7 +66,67 @@ Pose Lifted(const Pose& X, double h) {
   return L;
 }
 
+g::TriangleMesh CylinderMesh(double radius, double length) {
+  // Vertices at r / cos(π / N): the polygon's edges touch the circle, so it encloses it.
+  const double R = radius / std::cos(M_PI / kCylinderSides);
+  g::TriangleMesh mesh;
+  for (int side = 0; side < 2; ++side)
+    for (int i = 0; i < kCylinderSides; ++i) {
+      const double a = 2.0 * M_PI * i / kCylinderSides;
+      mesh.vertices.emplace_back(R * std::cos(a), R * std::sin(a), (side ? 0.5 : -0.5) * length);
+    }
+  const auto N = static_cast<std::uint32_t>(kCylinderSides);
+  mesh.vertices.emplace_back(0, 0, -0.5 * length);
+  mesh.vertices.emplace_back(0, 0, 0.5 * length);
+  for (std::uint32_t i = 0; i < N; ++i) {
+    const std::uint32_t j = (i + 1) % N;
+    mesh.triangles.push_back({i, j, N + j});
+    mesh.triangles.push_back({i, N + j, N + i});
+    mesh.triangles.push_back({2 * N, j, i});
+    mesh.triangles.push_back({2 * N + 1, N + i, N + j});
+  }
+  return mesh;
+}
+
+g::TriangleMesh SphereMesh(double radius) {
+  // An icosphere has its vertices on the sphere; scale it so every face plane lies at
+  // least `radius` from the centre (then the mesh encloses the sphere).
+  g::TriangleMesh mesh = g::MakeIcosphere(radius, 2);
+  double d_min = radius;
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d& a = mesh.vertices[t[0]];
+    const Eigen::Vector3d n = (mesh.vertices[t[1]] - a).cross(mesh.vertices[t[2]] - a).normalized();
+    d_min = std::min(d_min, std::abs(n.dot(a)));
+  }
+  for (auto& v : mesh.vertices) v *= radius / d_min;
+  return mesh;
+}
+
+g::BoundedBody HullBody(const g::TriangleMesh& mesh) {
+  return g::MakeBoundedBody({g::ComputeConvexHull(mesh.vertices)});
+}
+
+bool SameHeld(const std::optional<Held>& a, const std::optional<Held>& b) {
+  if (!a || !b) return !a && !b;
+  return a->object_type == b->object_type && a->X_TO.isApprox(b->X_TO, 1e-12);
+}
+
+void Append(g::SweptVolume& to, const g::SweptPiece& piece) {
+  to.pieces.push_back(piece);
+  to.bounds.Extend(piece.box);
+}
+
 }  // namespace
+
+g::TriangleMesh ShapeMesh(const Shape& s) {
+  switch (s.kind) {
+    case Shape::Kind::kBox: return g::MakeBox(0.5 * s.size, 1);
+    case Shape::Kind::kCylinder: return CylinderMesh(s.radius, s.length);
+    case Shape::Kind::kSphere: return SphereMesh(s.radius);
+  }
+  KABOUM_DEMAND(false);
+  return {};
+}
 
 std::string PoseKey(const Pose& X) {
   std::string k;
@@ -55,78 +140,146 @@ std::string PoseKey(const Pose& X) {
   return k;
 }
 
+World::~World() = default;
+
+namespace {
+
+// The URDF's model with the scene's joint-limit overrides applied (RobotModel is immutable:
+// rebuild it from its links and joints).
+g::RobotModel NarrowLimits(g::RobotModel model, const RobotSpec& spec, const std::string& at) {
+  if (spec.limits.empty()) return model;
+  std::vector<g::Joint> joints = model.joints();
+  for (const auto& [name, limits] : spec.limits) {
+    const int j = model.FindJoint(name);
+    if (j < 0 || model.dof_of_joint(j) < 0)
+      throw InvalidArgument(at + "/limits/" + name + ": \"" + name +
+                            "\" is not a moving joint of robot " + model.name());
+    g::Joint& joint = joints[j];
+    if (limits.first < joint.lower || limits.second > joint.upper || limits.first > limits.second)
+      throw InvalidArgument(at + "/limits/" + name + ": [" + std::to_string(limits.first) + ", " +
+                            std::to_string(limits.second) + "] must be an interval within the URDF limits [" +
+                            std::to_string(joint.lower) + ", " + std::to_string(joint.upper) + "]");
+    joint.lower = limits.first;
+    joint.upper = limits.second;
+  }
+  const std::string tool = model.links()[model.tool_link()].name;
+  return g::RobotModel(model.name(), model.links(), std::move(joints), tool);
+}
+
+}  // namespace
+
 World::World(Scene scene, WorldOptions options)
     : scene_(std::move(scene)), options_(options) {
   const auto t0 = Clock::now();
+  const std::string file = scene_.source.string() + ": error: ";
   for (std::size_t i = 0; i < scene_.robots.size(); ++i) {
     const RobotSpec& spec = scene_.robots[i];
     const std::string at = "/robots/" + std::to_string(i);
+    auto rd = std::make_unique<RobotData>();
     try {
-      robots_.push_back(ChainRobot::LoadUrdf(spec.urdf, spec.tool_link));
+      g::UrdfLoadOptions load;
+      load.tool_link = spec.tool_link;
+      rd->model = std::make_unique<g::RobotModel>(NarrowLimits(g::LoadUrdf(spec.urdf, load), spec, at));
+    } catch (const InvalidArgument& e) {
+      const std::string what = e.what();
+      throw InvalidArgument(file + (what.rfind(at, 0) == 0 ? what : at + "/urdf: " + what));
     } catch (const Error& e) {
-      throw InvalidArgument(scene_.source.string() + ": error: " + at + "/urdf: " + e.what());
+      throw InvalidArgument(file + at + "/urdf: " + e.what());
     }
-    for (const auto& [joint, limits] : spec.limits) {
-      try {
-        robots_.back().RestrictLimits(joint, limits.first, limits.second);
-      } catch (const InvalidArgument& e) {
-        throw InvalidArgument(scene_.source.string() + ": error: " + at + "/limits/" + joint + ": " + e.what());
-      }
-    }
-    const ChainRobot& robot = robots_.back();
-    Eigen::VectorXd q = Eigen::VectorXd::Zero(robot.num_dofs());
+    const g::RobotModel& model = *rd->model;
+    rd->X_WB = spec.X_WB;
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(model.num_dofs());
     if (!spec.home.empty()) {
-      if (static_cast<int>(spec.home.size()) != robot.num_dofs())
-        throw InvalidArgument(scene_.source.string() + ": error: " + at + "/home: expected " +
-                              std::to_string(robot.num_dofs()) + " joint values, got " +
-                              std::to_string(spec.home.size()));
-      for (int d = 0; d < robot.num_dofs(); ++d) q[d] = spec.home[d];
+      if (static_cast<int>(spec.home.size()) != model.num_dofs())
+        throw InvalidArgument(file + at + "/home: expected " + std::to_string(model.num_dofs()) +
+                              " joint values, got " + std::to_string(spec.home.size()));
+      for (int d = 0; d < model.num_dofs(); ++d) q[d] = spec.home[d];
     }
-    const Eigen::VectorXd lo = robot.lower(), hi = robot.upper();
-    for (int d = 0; d < robot.num_dofs(); ++d) {
+    const Eigen::VectorXd& lo = model.lower_limits();
+    const Eigen::VectorXd& hi = model.upper_limits();
+    for (int d = 0; d < model.num_dofs(); ++d) {
       if (q[d] < lo[d] || q[d] > hi[d])
-        throw InvalidArgument(scene_.source.string() + ": error: " + at + "/home/" +
-                              std::to_string(d) + ": " + std::to_string(q[d]) +
+        throw InvalidArgument(file + at + "/home/" + std::to_string(d) + ": " + std::to_string(q[d]) +
                               " is outside the joint limits [" + std::to_string(lo[d]) + ", " +
                               std::to_string(hi[d]) + "]");
     }
-    homes_.push_back(q);
-  }
-  for (const auto& s : scene_.statics) static_bodies_.push_back(BoundingBody(s.shape, s.X_WS));
-  for (int r = 0; r < num_robots(); ++r) {
-    std::vector<ConvexBody> bodies;
-    for (const auto& [shape, X] : RobotShapes(r, homes_[r], false)) {
-      ConvexBody b = BoundingBody(shape, X);
-      b.radius += scene_.epsilon;
-      b.UpdateBounds();
-      bodies.push_back(b);
+    rd->home = q;
+    rd->bounded = std::make_unique<g::BoundedRobot>(model);
+    rd->exact = std::make_unique<g::ExactRobot>(model);
+    for (std::size_t l = 0; l < model.num_links(); ++l) {
+      rd->rigid_with_root.push_back(model.dofs_moving(static_cast<int>(l)).empty());
+      if (!model.links()[l].convex.empty()) rd->reach = std::max(rd->reach, model.link_reach(static_cast<int>(l)));
     }
-    robot_home_bodies_.push_back(std::move(bodies));
+    robots_.push_back(std::move(rd));
+  }
+  for (const auto& [name, spec] : scene_.object_types) {
+    auto td = std::make_unique<TypeData>();
+    const g::TriangleMesh mesh = ShapeMesh(spec.shape);
+    td->body = HullBody(mesh);
+    td->exact = std::make_unique<g::ExactMesh>(mesh);
+    for (const auto& v : mesh.vertices) td->radius = std::max(td->radius, v.norm());
+    types_.emplace(name, std::move(td));
+  }
+  std::vector<g::BoundedScene::Body> statics;
+  for (const auto& s : scene_.statics) {
+    const g::TriangleMesh mesh = ShapeMesh(s.shape);
+    statics.push_back({s.name, HullBody(mesh), s.X_WS});
+    static_meshes_.push_back(std::make_unique<g::ExactMesh>(mesh));
+  }
+  statics_scene_ = std::make_unique<g::BoundedScene>(std::move(statics));
+  for (int r = 0; r < num_robots(); ++r) {
+    std::vector<g::BoundedScene::Body> others;
+    for (int o = 0; o < num_robots(); ++o) {
+      if (o == r) continue;
+      const g::RobotModel& model = *robots_[o]->model;
+      const std::vector<Pose> poses = LinkPoses(o, robots_[o]->home);
+      for (std::size_t l = 0; l < model.num_links(); ++l) {
+        if (!model.links()[l].convex.empty())
+          others.push_back({model.links()[l].name, robots_[o]->bounded->link_body(static_cast<int>(l)), poses[l]});
+        if (const g::ExactMesh* mesh = robots_[o]->exact->link_mesh(static_cast<int>(l)))
+          robots_[r]->others_exact.emplace_back(mesh, poses[l]);
+      }
+    }
+    others_scene_.push_back(std::make_unique<g::BoundedScene>(std::move(others)));
   }
   // Every location must be reachable by some robot with some grasp of some object type.
   for (std::size_t i = 0; i < scene_.locations.size(); ++i) {
     bool reachable = false;
     for (int r = 0; r < num_robots() && !reachable; ++r) {
-      for (const auto& g : scene_.robots[r].grasps) {
-        if (SolveGrasp(r, g.object_type, scene_.locations[i].X_WL)) {
+      for (const auto& grasp : scene_.robots[r].grasps) {
+        if (SolveGrasp(r, grasp.object_type, scene_.locations[i].X_WL)) {
           reachable = true;
           break;
         }
       }
     }
     if (!reachable)
-      throw InvalidArgument(scene_.source.string() + ": error: /locations/" + std::to_string(i) +
-                            ": location \"" + scene_.locations[i].name +
+      throw InvalidArgument(file + "/locations/" + std::to_string(i) + ": location \"" +
+                            scene_.locations[i].name +
                             "\" is unreachable by every robot (no grasp of any object type "
                             "has an IK solution there)");
   }
   stats_.preprocessing_seconds = Since(t0);
 }
 
+const g::RobotModel& World::robot(int i) const { return *robots_.at(i)->model; }
+const Eigen::VectorXd& World::home(int i) const { return robots_.at(i)->home; }
+const g::BoundedBody& World::type_body(const std::string& name) const { return types_.at(name)->body; }
+
 int World::FindRobot(const std::string& name) const {
   for (int i = 0; i < num_robots(); ++i)
     if (scene_.robots[i].name == name) return i;
   return -1;
+}
+
+Pose World::ToolPose(int r, const Eigen::VectorXd& q) const {
+  return robots_[r]->X_WB * g::ComputeToolPose(*robots_[r]->model, q);
+}
+
+std::vector<Pose> World::LinkPoses(int r, const Eigen::VectorXd& q) const {
+  std::vector<Pose> poses;
+  g::ComputeLinkPoses(*robots_[r]->model, robots_[r]->X_WB, q, &poses);
+  return poses;
 }
 
 GeometryStats World::stats() const {
@@ -141,22 +294,16 @@ void World::ResetStats() const {
   stats_.preprocessing_seconds = pre;
 }
 
-std::vector<std::pair<Shape, Pose>> World::RobotShapes(int r, const Eigen::VectorXd& q,
-                                                       bool skip_root) const {
-  const ChainRobot& robot = robots_[r];
-  const std::vector<Pose> poses = robot.LinkPoses(scene_.robots[r].X_WB, q);
-  std::vector<std::pair<Shape, Pose>> out;
-  if (!skip_root)
-    for (const auto& g : robot.root_geometry()) out.emplace_back(g.shape, poses[0] * g.X_LG);
-  for (std::size_t j = 0; j < robot.joints().size(); ++j) {
-    // Links before the first moving joint are rigidly attached to the root.
-    bool rigid_with_root = true;
-    for (std::size_t k = 0; k <= j; ++k) rigid_with_root = rigid_with_root && robot.joints()[k].dof < 0;
-    if (skip_root && rigid_with_root) continue;
-    for (const auto& g : robot.joints()[j].child_geometry)
-      out.emplace_back(g.shape, poses[j + 1] * g.X_LG);
-  }
-  return out;
+std::optional<Eigen::VectorXd> World::SolveIkWorld(int r, const Pose& X_WT, const Eigen::VectorXd& seed,
+                                                   int restarts, unsigned seed_value) const {
+  g::IkOptions ik;
+  ik.position_tolerance = kIkPositionTolerance;
+  ik.orientation_tolerance = kIkOrientationTolerance;
+  ik.max_restarts = restarts;
+  ik.seed = seed_value;
+  const g::IkResult result = g::SolveIk(*robots_[r]->model, robots_[r]->X_WB.inverse() * X_WT, seed, ik);
+  if (!result.success) return std::nullopt;
+  return result.q;
 }
 
 std::optional<World::GraspSolution> World::SolveGrasp(int r, const std::string& type,
@@ -164,32 +311,33 @@ std::optional<World::GraspSolution> World::SolveGrasp(int r, const std::string& 
   const std::string key = std::to_string(r) + "|" + type + "|" + PoseKey(X_WO);
   {
     std::lock_guard lock(mutex_);
-    if (auto it = grasp_cache_.find(key); it != grasp_cache_.end()) return it->second;
+    if (auto it = grasp_cache_.find(key); it != grasp_cache_.end()) {
+      ++stats_.grasp_cache_hits;
+      return it->second;
+    }
   }
   const auto t0 = Clock::now();
   long calls = 0;
-  std::mt19937 rng(scene_.sampling.seed ^ static_cast<unsigned>(std::hash<std::string>{}(key)));
-  const ChainRobot& robot = robots_[r];
-  const Pose& X_WB = scene_.robots[r].X_WB;
+  const unsigned seed = scene_.sampling.seed ^ static_cast<unsigned>(std::hash<std::string>{}(key));
   std::optional<GraspSolution> found;
-  for (const auto& g : scene_.robots[r].grasps) {
-    if (g.object_type != type || found) continue;
-    for (int k = 0; k < g.yaw_samples && !found; ++k) {
+  for (const auto& grasp : scene_.robots[r].grasps) {
+    if (grasp.object_type != type || found) continue;
+    for (int k = 0; k < grasp.yaw_samples && !found; ++k) {
       const Pose X_OT =
-          Pose(Eigen::AngleAxisd(2.0 * M_PI * k / g.yaw_samples, Eigen::Vector3d::UnitZ())) * g.X_OT;
+          Pose(Eigen::AngleAxisd(2.0 * M_PI * k / grasp.yaw_samples, Eigen::Vector3d::UnitZ())) * grasp.X_OT;
       const Pose X_WT = X_WO * X_OT;
       ++calls;
-      const IkResult grasp = robot.SolveIk(X_WB, X_WT, homes_[r], scene_.sampling.ik_restarts, rng);
-      if (!grasp.found) continue;
+      const auto q_grasp = SolveIkWorld(r, X_WT, robots_[r]->home, scene_.sampling.ik_restarts, seed + k);
+      if (!q_grasp) continue;
       // Retreat line grasp → pre-grasp, then up to the transit height; the approach is its
       // reverse, so the joint-interpolated transit only ever joins lifted poses.
-      const Pose X_pre = X_WT * Eigen::Translation3d(g.approach);
-      auto back = CartesianLine(r, X_WT, X_pre, grasp.q, &calls);
+      const Pose X_pre = X_WT * Eigen::Translation3d(grasp.approach);
+      auto back = CartesianLine(r, X_WT, X_pre, *q_grasp, &calls);
       if (!back) continue;
       auto up = CartesianLine(r, X_pre, Lifted(X_pre, scene_.sampling.lift_height), back->back(), &calls);
       if (!up) continue;
       back->insert(back->end(), up->begin() + 1, up->end());
-      auto lift = CartesianLine(r, X_WT, Lifted(X_WT, scene_.sampling.lift_height), grasp.q, &calls);
+      auto lift = CartesianLine(r, X_WT, Lifted(X_WT, scene_.sampling.lift_height), *q_grasp, &calls);
       if (!lift) continue;
       std::reverse(back->begin(), back->end());
       found = GraspSolution{std::move(*back), std::move(*lift), X_OT.inverse()};
@@ -206,43 +354,42 @@ std::optional<std::vector<Eigen::VectorXd>> World::CartesianLine(int r, const Po
                                                                  const Pose& B,
                                                                  const Eigen::VectorXd& q_A,
                                                                  long* ik_calls) const {
-  // Dense IK along the straight line A → B (fixed orientation of A), seeded by the previous
-  // sample; a joint jump means IK switched branch, so the line is rejected.
-  std::mt19937 rng(scene_.sampling.seed);
-  std::vector<Eigen::VectorXd> out = {q_A};
-  const double length = (B.translation() - A.translation()).norm();
-  const int steps = std::max(1, static_cast<int>(std::ceil(length / 0.02)));
-  for (int s = 1; s <= steps; ++s) {
-    Pose X = A;
-    X.translation() = A.translation() + (B.translation() - A.translation()) * (double(s) / steps);
-    ++*ik_calls;
-    const IkResult ik = robots_[r].SolveIk(scene_.robots[r].X_WB, X, out.back(), 0, rng);
-    if (!ik.found || (ik.q - out.back()).cwiseAbs().maxCoeff() > 0.2) return std::nullopt;
-    out.push_back(ik.q);
-  }
-  return out;
+  // Straight tool line A → B with the orientation of A held fixed, IK seeded by the
+  // previous sample; a joint jump means IK switched branch, so the line is rejected.
+  g::CartesianPathOptions line;
+  line.max_translation_step = kCartesianStep;
+  line.orientation = g::OrientationMode::kConstant;
+  line.max_joint_jump = kCartesianJointJump;
+  line.ik.position_tolerance = kIkPositionTolerance;
+  line.ik.orientation_tolerance = kIkOrientationTolerance;
+  Pose X_BB = robots_[r]->X_WB.inverse() * B;
+  X_BB.linear() = (robots_[r]->X_WB.inverse() * A).linear();
+  const g::CartesianPathResult result = g::PlanCartesianPath(*robots_[r]->model, q_A, X_BB, line);
+  *ik_calls += static_cast<long>(std::max<std::size_t>(result.path.size(), 1));
+  if (!result.success) return std::nullopt;
+  return result.path;
 }
 
 std::optional<Motion> World::PickMotion(int r, const std::string& type, const Pose& X_WO) const {
   const auto t0 = Clock::now();
-  const auto g = SolveGrasp(r, type, X_WO);
-  if (!g) return std::nullopt;
+  const auto grasp = SolveGrasp(r, type, X_WO);
+  if (!grasp) return std::nullopt;
   Motion m;
   m.robot = r;
-  const Held held{type, g->X_TO};
-  m.waypoints = {homes_[r]};
-  for (const auto& q : g->approach) {
+  const Held held{type, grasp->X_TO};
+  m.waypoints = {home(r)};
+  for (const auto& q : grasp->approach) {
     m.waypoints.push_back(q);
     m.held.push_back(std::nullopt);
   }
-  for (std::size_t i = 1; i < g->lift.size(); ++i) {
-    m.waypoints.push_back(g->lift[i]);
+  for (std::size_t i = 1; i < grasp->lift.size(); ++i) {
+    m.waypoints.push_back(grasp->lift[i]);
     m.held.push_back(held);
   }
-  m.waypoints.push_back(homes_[r]);
+  m.waypoints.push_back(home(r));
   m.held.push_back(held);
   m.support.assign(m.held.size(), false);
-  m.support[g->approach.size()] = true;
+  m.support[grasp->approach.size()] = true;
   std::lock_guard lock(mutex_);
   ++stats_.path_calls;
   stats_.path_seconds += Since(t0);
@@ -251,14 +398,14 @@ std::optional<Motion> World::PickMotion(int r, const std::string& type, const Po
 
 std::optional<Motion> World::GraspMotion(int r, const std::string& type, const Pose& X_WO) const {
   const auto t0 = Clock::now();
-  const auto g = SolveGrasp(r, type, X_WO);
-  if (!g) return std::nullopt;
+  const auto grasp = SolveGrasp(r, type, X_WO);
+  if (!grasp) return std::nullopt;
   Motion m;
   m.robot = r;
-  m.waypoints = {homes_[r]};
-  m.waypoints.insert(m.waypoints.end(), g->approach.begin(), g->approach.end());
-  m.held.assign(g->approach.size(), std::nullopt);
-  m.support.assign(g->approach.size(), false);
+  m.waypoints = {home(r)};
+  m.waypoints.insert(m.waypoints.end(), grasp->approach.begin(), grasp->approach.end());
+  m.held.assign(grasp->approach.size(), std::nullopt);
+  m.support.assign(grasp->approach.size(), false);
   std::lock_guard lock(mutex_);
   ++stats_.path_calls;
   stats_.path_seconds += Since(t0);
@@ -272,24 +419,24 @@ std::size_t World::num_geometric_states() const {
 
 std::optional<Motion> World::PlaceMotion(int r, const std::string& type, const Pose& X_WO) const {
   const auto t0 = Clock::now();
-  const auto g = SolveGrasp(r, type, X_WO);
-  if (!g) return std::nullopt;
+  const auto grasp = SolveGrasp(r, type, X_WO);
+  if (!grasp) return std::nullopt;
   Motion m;
   m.robot = r;
-  const Held held{type, g->X_TO};
-  m.waypoints = {homes_[r]};
-  for (auto it = g->lift.rbegin(); it != g->lift.rend(); ++it) {
+  const Held held{type, grasp->X_TO};
+  m.waypoints = {home(r)};
+  for (auto it = grasp->lift.rbegin(); it != grasp->lift.rend(); ++it) {
     m.waypoints.push_back(*it);
     m.held.push_back(held);
   }
-  for (auto it = g->approach.rbegin() + 1; it != g->approach.rend(); ++it) {
+  for (auto it = grasp->approach.rbegin() + 1; it != grasp->approach.rend(); ++it) {
     m.waypoints.push_back(*it);
     m.held.push_back(std::nullopt);
   }
-  m.waypoints.push_back(homes_[r]);
+  m.waypoints.push_back(home(r));
   m.held.push_back(std::nullopt);
   m.support.assign(m.held.size(), false);
-  m.support[g->lift.size() - 1] = true;
+  m.support[grasp->lift.size() - 1] = true;
   std::lock_guard lock(mutex_);
   ++stats_.path_calls;
   stats_.path_seconds += Since(t0);
@@ -299,28 +446,25 @@ std::optional<Motion> World::PlaceMotion(int r, const std::string& type, const P
 std::optional<Motion> World::TransferMotion(int r, const std::string& type, const Pose& X_from,
                                             const Pose& X_to, TransferMode mode) const {
   const auto t0 = Clock::now();
-  const auto g = SolveGrasp(r, type, X_from);
-  if (!g) return std::nullopt;
-  const ChainRobot& robot = robots_[r];
-  const Pose& X_WB = scene_.robots[r].X_WB;
-  const Pose X_WT_from = X_from * g->X_TO.inverse();
+  const auto grasp = SolveGrasp(r, type, X_from);
+  if (!grasp) return std::nullopt;
+  const Pose X_WT_from = X_from * grasp->X_TO.inverse();
   // The tool keeps its orientation; the object lands at X_to's position (upright).
   Pose X_WT_to = X_WT_from;
   X_WT_to.translation() += X_to.translation() - X_from.translation();
   const double h = scene_.sampling.lift_height;
   long calls = 0;
-  const Held held{type, g->X_TO};
+  const Held held{type, grasp->X_TO};
   std::optional<Motion> result;
   // Down to the destination and the retreat after release are Cartesian lines in both
   // modes; kUpright also crosses at lift height on a Cartesian line.
-  const Eigen::VectorXd& q_lifted = g->lift.back();
+  const Eigen::VectorXd& q_lifted = grasp->lift.back();
   std::optional<std::vector<Eigen::VectorXd>> across, down;
   if (mode == TransferMode::kJoint) {
-    std::mt19937 rng(scene_.sampling.seed);
     ++calls;
-    const IkResult above =
-        robot.SolveIk(X_WB, Lifted(X_WT_to, h), q_lifted, scene_.sampling.ik_restarts, rng);
-    if (above.found) across = std::vector<Eigen::VectorXd>{q_lifted, above.q};
+    const auto above = SolveIkWorld(r, Lifted(X_WT_to, h), q_lifted, scene_.sampling.ik_restarts,
+                                    scene_.sampling.seed);
+    if (above) across = std::vector<Eigen::VectorXd>{q_lifted, *above};
   } else {
     across = CartesianLine(r, Lifted(X_WT_from, h), Lifted(X_WT_to, h), q_lifted, &calls);
   }
@@ -341,16 +485,15 @@ std::optional<Motion> World::TransferMotion(int r, const std::string& type, cons
         m.support.push_back(false);
       }
     };
-    m.waypoints.push_back(g->lift.front());
-    add(g->lift, true);
+    m.waypoints.push_back(grasp->lift.front());
+    add(grasp->lift, true);
     add(*across, true);
     add(*down, true);
     add(*retreat, false);
-    m.waypoints.push_back(homes_[r]);
+    m.waypoints.push_back(home(r));
     m.held.push_back(std::nullopt);
     m.support.push_back(false);
     // Only the first lift segment and the last lowering segment touch the support.
-    std::fill(m.support.begin(), m.support.end(), false);
     m.support.front() = true;
     for (std::size_t i = m.held.size(); i-- > 0;) {
       if (m.held[i]) {
@@ -367,18 +510,10 @@ std::optional<Motion> World::TransferMotion(int r, const std::string& type, cons
   return result;
 }
 
-double World::SweepStep(const Motion& m) const {
-  double R = robots_[m.robot].reach();
-  double held_r = 0;
-  for (const auto& h : m.held)
-    if (h) held_r = std::max(held_r, h->X_TO.translation().norm() + ShapeRadius(type(h->object_type).shape));
-  R += held_r;
-  // Eq. 2–3 with the L1 norm of the joint step: a point's deviation from the chord of one
-  // step is at most R·|Δq|₁²/8 ≤ ε.
-  return std::sqrt(8.0 * scene_.epsilon / R);
-}
-
-std::vector<Eigen::VectorXd> World::DenseSamples(const Motion& m, std::size_t i, double step) const {
+std::vector<Eigen::VectorXd> World::DenseSamples(const Motion& m, std::size_t i) const {
+  // Exact replay moves any point of the robot (or what it holds, ≤ 0.3 m beyond its reach)
+  // at most about validation_step between samples (L1 joint step times the lever arm).
+  const double step = scene_.sampling.validation_step / (robots_[m.robot]->reach + 0.3);
   const Eigen::VectorXd& a = m.waypoints[i];
   const Eigen::VectorXd& b = m.waypoints[i + 1];
   const int n = std::max(1, static_cast<int>(std::ceil((b - a).lpNorm<1>() / step)));
@@ -386,15 +521,6 @@ std::vector<Eigen::VectorXd> World::DenseSamples(const Motion& m, std::size_t i,
   for (int k = 0; k <= n; ++k) out.push_back(a + (b - a) * (double(k) / n));
   return out;
 }
-
-namespace {
-// A swept volume piece tagged with what it came from (for exclusions).
-struct Tag {
-  bool root = false;
-  bool held = false;
-  bool held_touching_support = false;
-};
-}  // namespace
 
 std::string World::MotionKey(const Motion& m) {
   std::string key = std::to_string(m.robot) + "|";
@@ -409,200 +535,155 @@ std::string World::MotionKey(const Motion& m) {
   return key;
 }
 
-bool World::MotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO) const {
-  const std::string key = MotionKey(m) + "#obj:" + type_name + PoseKey(X_WO);
+void World::CountCheck(bool hit, Clock::time_point t0) const {
+  std::lock_guard lock(mutex_);
+  ++stats_.collision_checks;
+  if (hit) ++stats_.positive_checks;
+  stats_.collision_seconds += Since(t0);
+}
+
+bool World::CachedPredicate(const std::string& key, const std::function<bool()>& compute) const {
   {
     std::lock_guard lock(mutex_);
-    if (auto it = predicate_cache_.find(key); it != predicate_cache_.end()) return it->second;
+    if (auto it = predicate_cache_.find(key); it != predicate_cache_.end()) {
+      ++stats_.predicate_cache_hits;
+      return it->second;
+    }
   }
-  bool hit = false;
-  if (options_.exact_predicates) {
-    const auto t0 = Clock::now();
-    hit = ExactMotionHitsObject(m, type_name, X_WO);
-    std::lock_guard lock(mutex_);
-    ++stats_.collision_checks;
-    if (hit) ++stats_.positive_checks;
-    stats_.collision_seconds += Since(t0);
-  } else {
-    hit = SweepHitsObject(*Sweep(m), type_name, X_WO);
-  }
+  const bool hit = compute();
   std::lock_guard lock(mutex_);
   predicate_cache_[key] = hit;
   return hit;
+}
+
+bool World::MotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO) const {
+  // The motion key is built once per query (it is long: every waypoint) and shared by the
+  // predicate and the swept-volume caches.
+  const std::string motion_key = MotionKey(m);
+  return CachedPredicate(motion_key + "#obj:" + type_name + PoseKey(X_WO), [&] {
+    if (!options_.exact_predicates) return SweepHitsObject(*SweepWithKey(m, motion_key), type_name, X_WO);
+    const auto t0 = Clock::now();
+    const bool hit = ExactMotionHitsObject(m, type_name, X_WO);
+    CountCheck(hit, t0);
+    return hit;
+  });
 }
 
 bool World::MotionHitsEnvironment(const Motion& m) const {
-  const std::string key = MotionKey(m) + "#env";
-  {
-    std::lock_guard lock(mutex_);
-    if (auto it = predicate_cache_.find(key); it != predicate_cache_.end()) return it->second;
-  }
-  bool hit = false;
-  if (options_.exact_predicates) {
+  const std::string motion_key = MotionKey(m);
+  return CachedPredicate(motion_key + "#env", [&] {
+    if (!options_.exact_predicates) return SweepHitsEnvironment(m, *SweepWithKey(m, motion_key));
     const auto t0 = Clock::now();
-    hit = ExactMotionHitsEnvironment(m);
-    std::lock_guard lock(mutex_);
-    ++stats_.collision_checks;
-    if (hit) ++stats_.positive_checks;
-    stats_.collision_seconds += Since(t0);
-  } else {
-    hit = SweepHitsEnvironment(m, *Sweep(m));
-  }
-  std::lock_guard lock(mutex_);
-  predicate_cache_[key] = hit;
-  return hit;
+    const bool hit = ExactMotionHitsEnvironment(m);
+    CountCheck(hit, t0);
+    return hit;
+  });
 }
 
-std::shared_ptr<const SweptVolume> World::Sweep(const Motion& m) const {
-  const std::string key = MotionKey(m);
+std::shared_ptr<const SweptVolume> World::Sweep(const Motion& m) const { return SweepWithKey(m, MotionKey(m)); }
+
+std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const std::string& key) const {
   {
     std::lock_guard lock(mutex_);
-    if (auto it = sweep_cache_.find(key); it != sweep_cache_.end()) return it->second;
+    if (auto it = sweep_cache_.find(key); it != sweep_cache_.end()) {
+      ++stats_.sweep_cache_hits;
+      return it->second;
+    }
   }
+  KABOUM_DEMAND(m.robot >= 0 && m.robot < num_robots());
+  KABOUM_DEMAND(m.held.size() + 1 == m.waypoints.size() && m.support.size() == m.held.size());
   const auto t0 = Clock::now();
+  const RobotData& rd = *robots_[m.robot];
   auto sweep = std::make_shared<SweptVolume>();
-  const double step = SweepStep(m);
-  const double eps = scene_.epsilon;
-  const Pose& X_WB = scene_.robots[m.robot].X_WB;
-  for (std::size_t i = 0; i + 1 < m.waypoints.size(); ++i) {
-    const auto samples = DenseSamples(m, i, step);
-    std::vector<std::vector<ConvexBody>> bodies;  // per sample
-    for (const auto& q : samples) {
-      std::vector<ConvexBody> at;
-      for (const auto& [shape, X] : RobotShapes(m.robot, q, false)) at.push_back(BoundingBody(shape, X));
-      if (m.held[i]) {
-        const Pose X_WT = robots_[m.robot].ToolPose(X_WB, q);
-        at.push_back(BoundingBody(type(m.held[i]->object_type).shape, X_WT * m.held[i]->X_TO));
-      }
-      bodies.push_back(std::move(at));
+  for (auto* view : {&sweep->all, &sweep->vs_objects, &sweep->vs_statics}) view->epsilon = scene_.epsilon;
+  g::SweptVolumeOptions options;
+  options.epsilon = scene_.epsilon;
+  // One ComputeSweptVolume call per run of consecutive segments carrying the same object.
+  for (std::size_t begin = 0; begin + 1 < m.waypoints.size();) {
+    std::size_t end = begin + 1;  // segments begin … end-1
+    while (end + 1 < m.waypoints.size() && SameHeld(m.held[end], m.held[begin])) ++end;
+    const std::vector<Eigen::VectorXd> path(m.waypoints.begin() + static_cast<std::ptrdiff_t>(begin),
+                                            m.waypoints.begin() + static_cast<std::ptrdiff_t>(end) + 1);
+    std::vector<g::HeldObject> held;
+    if (m.held[begin])
+      held.push_back({rd.model->tool_link(), &types_.at(m.held[begin]->object_type)->body, m.held[begin]->X_TO});
+    const g::SweptVolume part = g::ComputeSweptVolume(*rd.bounded, rd.X_WB, path, options, held);
+    for (g::SweptPiece piece : part.pieces) {
+      const std::size_t segment =
+          begin + std::min(static_cast<std::size_t>(std::max(0.0, std::floor(piece.s0))), end - begin - 1);
+      piece.s0 += static_cast<double>(begin);
+      piece.s1 += static_cast<double>(begin);
+      const bool resting = piece.link < 0 && m.support[segment];
+      const bool root = piece.link >= 0 && rd.rigid_with_root[piece.link];
+      Append(sweep->all, piece);
+      if (!resting) Append(sweep->vs_objects, piece);
+      if (!resting && !root) Append(sweep->vs_statics, piece);
     }
-    for (std::size_t k = 0; k + 1 < bodies.size(); ++k) {
-      for (std::size_t b = 0; b < bodies[k].size(); ++b) {
-        sweep->pieces.push_back(HullOf(bodies[k][b], bodies[k + 1][b], eps));
-        sweep->resting.push_back(m.held[i] && m.support[i] && b + 1 == bodies[k].size());
-      }
-    }
-    // Remember the piece layout: pieces of segment i are stored contiguously; the robot's
-    // shapes come first (root first), the held object last.
+    begin = end;
   }
   std::lock_guard lock(mutex_);
   stats_.sweep_seconds += Since(t0);
-  stats_.convex_bodies += static_cast<long>(sweep->pieces.size());
+  stats_.convex_bodies += static_cast<long>(sweep->all.size());
   sweep_cache_[key] = sweep;
   return sweep;
 }
 
 bool World::SweepHitsObject(const SweptVolume& sweep, const std::string& type_name, const Pose& X_WO) const {
   const auto t0 = Clock::now();
-  const ConvexBody obstacle = BoundingBody(type(type_name).shape, X_WO);
-  bool hit = false;
-  for (std::size_t i = 0; i < sweep.pieces.size(); ++i) {
-    if (sweep.resting[i]) continue;
-    if (BodiesIntersect(sweep.pieces[i], obstacle)) {
-      hit = true;
-      break;
-    }
-  }
-  std::lock_guard lock(mutex_);
-  ++stats_.collision_checks;
-  if (hit) ++stats_.positive_checks;
-  stats_.collision_seconds += Since(t0);
+  g::PredicateOptions predicate;
+  predicate.margin = scene_.epsilon;
+  const bool hit = g::SweptCollides(sweep.vs_objects, type_body(type_name), X_WO, predicate);
+  CountCheck(hit, t0);
   return hit;
 }
 
 bool World::SweepHitsEnvironment(const Motion& m, const SweptVolume& sweep) const {
   const auto t0 = Clock::now();
-  // Recompute the piece layout to know which pieces are the root link or a held object
-  // touching its support (the first and last held segments).
-  const int n_root = static_cast<int>(robots_[m.robot].root_geometry().size()) +
-                     [&] {
-                       int n = 0;
-                       const auto& js = robots_[m.robot].joints();
-                       for (std::size_t j = 0; j < js.size() && js[j].dof < 0; ++j)
-                         n += static_cast<int>(js[j].child_geometry.size());
-                       return n;
-                     }();
-  const int n_robot = static_cast<int>(RobotShapes(m.robot, homes_[m.robot], false).size());
-  const double step = SweepStep(m);
-  std::size_t offset = 0;
-  bool hit = false;
-  for (std::size_t i = 0; i + 1 < m.waypoints.size() && !hit; ++i) {
-    const int per = n_robot + (m.held[i] ? 1 : 0);
-    const std::size_t count = (DenseSamples(m, i, step).size() - 1) * per;
-    const bool support_segment = m.support[i];
-    for (std::size_t k = 0; k < count && !hit; ++k) {
-      const ConvexBody& p = sweep.pieces[offset + k];
-      const int b = static_cast<int>(k % per);
-      const bool is_root = b < n_root;
-      const bool is_held = b == n_robot;
-      if (!is_root && !(is_held && support_segment)) {
-        for (const auto& s : static_bodies_) {
-          if (BodiesIntersect(p, s)) {
-            hit = true;
-            break;
-          }
-        }
-      }
-      for (int o = 0; o < num_robots() && !hit; ++o) {
-        if (o == m.robot) continue;
-        for (const auto& s : robot_home_bodies_[o]) {
-          if (BodiesIntersect(p, s)) {
-            hit = true;
-            break;
-          }
-        }
-      }
-    }
-    offset += count;
-  }
-  std::lock_guard lock(mutex_);
-  ++stats_.collision_checks;
-  if (hit) ++stats_.positive_checks;
-  stats_.collision_seconds += Since(t0);
+  g::PredicateOptions predicate;
+  predicate.margin = scene_.epsilon;
+  const bool hit = g::SweptCollides(sweep.vs_statics, *statics_scene_, predicate) ||
+                   g::SweptCollides(sweep.all, *others_scene_[m.robot], predicate);
+  CountCheck(hit, t0);
   return hit;
 }
 
 bool World::ExactMotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO) const {
-  const Shape& obstacle = type(type_name).shape;
-  const double step = scene_.sampling.validation_step / (robots_[m.robot].reach() + 0.3);
-  const Pose& X_WB = scene_.robots[m.robot].X_WB;
+  const RobotData& rd = *robots_[m.robot];
+  const g::ExactMesh& obstacle = *types_.at(type_name)->exact;
+  std::vector<Pose> poses;
   for (std::size_t i = 0; i + 1 < m.waypoints.size(); ++i) {
-    for (const auto& q : DenseSamples(m, i, step)) {
-      for (const auto& [shape, X] : RobotShapes(m.robot, q, false))
-        if (ExactShapesCollide(shape, X, obstacle, X_WO)) return true;
-      if (m.held[i] && !m.support[i]) {
-        const Pose X_WT = robots_[m.robot].ToolPose(X_WB, q);
-        if (ExactShapesCollide(type(m.held[i]->object_type).shape, X_WT * m.held[i]->X_TO, obstacle, X_WO))
-          return true;
-      }
+    const g::ExactMesh* held = m.held[i] && !m.support[i] ? types_.at(m.held[i]->object_type)->exact.get() : nullptr;
+    for (const auto& q : DenseSamples(m, i)) {
+      g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &poses);
+      for (std::size_t l = 0; l < poses.size(); ++l)
+        if (const g::ExactMesh* mesh = rd.exact->link_mesh(static_cast<int>(l)))
+          if (g::ExactCollide(*mesh, poses[l], obstacle, X_WO)) return true;
+      if (held && g::ExactCollide(*held, poses[rd.model->tool_link()] * m.held[i]->X_TO, obstacle, X_WO))
+        return true;
     }
   }
   return false;
 }
 
 bool World::ExactMotionHitsEnvironment(const Motion& m) const {
-  const double step = scene_.sampling.validation_step / (robots_[m.robot].reach() + 0.3);
-  const Pose& X_WB = scene_.robots[m.robot].X_WB;
+  const RobotData& rd = *robots_[m.robot];
+  std::vector<Pose> poses;
   for (std::size_t i = 0; i + 1 < m.waypoints.size(); ++i) {
-    const bool support_segment = m.support[i];
-    for (const auto& q : DenseSamples(m, i, step)) {
-      std::vector<std::pair<Shape, Pose>> moving = RobotShapes(m.robot, q, true);
-      const std::size_t n_links = moving.size();
-      if (m.held[i]) {
-        const Pose X_WT = robots_[m.robot].ToolPose(X_WB, q);
-        moving.emplace_back(type(m.held[i]->object_type).shape, X_WT * m.held[i]->X_TO);
-      }
-      for (std::size_t k = 0; k < moving.size(); ++k) {
-        const bool is_held = k == n_links;
-        if (!(is_held && support_segment)) {
-          for (const auto& s : scene_.statics)
-            if (ExactShapesCollide(moving[k].first, moving[k].second, s.shape, s.X_WS)) return true;
-        }
-        for (int o = 0; o < num_robots(); ++o) {
-          if (o == m.robot) continue;
-          for (const auto& [shape, X] : RobotShapes(o, homes_[o], false))
-            if (ExactShapesCollide(moving[k].first, moving[k].second, shape, X)) return true;
-        }
+    const g::ExactMesh* held = m.held[i] ? types_.at(m.held[i]->object_type)->exact.get() : nullptr;
+    for (const auto& q : DenseSamples(m, i)) {
+      g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &poses);
+      // (mesh, pose, checked against statics) of everything that moves.
+      std::vector<std::tuple<const g::ExactMesh*, Pose, bool>> moving;
+      for (std::size_t l = 0; l < poses.size(); ++l)
+        if (const g::ExactMesh* mesh = rd.exact->link_mesh(static_cast<int>(l)))
+          moving.emplace_back(mesh, poses[l], !rd.rigid_with_root[l]);
+      if (held) moving.emplace_back(held, poses[rd.model->tool_link()] * m.held[i]->X_TO, !m.support[i]);
+      for (const auto& [mesh, X, vs_statics] : moving) {
+        if (vs_statics)
+          for (std::size_t s = 0; s < static_meshes_.size(); ++s)
+            if (g::ExactCollide(*mesh, X, *static_meshes_[s], scene_.statics[s].X_WS)) return true;
+        for (const auto& [other, X_other] : rd.others_exact)
+          if (g::ExactCollide(*mesh, X, *other, X_other)) return true;
       }
     }
   }
@@ -610,7 +691,12 @@ bool World::ExactMotionHitsEnvironment(const Motion& m) const {
 }
 
 bool World::Includes(const RegionSpec& region, const std::string& type_name, const Pose& X_WO) const {
-  return InsideRegion(type(type_name).shape, X_WO, region, scene_.epsilon);
+  // The region box trimmed by ε: every vertex of the object's bounding hull must lie ε
+  // inside the box's planes.
+  Shape box;
+  box.size = region.size;
+  const g::ConvexSet outer = {g::ComputeConvexHull(ShapeMesh(box).vertices)};
+  return g::BodyInside(type_body(type_name), X_WO, outer, region.X_WR, scene_.epsilon);
 }
 
 }  // namespace kaboum::tamp

@@ -1,5 +1,7 @@
 #include "kaboum/tamp/world.h"
 
+#include <random>
+
 #include <gtest/gtest.h>
 
 #include "kaboum/testing/data.h"
@@ -65,7 +67,7 @@ TEST(WorldTest, StationarySweepIsTheEnlargedShape) {
   m.held = {std::nullopt};
   m.support = {false};
   const auto sweep = world.Sweep(*&m);
-  const Pose X_WT = world.robot(0).ToolPose(world.scene().robots[0].X_WB, world.home(0));
+  const Pose X_WT = world.ToolPose(0, world.home(0));
   // The hand box reaches 0.1 m behind the tool along -z_T and 0.065 m along ±y_T.
   Pose near = X_WT;
   near.translation() += X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.03 + 0.5 * world.scene().epsilon, -0.08);

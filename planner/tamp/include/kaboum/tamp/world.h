@@ -1,17 +1,23 @@
 #pragma once
 /// @file
-/// A preprocessed scene: robots loaded from URDF, bounding bodies of every object and static
-/// obstacle, and the generic motion and predicate primitives the externs are built from:
-/// grasp reachability (IK), pick / place / upright-transfer motions (joint interpolation
-/// through waypoints, Cartesian segments with a fixed tool orientation), their bounding
-/// swept volumes (paper Eq. 2–3), and bounded collision / inclusion predicates. Every IK
-/// answer, motion and swept volume is cached by its arguments.
+/// A preprocessed scene on kaboum::geometry: robots loaded with geometry's URDF loader
+/// (primitive or mesh collision geometry; one RobotModel per robot), bounded bodies and
+/// exact meshes of every object type and static obstacle, and the generic motion and
+/// predicate primitives the externs are built from: grasp reachability (geometry's IK),
+/// pick / place / upright-transfer motions (joint interpolation through waypoints,
+/// Cartesian lines with a fixed tool orientation from geometry/path.h), their bounding swept
+/// volumes (geometry's ComputeSweptVolume, paper Eq. 2–4), and bounded collision / inclusion
+/// predicates (geometry's GJK and broad phase). The exact variant and the dense replay use
+/// geometry's FCL baseline (exact_baseline.h) on the original triangles. Every IK answer,
+/// motion, swept volume and predicate result is cached by its arguments, with hit counters.
 ///
 /// Motions assume every other robot rests at its home configuration (robots act one at a
-/// time). The robot root links (standing on the table) are not checked against statics.
+/// time). Links rigidly attached to a robot's root (standing on the table) are not checked
+/// against statics; no self-collision checks.
 /// Thread safety: const queries are safe from several threads (caches are locked).
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -19,8 +25,10 @@
 #include <string>
 #include <vector>
 
-#include "kaboum/tamp/collision.h"
-#include "kaboum/tamp/kinematics.h"
+#include "kaboum/geometry/exact_baseline.h"
+#include "kaboum/geometry/predicates.h"
+#include "kaboum/geometry/robot_model.h"
+#include "kaboum/geometry/swept_volume.h"
 #include "kaboum/tamp/scene.h"
 
 namespace kaboum::tamp {
@@ -37,6 +45,10 @@ struct GeometryStats {
   long positive_checks = 0;
   double collision_seconds = 0;
   double preprocessing_seconds = 0;
+  /// Answers served from the caches (grasp IK, swept volumes, predicate results).
+  long grasp_cache_hits = 0;
+  long sweep_cache_hits = 0;
+  long predicate_cache_hits = 0;
 };
 
 /// One held object during a motion: its type and pose in the tool frame.
@@ -58,12 +70,15 @@ struct Motion {
   bool empty() const { return waypoints.empty(); }
 };
 
-/// A bounding swept volume: ε-enlarged hulls of consecutive samples (paper §4.2).
+/// A bounding swept volume of a motion (geometry::ComputeSweptVolume per run of segments
+/// holding the same object), in three views sharing the same pieces: all of them (vs other
+/// robots), without the held object on support segments (vs objects), and additionally
+/// without the links rigid with the robot's root (vs statics). Borrows the World's robot
+/// and object-type polytopes: valid while the World lives.
 struct SweptVolume {
-  std::vector<ConvexBody> pieces;
-  /// resting[i]: piece i is the held object on a support segment (leaving or reaching the
-  /// surface it rests on); object predicates skip it, since it touches its support.
-  std::vector<bool> resting;
+  geometry::SweptVolume all;
+  geometry::SweptVolume vs_objects;
+  geometry::SweptVolume vs_statics;
 };
 
 /// How a motion moves an object between two poses.
@@ -71,11 +86,17 @@ enum class TransferMode { kJoint, kUpright };
 
 /// Options of a World.
 struct WorldOptions {
-  /// false (default): predicates on bounding swept volumes (GJK on convex bodies, ε);
-  /// true: the exact-geometry variant (dense replay against the original primitives with
+  /// false (default): predicates on bounding swept volumes (GJK on convex sets, margin ε);
+  /// true: the exact-geometry variant (dense replay against the original triangles with
   /// FCL), for the paper's table 3 comparison.
   bool exact_predicates = false;
 };
+
+/// The triangles of a primitive shape in its own frame: boxes exactly, cylinders as the
+/// circumscribed 24-gon prism, spheres as a circumscribed icosphere (both enclose the
+/// primitive). These are the "original meshes" of the exact baseline; the bounded model of
+/// a shape is their convex hull.
+geometry::TriangleMesh ShapeMesh(const Shape& shape);
 
 /// A preprocessed scene and its motion / predicate primitives.
 class World {
@@ -83,15 +104,25 @@ class World {
   /// Loads every robot and preprocesses every body. Throws InvalidArgument naming the field
   /// (e.g. "/robots/0/home") for a home configuration of the wrong size or outside the
   /// limits, and ("/locations/3") for a location no robot can reach with any of its grasps;
-  /// rethrows ChainRobot::LoadUrdf errors prefixed with the robot's field.
+  /// rethrows geometry::LoadUrdf errors prefixed with the robot's field.
   explicit World(Scene scene, WorldOptions options = {});
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
 
   const Scene& scene() const { return scene_; }
-  const ChainRobot& robot(int i) const { return robots_[i]; }
+  /// The robot model (joint limits already narrowed by the scene's `limits`).
+  const geometry::RobotModel& robot(int i) const;
   int num_robots() const { return static_cast<int>(robots_.size()); }
   int FindRobot(const std::string& name) const;
-  const Eigen::VectorXd& home(int robot) const { return homes_[robot]; }
+  const Eigen::VectorXd& home(int robot) const;
+  /// The tool pose X_WT of robot `r` at q (world frame).
+  Pose ToolPose(int r, const Eigen::VectorXd& q) const;
+  /// Link poses X_WL of robot `r` at q (world frame), indexed like robot(r).links().
+  std::vector<Pose> LinkPoses(int r, const Eigen::VectorXd& q) const;
   const ObjectTypeSpec& type(const std::string& name) const { return scene_.object_types.at(name); }
+  /// The bounded body (convex hull of ShapeMesh) of an object type, object frame.
+  const geometry::BoundedBody& type_body(const std::string& name) const;
 
   /// The pick motion of robot `r` for an object of `type` at X_WO: home → pre-grasp → grasp
   /// (free), then grasp → lifted → home (holding it). nullopt if no grasp is reachable.
@@ -109,14 +140,13 @@ class World {
 
   /// The bounding swept volume of `m` (cached by the motion's waypoints).
   std::shared_ptr<const SweptVolume> Sweep(const Motion& m) const;
-  /// Bounded: does the sweep intersect an object of `type` at X_WO?
+  /// Bounded: does the sweep come within ε of an object of `type` at X_WO?
   bool SweepHitsObject(const SweptVolume& sweep, const std::string& type, const Pose& X_WO) const;
-  /// Bounded: does the sweep hit a static obstacle or another robot at home? The robot's
-  /// root link pieces are skipped against statics.
+  /// Bounded: does the sweep come within ε of a static obstacle or another robot at home?
   bool SweepHitsEnvironment(const Motion& m, const SweptVolume& sweep) const;
 
-  /// Exact dense replay (FCL, original primitives, no ε): does the motion collide with an
-  /// object of `type` at X_WO?
+  /// Exact dense replay (FCL on the original triangles, no ε): does the motion collide with
+  /// an object of `type` at X_WO?
   bool ExactMotionHitsObject(const Motion& m, const std::string& type, const Pose& X_WO) const;
   /// Exact dense replay against statics and the other robots at home.
   bool ExactMotionHitsEnvironment(const Motion& m) const;
@@ -128,7 +158,8 @@ class World {
   bool MotionHitsEnvironment(const Motion& m) const;
   const WorldOptions& options() const { return options_; }
 
-  /// ε-trimmed inclusion of an object of `type` at X_WO in `region`.
+  /// ε-trimmed inclusion of an object of `type` at X_WO in `region` (never a false
+  /// "inside").
   bool Includes(const RegionSpec& region, const std::string& type, const Pose& X_WO) const;
 
   /// Counters since construction or ResetStats().
@@ -138,6 +169,8 @@ class World {
   void ResetStats() const;
 
  private:
+  struct RobotData;
+  struct TypeData;
   // approach: q_pre … q_grasp, lift: q_grasp … q_lift (dense Cartesian lines).
   struct GraspSolution {
     std::vector<Eigen::VectorXd> approach, lift;
@@ -147,18 +180,22 @@ class World {
                                                            const Eigen::VectorXd& q_A,
                                                            long* ik_calls) const;
   std::optional<GraspSolution> SolveGrasp(int r, const std::string& type, const Pose& X_WO) const;
-  std::vector<std::pair<Shape, Pose>> RobotShapes(int r, const Eigen::VectorXd& q, bool skip_root) const;
-  std::vector<Eigen::VectorXd> DenseSamples(const Motion& m, std::size_t segment, double step_l1) const;
-  double SweepStep(const Motion& m) const;
+  std::optional<Eigen::VectorXd> SolveIkWorld(int r, const Pose& X_WT, const Eigen::VectorXd& seed,
+                                              int restarts, unsigned seed_value) const;
+  std::vector<Eigen::VectorXd> DenseSamples(const Motion& m, std::size_t segment) const;
+  std::shared_ptr<const SweptVolume> SweepWithKey(const Motion& m, const std::string& key) const;
+  bool CachedPredicate(const std::string& key, const std::function<bool()>& compute) const;
+  void CountCheck(bool hit, std::chrono::steady_clock::time_point t0) const;
 
   static std::string MotionKey(const Motion& m);
 
   Scene scene_;
   WorldOptions options_;
-  std::vector<ChainRobot> robots_;
-  std::vector<Eigen::VectorXd> homes_;
-  std::vector<ConvexBody> static_bodies_;
-  std::vector<std::vector<ConvexBody>> robot_home_bodies_;  // per robot, all links at home
+  std::vector<std::unique_ptr<RobotData>> robots_;
+  std::map<std::string, std::unique_ptr<TypeData>> types_;
+  std::unique_ptr<geometry::BoundedScene> statics_scene_;
+  std::vector<std::unique_ptr<geometry::BoundedScene>> others_scene_;  // per robot
+  std::vector<std::unique_ptr<geometry::ExactMesh>> static_meshes_;
   mutable std::mutex mutex_;
   mutable GeometryStats stats_;
   mutable std::map<std::string, std::optional<GraspSolution>> grasp_cache_;
