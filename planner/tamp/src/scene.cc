@@ -270,17 +270,12 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
 
   if (!root.contains("robots") || !root["robots"].is_array() || root["robots"].empty())
     r.Fail("/robots", "expected a non-empty array of robots (a scene needs at least one)");
-  r.Array(root, "", "robots", [&](const json& j, const std::string& at) {
-    r.ExpectObject(j, at, {"name", "urdf", "base", "tool_link", "home", "grasps", "limits"});
-    RobotSpec robot;
-    robot.name = r.Name(r.Member(j, at, "name"), at + "/name");
-    Unique(r, names, robot.name, at + "/name");
+  // The fields of one robot model (the entry itself or one of its "prefer" variants).
+  auto read_model = [&](const json& j, const std::string& at, RobotSpec& robot) {
     const std::string urdf = r.String(r.Member(j, at, "urdf"), at + "/urdf");
     robot.urdf = std::filesystem::path(urdf).is_absolute() ? std::filesystem::path(urdf)
                                                            : base / urdf;
-    if (!std::filesystem::exists(robot.urdf))
-      throw IoError(source.string() + ": error: " + at + "/urdf: file not found: " +
-                    robot.urdf.string());
+    robot.field = at;
     if (j.contains("base")) robot.X_WB = r.ReadPose(j["base"], at + "/base");
     if (j.contains("tool_link")) robot.tool_link = r.String(j["tool_link"], at + "/tool_link");
     if (j.contains("home")) {
@@ -310,6 +305,33 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
         grasp.yaw_samples = r.Int(g["yaw_samples"], gat + "/yaw_samples", 1);
       robot.grasps.push_back(grasp);
     });
+  };
+  auto resolves = [&](const json& j, const std::string& at) {
+    const std::filesystem::path p(r.String(r.Member(j, at, "urdf"), at + "/urdf"));
+    return std::filesystem::exists(p.is_absolute() ? p : base / p);
+  };
+  r.Array(root, "", "robots", [&](const json& j, const std::string& at) {
+    r.ExpectObject(j, at, {"name", "urdf", "base", "tool_link", "home", "grasps", "limits", "prefer"});
+    RobotSpec robot;
+    robot.name = r.Name(r.Member(j, at, "name"), at + "/name");
+    Unique(r, names, robot.name, at + "/name");
+    // "prefer": alternative models tried in order (e.g. a robot of ../shared/data); the
+    // first whose URDF exists replaces the entry's own model fields, except "base" which
+    // it inherits unless it gives its own.
+    bool chosen = false;
+    r.Array(j, at, "prefer", [&](const json& v, const std::string& vat) {
+      r.ExpectObject(v, vat, {"urdf", "base", "tool_link", "home", "grasps", "limits"});
+      if (chosen || !resolves(v, vat)) return;
+      if (j.contains("base")) robot.X_WB = r.ReadPose(j["base"], at + "/base");
+      read_model(v, vat, robot);
+      chosen = true;
+    });
+    if (!chosen) {
+      read_model(j, at, robot);
+      if (!std::filesystem::exists(robot.urdf))
+        throw IoError(source.string() + ": error: " + at + "/urdf: file not found: " +
+                      robot.urdf.string());
+    }
     scene.robots.push_back(std::move(robot));
   });
 

@@ -174,7 +174,7 @@ World::World(Scene scene, WorldOptions options)
   const std::string file = scene_.source.string() + ": error: ";
   for (std::size_t i = 0; i < scene_.robots.size(); ++i) {
     const RobotSpec& spec = scene_.robots[i];
-    const std::string at = "/robots/" + std::to_string(i);
+    const std::string at = spec.field.empty() ? "/robots/" + std::to_string(i) : spec.field;
     auto rd = std::make_unique<RobotData>();
     try {
       g::UrdfLoadOptions load;

@@ -1,6 +1,11 @@
 #include "kaboum/tamp/scenario.h"
 
+#include <fstream>
+#include <sstream>
+
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
 
 #include "kaboum/testing/data.h"
 
@@ -18,6 +23,37 @@ TEST(ScenarioTest, RemoveNPlansAndValidates) {
   EXPECT_TRUE(r.replay.valid) << r.replay.error;
   EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
   EXPECT_TRUE(r.validated);
+}
+
+// The scene's robots without their "prefer" alternatives: the project's generated robots.
+std::string WithoutPreferredRobots(const std::string& scenario) {
+  std::ifstream in(Dir(scenario) / "scene.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  for (auto& robot : j["robots"]) robot.erase("prefer");
+  return j.dump();
+}
+
+// REMOVE n with the shared-data UR5 (mesh links, preferred when ../shared/data is present):
+// the robot really is the UR5 and the plan validates by exact replay on its meshes.
+TEST(ScenarioTest, RemoveNUsesSharedUr5WhenPresent) {
+  KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
+  const World world(LoadScene(Dir("remove_n") / "scene.json"));
+  EXPECT_EQ(world.scene().robots[0].field, "/robots/0/prefer/0");
+  EXPECT_EQ(world.robot(0).name(), "ur5");
+  const ScenarioReport r = RunScenario(Dir("remove_n"));
+  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  EXPECT_TRUE(r.replay.valid) << r.replay.error;
+}
+
+// REMOVE n with the project's generated arm (what a fresh clone runs) plans and validates.
+TEST(ScenarioTest, RemoveNWithGeneratedRobotPlansAndValidates) {
+  ScenarioOptions options;
+  options.scene_text = WithoutPreferredRobots("remove_n");
+  const ScenarioReport r = RunScenario(Dir("remove_n"), options);
+  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  EXPECT_EQ(r.actions, 5u);
+  EXPECT_TRUE(r.replay.valid) << r.replay.error;
+  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
 }
 
 }  // namespace

@@ -120,6 +120,7 @@ TEST(SceneTest, UnknownFieldBadQuaternionDuplicateName) {
 // A missing URDF is an IoError naming the robot's urdf field and the path.
 TEST(SceneTest, MissingUrdfIsIoError) {
   json j = Base();
+  j["robots"][0].erase("prefer");
   j["robots"][0]["urdf"] = "no_such_robot.urdf";
   try {
     ParseScene(j.dump(), RemoveScene());
@@ -146,6 +147,7 @@ TEST(SceneTest, UnreachableLocationNamesLocation) {
 // A home configuration of the wrong length names the robot's home field.
 TEST(SceneTest, BadHomeNamesField) {
   json j = Base();
+  j["robots"][0].erase("prefer");
   j["robots"][0]["home"] = {0, 0, 0};
   try {
     World w(ParseScene(j.dump(), RemoveScene()));
@@ -153,6 +155,30 @@ TEST(SceneTest, BadHomeNamesField) {
   } catch (const InvalidArgument& e) {
     EXPECT_THAT(e.what(), HasSubstr("/robots/0/home: expected 6 joint values, got 3"));
   }
+}
+
+// "prefer" alternatives: the first whose URDF exists is used (its fields, the entry's
+// base), a missing one is skipped, and errors in the chosen one name its own field.
+TEST(SceneTest, PreferredRobotIsFirstExistingAlternative) {
+  json j = Base();
+  json arm7 = {{"urdf", "../robots/kaboum_arm7.urdf"}, {"home", {0, 0, 0}}};
+  j["robots"][0]["prefer"] = json::array({{{"urdf", "../robots/not_there.urdf"}}, arm7});
+  const Scene s = ParseScene(j.dump(), RemoveScene());
+  EXPECT_EQ(s.robots[0].field, "/robots/0/prefer/1");
+  EXPECT_EQ(s.robots[0].urdf.filename(), "kaboum_arm7.urdf");
+  EXPECT_TRUE(s.robots[0].grasps.empty());
+  try {
+    World w(s);
+    FAIL() << "accepted a 3-value home for a 7-DoF arm";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/robots/0/prefer/1/home: expected 7 joint values, got 3"));
+  }
+  j["robots"][0]["prefer"] = json::array({{{"urdf", "../robots/not_there.urdf"}}});
+  const Scene fallback = ParseScene(j.dump(), RemoveScene());
+  EXPECT_EQ(fallback.robots[0].field, "/robots/0");
+  EXPECT_EQ(fallback.robots[0].urdf.filename(), "kaboum_arm6.urdf");
+  j["robots"][0]["prefer"] = json::array({{{"urdf", "../robots/kaboum_arm7.urdf"}, {"wheels", 4}}});
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/robots/0/prefer/0"));
 }
 
 }  // namespace

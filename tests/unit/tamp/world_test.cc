@@ -1,22 +1,31 @@
 #include "kaboum/tamp/world.h"
 
+#include <fstream>
 #include <random>
 
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
 
 #include "kaboum/testing/data.h"
 
 namespace kaboum::tamp {
 namespace {
 
-std::filesystem::path Scenario(const std::string& name) {
-  return testing::SourceDir() / "scenarios" / name / "scene.json";
+// The scenario's scene with the project's generated robots (its "prefer" alternatives
+// removed), so these tests see the same arm with or without ../shared/data.
+Scene Scenario(const std::string& name) {
+  const auto path = testing::SourceDir() / "scenarios" / name / "scene.json";
+  std::ifstream in(path);
+  nlohmann::json j = nlohmann::json::parse(in);
+  for (auto& robot : j["robots"]) robot.erase("prefer");
+  return ParseScene(j.dump(), path);
 }
 
 // Every can of the REMOVE scene has a reachable pick motion whose bounded sweep misses the
 // table, and the exact dense replay agrees that it misses the table.
 TEST(WorldTest, RemoveScenePicksAreReachableAndClearOfTable) {
-  const World world(LoadScene(Scenario("remove_n")));
+  const World world((Scenario("remove_n")));
   for (const auto& o : world.scene().objects) {
     const auto m = world.PickMotion(0, o.type, o.X_WO);
     ASSERT_TRUE(m.has_value()) << o.name;
@@ -32,11 +41,9 @@ TEST(WorldTest, RemoveScenePicksAreReachableAndClearOfTable) {
 namespace kaboum::tamp {
 namespace {
 
-// One-sidedness (property test, seeded): whenever the exact dense replay of a pick motion
-// finds a collision with a randomly placed can, the bounded swept-volume predicate reports
-// a collision too (the bounded predicate never misses one).
-TEST(WorldTest, BoundedSweepNeverMissesAnExactCollision) {
-  const World world(LoadScene(Scenario("remove_n")));
+// Whenever the exact dense replay of a pick motion in `world` finds a collision with a
+// randomly placed can (seeded), the bounded swept-volume predicate reports one too.
+void ExpectBoundedNeverMissesExact(const World& world) {
   const auto& target = world.scene().objects[2];
   const auto m = world.PickMotion(0, target.type, target.X_WO);
   ASSERT_TRUE(m.has_value());
@@ -57,10 +64,25 @@ TEST(WorldTest, BoundedSweepNeverMissesAnExactCollision) {
   EXPECT_GT(exact_hits, 3);
 }
 
+// One-sidedness (property test) on the generated arm: the bounded predicate never misses
+// an exact collision.
+TEST(WorldTest, BoundedSweepNeverMissesAnExactCollision) {
+  ExpectBoundedNeverMissesExact(World(Scenario("remove_n")));
+}
+
+// The same property on the shared-data UR5 (STL links; bounded = geometry's convex model,
+// exact = FCL on the original triangles).
+TEST(WorldTest, BoundedSweepNeverMissesAnExactCollisionOnUr5Meshes) {
+  KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
+  const World world(LoadScene(testing::SourceDir() / "scenarios" / "remove_n" / "scene.json"));
+  ASSERT_EQ(world.robot(0).name(), "ur5");
+  ExpectBoundedNeverMissesExact(world);
+}
+
 // A stationary sweep (a motion that does not move) is the robot's bounding bodies
 // enlarged by ε: it hits a can touching the gripper and misses one 2ε away.
 TEST(WorldTest, StationarySweepIsTheEnlargedShape) {
-  const World world(LoadScene(Scenario("remove_n")));
+  const World world((Scenario("remove_n")));
   Motion m;
   m.robot = 0;
   m.waypoints = {world.home(0), world.home(0)};

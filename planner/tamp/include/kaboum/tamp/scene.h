@@ -57,6 +57,9 @@ struct RobotSpec {
   /// Joint limit overrides by joint name (rad or m), e.g. to keep a mobile base in front
   /// of a table; must lie inside the URDF's limits.
   std::map<std::string, std::pair<double, double>> limits;
+  /// The JSON pointer the model fields came from: "/robots/i", or "/robots/i/prefer/k" when
+  /// a preferred alternative (whose URDF exists) was chosen.
+  std::string field;
 };
 
 /// A kind of object: its exact shape and properties read by generic externs.
