@@ -177,6 +177,12 @@ RobotModel::RobotModel(std::string name, std::vector<Link> links, std::vector<Jo
   }
 }
 
+double RobotModel::convex_error() const {
+  double worst = 0;
+  for (const Link& link : links_) worst = std::max(worst, link.convex_error);
+  return worst;
+}
+
 int RobotModel::FindLink(const std::string& link_name) const {
   for (std::size_t l = 0; l < links_.size(); ++l)
     if (links_[l].name == link_name) return static_cast<int>(l);

@@ -1,7 +1,9 @@
 #include "kaboum/geometry/urdf_loader.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <memory>
 #include <fstream>
 #include <numbers>
 #include <set>
@@ -16,6 +18,8 @@
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/convex_decomposition.h"
 #include "kaboum/geometry/convex_hull.h"
+#include "kaboum/geometry/mesh_repair.h"
+#include "kaboum/geometry/preprocess_cache.h"
 
 namespace kaboum::geometry {
 namespace {
@@ -229,10 +233,15 @@ TriangleMesh BoxMesh(const Eigen::Vector3d& size) {
   return m;
 }
 
+// How far the circumscribed prism sticks out of the cylinder (at the polygon's corners).
+double CylinderExcess(double radius, int segments) {
+  return radius / std::cos(std::numbers::pi / segments) - radius;
+}
+
 // A prism whose polygon circumscribes the circle, so it encloses the cylinder.
 TriangleMesh CylinderMesh(double radius, double length, int segments) {
   TriangleMesh m;
-  const double r = radius / std::cos(std::numbers::pi / segments);
+  const double r = radius + CylinderExcess(radius, segments);
   for (int k = 0; k < segments; ++k) {
     const double a = 2 * std::numbers::pi * k / segments;
     m.vertices.emplace_back(r * std::cos(a), r * std::sin(a), -0.5 * length);
@@ -287,6 +296,64 @@ TriangleMesh SphereMesh(double radius) {
   return m;
 }
 
+// The decomposition of one mesh element, through the cache when there is one.
+ConvexSet Decompose(const TriangleMesh& part, double epsilon, const PreprocessCache* cache,
+                    UrdfLoadStats* stats) {
+  TriangleMesh repaired = part;
+  RepairMesh(repaired);
+  DecompositionOptions options;
+  options.epsilon = epsilon;
+  std::ostringstream parameters;
+  parameters.precision(17);
+  parameters << "urdf-link decompose eps=" << options.epsilon << " shares=" << options.simplify_share
+             << "/" << options.concavity_share << " depth=" << options.max_depth
+             << " samples=" << options.samples_per_piece << " merge=" << options.merge;
+  const CacheKey key = MakeCacheKey(repaired, parameters.str());
+  if (cache) {
+    if (std::optional<ConvexSet> hit = cache->LoadConvexSet(key)) {
+      ++stats->cache_hits;
+      return std::move(*hit);
+    }
+  }
+  const auto start = std::chrono::steady_clock::now();
+  ConvexSet pieces = ComputeBoundingConvexDecomposition(repaired, options);
+  stats->decomposition_seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ++stats->decomposed;
+  if (cache) {
+    try {
+      cache->StoreConvexSet(key, pieces);
+    } catch (const IoError&) {
+      // A read-only or full cache folder costs the next load time, never correctness.
+    }
+  }
+  return pieces;
+}
+
+// Opens the cache folder on first use, so loads without mesh elements never touch it.
+class LazyCache {
+ public:
+  explicit LazyCache(const UrdfLoadOptions& options) : options_(options) {}
+  const PreprocessCache* get() {
+    if (opened_) return cache_.get();
+    opened_ = true;
+    if (!options_.use_cache) return nullptr;
+    try {
+      cache_ = std::make_unique<PreprocessCache>(options_.cache_directory.empty()
+                                                     ? PreprocessCache::DefaultDirectory()
+                                                     : options_.cache_directory);
+    } catch (const IoError&) {
+      // see UrdfLoadOptions::use_cache: an unusable folder means an uncached load
+    }
+    return cache_.get();
+  }
+
+ private:
+  const UrdfLoadOptions& options_;
+  std::unique_ptr<PreprocessCache> cache_;
+  bool opened_ = false;
+};
+
 // One convex hull of the element's vertices (geom1's ComputeConvexHull). Degenerate input
 // (collinear points) keeps all vertices and no planes: GJK needs only vertices.
 ConvexPolytope HullOf(const std::vector<Eigen::Vector3d>& points) {
@@ -301,10 +368,23 @@ ConvexPolytope HullOf(const std::vector<Eigen::Vector3d>& points) {
 
 }  // namespace
 
-RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfLoadOptions& options) {
-  if (!(options.decomposition_epsilon >= 0) || !std::isfinite(options.decomposition_epsilon))
-    throw InvalidArgument("UrdfLoadOptions::decomposition_epsilon is " +
-                          std::to_string(options.decomposition_epsilon) + ", expected a finite value >= 0");
+double LinkModelEpsilon(double epsilon, double margin) {
+  if (!(epsilon > 0) || !std::isfinite(epsilon))
+    throw InvalidArgument("LinkModelEpsilon: epsilon is " + std::to_string(epsilon) +
+                          ", expected a finite value > 0 (m)");
+  if (!(margin >= 0) || !(margin < epsilon / 2))
+    throw InvalidArgument("LinkModelEpsilon: margin is " + std::to_string(margin) +
+                          ", expected 0 <= margin < epsilon/2 = " + std::to_string(epsilon / 2) +
+                          " (m)");
+  return epsilon / 2 - margin;
+}
+
+RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfLoadOptions& options,
+                     UrdfLoadStats* stats_out) {
+  const double eps_d = options.decomposition_epsilon;
+  if (!(eps_d == 0 || (eps_d >= 1e-4 && eps_d <= 1)))
+    throw InvalidArgument("UrdfLoadOptions::decomposition_epsilon is " + std::to_string(eps_d) +
+                          ", expected 0 (one hull per mesh) or a value in [1e-4, 1] (m)");
   if (options.cylinder_segments < 3)
     throw InvalidArgument("UrdfLoadOptions::cylinder_segments is " +
                           std::to_string(options.cylinder_segments) + ", expected >= 3");
@@ -326,6 +406,8 @@ RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfL
   if (roots.empty())
     roots.push_back(fs::weakly_canonical(fs::absolute(source).parent_path().parent_path()));
 
+  UrdfLoadStats stats;
+  LazyCache cache(options);
   std::map<std::string, int> link_index;
   std::vector<Link> links;
   for (const std::string& name : link_names) {
@@ -344,6 +426,7 @@ RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfL
     for (const auto& [geometry, origin] : elements) {
       TriangleMesh part;
       bool is_mesh = false;
+      double excess = 0;  // how far the primitive's polytope sticks out of it
       switch (geometry->type) {
         case urdf::Geometry::BOX: {
           const auto& box = static_cast<const urdf::Box&>(*geometry);
@@ -353,11 +436,15 @@ RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfL
         case urdf::Geometry::CYLINDER: {
           const auto& cyl = static_cast<const urdf::Cylinder&>(*geometry);
           part = CylinderMesh(cyl.radius, cyl.length, options.cylinder_segments);
+          excess = CylinderExcess(cyl.radius, options.cylinder_segments);
           break;
         }
-        case urdf::Geometry::SPHERE:
-          part = SphereMesh(static_cast<const urdf::Sphere&>(*geometry).radius);
+        case urdf::Geometry::SPHERE: {
+          const double radius = static_cast<const urdf::Sphere&>(*geometry).radius;
+          part = SphereMesh(radius);
+          for (const Eigen::Vector3d& v : part.vertices) excess = std::max(excess, v.norm() - radius);
           break;
+        }
         case urdf::Geometry::MESH: {
           const auto& mesh = static_cast<const urdf::Mesh&>(*geometry);
           const fs::path file = ResolveMesh(mesh.filename, source, name, options, roots);
@@ -365,28 +452,31 @@ RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfL
           for (Eigen::Vector3d& v : part.vertices)
             v = v.cwiseProduct(Eigen::Vector3d(mesh.scale.x, mesh.scale.y, mesh.scale.z));
           is_mesh = true;
+          ++stats.mesh_elements;
           break;
         }
       }
       const Pose X_LG = ToPose(origin);
       for (Eigen::Vector3d& v : part.vertices) v = X_LG * v;
-      if (is_mesh && options.decomposition_epsilon > 0) {
-        DecompositionOptions decomposition;
-        decomposition.epsilon = options.decomposition_epsilon;
-        const ConvexSet pieces = ComputeBoundingConvexDecomposition(part, decomposition);
-        link.convex.insert(link.convex.end(), pieces.begin(), pieces.end());
-        link.convex_error = std::max(link.convex_error, options.decomposition_epsilon);
+      if (is_mesh && eps_d > 0) {
+        ConvexSet pieces = Decompose(part, eps_d, cache.get(), &stats);
+        link.convex.insert(link.convex.end(), std::make_move_iterator(pieces.begin()),
+                           std::make_move_iterator(pieces.end()));
+        link.convex_error = std::max(link.convex_error, eps_d);
       } else {
         link.convex.push_back(HullOf(part.vertices));
-        if (is_mesh) link.convex_error = std::numeric_limits<double>::infinity();
+        link.convex_error = std::max(
+            link.convex_error, is_mesh ? std::numeric_limits<double>::infinity() : excess);
       }
       const auto base = static_cast<std::uint32_t>(link.mesh.vertices.size());
       link.mesh.vertices.insert(link.mesh.vertices.end(), part.vertices.begin(), part.vertices.end());
       for (const auto& t : part.triangles)
         link.mesh.triangles.push_back({base + t[0], base + t[1], base + t[2]});
     }
+    stats.convex_pieces += link.convex.size();
     links.push_back(std::move(link));
   }
+  if (stats_out) *stats_out = stats;
 
   // Joints in document order.
   std::vector<Joint> joints;
@@ -430,12 +520,13 @@ RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfL
   }
 }
 
-RobotModel LoadUrdf(const fs::path& urdf_file, const UrdfLoadOptions& options) {
+RobotModel LoadUrdf(const fs::path& urdf_file, const UrdfLoadOptions& options,
+                    UrdfLoadStats* stats) {
   std::ifstream in(urdf_file, std::ios::binary);
   if (!in) throw IoError("cannot open URDF file " + urdf_file.string());
   std::ostringstream text;
   text << in.rdbuf();
-  return ParseUrdf(text.str(), urdf_file, options);
+  return ParseUrdf(text.str(), urdf_file, options, stats);
 }
 
 }  // namespace kaboum::geometry

@@ -11,9 +11,17 @@
 #include "kaboum/geometry/kinematics.h"
 #include "kaboum/geometry/urdf_loader.h"
 #include "kaboum/testing/data.h"
+#include "robot_test_support.h"
 
 namespace kaboum::geometry {
 namespace {
+
+using testing_internal::LoadTestRobot;
+using testing_internal::UrLikeMeshUrdf;
+
+// The predicate precision ε of the property tests; links are loaded with
+// ε_d = LinkModelEpsilon(ε) = kDefaultLinkEpsilon (the loader's default).
+constexpr double kEpsilon = 0.02;
 
 // Samples per robot: small by default so CI stays fast; KABOUM_PROPERTY_SAMPLES=100000 for
 // the acceptance run.
@@ -52,10 +60,7 @@ Pose RandomPose(std::mt19937& rng, const Eigen::Vector3d& lo, const Eigen::Vecto
 }
 
 Eigen::VectorXd RandomQ(const RobotModel& m, std::mt19937& rng) {
-  Eigen::VectorXd q(m.num_dofs());
-  for (int d = 0; d < m.num_dofs(); ++d)
-    q[d] = std::uniform_real_distribution<double>(m.SamplingLower()[d], m.SamplingUpper()[d])(rng);
-  return q;
+  return testing_internal::RandomConfiguration(m, rng);
 }
 
 // Point-in-closed-mesh by ray parity (Möller–Trumbore), for the containment part of the oracle.
@@ -92,17 +97,21 @@ bool ExactLinkHit(const ExactMesh& link, const TriangleMesh& link_mesh, const Po
   return InsideMesh(link_mesh, X_WL.inverse() * (X_WO * object_mesh.vertices[0]));
 }
 
-// Runs the one-sided property for `model`: zero false "free"; every false "collision" has
-// exact distance <= the links' convex model error (+ round-off).
+// Runs the one-sided property for `model`: zero false "free" (checked by the caller); with
+// `check_precision`, every false "collision" has exact distance <= the links' convex model
+// error (+ round-off), which the ε budget keeps <= ε.
 Stats RunRobotVsObjects(const RobotModel& model, int samples, std::uint32_t seed,
-                        const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+                        const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                        bool check_precision = true) {
   const BoundedRobot robot(model);
   const ExactRobot exact(model);
   std::mt19937 rng(seed);
   std::vector<Pose> X_WL;
   Stats stats;
-  double model_error = 0;
-  for (const Link& l : model.links()) model_error = std::max(model_error, l.convex_error);
+  const double model_error = model.convex_error();
+  if (check_precision) {
+    EXPECT_LE(model_error, LinkModelEpsilon(kEpsilon)) << model.name();
+  }
   for (int i = 0; i < samples; ++i) {
     ComputeLinkPoses(model, Pose::Identity(), RandomQ(model, rng), &X_WL);
     const TriangleMesh object_mesh = RandomObject(rng);
@@ -128,8 +137,9 @@ Stats RunRobotVsObjects(const RobotModel& model, int samples, std::uint32_t seed
       ++stats.false_collisions;
       const double d = ExactRobotDistance(exact, X_WL, {{&object, X_WO}});
       stats.max_false_collision_distance = std::max(stats.max_false_collision_distance, d);
-      if (std::isfinite(model_error)) {
+      if (check_precision) {
         EXPECT_LE(d, model_error + 1e-9) << "sample " << i;
+        EXPECT_LE(d, kEpsilon) << "sample " << i;
       }
     }
   }
@@ -149,7 +159,8 @@ void Report(const std::string& name, const Stats& s) {
   }
 }
 
-// Generated UR-like robot (exact convex pieces): bounded == exact up to round-off, never a false free.
+// Generated UR-like robot (primitives, near-exact hulls): never a false free; every false
+// alarm within the model error (< 1 mm).
 TEST(PredicatesTest, UrLikeRobotVsRandomObjectsIsOneSided) {
   const RobotModel model = LoadUrdf(testing::SourceDir() / "data/robots/ur_like/ur_like.urdf");
   const Stats s = RunRobotVsObjects(model, PropertySamples(3000), 42, {-0.9, -0.9, -0.3}, {0.9, 0.9, 1.0});
@@ -158,35 +169,43 @@ TEST(PredicatesTest, UrLikeRobotVsRandomObjectsIsOneSided) {
   EXPECT_GT(s.exact_collisions, s.samples / 10);
 }
 
-// UR5 from ../shared/data: never a false free (convex model = one hull per link mesh).
-TEST(PredicatesTest, Ur5VsRandomObjectsNeverMissesACollision) {
+// Generated UR-like robot with non-convex link meshes, decomposed at the default
+// ε_d = ε/2 (fresh-clone stand-in for the UR5): never a false free, every false alarm has
+// exact distance <= ε_d <= ε.
+TEST(PredicatesTest, UrLikeMeshDecomposedIsEpsilonPrecise) {
+  const RobotModel model = LoadTestRobot(UrLikeMeshUrdf());
+  const Stats s = RunRobotVsObjects(model, PropertySamples(2000), 45, {-0.9, -0.9, -0.3}, {0.9, 0.9, 1.0});
+  Report("ur_like_mesh", s);
+  EXPECT_EQ(s.false_free, 0);
+  EXPECT_GT(s.exact_collisions, s.samples / 10);
+}
+
+// The same robot with one hull per link (decomposition_epsilon = 0) has false alarms far
+// beyond ε: the property above is sensitive to the link model.
+TEST(PredicatesTest, UrLikeMeshOneHullPerLinkIsNotEpsilonPrecise) {
+  const RobotModel model = LoadTestRobot(UrLikeMeshUrdf(), "", 0.0);
+  const Stats s = RunRobotVsObjects(model, PropertySamples(1000), 46, {-0.9, -0.9, -0.3}, {0.9, 0.9, 1.0},
+                                    /*check_precision=*/false);
+  Report("ur_like_mesh_hulls", s);
+  EXPECT_EQ(s.false_free, 0);
+  EXPECT_GT(s.max_false_collision_distance, kEpsilon);
+}
+
+// UR5 from ../shared/data, default link model (decomposition at ε/2, cached): never a
+// false free, every false alarm within ε.
+TEST(PredicatesTest, Ur5VsRandomObjectsIsEpsilonPrecise) {
   KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
-  const RobotModel model = LoadUrdf(testing::SharedData("robots/ur5/urdf/ur5_robot.local.urdf"));
+  const RobotModel model = LoadTestRobot(testing::SharedData("robots/ur5/urdf/ur5_robot.local.urdf"));
   const Stats s = RunRobotVsObjects(model, PropertySamples(2000), 43, {-0.9, -0.9, -0.3}, {0.9, 0.9, 1.0});
   Report("ur5", s);
   EXPECT_EQ(s.false_free, 0);
   EXPECT_GT(s.exact_collisions, s.samples / 10);
 }
 
-// UR5 with geom1's bounding convex decomposition (opt-in: it takes ~1 min to build; set
-// KABOUM_DECOMPOSITION_EPS=0.01): never a false free, and every false collision is within ε.
-TEST(PredicatesTest, Ur5DecomposedIsEpsilonPrecise) {
-  KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
-  const char* eps = std::getenv("KABOUM_DECOMPOSITION_EPS");
-  if (!eps) GTEST_SKIP() << "set KABOUM_DECOMPOSITION_EPS (m) to run (slow decomposition)";
-  UrdfLoadOptions options;
-  options.decomposition_epsilon = std::atof(eps);
-  const RobotModel model = LoadUrdf(testing::SharedData("robots/ur5/urdf/ur5_robot.local.urdf"), options);
-  const Stats s = RunRobotVsObjects(model, PropertySamples(2000), 43, {-0.9, -0.9, -0.3}, {0.9, 0.9, 1.0});
-  Report("ur5_decomposed", s);
-  EXPECT_EQ(s.false_free, 0);
-  EXPECT_LE(s.max_false_collision_distance, options.decomposition_epsilon + 1e-9);
-}
-
-// Panda from ../shared/data: never a false free.
-TEST(PredicatesTest, PandaVsRandomObjectsNeverMissesACollision) {
+// Panda from ../shared/data, default link model: never a false free, false alarms within ε.
+TEST(PredicatesTest, PandaVsRandomObjectsIsEpsilonPrecise) {
   KABOUM_REQUIRE_SHARED_DATA("robots/panda");
-  const RobotModel model = LoadUrdf(testing::SharedData("robots/panda/urdf/panda.local.urdf"));
+  const RobotModel model = LoadTestRobot(testing::SharedData("robots/panda/urdf/panda.local.urdf"));
   const Stats s = RunRobotVsObjects(model, PropertySamples(2000), 44, {-0.8, -0.8, -0.2}, {0.8, 0.8, 1.2});
   Report("panda", s);
   EXPECT_EQ(s.false_free, 0);

@@ -11,6 +11,7 @@
 #include "kaboum/geometry/kinematics.h"
 #include "kaboum/geometry/urdf_loader.h"
 #include "kaboum/testing/data.h"
+#include "robot_test_support.h"
 
 namespace kaboum::geometry {
 namespace {
@@ -26,10 +27,7 @@ RobotModel UrLike() {
 }
 
 Eigen::VectorXd RandomQ(const RobotModel& m, std::mt19937& rng) {
-  Eigen::VectorXd q(m.num_dofs());
-  for (int d = 0; d < m.num_dofs(); ++d)
-    q[d] = std::uniform_real_distribution<double>(m.SamplingLower()[d], m.SamplingUpper()[d])(rng);
-  return q;
+  return testing_internal::RandomConfiguration(m, rng);
 }
 
 TriangleMesh Box(const Eigen::Vector3d& size) {
@@ -94,14 +92,16 @@ struct SweepStats {
   double max_false_distance = 0;
 };
 
-// Swept volume vs random box, exact = FCL at 1000 sub-steps on the original meshes.
+// Swept volume vs random box, exact = FCL at 1000 sub-steps on the original meshes. The ε
+// budget: links within ε/2 (LinkModelEpsilon), path discretisation ε/2, so every false
+// alarm has exact distance <= ε.
 SweepStats RunSweepProperty(const RobotModel& model, int motions, std::uint32_t seed, double epsilon) {
   const BoundedRobot robot(model);
   const ExactRobot exact(model);
   std::mt19937 rng(seed);
   SweepStats st;
-  double model_error = 0;
-  for (const Link& l : model.links()) model_error = std::max(model_error, l.convex_error);
+  const double model_error = model.convex_error();
+  EXPECT_LE(model_error, LinkModelEpsilon(epsilon)) << model.name();
   std::vector<Pose> X;
   std::vector<BoundingSphere> spheres;
   for (const Link& l : model.links())
@@ -141,9 +141,7 @@ SweepStats RunSweepProperty(const RobotModel& model, int motions, std::uint32_t 
     if (bounded && !truth) {
       ++st.false_collisions;
       st.max_false_distance = std::max(st.max_false_distance, min_distance);
-      if (std::isfinite(model_error)) {
-        EXPECT_LE(min_distance, epsilon + model_error + 1e-9) << "motion " << m;
-      }
+      EXPECT_LE(min_distance, epsilon) << "motion " << m;
     }
   }
   if (std::getenv("KABOUM_PROPERTY_REPORT"))
@@ -161,12 +159,23 @@ TEST(SweptVolumeTest, UrLikeSweepIsOneSidedAgainstDenseSampling) {
   EXPECT_GT(st.exact_hits, st.motions / 10);
 }
 
-// Real UR5 / Panda: never a false free.
-TEST(SweptVolumeTest, SharedRobotsSweepNeverMissesACollision) {
+// Generated arm with non-convex link meshes, decomposed at ε/2: never a false free, false
+// alarms within ε.
+TEST(SweptVolumeTest, UrLikeMeshSweepIsEpsilonPrecise) {
+  const SweepStats st = RunSweepProperty(testing_internal::LoadTestRobot(testing_internal::UrLikeMeshUrdf()),
+                                         Samples(40), 23, 0.02);
+  EXPECT_EQ(st.false_free, 0);
+  EXPECT_GT(st.exact_hits, st.motions / 10);
+}
+
+// Real UR5 / Panda (default link model, decomposed at ε/2): never a false free, false
+// alarms within ε.
+TEST(SweptVolumeTest, SharedRobotsSweepIsEpsilonPrecise) {
   KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
   KABOUM_REQUIRE_SHARED_DATA("robots/panda");
   for (const char* urdf : {"robots/ur5/urdf/ur5_robot.local.urdf", "robots/panda/urdf/panda.local.urdf"}) {
-    const SweepStats st = RunSweepProperty(LoadUrdf(testing::SharedData(urdf)), Samples(30), 22, 0.02);
+    const SweepStats st =
+        RunSweepProperty(testing_internal::LoadTestRobot(testing::SharedData(urdf)), Samples(30), 22, 0.02);
     EXPECT_EQ(st.false_free, 0) << urdf;
   }
 }

@@ -9,7 +9,9 @@
 
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/kinematics.h"
+#include "kaboum/geometry/mesh_repair.h"
 #include "kaboum/testing/data.h"
+#include "robot_test_support.h"
 
 namespace kaboum::geometry {
 namespace {
@@ -19,6 +21,12 @@ using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 fs::path UrLikeUrdf() { return testing::SourceDir() / "data/robots/ur_like/ur_like.urdf"; }
+
+std::size_t BoundedPieces(const RobotModel& model) {
+  std::size_t n = 0;
+  for (const Link& l : model.links()) n += l.convex.size();
+  return n;
+}
 
 void Write(const fs::path& path, const std::string& text) {
   fs::create_directories(path.parent_path());
@@ -65,7 +73,9 @@ TEST(UrdfLoaderTest, LoadsCommittedUrLikeRobot) {
   EXPECT_EQ(model.tool_chain_dofs().size(), 6u);
   const Link& upper = model.links()[model.FindLink("upper_arm_link")];
   EXPECT_EQ(upper.convex.size(), 3u);
-  EXPECT_EQ(upper.convex_error, 0.0);
+  // Cylinders are circumscribed 24-gon prisms: they stick out by r (1/cos(π/24) − 1).
+  EXPECT_NEAR(upper.convex_error, 0.06 * (1 / std::cos(std::acos(-1.0) / 24) - 1), 1e-12);
+  EXPECT_LT(model.convex_error(), 0.001);
   // The cylinder prism encloses the true cylinder: every facet is >= radius from its axis.
   for (const Eigen::Vector4d& plane : upper.convex[0].planes) {
     if (std::abs(plane.z()) < 1e-9) {
@@ -83,7 +93,8 @@ TEST(UrdfLoaderTest, LoadsRelativeMeshAndBuildsHull) {
   testing::TempDir dir;
   Write(dir.path() / "meshes/cube.stl", CubeStl(0.2));
   Write(dir.path() / "urdf/two.urdf", TwoLinkUrdf("../meshes/cube.stl"));
-  const RobotModel model = LoadUrdf(dir.path() / "urdf/two.urdf");
+  const RobotModel model = LoadUrdf(dir.path() / "urdf/two.urdf", UrdfLoadOptions{.decomposition_epsilon = 0});
+  EXPECT_TRUE(std::isinf(model.links()[model.FindLink("a")].convex_error));
   const Link& a = model.links()[model.FindLink("a")];
   EXPECT_EQ(a.mesh.num_triangles(), 12u);
   ASSERT_EQ(a.convex.size(), 1u);
@@ -95,12 +106,71 @@ TEST(UrdfLoaderTest, LoadsRelativeMeshAndBuildsHull) {
   }
 }
 
+// Mesh links get the bounding convex decomposition by default, through the cache: the
+// first load decomposes every mesh, a repeated load reads all of them back (same pieces),
+// and the pieces enclose every link vertex.
+TEST(UrdfLoaderTest, DecomposesMeshLinksByDefaultThroughTheCache) {
+  testing::TempDir dir;
+  UrdfLoadOptions options;
+  options.cache_directory = dir.path() / "cache";
+  UrdfLoadStats first, second;
+  const RobotModel a = LoadUrdf(testing_internal::UrLikeMeshUrdf(), options, &first);
+  const RobotModel b = LoadUrdf(testing_internal::UrLikeMeshUrdf(), options, &second);
+  EXPECT_EQ(first.mesh_elements, 7u);
+  EXPECT_EQ(first.decomposed, 7u);
+  EXPECT_EQ(first.cache_hits, 0u);
+  EXPECT_EQ(second.decomposed, 0u);
+  EXPECT_EQ(second.cache_hits, 7u);
+  EXPECT_EQ(second.decomposition_seconds, 0.0);
+  EXPECT_EQ(first.convex_pieces, second.convex_pieces);
+  RecordProperty("pieces", static_cast<int>(first.convex_pieces));
+  RecordProperty("decomposition_ms", static_cast<int>(1000 * first.decomposition_seconds));
+  EXPECT_EQ(a.convex_error(), kDefaultLinkEpsilon);
+  for (std::size_t l = 0; l < a.num_links(); ++l) {
+    const Link& la = a.links()[l];
+    const Link& lb = b.links()[l];
+    ASSERT_EQ(la.convex.size(), lb.convex.size()) << la.name;
+    for (std::size_t k = 0; k < la.convex.size(); ++k) EXPECT_EQ(la.convex[k].vertices, lb.convex[k].vertices);
+    // Every link vertex lies in some piece (independent check: the pieces' planes).
+    for (const Eigen::Vector3d& v : la.mesh.vertices) {
+      bool inside = false;
+      for (const ConvexPolytope& p : la.convex) {
+        bool in = !p.planes.empty();
+        for (const Eigen::Vector4d& plane : p.planes) in = in && plane.head<3>().dot(v) + plane.w() <= 1e-9;
+        inside = inside || in;
+      }
+      EXPECT_TRUE(inside) << la.name;
+    }
+    // The generated links are closed, non-convex meshes: the decomposition has several pieces
+    // where one hull would stick out by more than ε.
+    if (!la.mesh.triangles.empty()) {
+      EXPECT_TRUE(AnalyzeTopology(la.mesh).closed()) << la.name;
+    }
+  }
+  // One hull per mesh: fewer pieces, unknown error.
+  const RobotModel hulls = LoadUrdf(testing_internal::UrLikeMeshUrdf(), UrdfLoadOptions{.decomposition_epsilon = 0});
+  EXPECT_TRUE(std::isinf(hulls.convex_error()));
+  EXPECT_LT(BoundedPieces(hulls), first.convex_pieces);
+}
+
+// The ε budget: ε_d = ε/2 − margin, and out-of-range inputs are refused.
+TEST(UrdfLoaderTest, LinkModelEpsilonSplitsTheBudget) {
+  EXPECT_DOUBLE_EQ(LinkModelEpsilon(0.02), kDefaultLinkEpsilon);
+  EXPECT_DOUBLE_EQ(LinkModelEpsilon(0.03, 0.005), 0.01);
+  EXPECT_THROW(LinkModelEpsilon(0.0), InvalidArgument);
+  EXPECT_THROW(LinkModelEpsilon(0.02, 0.01), InvalidArgument);
+  EXPECT_THROW(LinkModelEpsilon(0.02, -0.001), InvalidArgument);
+  EXPECT_THAT([&] { LoadUrdf(UrLikeUrdf(), UrdfLoadOptions{.decomposition_epsilon = 1e-6}); },
+              ::testing::ThrowsMessage<InvalidArgument>(HasSubstr("decomposition_epsilon")));
+}
+
 // package:// URIs resolve through the options' package map.
 TEST(UrdfLoaderTest, ResolvesPackageUri) {
   testing::TempDir dir;
   Write(dir.path() / "pkg/meshes/cube.stl", CubeStl(0.1));
   Write(dir.path() / "pkg/urdf/two.urdf", TwoLinkUrdf("package://mypkg/meshes/cube.stl"));
   UrdfLoadOptions options;
+  options.cache_directory = dir.path() / "cache";
   options.packages["mypkg"] = dir.path() / "pkg";
   EXPECT_EQ(LoadUrdf(dir.path() / "pkg/urdf/two.urdf", options).links()[0].mesh.num_triangles(), 12u);
   options.packages.clear();
@@ -216,11 +286,13 @@ TEST(UrdfLoaderTest, MimicPrismaticAndContinuousJoints) {
 TEST(UrdfLoaderTest, LoadsSharedUr5AndPanda) {
   KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
   KABOUM_REQUIRE_SHARED_DATA("robots/panda");
-  const RobotModel ur5 = LoadUrdf(testing::SharedData("robots/ur5/urdf/ur5_robot.local.urdf"),
-                                  UrdfLoadOptions{.tool_link = "tool0"});
+  const RobotModel ur5 = testing_internal::LoadTestRobot(
+      testing::SharedData("robots/ur5/urdf/ur5_robot.local.urdf"), "tool0");
   EXPECT_EQ(ur5.num_dofs(), 6);
-  const RobotModel panda = LoadUrdf(testing::SharedData("robots/panda/urdf/panda.local.urdf"),
-                                    UrdfLoadOptions{.tool_link = "panda_hand"});
+  EXPECT_EQ(ur5.convex_error(), kDefaultLinkEpsilon);
+  const RobotModel panda = testing_internal::LoadTestRobot(
+      testing::SharedData("robots/panda/urdf/panda.local.urdf"), "panda_hand");
+  EXPECT_EQ(panda.convex_error(), kDefaultLinkEpsilon);
   EXPECT_EQ(panda.num_dofs(), 8);  // 7 arm joints + one finger (the other mimics it)
   EXPECT_EQ(panda.tool_chain_dofs().size(), 7u);
   for (const Link& link : panda.links()) {

@@ -94,6 +94,9 @@ class RobotModel {
   int FindLink(const std::string& link_name) const;
   /// Joint index with that name, or -1.
   int FindJoint(const std::string& joint_name) const;
+  /// The largest Link::convex_error (m): how far any link's convex model may stick out of
+  /// its triangles (+inf when some link's is unknown). O(links).
+  double convex_error() const;
 
   /// Lower / upper limits of q (±inf for continuous joints).
   const Eigen::VectorXd& lower_limits() const { return lower_; }

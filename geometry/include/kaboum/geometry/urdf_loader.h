@@ -3,21 +3,44 @@
 /// Loading robots from URDF (urdfdom, with a TinyXML pre-pass for precise diagnostics).
 /// Supports revolute, continuous, prismatic, fixed and mimic joints, joint limits, and
 /// collision geometry given as meshes (any format assimp reads), boxes, cylinders and
-/// spheres. Each link's convex model is one convex hull per collision element (it encloses
-/// the element exactly; `Link::convex_error` is 0 for primitives and +inf for meshes,
-/// whose hull may stick out of a non-convex mesh), or, with
-/// UrdfLoadOptions::decomposition_epsilon > 0, a bounding convex decomposition of each mesh. Mesh paths are resolved against the
-/// URDF's folder (relative), `packages` (package://name/...), or taken as absolute, and must
-/// resolve inside one of the allowed roots.
+/// spheres. Mesh paths are resolved against the URDF's folder (relative), `packages`
+/// (package://name/...), or taken as absolute, and must resolve inside one of the allowed
+/// roots.
+///
+/// Link models. Each mesh element gets geom1's bounding convex decomposition
+/// (convex_decomposition.h) with ε_d = UrdfLoadOptions::decomposition_epsilon (default
+/// kDefaultLinkEpsilon = 0.01 m), cached on disk by content hash (preprocess_cache.h), so
+/// only the first load of a mesh pays for it. Primitives get one exact hull (a cylinder a
+/// circumscribed prism, a sphere a circumscribed polyhedron). `Link::convex_error` records
+/// how far the model may stick out of the link: ε_d for decomposed meshes, the prism /
+/// polyhedron excess for primitives, +inf for the one-hull fallback on meshes
+/// (decomposition_epsilon = 0).
+///
+/// The ε budget. A bounded predicate with precision ε (a false alarm only when the exact
+/// distance is ≤ ε) spends ε on: the link model ε_d, the GJK margin m (ε-enlargement), and
+/// for swept volumes the path discretisation ε/2 (swept_volume.h). A false alarm has exact
+/// distance ≤ ε_d + m (static) or ≤ ε_d + m + ε/2 (swept), so links loaded with
+/// ε_d = LinkModelEpsilon(ε, m) = ε/2 − m keep every predicate ε-precise by construction.
 
 #include <filesystem>
 #include <map>
+#include <cstddef>
 #include <string>
 #include <vector>
 
 #include "kaboum/geometry/robot_model.h"
 
 namespace kaboum::geometry {
+
+/// The default link-model ε (m): LinkModelEpsilon(0.02), i.e. predicates with ε = 0.02 m
+/// and no GJK margin are ε-precise.
+inline constexpr double kDefaultLinkEpsilon = 0.01;
+
+/// The decomposition ε_d (m) that keeps predicates of precision `epsilon` (m) with GJK
+/// margin `margin` (m) ε-precise, static and swept alike: ε/2 − margin (see the budget
+/// above). Throws kaboum::InvalidArgument unless epsilon is finite and > 0 and
+/// 0 ≤ margin < epsilon/2.
+double LinkModelEpsilon(double epsilon, double margin = 0.0);
 
 /// How LoadUrdf finds and checks mesh files and picks the tool link.
 struct UrdfLoadOptions {
@@ -30,12 +53,28 @@ struct UrdfLoadOptions {
   std::string tool_link;
   /// Use <collision> geometry (default) or <visual> geometry.
   bool use_visual = false;
-  /// > 0: mesh elements get geom1's bounding convex decomposition with this ε (m) instead
-  /// of one hull, and `Link::convex_error` = ε. 0 (default): one hull per element (fast;
-  /// seconds per link otherwise).
-  double decomposition_epsilon = 0.0;
+  /// Link model of mesh elements. > 0 (default kDefaultLinkEpsilon): a bounding convex
+  /// decomposition within this ε (m), `Link::convex_error` = ε. 0: one convex hull per
+  /// element (`convex_error` = +inf: the hull of a non-convex mesh may stick out by
+  /// centimetres). Range: 0 or [1e-4, 1].
+  double decomposition_epsilon = kDefaultLinkEpsilon;
+  /// Folder of the decomposition cache. Empty (default): PreprocessCache::DefaultDirectory()
+  /// ($KABOUM_CACHE_DIR, else $XDG_CACHE_HOME/kaboum, else ~/.cache/kaboum).
+  std::filesystem::path cache_directory;
+  /// Read and write decompositions through the cache (default true). A cache folder that
+  /// cannot be created or written is skipped (the load still succeeds, uncached).
+  bool use_cache = true;
   /// Segments of the polygon that circumscribes a <cylinder> (default 24, range ≥ 3).
   int cylinder_segments = 24;
+};
+
+/// What one load did (for tools and tests).
+struct UrdfLoadStats {
+  std::size_t mesh_elements = 0;    ///< mesh collision (or visual) elements read
+  std::size_t decomposed = 0;       ///< mesh elements decomposed now (cache misses)
+  std::size_t cache_hits = 0;       ///< mesh elements whose decomposition came from the cache
+  std::size_t convex_pieces = 0;    ///< convex pieces over all links
+  double decomposition_seconds = 0; ///< wall time spent decomposing (misses only)
 };
 
 /// Loads a robot from a URDF file.
@@ -43,12 +82,15 @@ struct UrdfLoadOptions {
 /// (file:line:column) for malformed XML or a bad element (missing name, unknown joint
 /// type, reversed limits, kinematic loop, ...); kaboum::InvalidArgument when a mesh path
 /// escapes the allowed roots or names an unknown package. Every message names the file,
-/// the element and the problem.
-RobotModel LoadUrdf(const std::filesystem::path& urdf_file, const UrdfLoadOptions& options = {});
+/// the element and the problem. Thread safe: concurrent loads of the same mesh may both
+/// decompose it, and the cache entry is renamed into place atomically. Cost: one
+/// decomposition per uncached mesh element (seconds at ε_d = 0.01 m), a file read per hit.
+RobotModel LoadUrdf(const std::filesystem::path& urdf_file, const UrdfLoadOptions& options = {},
+                    UrdfLoadStats* stats = nullptr);
 
 /// Like LoadUrdf on in-memory text. `source` names the text in messages and its folder is
 /// the base of relative mesh paths.
 RobotModel ParseUrdf(const std::string& xml, const std::filesystem::path& source,
-                     const UrdfLoadOptions& options = {});
+                     const UrdfLoadOptions& options = {}, UrdfLoadStats* stats = nullptr);
 
 }  // namespace kaboum::geometry
