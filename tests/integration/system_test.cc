@@ -15,95 +15,15 @@
 #include "kaboum/protocol/dds.h"
 #include "kaboum/protocol/plan_tree.h"
 #include "kaboum/testing/data.h"
+#include "harness.h"
 
 namespace kaboum::client {
 namespace {
 
-namespace fs = std::filesystem;
+using namespace integration;
 using nlohmann::json;
 using namespace std::chrono_literals;
 using protocol::RequestState;
-
-std::atomic<int> g_counter{0};
-
-// One private system: kaboumd (+ kaboum-exec) as child processes, logs in a temp folder.
-class System {
- public:
-  explicit System(const std::string& hidden_world = "", double time_scale = 0.0)
-      : domain_(static_cast<std::uint32_t>(120 + ::getpid() % 100)),
-        tag_("it-" + std::to_string(::getpid()) + "-" + std::to_string(g_counter++)) {
-    StartDaemon();
-    if (!hidden_world.empty()) {
-      std::ostringstream ts;
-      ts << time_scale;
-      exec_ = std::make_unique<ChildProcess>(
-          std::vector<std::string>{(testing::BinaryDir() / "drivers/kaboum-exec").string(),
-                                   "--hidden-world", hidden_world, "--time-scale", ts.str()},
-          Env(), (dir_.path() / "kaboum-exec.log").string());
-    }
-  }
-  ~System() {
-    if (exec_) exec_->Stop(SIGTERM, 5s);
-    StopDaemon();
-  }
-
-  void StartDaemon(const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {(testing::BinaryDir() / "server/kaboumd").string(),
-                                     "--state-dir", (dir_.path() / "state").string()};
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    daemon_ = std::make_unique<ChildProcess>(argv, Env(), (dir_.path() / "kaboumd.log").string());
-  }
-  int StopDaemon(int signal = SIGTERM) {
-    if (!daemon_) return -1;
-    const int status = daemon_->Stop(signal, 10s);
-    daemon_.reset();
-    return status;
-  }
-  bool DaemonRunning() { return daemon_ && daemon_->Running(); }
-  ChildProcess* executor() { return exec_.get(); }
-
-  ClientOptions Options(const std::string& id = "") const {
-    ClientOptions o;
-    o.dds.domain_id = domain_;
-    o.dds.xml = protocol::LoopbackXml(tag_);
-    o.client_id = id;
-    return o;
-  }
-  protocol::DdsConfig Dds() const { return Options().dds; }
-  std::string Logs() const {
-    std::string out;
-    for (const char* f : {"kaboumd.log", "kaboum-exec.log"}) {
-      if (fs::exists(dir_.path() / f)) out += std::string("--- ") + f + "\n" + ReadFile((dir_.path() / f).string());
-    }
-    return out;
-  }
-
- private:
-  std::vector<std::string> Env() const {
-    return {"KABOUM_DDS_DOMAIN=" + std::to_string(domain_), "KABOUM_DDS_TAG=" + tag_,
-            "KABOUM_DDS_XML="};
-  }
-  testing::TempDir dir_{"kaboum-it"};
-  std::uint32_t domain_;
-  std::string tag_;
-  std::unique_ptr<ChildProcess> daemon_;
-  std::unique_ptr<ChildProcess> exec_;
-};
-
-DemoScenario Scenario(const std::string& name) {
-  auto s = FindDemoScenario(name, (testing::SourceDir() / "data").string());
-  KABOUM_DEMAND(s.has_value());
-  return *s;
-}
-
-Submission SubmissionFor(const DemoScenario& s, const json& options = json::object()) {
-  Submission sub;
-  sub.domain = ReadFile(s.domain);
-  sub.problem = ReadFile(s.problem);
-  sub.scene_inline = ReadFile(s.scene);
-  sub.options_json = options.dump();
-  return sub;
-}
 
 // Truth of a sensed literal in the hidden world (independent of the simulator's code).
 bool HiddenTruth(const std::string& literal, const json& hidden, const json& scene) {
