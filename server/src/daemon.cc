@@ -12,6 +12,7 @@
 #include "kaboum/protocol/dds.h"
 #include "kaboum/protocol/plan_tree.h"
 #include "kaboum/server/journal.h"
+#include "kaboum/server/request_check.h"
 
 namespace kaboum::server {
 namespace {
@@ -175,24 +176,9 @@ struct Daemon::Impl {
 
   void Accept(const protocol::PlanRequest& r, bool resumed) {
     const Key key{r.client_id, r.request_id};
-    if (r.client_id.empty() || r.request_id.empty()) {
-      RejectKey(r.client_id, r.request_id, reason::kBadOptions, "client_id and request_id must be non-empty");
-      return;
-    }
-    const std::size_t size = r.domain.size() + r.problem.size() + r.scene_inline.size() +
-                             r.options_json.size();
-    if (size > config.max_payload_bytes) {
-      RejectKey(r.client_id, r.request_id, reason::kPayloadTooLarge,
-                "request is " + std::to_string(size) + " bytes, limit " +
-                    std::to_string(config.max_payload_bytes) +
-                    " (upload large scenes with `kaboum scene put`)");
-      return;
-    }
-    RequestOptions options;
-    try {
-      options = ParseRequestOptions(r.options_json);
-    } catch (const Error& e) {
-      RejectKey(r.client_id, r.request_id, reason::kBadOptions, e.what());
+    const RequestCheck check = CheckPlanRequest(r, config);
+    if (!check.ok) {
+      RejectKey(r.client_id, r.request_id, check.reason, check.message);
       return;
     }
     std::unique_lock lock(mu);
@@ -211,10 +197,8 @@ struct Daemon::Impl {
     }
     auto e = std::make_shared<Entry>();
     e->request = r;
-    e->options = options;
-    e->time_limit_s = options.time_limit_s > 0.0
-                          ? std::min(options.time_limit_s, config.max_time_limit_s)
-                          : config.default_time_limit_s;
+    e->options = check.options;
+    e->time_limit_s = check.time_limit_s;
     if (!resumed) journal.Accepted(r);
     entries[key] = e;
     queue.push_back(e);

@@ -1,0 +1,35 @@
+#pragma once
+/// @file
+/// The daemon's first look at a PlanRequest sample as it arrives from DDS, before it
+/// touches any daemon state: ids present, payload within the size limit, options that
+/// parse, the effective time limit. A pure function, so it is unit-tested and fuzzed
+/// (tests/fuzz/request_decode_fuzz.cc) without DDS. Duplicate ids and the queue capacity
+/// are checked afterwards by the daemon, against its state.
+
+#include <string>
+
+#include "kaboum/protocol/messages.h"
+#include "kaboum/server/config.h"
+#include "kaboum/server/planner_backend.h"
+
+namespace kaboum::server {
+
+/// The outcome of CheckPlanRequest.
+struct RequestCheck {
+  bool ok = false;
+  /// protocol::reason::k… when !ok (bad_options, payload_too_large), else empty.
+  std::string reason;
+  /// Human-readable explanation for the PlanStatus when !ok.
+  std::string message;
+  /// The parsed options (meaningful when ok).
+  RequestOptions options;
+  /// Planning time limit in seconds: the request's own (capped at
+  /// config.max_time_limit_s) or config.default_time_limit_s.
+  double time_limit_s = 0.0;
+};
+
+/// Checks a received PlanRequest against `config`. Never throws for bad input (every
+/// problem is a !ok result); thread safe; linear in the request's size.
+RequestCheck CheckPlanRequest(const protocol::PlanRequest& request, const ServerConfig& config);
+
+}  // namespace kaboum::server

@@ -1,0 +1,50 @@
+#include <gtest/gtest.h>
+
+#include "kaboum/server/request_check.h"
+
+namespace kaboum::server {
+namespace {
+
+// (Aggregate-initialised: assigning literals to the fields trips GCC 12's -Wrestrict false
+// positive at -O3.)
+protocol::PlanRequest Request(const std::string& options = "") {
+  return {"c", "r", "domain d\nend\n", "problem p for d\nend\n", "", "", options};
+}
+
+// A well-formed request passes with its options parsed and its time limit capped by the
+// config (or the config's default when it gives none).
+TEST(CheckPlanRequest, AcceptsAndResolvesTheTimeLimit) {
+  ServerConfig config;
+  config.default_time_limit_s = 7.0;
+  config.max_time_limit_s = 20.0;
+  const RequestCheck a = CheckPlanRequest(Request(R"({"search":"bfs","time_limit_s":50})"), config);
+  ASSERT_TRUE(a.ok) << a.message;
+  EXPECT_EQ(a.options.search, "bfs");
+  EXPECT_EQ(a.time_limit_s, 20.0);
+  const RequestCheck b = CheckPlanRequest(Request(), config);
+  ASSERT_TRUE(b.ok) << b.message;
+  EXPECT_EQ(b.time_limit_s, 7.0);
+}
+
+// Missing ids, an oversized payload and bad options are each a !ok result with the
+// protocol reason and a message; nothing throws.
+TEST(CheckPlanRequest, RejectsWithReason) {
+  ServerConfig config;
+  config.max_payload_bytes = 100;
+  protocol::PlanRequest no_id = Request();
+  no_id.request_id.clear();
+  EXPECT_EQ(CheckPlanRequest(no_id, config).reason, protocol::reason::kBadOptions);
+  protocol::PlanRequest big = Request();
+  big.problem += std::string(200, 'x');
+  const RequestCheck b = CheckPlanRequest(big, config);
+  EXPECT_FALSE(b.ok);
+  EXPECT_EQ(b.reason, protocol::reason::kPayloadTooLarge);
+  EXPECT_NE(b.message.find("limit 100"), std::string::npos) << b.message;
+  const RequestCheck o = CheckPlanRequest(Request(R"({"serch":"bfs"})"), config);
+  EXPECT_FALSE(o.ok);
+  EXPECT_EQ(o.reason, protocol::reason::kBadOptions);
+  EXPECT_NE(o.message.find("serch"), std::string::npos) << o.message;
+}
+
+}  // namespace
+}  // namespace kaboum::server
