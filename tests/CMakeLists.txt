@@ -47,6 +47,13 @@ kaboum_add_test_suite(kaboum_integration_tests integration LABEL integration TIM
 if(TARGET kaboum_integration_tests AND TARGET kaboumd AND TARGET kaboum-exec)
   add_dependencies(kaboum_integration_tests kaboumd kaboum-exec)
 endif()
+# security_test.cc runs every foreign DDS identity as its own process (one Cyclone
+# configuration per process): tests/kaboum_security_probe.
+if(TARGET kaboum_integration_tests)
+  add_executable(kaboum_security_probe integration/security_probe.cc)
+  target_link_libraries(kaboum_security_probe PRIVATE kaboum::protocol kaboum::options)
+  add_dependencies(kaboum_integration_tests kaboum_security_probe)
+endif()
 
 # The dependency-direction check is a test too, so the README's test command runs it.
 add_test(NAME dependency_direction

@@ -8,12 +8,19 @@
 #   <role>/permissions.p7s                   least privilege per role, by topic
 #   rogue/...                                a client whose identity comes from ANOTHER CA,
 #   client-noreq/...                         and a client lacking the request topic (for the
-#                                            negative tests)
-#   <role>/cyclonedds.xml                    a ready Cyclone configuration per role
-# Usage: make-test-pki.sh OUT_DIR [DOMAIN_ID]      Not for production keys.
+#                                            negative tests: it may only send commands and
+#                                            read their replies)
+#   <role>/cyclonedds.xml                    a ready Cyclone configuration per role (loopback
+#                                            unicast discovery; TAG: Cyclone discovery tag)
+# Usage: make-test-pki.sh OUT_DIR [DOMAIN_ID [TAG]]      Not for production keys.
+# Needs openssl >= 1.1. About 13 openssl runs (EC P-256 keys): well under a second.
 set -euo pipefail
-out="${1:?usage: make-test-pki.sh OUT_DIR [DOMAIN_ID]}"
+out="${1:?usage: make-test-pki.sh OUT_DIR [DOMAIN_ID [TAG]]}"
 domain="${2:-0}"
+tag="${3:-}"
+case "$domain" in ''|*[!0-9]*) echo "make-test-pki.sh: DOMAIN_ID '$domain' is not an integer 0..230" >&2; exit 2;; esac
+case "$tag" in *[!A-Za-z0-9._-]*) echo "make-test-pki.sh: TAG '$tag' may only hold letters, digits, '.', '_', '-'" >&2; exit 2;; esac
+command -v openssl >/dev/null || { echo "make-test-pki.sh: openssl not found (apt-get install openssl)" >&2; exit 3; }
 plugins="${KABOUM_DDS_SECURITY_PLUGIN_DIR:-/usr/lib/x86_64-linux-gnu/libddsc0debian}"
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
@@ -24,17 +31,18 @@ P="${KABOUM_TOPIC_PREFIX:-kaboum}"
 not_before="2020-01-01T00:00:00"
 not_after="2040-01-01T00:00:00"
 
+# One openssl run makes a key and its self-signed CA certificate; an identity is a key + CSR
+# piped into the CA's signature (no serial file: a random serial per certificate).
+ec_key=(-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes)
 make_ca() {  # name subject
-  openssl ecparam -name prime256v1 -genkey -noout -out "$1_key.pem" 2>/dev/null
-  openssl req -x509 -new -key "$1_key.pem" -sha256 -days 3650 -subj "$2" -out "$1.pem"
+  openssl req -x509 "${ec_key[@]}" -keyout "$1_key.pem" -sha256 -days 3650 -subj "$2" \
+    -out "$1.pem" 2>/dev/null
 }
 make_identity() {  # dir CN ca
   mkdir -p "$1"
-  openssl ecparam -name prime256v1 -genkey -noout -out "$1/key.pem" 2>/dev/null
-  openssl req -new -key "$1/key.pem" -subj "/C=DE/O=KABouM test/CN=$2" -out "$1/req.csr"
-  openssl x509 -req -in "$1/req.csr" -CA "$3.pem" -CAkey "$3_key.pem" -CAcreateserial \
-    -sha256 -days 3650 -out "$1/identity.pem" 2>/dev/null
-  rm -f "$1/req.csr"
+  openssl req -new "${ec_key[@]}" -keyout "$1/key.pem" -subj "/C=DE/O=KABouM test/CN=$2" 2>/dev/null |
+    openssl x509 -req -CA "$3.pem" -CAkey "$3_key.pem" -set_serial "0x$(openssl rand -hex 8)" \
+      -sha256 -days 3650 -out "$1/identity.pem" 2>/dev/null
 }
 sign() {  # in.xml out.p7s
   openssl smime -sign -in "$1" -text -out "$2" -signer permissions_ca.pem \
@@ -76,7 +84,8 @@ config() {  # dir identity-ca
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>
-      <Peers><Peer address="127.0.0.1"/></Peers>
+      <Peers><Peer address="127.0.0.1"/></Peers>${tag:+
+      <Tag>$tag</Tag>}
     </Discovery>
     <Security>
       <Authentication>
@@ -138,16 +147,14 @@ make_identity daemon kaboumd identity_ca
 grant daemon kaboumd "$P/plan_status $P/plan_result $P/plan_branch $P/reply" \
   "$P/plan_request $P/cancel $P/command $P/sensing $P/execution_status $P/scene_chunk"
 make_identity executor kaboum-exec identity_ca
-grant executor kaboum-exec "$P/sensing $P/execution_status" \
-  "$P/plan_branch $P/plan_status $P/plan_result"
+grant executor kaboum-exec "$P/sensing $P/execution_status" "$P/plan_branch $P/plan_status"
 make_identity client kaboum-client identity_ca
 grant client kaboum-client "$P/plan_request $P/cancel $P/command $P/scene_chunk" \
   "$P/plan_status $P/plan_result $P/plan_branch $P/execution_status $P/reply"
 make_identity client-noreq kaboum-client-noreq identity_ca
-grant client-noreq kaboum-client-noreq "$P/cancel" "$P/plan_status $P/reply"
+grant client-noreq kaboum-client-noreq "$P/command" "$P/reply"
 make_identity rogue kaboum-client rogue_ca
 cp client/permissions.p7s rogue/permissions.p7s
 for role in daemon executor client client-noreq; do config "$role" "$out/identity_ca.pem"; done
 config rogue "$out/rogue_ca.pem"
-rm -f ./*.srl
 echo "test PKI for domain $domain written to $out (roles: daemon executor client client-noreq rogue)"

@@ -1,0 +1,249 @@
+// Security negative tests on the secure profile (issue 8, acceptance 2): a test PKI made by
+// deploy/security/make-test-pki.sh in the test's temp folder; kaboumd and kaboum-exec run
+// with their own identities (CYCLONEDDS_URI = their role's Cyclone XML); the test's own
+// client uses the legitimate client identity. Every other participant is a separate
+// kaboum_security_probe process (Cyclone allows one configuration per domain and process),
+// so a refused identity is refused exactly as a rogue program on the robot's network would be.
+//
+// "Refused" is observed, never assumed:
+//  - the daemon's "list" (asked by the legitimate client) never holds the refused client's
+//    request, while a control probe with the legitimate identity, run at the same time with
+//    the same bounded wait, gets its request listed;
+//  - a refused reader receives no sample within the wait (and matches no writer), while the
+//    control probe's readers receive the durable status and plan samples;
+//  - for a client whose permissions lack a topic, creating that writer/reader fails with
+//    DDS_RETCODE_NOT_ALLOWED_BY_SECURITY.
+// The tests skip (with the reason) when openssl or Cyclone's security plugins are missing.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <dds/dds.h>
+#include <nlohmann/json.hpp>
+
+#include "harness.h"
+#include "kaboum/client/client.h"
+#include "kaboum/protocol/topics.h"
+#include "kaboum/testing/data.h"
+
+namespace kaboum::client {
+namespace {
+
+using namespace integration;
+using nlohmann::json;
+using protocol::RequestState;
+namespace topic = protocol::topic;
+
+// Where Debian's libddsc0 keeps the DDS Security plugins (same default as the PKI script).
+std::string PluginDir() {
+  const char* env = std::getenv("KABOUM_DDS_SECURITY_PLUGIN_DIR");
+  return env && *env ? env : "/usr/lib/x86_64-linux-gnu/libddsc0debian";
+}
+
+// Why the secure profile cannot run here; empty if it can.
+std::string MissingPrerequisite() {
+  if (FindSibling("openssl").empty()) return "openssl not found on PATH (deploy/setup.sh installs it)";
+  for (const char* lib : {"libdds_security_auth.so", "libdds_security_ac.so", "libdds_security_crypto.so"}) {
+    if (!fs::exists(fs::path(PluginDir()) / lib)) {
+      return std::string("Cyclone DDS security plugin ") + lib + " not found in " + PluginDir() +
+             " (Debian package libddsc0debian; or set KABOUM_DDS_SECURITY_PLUGIN_DIR)";
+    }
+  }
+  return "";
+}
+
+// Exit status of a finished child (-1 if it did not exit normally).
+int ExitCode(int wait_status) { return WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : -1; }
+
+// The daemon's and executor's timeouts under a loaded CI machine.
+constexpr auto kWatchTimeout = 90s;
+// How long each probe listens (and its writer waits for a match): the bound of "never".
+constexpr int kProbeListenMs = 6000;
+
+class SecureProfile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (const std::string why = MissingPrerequisite(); !why.empty()) GTEST_SKIP() << why;
+    // The refused handshakes are logged by Cyclone as errors (on stderr) in this process
+    // too; they are the expected outcome here, and the daemon's log keeps them.
+    log_mask_ = dds_get_log_mask();
+    dds_set_log_mask(DDS_LC_FATAL);
+    const Isolation iso = NewIsolation();
+    pki_ = pki_dir_.path() / "pki";
+    ChildProcess pki({"/bin/bash", (testing::SourceDir() / "deploy/security/make-test-pki.sh").string(),
+                      pki_.string(), std::to_string(iso.domain_id), iso.tag},
+                     {}, (pki_dir_.path() / "make-test-pki.log").string());
+    const int status = pki.Stop(0, 120s);  // signal 0: only waits for the script to finish
+    ASSERT_EQ(ExitCode(status), 0) << ReadFile((pki_dir_.path() / "make-test-pki.log").string());
+
+    SystemSetup setup;
+    setup.isolation = iso;
+    setup.hidden_world = Scenario("remove_5").hidden;
+    setup.daemon_env = {"CYCLONEDDS_URI=" + Uri("daemon")};
+    setup.executor_env = {"CYCLONEDDS_URI=" + Uri("executor")};
+    setup.client_xml = Uri("client");  // Cyclone takes a file URI where it takes XML
+    sys_ = std::make_unique<System>(std::move(setup));
+    client_ = std::make_unique<Client>(sys_->Options("legit"));
+    ASSERT_TRUE(client_->WaitForDaemon(60s)) << sys_->Logs();
+  }
+
+  void TearDown() override {
+    client_.reset();
+    sys_.reset();
+    if (log_mask_) dds_set_log_mask(*log_mask_);
+  }
+
+  std::string Uri(const std::string& role) const {
+    return "file://" + (pki_ / role / "cyclonedds.xml").string();
+  }
+
+  // Plans and executes REMOVE 5 as the legitimate client; afterwards the durable status and
+  // plan topics hold samples that a reader could see.
+  WatchResult RunLegitimateTask() {
+    const std::string id = client_->Submit(SubmissionFor(Scenario("remove_5")));
+    return client_->Watch(id, {}, kWatchTimeout);
+  }
+
+  // Starts a probe as `role` ("" = no security configuration at all).
+  std::unique_ptr<ChildProcess> StartProbe(const std::string& role, const std::string& client_id,
+                                           const std::vector<std::string>& args) {
+    std::vector<std::string> argv = {(testing::BinaryDir() / "tests/kaboum_security_probe").string(),
+                                     "--client-id", client_id, "--listen-ms",
+                                     std::to_string(kProbeListenMs), "--out",
+                                     (pki_dir_.path() / (client_id + ".json")).string()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::vector<std::string> env = sys_->Env();
+    env.push_back("CYCLONEDDS_URI=" + (role.empty() ? std::string() : Uri(role)));
+    return std::make_unique<ChildProcess>(argv, env,
+                                          (pki_dir_.path() / (client_id + ".log")).string());
+  }
+  // Waits for a probe to finish and returns its report.
+  json FinishProbe(ChildProcess& probe, const std::string& client_id) {
+    const int status = probe.Stop(0, std::chrono::milliseconds(kProbeListenMs) + 60s);
+    EXPECT_EQ(ExitCode(status), 0) << ReadFile(probe.log_path());
+    const fs::path out = pki_dir_.path() / (client_id + ".json");
+    if (!fs::exists(out)) return json::object();
+    return json::parse(ReadFile(out.string()));
+  }
+
+  // Request ids the daemon holds for `client_id` (its "list" command).
+  std::vector<std::string> DaemonRequestsOf(const std::string& client_id) {
+    const auto reply = client_->Command("list", nullptr, 30s);
+    EXPECT_TRUE(reply.ok) << reply.message;
+    std::vector<std::string> ids;
+    for (const auto& e : json::parse(reply.body_json)) {
+      if (e["client_id"] == client_id) ids.push_back(e["request_id"]);
+    }
+    return ids;
+  }
+
+  // Runs the refused probe and a control probe with the legitimate identity at the same
+  // time (same arguments, same bounded wait); checks the control got through.
+  json RunAgainstControl(const std::string& role, const std::string& client_id,
+                         const std::vector<std::string>& args) {
+    auto control = StartProbe("client", "control", args);
+    auto probe = StartProbe(role, client_id, args);
+    json c = FinishProbe(*control, "control");
+    json p = FinishProbe(*probe, client_id);
+    // The control: authenticated and permitted, it submits and reads.
+    EXPECT_EQ(c["writers"][topic::kPlanRequest]["matched"], 1) << c.dump(2);
+    EXPECT_EQ(c["replies_for_me"], 1) << c.dump(2);
+    for (const char* t : {topic::kPlanStatus, topic::kPlanResult}) {
+      EXPECT_EQ(c["readers"][t]["ok"], true) << c.dump(2);
+      EXPECT_GE(c["readers"][t]["samples"], 1) << t << "\n" << c.dump(2);
+    }
+    const WatchResult r = client_->Watch("probe-req", {}, kWatchTimeout, "control");
+    EXPECT_FALSE(r.timed_out) << sys_->Logs();
+    EXPECT_EQ(DaemonRequestsOf("control"), std::vector<std::string>{"probe-req"});
+    return p;
+  }
+
+  // A refused participant: its writer/readers exist locally but nothing matches them,
+  // no sample reaches them, and the daemon never saw its request.
+  void ExpectIsolated(json p, const std::string& client_id) {
+    ASSERT_EQ(p["participant"]["ok"], true) << p.dump(2);
+    EXPECT_EQ(p["writers"][topic::kPlanRequest]["matched"], 0) << p.dump(2);
+    for (const char* t : {topic::kPlanStatus, topic::kPlanResult, topic::kPlanBranch,
+                          topic::kExecutionStatus, topic::kReply}) {
+      EXPECT_EQ(p["readers"][t]["samples"], 0) << t << "\n" << p.dump(2);
+      EXPECT_EQ(p["readers"][t]["matched"], 0) << t << "\n" << p.dump(2);
+    }
+    EXPECT_EQ(p["replies_for_me"], 0) << p.dump(2);
+    EXPECT_TRUE(DaemonRequestsOf(client_id).empty());
+  }
+
+  const std::vector<std::string> kAllTopics = {
+      "--submit",      "probe-req",      "--command", "stats", "--read", topic::kPlanStatus,
+      "--read",        topic::kPlanResult, "--read",  topic::kPlanBranch,
+      "--read",        topic::kExecutionStatus, "--read", topic::kReply};
+
+  std::optional<std::uint32_t> log_mask_;
+  testing::TempDir pki_dir_{"kaboum-sec"};
+  fs::path pki_;
+  std::unique_ptr<System> sys_;
+  std::unique_ptr<Client> client_;
+};
+
+// The legitimate client, with the daemon and executor on their own identities, submits,
+// follows the status, gets the plan and sees it executed; its commands are answered.
+TEST_F(SecureProfile, LegitimateClientSubmitsReadsStatusAndPlans) {
+  const WatchResult r = RunLegitimateTask();
+  ASSERT_FALSE(r.timed_out) << sys_->Logs();
+  ASSERT_EQ(r.final_status.state, RequestState::kSucceeded)
+      << r.final_status.reason << ": " << r.final_status.message << "\n" << sys_->Logs();
+  ASSERT_TRUE(r.result.has_value());
+  EXPECT_TRUE(r.result->found);
+  ASSERT_TRUE(r.steps.count("__end__"));  // the executor ran it (its identity works)
+  EXPECT_EQ(r.steps.at("__end__").state, protocol::StepState::kSucceeded);
+  const auto stats = json::parse(client_->Command("stats", nullptr, 30s).body_json);
+  EXPECT_EQ(stats["accepted"], 1);
+  EXPECT_EQ(stats["succeeded"], 1);
+}
+
+// A client whose certificate comes from another CA (same subject name, valid permissions)
+// is refused: it cannot submit, and reads no plan, status, branch or reply.
+TEST_F(SecureProfile, ClientFromAnotherCaIsRefused) {
+  ASSERT_EQ(RunLegitimateTask().final_status.state, RequestState::kSucceeded) << sys_->Logs();
+  json p = RunAgainstControl("rogue", "rogue", kAllTopics);
+  ExpectIsolated(p, "rogue");
+}
+
+// A participant without any security configuration is refused the same way.
+TEST_F(SecureProfile, NonSecureParticipantIsRefused) {
+  ASSERT_EQ(RunLegitimateTask().final_status.state, RequestState::kSucceeded) << sys_->Logs();
+  json p = RunAgainstControl("", "plain", kAllTopics);
+  ExpectIsolated(p, "plain");
+}
+
+// A client whose permissions lack the request topic (it may only send commands and read
+// replies) cannot create a request writer nor status/plan readers
+// (NOT_ALLOWED_BY_SECURITY); its permitted command is answered, so it is authenticated.
+TEST_F(SecureProfile, ClientWithoutRequestPermissionCannotSubmitOrRead) {
+  ASSERT_EQ(RunLegitimateTask().final_status.state, RequestState::kSucceeded) << sys_->Logs();
+  json p = RunAgainstControl("client-noreq", "noreq", kAllTopics);
+  ASSERT_EQ(p["participant"]["ok"], true) << p.dump(2);
+  EXPECT_EQ(p["writers"][topic::kPlanRequest]["ok"], false) << p.dump(2);
+  EXPECT_EQ(p["writers"][topic::kPlanRequest]["rc"], DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) << p.dump(2);
+  EXPECT_EQ(p["submitted"], false);
+  for (const char* t : {topic::kPlanStatus, topic::kPlanResult, topic::kPlanBranch,
+                        topic::kExecutionStatus}) {
+    EXPECT_EQ(p["readers"][t]["ok"], false) << t << "\n" << p.dump(2);
+    EXPECT_EQ(p["readers"][t]["rc"], DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) << t << "\n" << p.dump(2);
+  }
+  // What it is permitted works: the command reaches the daemon and the reply comes back.
+  EXPECT_EQ(p["writers"][topic::kCommand]["ok"], true) << p.dump(2);
+  EXPECT_EQ(p["readers"][topic::kReply]["ok"], true) << p.dump(2);
+  EXPECT_EQ(p["replies_for_me"], 1) << p.dump(2);
+  EXPECT_TRUE(DaemonRequestsOf("noreq").empty());
+}
+
+}  // namespace
+}  // namespace kaboum::client
