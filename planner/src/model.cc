@@ -30,7 +30,17 @@ std::size_t KState::Hash() const {
 namespace {
 
 // Marks predicates and functions that some effect (or initial Kw / Kv / Kx) may change.
+void MarkConditionAtoms(const Formula& f, std::vector<char>* preds) {
+  if ((f.kind == Formula::Kind::kKnow || f.kind == Formula::Kind::kKnowWhether) &&
+      f.atom.kind == Atom::Kind::kPredicate)
+    (*preds)[static_cast<std::size_t>(f.atom.index)] = 1;
+  for (const auto& c : f.children) MarkConditionAtoms(c, preds);
+}
+
 void MarkChanged(const Effect& e, std::vector<char>* preds, std::vector<char>* funcs) {
+  // A world condition that is unknown leaves clauses linking it to the effect's literals,
+  // so observing those literals can teach the condition's atoms: they are not static.
+  if (e.kind == Effect::Kind::kWhen && e.world_condition) MarkConditionAtoms(e.condition, preds);
   switch (e.kind) {
     case Effect::Kind::kWhen:
     case Effect::Kind::kForall:
@@ -903,7 +913,8 @@ void Evaluator::ApplyEffects(const std::vector<GEffect>& effects, const KState& 
   Pending p;
   Collect(effects, s, &p);
   if (out != &s) *out = s;
-  // Constraints (Kx groups, clauses) over atoms an effect changes no longer hold: drop them.
+  // Constraints (Kx groups, clauses) over atoms an effect changes no longer hold: drop them,
+  // except clauses that an uncertain conditional effect provably keeps true (KeepsClause).
   {
     std::vector<int> changed;
     for (const auto& [atom, pos] : p.kf_del) changed.push_back(atom);
@@ -911,16 +922,53 @@ void Evaluator::ApplyEffects(const std::vector<GEffect>& effects, const KState& 
     for (const auto& u : p.uncertain) changed.push_back(u.atom);
     if (!changed.empty() && (!out->kx.empty() || !out->clauses.empty())) {
       std::sort(changed.begin(), changed.end());
+      const auto is_changed = [&](int atom) { return std::binary_search(changed.begin(), changed.end(), atom); };
       const auto touches_atoms = [&](const std::vector<int>& g, bool literals) {
         for (int x : g)
-          if (std::binary_search(changed.begin(), changed.end(), literals ? x / 2 : x)) return true;
+          if (is_changed(literals ? x / 2 : x)) return true;
         return false;
       };
       out->kx.erase(std::remove_if(out->kx.begin(), out->kx.end(),
                                    [&](const std::vector<int>& g) { return touches_atoms(g, false); }),
                     out->kx.end());
+      // An uncertain effect "cond -> L" on an atom that was unknown makes L' = L | cond.
+      // A clause stays true if each changed literal in it is such an L (it only grows), or
+      // if exactly one is the opposite ~L and the clause also holds one of that effect's
+      // condition literals over an unchanged atom (when cond made L true, that literal is
+      // true). Anything else is dropped (sound: knowledge is only lost).
+      const auto uncertain_of = [&](int atom) -> const Pending::Uncertain* {
+        const Pending::Uncertain* found = nullptr;
+        for (const auto& u : p.uncertain) {
+          if (u.atom != atom) continue;
+          if (found) return nullptr;  // two effects on one atom: not analysed
+          found = &u;
+        }
+        return found;
+      };
+      const auto keeps_clause = [&](const std::vector<int>& clause) {
+        int opposite = 0;
+        for (int lit : clause) {
+          const int atom = lit / 2;
+          if (!is_changed(atom)) continue;
+          for (const auto& [a, pos] : p.kf_del)
+            if (a == atom) return false;
+          for (const auto& [a, pos] : p.kf_add)
+            if (a == atom) return false;
+          const Pending::Uncertain* u = uncertain_of(atom);
+          if (!u) return false;
+          if (lit == atom * 2 + (u->positive ? 0 : 1)) continue;  // L: only grows
+          bool covered = false;
+          for (int c : u->condition)
+            covered = covered ||
+                      (!is_changed(c / 2) && std::find(clause.begin(), clause.end(), c) != clause.end());
+          if (!covered || ++opposite > 1) return false;
+        }
+        return true;
+      };
       out->clauses.erase(std::remove_if(out->clauses.begin(), out->clauses.end(),
-                                        [&](const std::vector<int>& g) { return touches_atoms(g, true); }),
+                                        [&](const std::vector<int>& g) {
+                                          return touches_atoms(g, true) && !keeps_clause(g);
+                                        }),
                          out->clauses.end());
     }
   }
@@ -1050,6 +1098,14 @@ void Evaluator::Normalise(KState* s) const {
       ++i;
     }
   }
+  // Kw(φ) with φ known in Kf, and Kv(t) with t's value known, add nothing: clear them, so
+  // that re-sensing known facts gives the same state, and a fact that later becomes unknown
+  // again (an effect deletes it, an uncertain conditional effect) needs a new sensing
+  // action before it can be branched on.
+  const std::size_t w = model_->words();
+  for (std::size_t i = 0; i < w; ++i) s->bits[2 * w + i] &= ~(s->bits[i] | s->bits[w + i]);
+  for (std::size_t ft = 0; ft < s->values.size(); ++ft)
+    if (s->values[ft] != kUnknown) SetBit(s, 3, static_cast<int>(ft), false);
   std::sort(s->kx.begin(), s->kx.end());
   s->kx.erase(std::unique(s->kx.begin(), s->kx.end()), s->kx.end());
   std::sort(s->clauses.begin(), s->clauses.end());

@@ -167,6 +167,7 @@ class Searcher {
       for (int v : model_.objects_of_type(model_.fterm_value_type(ft))) {
         KState c = s;
         c.values[static_cast<std::size_t>(ft)] = v;
+        eval_.Normalise(&c);
         m.outcomes.push_back(eval_.ValueName(v));
         m.children.push_back(std::move(c));
       }

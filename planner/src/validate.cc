@@ -337,6 +337,7 @@ class Validator {
         if (v == kUnknown) return "the world has no value for " + n.observation;
         outcome = eval_.ValueName(v);
         k.values[static_cast<std::size_t>(f)] = v;
+        eval_.Normalise(&k);
       }
       if (k.inconsistent) return "knowledge became inconsistent at node " + std::to_string(i);
       bool found = false;

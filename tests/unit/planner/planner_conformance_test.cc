@@ -92,8 +92,68 @@ TYPED_TEST(PlannerConformance, TinyContingentPddl) {
   EXPECT_EQ(r.plan.num_branches(), 1u);
 }
 
+// Sensing p, then an action that forgets p: p is unknown again and no sensing action is
+// left, so the fix needs p known on each branch after the shake, which is impossible.
+const char* const kForgetDomain = R"(domain forget
+  predicates: p, sensed, shaken, done
+  action sense
+    preconds: K(!sensed)
+    effects: add(Kw, p), add(Kf, sensed)
+  action shake
+    preconds: K(sensed) & K(!shaken)
+    effects: del(Kf, p), del(Kf, !p), add(Kf, shaken)
+  action fixTrue
+    preconds: K(p) & K(shaken)
+    effects: add(Kf, done)
+  action fixFalse
+    preconds: K(!p) & K(shaken)
+    effects: add(Kf, done)
+end
+)";
+
+TYPED_TEST(PlannerConformance, ForgottenFactIsNotBranchedOn) {
+  // A fact sensed earlier and then forgotten cannot be branched on again without a new
+  // sensing action: every engine proves the task unsolvable.
+  const Task task = ParseTask(kForgetDomain, "forget.kab",
+                              "problem f1 for forget\n  init: add(Kf, !sensed), add(Kf, !shaken)\n"
+                              "  goal: K(done)\nend\n",
+                              "f1.kab");
+  const ExternRegistry externs;
+  SearchOptions options;
+  options.algorithm = TypeParam::kAlgorithm;
+  EXPECT_EQ(Plan(task, externs, options).status, PlanStatus::kUnsolvable);
+}
+
+// The same uncertain conditional effect twice ("if ill then stain"): stain <-> ill holds
+// after both, so observing the stain tells whether the patient is ill.
+const char* const kStainDomain = R"((define (domain stain)
+  (:predicates (ill) (stain) (a0) (a1) (a2) (done))
+  (:action stain1 :precondition (a0) :effect (and (when (ill) (stain)) (a1) (not (a0))))
+  (:action stain2 :precondition (a1) :effect (and (when (ill) (stain)) (a2) (not (a1))))
+  (:action inspect :precondition (a2) :observe (stain))
+  (:action treat :precondition (ill) :effect (done))
+  (:action skip :precondition (not (ill)) :effect (done)))
+)";
+const char* const kStainProblem = R"((define (problem s) (:domain stain)
+  (:init (a0) (unknown (ill)))
+  (:goal (done)))
+)";
+
+TYPED_TEST(PlannerConformance, RepeatedConditionalEffectKeepsKnowledge) {
+  // An uncertain conditional effect applied to a fact it already determines keeps the
+  // clauses linking them: every engine finds the inspect-then-treat-or-skip plan.
+  const Task task = ParseContingentPddl(kStainDomain, "stain.pddl", kStainProblem, "s.pddl");
+  const ExternRegistry externs;
+  const PlanResult r = this->Solve(task, externs);
+  ASSERT_EQ(r.status, PlanStatus::kSolved);
+  EXPECT_EQ(r.plan.num_branches(), 1u);
+  EXPECT_EQ(r.plan.num_leaves(), 2u);
+  EXPECT_EQ(r.plan.depth(), 4u);
+}
+
 TYPED_TEST(PlannerConformance, ClgBenchmarks) {
-  // The CLG benchmarks plan and validate against their hidden states (shared data).
+  // Every engine plans every CLG benchmark and the plan validates against its hidden states
+  // (shared data).
   KABOUM_REQUIRE_SHARED_DATA("contingent/clg");
   const auto dir = kaboum::testing::SharedData("contingent/clg");
   struct Case {
@@ -101,8 +161,6 @@ TYPED_TEST(PlannerConformance, ClgBenchmarks) {
   };
   for (const Case& c : {Case{"ebtcs-10", "p.pddl", "hidden.pddl"}, Case{"medpks010", "p.pddl", ""},
                         Case{"blocks3", "p.pddl", ""}}) {
-    if (TypeParam::kAlgorithm == SearchAlgorithm::kIterativeDeepening && c.name != "blocks3") continue;
-    if (TypeParam::kAlgorithm == SearchAlgorithm::kBreadthFirst && c.name == "medpks010") continue;
     const auto d = dir / c.name;
     const std::string hidden = c.hidden.empty() ? "" : testing::ReadText(d / c.hidden);
     const Task task = ParseContingentPddl(testing::ReadText(d / "d.pddl"), (d / "d.pddl").string(),
