@@ -77,6 +77,22 @@ RelaxedHeuristic::RelaxedHeuristic(Evaluator& eval) : eval_(&eval), model_(&eval
     for (int atom : g.need_true) a.pre.push_back(Fact(atom, true));
     for (int atom : g.need_false) a.pre.push_back(Fact(atom, false));
     for (const auto& [ft, v] : g.need_value) a.pre.push_back(PairFact(ft, v));
+    // Memoised extern conjuncts: never true -> the action never applies; true for one
+    // assignment of its function terms -> those values are preconditions.
+    bool disabled = false;
+    const auto fold_extern = [&](const GFormula& f) {
+      if (f.kind != GFormula::Kind::kExtern) return;
+      const ExternOptions& o = OptionsOf(f);
+      if (o.optimistic) return;
+      if (o.options.empty()) disabled = true;
+      if (o.options.size() == 1)
+        for (int pf : o.options[0]) a.pre.push_back(pf);
+    };
+    if (g.pre.kind == GFormula::Kind::kAnd)
+      for (const auto& c : g.pre.children) fold_extern(c);
+    else
+      fold_extern(g.pre);
+    disabled_.push_back(disabled ? 1 : 0);
     AddEffects(g.effects, &a);
     std::sort(a.pre.begin(), a.pre.end());
     a.pre.erase(std::unique(a.pre.begin(), a.pre.end()), a.pre.end());
@@ -99,9 +115,16 @@ RelaxedHeuristic::RelaxedHeuristic(Evaluator& eval) : eval_(&eval), model_(&eval
   for (std::size_t ft = 0; ft < init.values.size(); ++ft)
     if (init.values[ft] != kUnknown && init.values[ft] < model_->num_objects())
       PairFact(static_cast<int>(ft), init.values[ft]);
+  // The goal's extern queries add function-value facts: analyse them before sizing.
+  const std::function<void(const GFormula&)> analyse = [&](const GFormula& f) {
+    if (f.kind == GFormula::Kind::kExtern) OptionsOf(f);
+    for (const auto& c : f.children) analyse(c);
+  };
+  analyse(goal);
   pre_of_.assign(static_cast<std::size_t>(num_facts_), {});
   achievers_.assign(static_cast<std::size_t>(num_facts_), {});
   for (std::size_t i = 0; i < actions_.size(); ++i) {
+    if (disabled_[i]) continue;
     if (actions_[i].pre.empty()) no_pre_actions_.push_back(static_cast<int>(i));
     for (int f : actions_[i].pre) pre_of_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
     for (int f : actions_[i].add) achievers_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
@@ -115,7 +138,7 @@ RelaxedHeuristic::RelaxedHeuristic(Evaluator& eval) : eval_(&eval), model_(&eval
   sum_.resize(actions_.size());
 }
 
-int RelaxedHeuristic::FormulaCost(const GFormula& f, const KState& s) const {
+int RelaxedHeuristic::FormulaCost(const GFormula& f, const KState& s) {
   switch (f.kind) {
     case GFormula::Kind::kTrue:
       return 0;
@@ -146,12 +169,64 @@ int RelaxedHeuristic::FormulaCost(const GFormula& f, const KState& s) const {
       for (const auto& c : f.children) best = std::min(best, FormulaCost(c, s));
       return best;
     }
+    case GFormula::Kind::kExtern: {
+      const ExternOptions& o = OptionsOf(f);
+      if (o.optimistic) return 0;
+      int best = kInfinity;
+      for (const auto& option : o.options) best = std::min(best, OptionCost(option));
+      return best;
+    }
     default:
-      return 0;  // negated knowledge, Kv, dynamic and extern queries: optimistic
+      return 0;  // negated knowledge, Kv, dynamic and other extern queries: optimistic
   }
 }
 
-void RelaxedHeuristic::MarkFormula(const GFormula& f, const KState& s, std::vector<int>* marked) const {
+int RelaxedHeuristic::OptionCost(const std::vector<int>& option) const {
+  long total = 0;
+  for (int pf : option) total += cost_[static_cast<std::size_t>(pf)];
+  return static_cast<int>(std::min<long>(total, kInfinity));
+}
+
+const RelaxedHeuristic::ExternOptions& RelaxedHeuristic::OptionsOf(const GFormula& f) {
+  auto [it, fresh] = extern_options_.try_emplace(&f);
+  ExternOptions& out = it->second;
+  if (!fresh || !f.cached) return out;
+  // Enumerate the values of the function-term arguments (at most kMaxAssignments
+  // combinations) and ask the memoised extern with constants: its answer depends on its
+  // arguments only, so the true assignments are exactly the ways to satisfy the query.
+  constexpr std::size_t kMaxAssignments = 256;
+  std::vector<const std::vector<int>*> domains;
+  std::size_t combinations = 1;
+  for (const auto& a : f.args) {
+    if (a.kind == GTerm::Kind::kConst) continue;
+    if (a.kind != GTerm::Kind::kFTerm) return out;
+    domains.push_back(&model_->objects_of_type(model_->fterm_value_type(a.index)));
+    combinations *= domains.back()->size();
+    if (combinations > kMaxAssignments) return out;
+  }
+  out.optimistic = false;
+  GFormula query = f;
+  std::vector<std::size_t> pick(domains.size(), 0);
+  const KState& any_state = model_->initial_state();
+  for (std::size_t c = 0; c < combinations; ++c) {
+    std::vector<int> option;
+    std::size_t k = 0, rest = c;
+    for (std::size_t i = 0; i < f.args.size(); ++i) {
+      if (f.args[i].kind == GTerm::Kind::kConst) continue;
+      const auto& dom = *domains[k++];
+      const int v = dom[rest % dom.size()];
+      rest /= dom.size();
+      query.args[i].kind = GTerm::Kind::kConst;
+      query.args[i].index = v;
+      query.args[i].args.clear();
+      option.push_back(PairFact(f.args[i].index, v));
+    }
+    if (eval_->Holds(query, any_state)) out.options.push_back(std::move(option));
+  }
+  return out;
+}
+
+void RelaxedHeuristic::MarkFormula(const GFormula& f, const KState& s, std::vector<int>* marked) {
   switch (f.kind) {
     case GFormula::Kind::kLit:
       marked->push_back(Fact(f.index, f.positive));
@@ -168,6 +243,15 @@ void RelaxedHeuristic::MarkFormula(const GFormula& f, const KState& s, std::vect
         if (it != pair_index_.end()) marked->push_back(it->second);
       }
       return;
+    case GFormula::Kind::kExtern: {
+      const ExternOptions& o = OptionsOf(f);
+      const std::vector<int>* best = nullptr;
+      int best_cost = kInfinity;
+      for (const auto& option : o.options)
+        if (const int c = OptionCost(option); !best || c < best_cost) best = &option, best_cost = c;
+      if (best) marked->insert(marked->end(), best->begin(), best->end());
+      return;
+    }
     case GFormula::Kind::kAnd:
       for (const auto& c : f.children) MarkFormula(c, s, marked);
       return;

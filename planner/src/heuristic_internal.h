@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <unordered_map>
 #include <vector>
 
 #include "model_internal.h"
@@ -33,8 +34,17 @@ class RelaxedHeuristic {
   };
   int Fact(int atom, bool positive) const { return positive ? atom : num_atoms_ + atom; }
   int PairFact(int fterm, int value);
-  int FormulaCost(const GFormula& f, const KState& s) const;
-  void MarkFormula(const GFormula& f, const KState& s, std::vector<int>* marked) const;
+  int FormulaCost(const GFormula& f, const KState& s);
+  void MarkFormula(const GFormula& f, const KState& s, std::vector<int>* marked);
+  // A memoised extern query K(extern*(args)) whose arguments are constants or function
+  // terms holds for some assignments of those terms: `options` lists, per true
+  // assignment, its function-value facts (empty option: always true; no option: never).
+  struct ExternOptions {
+    bool optimistic = true;  // not analysable (plain extern, other argument forms, too many)
+    std::vector<std::vector<int>> options;
+  };
+  const ExternOptions& OptionsOf(const GFormula& f);
+  int OptionCost(const std::vector<int>& option) const;
   void AddEffects(const std::vector<GEffect>& effects, RAction* a);
 
   Evaluator* eval_;
@@ -49,6 +59,8 @@ class RelaxedHeuristic {
   std::vector<int> no_pre_actions_;
   std::vector<int> goal_facts_;
   bool sound_ = true;
+  std::unordered_map<const GFormula*, ExternOptions> extern_options_;
+  std::vector<char> disabled_;  // actions whose memoised extern precondition never holds
   // Workspace.
   std::vector<int> cost_, supporter_, remaining_, sum_;
   std::vector<char> in_state_;

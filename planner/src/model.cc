@@ -85,6 +85,21 @@ void CollectExternsOf(const Effect& e, std::vector<int>* out) {
   for (const auto& c : e.children) CollectExternsOf(c, out);
 }
 
+bool CallsExtern(const GTerm& t) {
+  if (t.kind == GTerm::Kind::kExtern) return true;
+  for (const auto& a : t.args)
+    if (CallsExtern(a)) return true;
+  return false;
+}
+bool CallsExtern(const GFormula& f) {
+  if (f.kind == GFormula::Kind::kExtern) return true;
+  for (const auto& a : f.args)
+    if (CallsExtern(a)) return true;
+  for (const auto& c : f.children)
+    if (CallsExtern(c)) return true;
+  return false;
+}
+
 bool IsTrue(const GFormula& f) { return f.kind == GFormula::Kind::kTrue; }
 bool IsFalse(const GFormula& f) { return f.kind == GFormula::Kind::kFalse; }
 GFormula Constant(bool v) {
@@ -373,6 +388,10 @@ GFormula Model::GroundFormula(const Formula& f, std::vector<int>& binding) const
         }
       }
       if (g.children.empty()) return Constant(conj);
+      // Knowledge tests first, extern calls (geometry, in the TAMP binding) last: & and |
+      // stop at the first part that decides them, so most calls are never made.
+      std::stable_partition(g.children.begin(), g.children.end(),
+                            [](const GFormula& c) { return !CallsExtern(c); });
       if (g.children.size() == 1) return std::move(g.children[0]);
       return g;
     }
@@ -408,6 +427,9 @@ GFormula Model::GroundFormula(const Formula& f, std::vector<int>& binding) const
         }
         if (args[0].kind == GTerm::Kind::kConst && args[1].kind == GTerm::Kind::kConst)
           return Constant((args[0].index == args[1].index) == f.positive);
+        // Equality is symmetric: a constant goes right, so "loc = f(x)" and "f(x) = loc"
+        // are one query for the applicability filter and the heuristic.
+        if (args[0].kind == GTerm::Kind::kConst) std::swap(args[0], args[1]);
         g.kind = GFormula::Kind::kEq;
         g.positive = f.positive;
         g.args = std::move(args);

@@ -212,6 +212,14 @@ class Searcher {
         plan->nodes[static_cast<std::size_t>(tail)].next = idx;
       tail = static_cast<long>(idx);
     };
+    // The states this segment (since the last branch) has passed through: a committed
+    // path that returns to one of them is a loop, cut out of the plan.
+    struct Visited {
+      KState state;
+      std::size_t hash, plan_size;
+      long head, tail;
+    };
+    std::vector<Visited> trail{{s, s.Hash(), plan->nodes.size(), head, tail}};
     struct Item {
       KState state;
       int parent;
@@ -248,15 +256,16 @@ class Searcher {
       const int h0 = heur.Evaluate(s, &helpful);
       if (h0 >= RelaxedHeuristic::kInfinity) return -1;
       std::vector<Item> items;
-      items.push_back({s, -1, -1, true, helpful});
       std::unordered_map<std::size_t, std::vector<int>> seen;
-      seen[s.Hash()].push_back(0);
       int found = -1;
+      // Breadth-first over helpful actions for a strictly better state.
+      items.push_back({s, -1, -1, true, helpful});
+      seen[s.Hash()].push_back(0);
       for (std::size_t q = 0; q < items.size() && found < 0; ++q) {
         if (!items[q].expandable) continue;
         CheckLimits();
         ++stats_.expansions;
-        if (items.size() > 200000) return -1;  // a huge plateau: leave it to best-first search
+        if (items.size() > 200000) break;  // a huge plateau: leave it to best-first search
         const std::vector<int> help = std::move(items[q].helpful);
         for (int a : help) {
           const GroundAction& act = model_.actions()[static_cast<std::size_t>(a)];
@@ -292,12 +301,32 @@ class Searcher {
           }
         }
       }
-      if (found < 0) return -1;
-      std::vector<int> path;
+      if (found < 0) {
+        // Stuck on this branch: complete best-first search from here (the other branches
+        // keep their plans); if that fails too, the caller searches from the root.
+        const long sub = SolveGraph(s, plan);
+        if (sub < 0) return -1;
+        attach(static_cast<std::size_t>(sub));
+        return head;
+      }
+      std::vector<int> path;  // item indices from the first step to `found`
       for (int i = found; items[static_cast<std::size_t>(i)].parent >= 0; i = items[static_cast<std::size_t>(i)].parent)
-        path.push_back(items[static_cast<std::size_t>(i)].action);
+        path.push_back(i);
       std::reverse(path.begin(), path.end());
-      for (int a : path) {
+      for (int item : path) {
+        const KState& y = items[static_cast<std::size_t>(item)].state;
+        const std::size_t y_hash = y.Hash();
+        const auto again = std::find_if(trail.begin(), trail.end(), [&](const Visited& v) {
+          return v.hash == y_hash && v.state == y;
+        });
+        if (again != trail.end()) {
+          plan->nodes.resize(again->plan_size);
+          head = again->head;
+          tail = again->tail;
+          trail.erase(again + 1, trail.end());
+          continue;
+        }
+        const int a = items[static_cast<std::size_t>(item)].action;
         const GroundAction& act = model_.actions()[static_cast<std::size_t>(a)];
         const std::size_t idx = plan->nodes.size();
         plan->nodes.emplace_back();
@@ -306,15 +335,20 @@ class Searcher {
         for (int o : act.args)
           plan->nodes[idx].arguments.push_back(model_.task().object(static_cast<std::size_t>(o)).name);
         attach(idx);
+        trail.push_back({y, y_hash, plan->nodes.size(), head, tail});
       }
       s = std::move(items[static_cast<std::size_t>(found)].state);
     }
   }
 
+  RelaxedHeuristic& Heuristic() {
+    if (!heuristic_) heuristic_ = std::make_unique<RelaxedHeuristic>(eval_);
+    return *heuristic_;
+  }
+
   bool RunEhc(PlanResult* result) {
-    RelaxedHeuristic heur(eval_);
     PlanTree plan;
-    const long root = Ehc(KState(model_.initial_state()), &plan, heur, 0);
+    const long root = Ehc(KState(model_.initial_state()), &plan, Heuristic(), 0);
     if (root < 0) return false;
     plan.root = static_cast<std::size_t>(root);
     result->status = PlanStatus::kSolved;
@@ -377,13 +411,29 @@ class Searcher {
   }
 
   void RunGraph(PlanResult* result) {
+    PlanTree plan;
+    const long root = SolveGraph(KState(model_.initial_state()), &plan, /*top_level=*/true);
+    if (root < 0) {
+      result->status = PlanStatus::kUnsolvable;
+      return;
+    }
+    plan.root = static_cast<std::size_t>(root);
+    result->status = PlanStatus::kSolved;
+    result->plan = std::move(plan);
+  }
+
+  // Explicit AND/OR graph search from `start`; appends the solution to `plan` and returns
+  // its node index, or -1 if no plan exists from `start`. At top level a search cut by
+  // max_depth throws Stop("depth"); below (from hill-climbing) it returns -1.
+  long SolveGraph(KState start, PlanTree* plan, bool top_level = false) {
+    nodes_.clear();
+    index_.clear();
     const bool heuristic = options_.algorithm == SearchAlgorithm::kGreedyBestFirst ||
                            options_.algorithm == SearchAlgorithm::kAStar;
     if (options_.algorithm == SearchAlgorithm::kAStar && !(options_.astar_weight >= 1.0))
       throw InvalidArgument("SearchOptions::astar_weight must be >= 1, got " +
                             std::to_string(options_.astar_weight));
-    std::unique_ptr<RelaxedHeuristic> h;
-    if (heuristic) h = std::make_unique<RelaxedHeuristic>(eval_);
+    RelaxedHeuristic* h = heuristic ? &Heuristic() : nullptr;
     std::deque<int> fifo;
     std::vector<int> lifo;
     std::priority_queue<OpenItem, std::vector<OpenItem>, std::greater<>> pq;
@@ -442,7 +492,7 @@ class Searcher {
     };
 
     bool fresh = false;
-    const int root = get(KState(model_.initial_state()), 0, &fresh);
+    const int root = get(std::move(start), 0, &fresh);
     if (nodes_[0].goal) MarkSolved(root);
     if (!nodes_[0].goal && nodes_[0].h < RelaxedHeuristic::kInfinity) push(root, true);
     while (!nodes_[static_cast<std::size_t>(root)].solved) {
@@ -518,15 +568,14 @@ class Searcher {
       for (const auto& [cid, pref] : to_push) push(cid, pref);
     }
     if (!nodes_[static_cast<std::size_t>(root)].solved) {
-      if (depth_cut) throw Stop{PlanStatus::kLimitReached, "depth"};
-      result->status = PlanStatus::kUnsolvable;
-      return;
+      if (depth_cut && top_level) throw Stop{PlanStatus::kLimitReached, "depth"};
+      return -1;
     }
-    result->status = PlanStatus::kSolved;
-    result->plan = ExtractGraphPlan(root);
+    return static_cast<long>(ExtractGraphPlan(root, plan));
   }
 
-  PlanTree ExtractGraphPlan(int root) {
+  // Appends the best solution below `root` to `plan`; returns the index of its first node.
+  std::size_t ExtractGraphPlan(int root, PlanTree* out) {
     // Height of the best solution below each solved node (Bellman-Ford style fixpoint).
     std::vector<int> cost(nodes_.size(), kInf), best(nodes_.size(), -1);
     for (std::size_t i = 0; i < nodes_.size(); ++i)
@@ -552,7 +601,7 @@ class Searcher {
       }
     }
     KABOUM_DEMAND(cost[static_cast<std::size_t>(root)] < kInf);
-    PlanTree plan;
+    PlanTree& plan = *out;
     std::unordered_map<int, std::size_t> made;
     std::function<std::size_t(int)> build = [&](int id) -> std::size_t {
       if (auto it = made.find(id); it != made.end()) return it->second;
@@ -582,8 +631,7 @@ class Searcher {
       }
       return me;
     };
-    plan.root = build(root);
-    return plan;
+    return build(root);
   }
 
   // ---------------- iterative deepening (depth-first, transposition table) ------------
@@ -734,6 +782,7 @@ class Searcher {
   SearchStatistics stats_;
   std::uint64_t memory_ = 0;
   int iteration_ = 0;
+  std::unique_ptr<RelaxedHeuristic> heuristic_;
   std::deque<Node> nodes_;
   std::unordered_map<std::size_t, std::vector<int>> index_;
   std::unordered_map<KState, TTEntry, internal::KStateHash, KStateEq> tt_;

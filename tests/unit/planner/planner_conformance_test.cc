@@ -20,6 +20,16 @@ class PlannerConformance : public ::testing::Test {
     options.time_limit = 30.0;
     return testing::PlanAndValidate(task, externs, options);
   }
+  // Plans a contingent PDDL task with no externs; the plan must branch once, two leaves.
+  PlanResult SolveOneBranchPddl(const char* domain, const char* problem) {
+    const Task task = ParseContingentPddl(domain, "d.pddl", problem, "p.pddl");
+    const ExternRegistry externs;
+    PlanResult r = Solve(task, externs);
+    EXPECT_EQ(r.status, PlanStatus::kSolved);
+    EXPECT_EQ(r.plan.num_branches(), 1u);
+    EXPECT_EQ(r.plan.num_leaves(), 2u);
+    return r;
+  }
 };
 
 using Engines = ::testing::Types<Engine<SearchAlgorithm::kBreadthFirst>, Engine<SearchAlgorithm::kDepthFirst>,
@@ -84,12 +94,7 @@ TYPED_TEST(PlannerConformance, ProvesUnsolvable) {
 
 TYPED_TEST(PlannerConformance, TinyContingentPddl) {
   // Contingent PDDL from a fresh clone (no shared data): sense, then repair or not.
-  const Task task = ParseContingentPddl(kTinyPddlDomain, "lamp.pddl", kTinyPddlProblem, "p.pddl");
-  const ExternRegistry externs;
-  const PlanResult r = this->Solve(task, externs);
-  ASSERT_EQ(r.status, PlanStatus::kSolved);
-  EXPECT_EQ(r.plan.num_leaves(), 2u);
-  EXPECT_EQ(r.plan.num_branches(), 1u);
+  this->SolveOneBranchPddl(kTinyPddlDomain, kTinyPddlProblem);
 }
 
 // Sensing p, then an action that forgets p: p is unknown again and no sensing action is
@@ -142,13 +147,7 @@ const char* const kStainProblem = R"((define (problem s) (:domain stain)
 TYPED_TEST(PlannerConformance, RepeatedConditionalEffectKeepsKnowledge) {
   // An uncertain conditional effect applied to a fact it already determines keeps the
   // clauses linking them: every engine finds the inspect-then-treat-or-skip plan.
-  const Task task = ParseContingentPddl(kStainDomain, "stain.pddl", kStainProblem, "s.pddl");
-  const ExternRegistry externs;
-  const PlanResult r = this->Solve(task, externs);
-  ASSERT_EQ(r.status, PlanStatus::kSolved);
-  EXPECT_EQ(r.plan.num_branches(), 1u);
-  EXPECT_EQ(r.plan.num_leaves(), 2u);
-  EXPECT_EQ(r.plan.depth(), 4u);
+  EXPECT_EQ(this->SolveOneBranchPddl(kStainDomain, kStainProblem).plan.depth(), 4u);
 }
 
 TYPED_TEST(PlannerConformance, ClgBenchmarks) {

@@ -233,5 +233,52 @@ TEST(PlannerKnowledge, KvSensingBranchesPerValue) {
   EXPECT_EQ(branch.observation, "c(a)");
 }
 
+TEST(PlannerKnowledge, ExternsAreEvaluatedAfterKnowledgeTests) {
+  // An extern written first in a precondition is only called where the knowledge tests
+  // after it hold: once (for a), not for every object.
+  const std::string domain = std::string("domain k") + kTypes +
+                             "  action go(?x : object)\n    preconds: K(extern(heavy(?x))) & K(p(?x))\n"
+                             "    effects: add(Kf, done)\nend\n";
+  const Task task = ParseTask(domain, "k.kab",
+                              "problem k1 for k\n objects: a, b, d, e : object\n"
+                              " init: add(Kf, p(a)), add(Kf, !p(b)), add(Kf, !p(d))\n goal: K(done)\nend\n",
+                              "k1.kab");
+  ExternRegistry externs;
+  externs.RegisterPredicate("heavy", [](std::span<const std::string>) { return true; });
+  SearchOptions options;
+  options.algorithm = SearchAlgorithm::kBreadthFirst;
+  const PlanResult r = testing::PlanAndValidate(task, externs, options);
+  ASSERT_EQ(r.status, PlanStatus::kSolved);
+  EXPECT_EQ(r.statistics.externs.at("heavy").calls, 1u);
+}
+
+TEST(PlannerKnowledge, HeuristicSeesThroughCachedExterns) {
+  // The goal K(extern*(inside(box, at(o)))) is reached by moving o to a place where the
+  // extern holds: hill-climbing generates only the helpful move there, and the
+  // heuristic asks the extern once per place.
+  const std::string domain = R"(domain m
+  types: object, place
+  functions: at(object) : place
+  externs: inside(place, place) : bool
+  constants: box : place
+  action move(?o : object, ?from : place, ?to : place)
+    preconds: K(at(?o) = ?from)
+    effects: add(Kf, at(?o) = ?to)
+end
+)";
+  const Task task = ParseTask(domain, "m.kab",
+                              "problem m1 for m\n objects: o : object\n p1, p2, p3, p4, p5, p6 : place\n"
+                              " init: add(Kf, at(o) = p1)\n goal: K(extern*(inside(box, at(o))))\nend\n",
+                              "m1.kab");
+  ExternRegistry externs;
+  externs.RegisterPredicate("inside", [](std::span<const std::string> a) { return a[1] == "p5"; });
+  const PlanResult r = testing::PlanAndValidate(task, externs);
+  ASSERT_EQ(r.status, PlanStatus::kSolved);
+  EXPECT_EQ(r.plan.num_actions(), 1u);
+  EXPECT_LE(r.statistics.expansions, 2u);
+  EXPECT_EQ(r.statistics.generated, 1u);  // only the helpful move(o, p1, p5)
+  EXPECT_EQ(r.statistics.externs.at("inside").calls, 7u);  // box, p1..p6
+}
+
 }  // namespace
 }  // namespace kaboum::planner

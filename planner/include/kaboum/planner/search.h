@@ -14,12 +14,23 @@
 ///  - kIterativeDeepening: depth-first AND/OR search with a transposition table and an
 ///    increasing bound on actions per branch; minimal depth.
 ///  - kGreedyBestFirst: FF's enforced hill-climbing with helpful actions on the
-///    relaxed-plan heuristic, recursing into every outcome of a branch; if it gets stuck,
-///    complete best-first AND/OR search ordered by g + 2h (helpful successors first).
+///    relaxed-plan heuristic, recursing into every outcome of a branch; a path that comes
+///    back to a state of its own branch is cut out. Where hill-climbing gets stuck, complete
+///    best-first AND/OR search ordered by g + 2h (helpful successors first) from that
+///    state; if that finds nothing, the same search from the initial state (complete).
 ///  - kAStar: best-first AND/OR search on g + astar_weight * h.
 /// The heuristic relaxes Kf deletes (sensing gives both outcomes of unknown atoms, Kx
 /// groups and clauses become unit-propagation rules) and adds the cost of restoring goals
-/// and consumed shared facts the relaxed plan destroys.
+/// and consumed shared facts the relaxed plan destroys. Memoised extern queries K(extern*)
+/// whose arguments are constants or function terms are resolved by asking the extern for
+/// each value of those terms (at most 256 combinations, each asked once per Plan()): an
+/// action whose extern precondition never holds is left out of the relaxation, and a goal
+/// such as K(extern*(includes(region, location(o)))) becomes "location(o) is one of the
+/// values for which it holds". Other extern queries are assumed to hold (optimistic).
+///
+/// Conjunctions and disjunctions are evaluated knowledge tests first, extern calls last,
+/// so an extern (a geometric query in the TAMP binding) is only called when the cheap
+/// tests of its precondition already hold.
 ///
 /// Thread safety: Plan() may run concurrently on the same Task and ExternRegistry.
 
