@@ -13,6 +13,7 @@
 
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
+#include "kaboum/geometry/mesh_winding.h"
 #include "mesh_internal.h"
 
 namespace kaboum::geometry {
@@ -297,6 +298,12 @@ class Simplifier {
   }
 
   TriangleMesh Run(BoundingMeshStats* stats) {
+    const auto classify_start = std::chrono::steady_clock::now();
+    if (options_.freeze_unsupported && options_.direction == BoundingDirection::kOutward) {
+      FreezeUnsupported(stats);
+    }
+    stats->classify_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - classify_start).count();
     const auto start = std::chrono::steady_clock::now();
     timespec cpu_start{};
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu_start);
@@ -356,6 +363,20 @@ class Simplifier {
   }
 
  private:
+  // Vertices of triangles whose back side is outside the input solid are not protected by
+  // the enclosure argument (it only covers points of {w >= 1/2} and their limits): keep them
+  // where they are. Positions are still the input's (relative to centre_).
+  void FreezeUnsupported(BoundingMeshStats* stats) {
+    TriangleMesh input{pos_, tri_};
+    const FastWindingNumber winding(std::move(input));
+    const std::vector<double> back = winding.BackSideWindingNumbers();
+    for (std::size_t t = 0; t < back.size(); ++t) {
+      if (back[t] >= options_.unsupported_threshold) continue;
+      ++stats->unsupported_triangles;
+      for (auto v : tri_[t]) frozen_[v] = 1;
+    }
+  }
+
   bool TrianglePlane(std::uint32_t t, Plane* pl) const {
     const Eigen::Vector3d& p0 = pos_[tri_[t][0]];
     const Eigen::Vector3d n = (pos_[tri_[t][1]] - p0).cross(pos_[tri_[t][2]] - p0);
@@ -580,6 +601,10 @@ TriangleMesh ComputeBoundingMesh(const TriangleMesh& mesh, const BoundingMeshOpt
   if (!(options.epsilon > 0.0) || !std::isfinite(options.epsilon)) {
     throw InvalidArgument("ComputeBoundingMesh: epsilon = " + std::to_string(options.epsilon) +
                           ", expected a finite value > 0 (metres)");
+  }
+  if (!(options.unsupported_threshold > 0.0 && options.unsupported_threshold <= 1.0)) {
+    throw InvalidArgument("ComputeBoundingMesh: unsupported_threshold = " +
+                          std::to_string(options.unsupported_threshold) + ", expected (0, 1]");
   }
   if (!(options.max_normal_turn > 0.0 && options.max_normal_turn <= M_PI)) {
     throw InvalidArgument("ComputeBoundingMesh: max_normal_turn = " +

@@ -9,18 +9,24 @@
 
 namespace kaboum::geometry {
 
+double TriangleSolidAngle(const Eigen::Vector3d& pa, const Eigen::Vector3d& pb,
+                          const Eigen::Vector3d& pc, const Eigen::Vector3d& point) {
+  const Eigen::Vector3d a = pa - point;
+  const Eigen::Vector3d b = pb - point;
+  const Eigen::Vector3d c = pc - point;
+  const double la = a.norm();
+  const double lb = b.norm();
+  const double lc = c.norm();
+  const double num = a.dot(b.cross(c));
+  const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+  return 2.0 * std::atan2(num, den);
+}
+
 double WindingNumber(const TriangleMesh& mesh, const Eigen::Vector3d& point) {
   double total = 0.0;
   for (const auto& t : mesh.triangles) {
-    const Eigen::Vector3d a = mesh.vertices[t[0]] - point;
-    const Eigen::Vector3d b = mesh.vertices[t[1]] - point;
-    const Eigen::Vector3d c = mesh.vertices[t[2]] - point;
-    const double la = a.norm();
-    const double lb = b.norm();
-    const double lc = c.norm();
-    const double num = a.dot(b.cross(c));
-    const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-    total += 2.0 * std::atan2(num, den);
+    total += TriangleSolidAngle(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]],
+                                point);
   }
   return total / (4.0 * M_PI);
 }

@@ -2,6 +2,7 @@
 // Internal helpers shared by the mesh algorithms (not installed).
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "kaboum/geometry/mesh.h"
@@ -20,6 +21,17 @@ struct HalfEdgeRecord {
   std::uint8_t corner;
   bool forward;  ///< the edge runs from the smaller to the larger vertex index
 };
+
+/// Axis-aligned bounds of `points` (lo = +inf, hi = -inf when empty).
+inline void Bounds(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* lo,
+                   Eigen::Vector3d* hi) {
+  *lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  *hi = -*lo;
+  for (const auto& p : points) {
+    *lo = lo->cwiseMin(p);
+    *hi = hi->cwiseMax(p);
+  }
+}
 
 /// All directed edges sorted by undirected key, then triangle.
 std::vector<HalfEdgeRecord> CollectHalfEdges(const TriangleMesh& mesh);

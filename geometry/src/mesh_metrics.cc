@@ -188,10 +188,7 @@ ApproximationReport MeasureApproximation(const TriangleMesh& input, const Triang
     if (WindingNumber(approx, p) >= 0.5) continue;
     const double d = approx_query.Distance(p);
     if (d <= tol) continue;
-    if (WindingNumber(input, p) <= 0.0) {
-      ++report.vertices_outside_inverted;
-      continue;
-    }
+    if (WindingNumber(input, p) <= 0.0) ++report.vertices_outside_inverted;
     ++report.vertices_outside;
     report.max_outside_distance = std::max(report.max_outside_distance, d);
   }

@@ -43,8 +43,8 @@ inline void CheckBoundingMesh(const std::filesystem::path& path) {
                                   std::to_string(in.mesh.num_vertices()) + "->" +
                                       std::to_string(out.num_vertices()) + " hausdorff " +
                                       std::to_string(r.hausdorff) + " eps " +
-                                      std::to_string(options.epsilon) + " inverted " +
-                                      std::to_string(r.vertices_outside_inverted));
+                                      std::to_string(options.epsilon) + " unsupported " +
+                                      std::to_string(stats.unsupported_triangles));
 }
 
 }  // namespace kaboum::geometry::testing_internal

@@ -140,6 +140,28 @@ TEST(BoundingMeshTest, OpenMeshKeepsItsBoundary) {
   EXPECT_EQ(CountOutside(sphere, out, 1e-9 * Diagonal(sphere)), 0u);
 }
 
+TEST(BoundingMeshTest, InvertedFlapVerticesStayEnclosed) {
+  // Input regions whose back side is outside the input (here an inside-out sphere beside a
+  // blob, as CAD folds produce at small scale) are kept fixed: every input vertex is
+  // enclosed. Without that, the inverted sphere's vertices end up outside (w_back = 0).
+  TriangleMesh mesh = MakeBlob(3, 0.3, 5);
+  const TriangleMesh sphere = MakeIcosphere(0.3, 3);
+  const auto offset = static_cast<std::uint32_t>(mesh.vertices.size());
+  for (const auto& v : sphere.vertices) mesh.vertices.push_back(v + Eigen::Vector3d(3, 0, 0));
+  for (auto t : sphere.triangles) mesh.triangles.push_back({t[0] + offset, t[2] + offset, t[1] + offset});
+  const double tol = 1e-9 * Diagonal(mesh);
+  BoundingMeshOptions options;
+  options.epsilon = 0.02;
+  BoundingMeshStats stats;
+  const TriangleMesh out = ComputeBoundingMesh(mesh, options, &stats);
+  EXPECT_EQ(stats.unsupported_triangles, sphere.triangles.size());
+  EXPECT_GT(stats.contractions, 0u);  // the blob is still simplified
+  EXPECT_EQ(CountOutside(mesh, out, tol), 0u);
+  options.freeze_unsupported = false;
+  const TriangleMesh unprotected = ComputeBoundingMesh(mesh, options);
+  EXPECT_GT(CountOutside(mesh, unprotected, tol), 0u);
+}
+
 TEST(BoundingMeshTest, TargetVertexCountStopsEarly) {
   // target_vertices stops the loop at (about) the requested count.
   BoundingMeshOptions options;
@@ -158,6 +180,9 @@ TEST(BoundingMeshTest, RejectsNonPositiveEpsilon) {
   options.epsilon = -1.0;
   EXPECT_THROW(ComputeBoundingMesh(MakeIcosphere(1.0, 1), options), InvalidArgument);
   options.epsilon = NAN;
+  EXPECT_THROW(ComputeBoundingMesh(MakeIcosphere(1.0, 1), options), InvalidArgument);
+  options.epsilon = 0.1;
+  options.unsupported_threshold = 0.0;
   EXPECT_THROW(ComputeBoundingMesh(MakeIcosphere(1.0, 1), options), InvalidArgument);
 }
 

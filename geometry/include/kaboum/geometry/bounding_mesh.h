@@ -11,7 +11,11 @@
 /// point x, even if the result self-intersects; hence {w_in ≥ ½} ⊆ {w_out ≥ ½}: the output
 /// encloses the input (inward variant: the output is enclosed by the input). Vertices on
 /// boundary edges (holes) or non-manifold edges/vertices are never moved, so the argument
-/// applies to every contraction and holes stay where they are.
+/// applies to every contraction and holes stay where they are. Input vertices that are not
+/// in the closure of the input solid (inverted flaps, folds, open sheets) are not covered
+/// by that argument; the vertices of every triangle whose back side is not inside the
+/// input are kept fixed, so they remain output vertices (BoundingMeshOptions::
+/// freeze_unsupported).
 
 #include <cstddef>
 
@@ -37,6 +41,16 @@ struct BoundingMeshOptions {
   /// A contraction is rejected when a surviving triangle's normal turns by more than this
   /// angle (fold-over guard), in radians. Range (0, π]; default 1.2 rad (~69°).
   double max_normal_turn = 1.2;
+  /// Outward only: keep fixed (never move) the three vertices of every triangle whose back
+  /// side is not inside the input solid — hierarchical winding number just behind its
+  /// centroid below `unsupported_threshold` (inverted flaps and folds of CAD exports, open
+  /// sheets). Those vertices are not inside the input solid, so the enclosure argument
+  /// does not protect them; kept fixed, they stay on the output surface. Default true.
+  bool freeze_unsupported = true;
+  /// Back-side winding number below which a triangle counts as unsupported. 1 for every
+  /// triangle of a closed embedded mesh, ≤ 0 behind inverted flaps. Default 0.75 (a margin
+  /// of ¼ above ½ for the approximation error: freezing more is always safe). Range (0, 1].
+  double unsupported_threshold = 0.75;
 };
 
 /// Counts and timing of one simplification.
@@ -49,6 +63,8 @@ struct BoundingMeshStats {
   std::size_t frozen_vertices = 0;  ///< boundary / non-manifold vertices never moved
   std::size_t evaluations = 0;      ///< constrained contraction-point optimisations
   std::size_t exhaustive_searches = 0;  ///< of which needed the full subset enumeration
+  std::size_t unsupported_triangles = 0;  ///< back side not inside the input (kept fixed)
+  double classify_seconds = 0.0;  ///< wall time of the unsupported-triangle search
   double max_cost = 0.0;            ///< largest accepted cost (m²)
   double seconds = 0.0;             ///< wall time of the contraction loop
   double cpu_seconds = 0.0;         ///< CPU time of this thread in the contraction loop

@@ -15,6 +15,12 @@
 
 namespace kaboum::geometry {
 
+/// Signed solid angle (steradians, in [-2π, 2π]) of triangle (a, b, c) seen from `point`:
+/// positive when the point is behind the triangle (on the side opposite to (b−a)×(c−a)).
+/// Van Oosterom–Strackee formula; 0 when the point is on the triangle's plane.
+double TriangleSolidAngle(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                          const Eigen::Vector3d& c, const Eigen::Vector3d& point);
+
 /// Exact generalised winding number of `mesh` at `point` (O(triangles), double precision,
 /// Van Oosterom–Strackee solid angles). Points on the surface get an intermediate value.
 double WindingNumber(const TriangleMesh& mesh, const Eigen::Vector3d& point);

@@ -58,10 +58,10 @@ struct MeasureOptions {
 /// Enclosure and precision of an approximation of `input`.
 struct ApproximationReport {
   std::size_t vertices_tested = 0;
-  std::size_t vertices_outside = 0;  ///< input vertices outside the approximation
-  /// Outside vertices where the input's own winding number is ≤ 0 (inverted or
-  /// self-intersecting input regions: not inside the input solid either, so not covered
-  /// by the enclosure guarantee). Counted here, not in vertices_outside.
+  /// Input vertices outside the approximation (every one counts, wherever it is).
+  std::size_t vertices_outside = 0;
+  /// Of vertices_outside, those where the input's own winding number is ≤ 0 (inverted or
+  /// self-intersecting input regions): a diagnostic, they are included in vertices_outside.
   std::size_t vertices_outside_inverted = 0;
   double max_outside_distance = 0;   ///< how far the worst of them is (metres)
   /// One-sided Hausdorff from the approximation's surface to the input solid: samples
