@@ -14,6 +14,8 @@
 #include "kaboum/geometry/containment.h"
 #include "kaboum/geometry/convex_hull.h"
 #include "kaboum/geometry/mesh_metrics.h"
+#include "kaboum/geometry/mesh_winding.h"
+#include "mesh_internal.h"
 
 namespace kaboum::geometry {
 namespace {
@@ -65,13 +67,10 @@ void ClipTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eige
 class Decomposer {
  public:
   Decomposer(const TriangleMesh& bounding, const DecompositionOptions& options, double eps2)
-      : mesh_(bounding), query_(bounding), options_(options), eps2_(eps2) {
-    Eigen::Vector3d lo = mesh_.vertices.front();
-    Eigen::Vector3d hi = lo;
-    for (const auto& v : mesh_.vertices) {
-      lo = lo.cwiseMin(v);
-      hi = hi.cwiseMax(v);
-    }
+      : mesh_(bounding), query_(bounding), winding_(bounding), options_(options), eps2_(eps2) {
+    Eigen::Vector3d lo;
+    Eigen::Vector3d hi;
+    internal::Bounds(mesh_.vertices, &lo, &hi);
     diag_ = (hi - lo).norm();
     const Eigen::Vector3d pad = Eigen::Vector3d::Constant(1e-6 * diag_);
     root_ = {lo - pad, hi + pad};
@@ -111,17 +110,22 @@ class Decomposer {
 
   // Largest distance (sampled) from the hull's surface to the bounding mesh's solid;
   // `where` receives the worst sample. Samples within eps2 of the surface need no
-  // inside test, so the brute-force winding number runs only on far samples.
-  double HullError(const ConvexPolytope& hull, Eigen::Vector3d* where = nullptr) const {
+  // inside test; far samples are classified with the hierarchical winding number (this is
+  // a sampled precision estimate, not part of the enclosure argument, and far from the
+  // surface w is an integer, well away from ½). With `stop_above`, returns as soon as one
+  // sample exceeds it (enough to reject a merge).
+  double HullError(const ConvexPolytope& hull, Eigen::Vector3d* where = nullptr,
+                   double stop_above = std::numeric_limits<double>::infinity()) const {
     const TriangleMesh surface = ConvexToMesh(hull);
     const auto samples = SampleSurface(surface, options_.samples_per_piece, 7);
     double worst = 0.0;
     for (const auto& s : samples) {
       const double d = query_.Distance(s);
       if (d <= eps2_ || d <= worst) continue;
-      if (InsideMesh(mesh_, s)) continue;
+      if (winding_.Evaluate(s) >= 0.5) continue;
       worst = d;
       if (where != nullptr) *where = s;
+      if (worst > stop_above) break;
     }
     return worst;
   }
@@ -146,6 +150,9 @@ class Decomposer {
     }
     if (piece.points.empty()) return;
     piece.hull = Hull(piece.points);
+    // The hull is all that matters from here on (merging re-hulls point sets): keeping
+    // only its vertices makes every later hull much cheaper and changes no hull.
+    piece.points = piece.hull.vertices;
     Eigen::Vector3d worst_at = 0.5 * (box.lo + box.hi);
     const double error = HullError(piece.hull, &worst_at);
     if (error <= eps2_ || depth >= options_.max_depth) {
@@ -217,7 +224,7 @@ class Decomposer {
       std::vector<Eigen::Vector3d> pts = pieces_[i].points;
       pts.insert(pts.end(), pieces_[j].points.begin(), pieces_[j].points.end());
       const ConvexPolytope hull = Hull(pts);
-      if (HullError(hull) > eps2_) return c;
+      if (HullError(hull, nullptr, eps2_) > eps2_) return c;
       c.ok = true;
       c.cost = Volume(hull) - Volume(pieces_[i].hull) - Volume(pieces_[j].hull);
       return c;
@@ -263,6 +270,7 @@ class Decomposer {
 
   const TriangleMesh& mesh_;
   MeshDistanceQuery query_;
+  FastWindingNumber winding_;
   DecompositionOptions options_;
   double eps2_;
   double diag_ = 0;
