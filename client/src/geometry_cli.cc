@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -82,7 +83,7 @@ MeasureOptions Measure(const GeometryCommandOptions& o) {
 void AddReport(const ApproximationReport& r, std::vector<Row>& rows, nlohmann::json& j) {
   rows.emplace_back("vertices tested", std::to_string(r.vertices_tested));
   rows.emplace_back("vertices outside", std::to_string(r.vertices_outside));
-  rows.emplace_back("outside, input inverted (w<=0)", std::to_string(r.vertices_outside_inverted));
+  rows.emplace_back("  of which input inverted (w<=0)", std::to_string(r.vertices_outside_inverted));
   rows.emplace_back("max outside distance [m]", Num(r.max_outside_distance));
   rows.emplace_back("one-sided Hausdorff [m]", Num(r.hausdorff));
   rows.emplace_back("surface samples", std::to_string(r.samples));
@@ -92,6 +93,63 @@ void AddReport(const ApproximationReport& r, std::vector<Row>& rows, nlohmann::j
   j["max_outside_distance"] = r.max_outside_distance;
   j["hausdorff"] = r.hausdorff;
   j["samples"] = r.samples;
+}
+
+// Cache lookup shared by simplify and decompose: `load` returns std::optional<T> for the
+// key, `compute` builds the value on a miss (then stored).
+template <typename T, typename Load, typename Compute, typename Store>
+T LoadOrCompute(PreprocessCache* cache, Load&& load, Compute&& compute, Store&& store,
+                bool* hit) {
+  *hit = false;
+  if (cache != nullptr) {
+    if (auto cached = load(*cache)) {
+      *hit = true;
+      return std::move(*cached);
+    }
+  }
+  T value = compute();
+  if (cache != nullptr) store(*cache, value);
+  return value;
+}
+
+// The stats table and JSON both commands start with.
+void AddInputRows(const char* command, const GeometryCommandOptions& o, const LoadedMesh& in,
+                  std::vector<Row>& rows, nlohmann::json& j) {
+  rows = {{"input", o.input},
+          {"repair", in.repair.Summary()},
+          {"input vertices", std::to_string(in.mesh.num_vertices())},
+          {"input triangles", std::to_string(in.mesh.num_triangles())},
+          {"output", o.output}};
+  j = {{"command", command}, {"input", o.input}, {"output", o.output}, {"epsilon", o.epsilon},
+       {"input_vertices", in.mesh.num_vertices()}, {"input_triangles", in.mesh.num_triangles()}};
+}
+
+void AddCacheRows(bool hit, const PreprocessCache* cache, const GeometryCommandOptions& o,
+                  std::vector<Row>& rows, nlohmann::json& j) {
+  rows.emplace_back("epsilon [m]", Num(o.epsilon));
+  rows.emplace_back("cache", hit ? "hit" : (cache ? "miss (stored)" : "off"));
+  j["cache_hit"] = hit;
+}
+
+// The enclosure check (unless --no-check), the time row and the output; returns the exit
+// code (1 when an input vertex is outside).
+template <typename Approx>
+int FinishReport(const GeometryCommandOptions& o, const LoadedMesh& in, const Approx& approx,
+                 bool check, std::chrono::steady_clock::time_point start,
+                 std::vector<Row>& rows, nlohmann::json& j) {
+  // The time reported is the command's own work (load, compute, save), not the check.
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  int code = 0;
+  if (check) {
+    const ApproximationReport r = MeasureApproximation(in.mesh, approx, Measure(o));
+    AddReport(r, rows, j);
+    if (r.vertices_outside > 0) code = 1;
+  }
+  rows.emplace_back("time [s]", Num(seconds));
+  j["seconds"] = seconds;
+  Print(rows, j, o.json);
+  return code;
 }
 
 int RunSimplify(const GeometryCommandOptions& o) {
@@ -108,51 +166,29 @@ int RunSimplify(const GeometryCommandOptions& o) {
                                                  (o.inward ? " inward" : " outward"));
   BoundingMeshStats stats;
   bool hit = false;
-  TriangleMesh out;
-  if (cache) {
-    if (auto cached = cache->LoadMesh(key)) {
-      out = std::move(*cached);
-      hit = true;
-    }
-  }
-  if (!hit) {
-    out = ComputeBoundingMesh(in.mesh, options, &stats);
-    if (cache) cache->StoreMesh(key, out);
-  }
+  const TriangleMesh out = LoadOrCompute<TriangleMesh>(
+      cache.get(), [&](PreprocessCache& c) { return c.LoadMesh(key); },
+      [&] { return ComputeBoundingMesh(in.mesh, options, &stats); },
+      [&](PreprocessCache& c, const TriangleMesh& m) { c.StoreMesh(key, m); }, &hit);
   SaveMesh(out, o.output);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::vector<Row> rows = {{"input", o.input},
-                           {"repair", in.repair.Summary()},
-                           {"input vertices", std::to_string(in.mesh.num_vertices())},
-                           {"input triangles", std::to_string(in.mesh.num_triangles())},
-                           {"output", o.output},
-                           {"output vertices", std::to_string(out.num_vertices())},
-                           {"output triangles", std::to_string(out.num_triangles())},
-                           {"epsilon [m]", Num(o.epsilon)},
-                           {"cache", hit ? "hit" : (cache ? "miss (stored)" : "off")}};
-  nlohmann::json j = {{"command", "simplify"}, {"input", o.input}, {"output", o.output},
-                      {"epsilon", o.epsilon}, {"input_vertices", in.mesh.num_vertices()},
-                      {"input_triangles", in.mesh.num_triangles()},
-                      {"output_vertices", out.num_vertices()},
-                      {"output_triangles", out.num_triangles()}, {"cache_hit", hit}};
+  std::vector<Row> rows;
+  nlohmann::json j;
+  AddInputRows("simplify", o, in, rows, j);
+  rows.emplace_back("output vertices", std::to_string(out.num_vertices()));
+  rows.emplace_back("output triangles", std::to_string(out.num_triangles()));
+  j["output_vertices"] = out.num_vertices();
+  j["output_triangles"] = out.num_triangles();
+  AddCacheRows(hit, cache.get(), o, rows, j);
   if (!hit) {
     rows.emplace_back("contractions", std::to_string(stats.contractions));
     rows.emplace_back("contractions/s (cpu)",
                       Num(stats.cpu_seconds > 0 ? stats.contractions / stats.cpu_seconds : 0));
+    rows.emplace_back("unsupported triangles (kept)", std::to_string(stats.unsupported_triangles));
     j["contractions"] = stats.contractions;
     j["frozen_vertices"] = stats.frozen_vertices;
+    j["unsupported_triangles"] = stats.unsupported_triangles;
   }
-  int code = 0;
-  if (!o.no_check && !o.inward) {
-    const ApproximationReport r = MeasureApproximation(in.mesh, out, Measure(o));
-    AddReport(r, rows, j);
-    if (r.vertices_outside > 0) code = 1;
-  }
-  rows.emplace_back("time [s]", Num(seconds));
-  j["seconds"] = seconds;
-  Print(rows, j, o.json);
-  return code;
+  return FinishReport(o, in, out, !o.no_check && !o.inward, start, rows, j);
 }
 
 int RunDecompose(const GeometryCommandOptions& o) {
@@ -167,51 +203,28 @@ int RunDecompose(const GeometryCommandOptions& o) {
                    "/" + Num(options.concavity_share) + " depth=" + std::to_string(options.max_depth));
   DecompositionStats stats;
   bool hit = false;
-  ConvexSet pieces;
-  if (cache) {
-    if (auto cached = cache->LoadConvexSet(key)) {
-      pieces = std::move(*cached);
-      hit = true;
-    }
-  }
-  if (!hit) {
-    pieces = ComputeBoundingConvexDecomposition(in.mesh, options, &stats);
-    if (cache) cache->StoreConvexSet(key, pieces);
-  }
+  const ConvexSet pieces = LoadOrCompute<ConvexSet>(
+      cache.get(), [&](PreprocessCache& c) { return c.LoadConvexSet(key); },
+      [&] { return ComputeBoundingConvexDecomposition(in.mesh, options, &stats); },
+      [&](PreprocessCache& c, const ConvexSet& p) { c.StoreConvexSet(key, p); }, &hit);
   SaveConvexSet(pieces, o.output);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::size_t total = 0;
   for (const auto& p : pieces) total += p.num_vertices();
-  std::vector<Row> rows = {{"input", o.input},
-                           {"repair", in.repair.Summary()},
-                           {"input vertices", std::to_string(in.mesh.num_vertices())},
-                           {"input triangles", std::to_string(in.mesh.num_triangles())},
-                           {"output", o.output},
-                           {"pieces", std::to_string(pieces.size())},
-                           {"output vertices", std::to_string(total)},
-                           {"epsilon [m]", Num(o.epsilon)},
-                           {"cache", hit ? "hit" : (cache ? "miss (stored)" : "off")}};
-  nlohmann::json j = {{"command", "decompose"}, {"input", o.input}, {"output", o.output},
-                      {"epsilon", o.epsilon}, {"input_vertices", in.mesh.num_vertices()},
-                      {"input_triangles", in.mesh.num_triangles()}, {"pieces", pieces.size()},
-                      {"output_vertices", total}, {"cache_hit", hit}};
+  std::vector<Row> rows;
+  nlohmann::json j;
+  AddInputRows("decompose", o, in, rows, j);
+  rows.emplace_back("pieces", std::to_string(pieces.size()));
+  rows.emplace_back("output vertices", std::to_string(total));
+  j["pieces"] = pieces.size();
+  j["output_vertices"] = total;
+  AddCacheRows(hit, cache.get(), o, rows, j);
   if (!hit) {
     rows.emplace_back("bounding mesh vertices", std::to_string(stats.bounding_mesh_vertices));
     rows.emplace_back("pieces over budget", std::to_string(stats.pieces_over_budget));
     j["bounding_mesh_vertices"] = stats.bounding_mesh_vertices;
     j["pieces_over_budget"] = stats.pieces_over_budget;
   }
-  int code = 0;
-  if (!o.no_check) {
-    const ApproximationReport r = MeasureApproximation(in.mesh, pieces, Measure(o));
-    AddReport(r, rows, j);
-    if (r.vertices_outside > 0) code = 1;
-  }
-  rows.emplace_back("time [s]", Num(seconds));
-  j["seconds"] = seconds;
-  Print(rows, j, o.json);
-  return code;
+  return FinishReport(o, in, pieces, !o.no_check, start, rows, j);
 }
 
 int RunCheck(const GeometryCommandOptions& o) {
