@@ -101,6 +101,9 @@ SceneStore::SceneStore(std::filesystem::path cache_dir, Preprocessor preprocesso
 
 json SceneStore::PreprocessFactScene(const json& scene) {
   if (!scene.is_object()) throw InvalidArgument("bad scene: expected a JSON object");
+  if (scene.contains("name") && !scene["name"].is_string()) {
+    throw InvalidArgument("bad scene: 'name' must be a string, got " + scene["name"].dump().substr(0, 80));
+  }
   json facts = json::object();
   if (scene.contains("externs")) {
     if (!scene["externs"].is_object()) {

@@ -51,6 +51,7 @@ TEST(SceneStore, PreprocessesOnceAndReusesDiskCache) {
 TEST(SceneStore, RejectsBadScenes) {
   SceneStore store;
   EXPECT_THROW(store.Get("{not json"), InvalidArgument);
+  EXPECT_THROW(store.Get(R"({"name": 1})"), InvalidArgument);  // was a json type_error (fuzz)
   try {
     store.Get(R"({"externs":{"isReachable":[["l0", 3]]}})");
     FAIL();
