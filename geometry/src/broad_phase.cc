@@ -22,6 +22,8 @@ AabbTree::AabbTree(const std::vector<Aabb>& boxes) {
   nodes_.reserve(2 * boxes.size());
   nodes_.emplace_back();
   Build(boxes, 0, static_cast<int>(boxes.size()), 0);
+  leaf_boxes_.reserve(boxes.size());
+  for (int i : leaf_index_) leaf_boxes_.push_back(boxes[i]);
 }
 
 int AabbTree::Build(const std::vector<Aabb>& boxes, int begin, int end, int node) {

@@ -1,8 +1,11 @@
 #include "kaboum/geometry/exact_baseline.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <limits>
 
+#include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
+#include <fcl/geometry/shape/box.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 #include <fcl/geometry/bvh/BVH_model.h>
@@ -111,6 +114,67 @@ bool FclConvexCollide(const FclConvex& a, const Pose& X_WA, const FclConvex& b, 
   fcl::CollisionResultd result;
   fcl::collide(a.impl().convex.get(), ToFcl(X_WA), b.impl().convex.get(), ToFcl(X_WB), request, result);
   return result.isCollision();
+}
+
+namespace {
+
+// A collision object whose world AABB is set directly (FCL's tree reads only the AABB of
+// the query object; no geometry is ever tested).
+class QueryObject : public fcl::CollisionObjectd {
+ public:
+  QueryObject() : fcl::CollisionObjectd(std::make_shared<fcl::Boxd>(1, 1, 1)) {}
+  void SetBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { aabb = fcl::AABBd(lo, hi); }
+};
+
+struct QueryContext {
+  bool (*visit)(void*, int);
+  void* context;
+  bool stopped = false;
+};
+
+bool Callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data) {
+  auto* q = static_cast<QueryContext*>(data);
+  // The tree calls back with (tree object, query) or (query, tree object).
+  const fcl::CollisionObjectd* hit = a->getUserData() ? a : b;
+  const int index = static_cast<int>(reinterpret_cast<std::intptr_t>(hit->getUserData())) - 1;
+  q->stopped = q->visit(q->context, index);
+  return q->stopped;
+}
+
+}  // namespace
+
+struct FclAabbTree::Impl {
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects;
+  fcl::DynamicAABBTreeCollisionManagerd manager;
+  QueryObject query;
+};
+
+FclAabbTree::FclAabbTree(const std::vector<Aabb>& boxes) : impl_(std::make_unique<Impl>()) {
+  std::vector<fcl::CollisionObjectd*> registered;
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    const Eigen::Vector3d size = (boxes[i].hi - boxes[i].lo).cwiseMax(0.0);
+    auto object = std::make_unique<fcl::CollisionObjectd>(
+        std::make_shared<fcl::Boxd>(size.x(), size.y(), size.z()));
+    object->setTranslation(0.5 * (boxes[i].lo + boxes[i].hi));
+    object->computeAABB();
+    // User data = index + 1, so the query object (user data null) is told apart.
+    object->setUserData(reinterpret_cast<void*>(static_cast<std::intptr_t>(i + 1)));
+    registered.push_back(object.get());
+    impl_->objects.push_back(std::move(object));
+  }
+  impl_->manager.registerObjects(registered);
+  impl_->manager.setup();
+}
+
+FclAabbTree::~FclAabbTree() = default;
+FclAabbTree::FclAabbTree(FclAabbTree&&) noexcept = default;
+FclAabbTree& FclAabbTree::operator=(FclAabbTree&&) noexcept = default;
+
+bool FclAabbTree::QueryImpl(const Aabb& query, double margin, bool (*visit)(void*, int), void* context) {
+  impl_->query.SetBox(query.lo.array() - margin, query.hi.array() + margin);
+  QueryContext q{visit, context};
+  impl_->manager.collide(&impl_->query, &q, &Callback);
+  return q.stopped;
 }
 
 }  // namespace kaboum::geometry

@@ -1,10 +1,16 @@
 // Bounded predicates vs the exact baseline (FCL OBBRSS on the original meshes), same queries,
-// same run: (a) one robot configuration vs a 30-body scene, broad phase included; (b) the
-// swept volume of one motion vs the scene. Robot: the committed UR-like arm (13 convex
-// pieces, 48 vertices each). Scene: 30 ellipsoids, each an original mesh of 528 triangles
-// enclosed by a 18-vertex convex polytope (≈ 540 bounded vertices in all).
+// same run: (a) one robot configuration vs a 30-body scene, broad phase included, on an arm
+// of ≈ 22 convex pieces: the UR5 from ../shared/data decomposed at the default ε_d when
+// present, else the committed ur_like_mesh arm (25 pieces); the broad phase is run both
+// with our static AABB tree and with FCL's DynamicAABBTree behind the same narrow phase;
+// (b) the swept volume of one motion of the UR-like arm (13 pieces, ≤ 50 convex sets) vs
+// the scene. Scene: 30 ellipsoids, each an original mesh of 528 triangles enclosed by a
+// 18-vertex convex polytope (≈ 540 bounded vertices in all).
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
 #include <random>
 #include <vector>
 
@@ -17,6 +23,7 @@
 #include "kaboum/geometry/swept_volume.h"
 #include "kaboum/geometry/urdf_loader.h"
 #include "kaboum/testing/data.h"
+#include "../unit/geometry/robot_test_support.h"
 
 namespace kaboum::geometry {
 namespace {
@@ -70,10 +77,30 @@ ConvexPolytope EnclosingPolytope(const Eigen::Vector3d& r) {
   return ComputeConvexHull(scaled);
 }
 
+// An arm of the static case, with the default link model through the test cache.
+struct Arm {
+  explicit Arm(const std::filesystem::path& urdf) : model(testing_internal::LoadTestRobot(urdf)) {}
+  RobotModel model;
+  BoundedRobot bounded{model};
+  ExactRobot exact{model};
+};
+
+// One scene piece for the harness that runs the same narrow phase behind either tree.
+struct ScenePiece {
+  ConvexShape shape;
+  Eigen::Vector3d center;
+  double radius;
+};
+
 struct World {
   RobotModel model = LoadUrdf(testing::SourceDir() / "data/robots/ur_like/ur_like.urdf");
   BoundedRobot robot{model};
   ExactRobot exact_robot{model};
+  Arm mesh_arm{testing_internal::UrLikeMeshUrdf()};  // 25 pieces
+  std::unique_ptr<Arm> ur5;                          // 48 pieces; when shared data is present
+  std::vector<ScenePiece> scene_pieces;
+  std::unique_ptr<AabbTree> own_tree;
+  std::unique_ptr<FclAabbTree> fcl_tree;
   std::vector<TriangleMesh> originals;
   std::vector<ExactMesh> exact_meshes;
   std::vector<ExactObject> exact_objects;
@@ -84,6 +111,8 @@ struct World {
   std::vector<SweptVolume> swept;
 
   World() {
+    const auto ur5_urdf = testing::SharedData("robots/ur5/urdf/ur5_robot.local.urdf");
+    if (!ur5_urdf.empty()) ur5 = std::make_unique<Arm>(ur5_urdf);
     std::mt19937 rng(2024);
     std::uniform_real_distribution<double> u(0, 1);
     std::vector<BoundedScene::Body> bodies;
@@ -99,6 +128,18 @@ struct World {
     }
     for (const TriangleMesh& m : originals) exact_meshes.emplace_back(m);
     for (std::size_t i = 0; i < bodies.size(); ++i) exact_objects.push_back({&exact_meshes[i], bodies[i].X_WO});
+    std::vector<Aabb> boxes;
+    for (const BoundedScene::Body& b : bodies) {
+      for (std::size_t k = 0; k < b.body.pieces.size(); ++k) {
+        scene_pieces.push_back({MakeShape(b.body.pieces[k], b.X_WO), b.X_WO * b.body.spheres[k].center,
+                                b.body.spheres[k].radius});
+        Aabb box;
+        for (const Eigen::Vector3d& v : b.body.pieces[k].vertices) box.Extend({b.X_WO * v, b.X_WO * v});
+        boxes.push_back(box);
+      }
+    }
+    own_tree = std::make_unique<AabbTree>(boxes);
+    fcl_tree = std::make_unique<FclAabbTree>(boxes);
     scene = std::make_unique<BoundedScene>(std::move(bodies));
     const int n = Smoke() ? 8 : 256;
     for (int i = 0; i < n; ++i) {
@@ -124,29 +165,109 @@ const World& TheWorld() {
   return world;
 }
 
-void BM_RobotVsScene_Bounded(benchmark::State& state) {
+// The production predicate: FK + RobotCollides (our static AABB tree inside BoundedScene).
+void RobotVsSceneBounded(benchmark::State& state, const Arm& arm) {
   const World& w = TheWorld();
   std::vector<Pose> X;
   std::size_t i = 0, hits = 0, n = 0;
   for (auto _ : state) {
-    ComputeLinkPoses(w.model, Pose::Identity(), w.configurations[i++ % w.configurations.size()], &X);
-    const bool hit = RobotCollides(w.robot, X, *w.scene);
+    ComputeLinkPoses(arm.model, Pose::Identity(), w.configurations[i++ % w.configurations.size()], &X);
+    const bool hit = RobotCollides(arm.bounded, X, *w.scene);
     hits += hit;
     ++n;
     benchmark::DoNotOptimize(hit);
   }
-  state.counters["pieces"] = static_cast<double>(w.robot.num_pieces());
+  state.SetLabel(arm.model.name());
+  state.counters["pieces"] = static_cast<double>(arm.bounded.num_pieces());
   state.counters["scene_vertices"] = static_cast<double>(w.scene_vertices);
   state.counters["collide_rate"] = static_cast<double>(hits) / std::max<std::size_t>(n, 1);
 }
 
-void BM_RobotVsScene_Exact(benchmark::State& state) {
+// RobotCollides' algorithm spelled out over a given tree (sphere box query, sphere test,
+// GJK), so the two broad phases run the same narrow phase.
+template <typename Tree>
+bool ArmCollides(const World& w, const Arm& arm, Tree& tree, const std::vector<Pose>& X) {
+  for (std::size_t l = 0; l < X.size(); ++l) {
+    const BoundedBody& body = arm.bounded.link_body(static_cast<int>(l));
+    for (std::size_t k = 0; k < body.pieces.size(); ++k) {
+      const ConvexShape shape = MakeShape(body.pieces[k], X[l]);
+      const Eigen::Vector3d c = X[l] * body.spheres[k].center;
+      const double r = body.spheres[k].radius;
+      const Aabb box{c.array() - r, c.array() + r};
+      const bool hit = tree.Query(box, 0.0, [&](int j) {
+        const ScenePiece& p = w.scene_pieces[j];
+        if ((p.center - c).squaredNorm() > (r + p.radius) * (r + p.radius)) return false;
+        return GjkCollide(shape, p.shape).collide;
+      });
+      if (hit) return true;
+    }
+  }
+  return false;
+}
+
+template <typename Tree>
+void RunArmWithTree(benchmark::State& state, const Arm& arm, Tree& tree) {
   const World& w = TheWorld();
   std::vector<Pose> X;
   std::size_t i = 0, hits = 0, n = 0;
   for (auto _ : state) {
-    ComputeLinkPoses(w.model, Pose::Identity(), w.configurations[i++ % w.configurations.size()], &X);
-    const bool hit = ExactRobotCollides(w.exact_robot, X, w.exact_objects);
+    ComputeLinkPoses(arm.model, Pose::Identity(), w.configurations[i++ % w.configurations.size()], &X);
+    const bool hit = ArmCollides(w, arm, tree, X);
+    hits += hit;
+    ++n;
+    benchmark::DoNotOptimize(hit);
+  }
+  state.counters["collide_rate"] = static_cast<double>(hits) / std::max<std::size_t>(n, 1);
+}
+
+void RobotVsSceneOwnTree(benchmark::State& state, const Arm& arm) {
+  RunArmWithTree(state, arm, *TheWorld().own_tree);
+}
+void RobotVsSceneFclTree(benchmark::State& state, const Arm& arm) {
+  RunArmWithTree(state, arm, *TheWorld().fcl_tree);
+}
+
+// Broad phase alone: every arm piece's sphere box against the scene's piece boxes.
+template <typename Tree>
+void RunBroadPhaseOnly(benchmark::State& state, const Arm& arm, Tree& tree) {
+  const World& w = TheWorld();
+  std::vector<std::vector<Aabb>> queries;
+  std::vector<Pose> X;
+  for (const Eigen::VectorXd& q : w.configurations) {
+    ComputeLinkPoses(arm.model, Pose::Identity(), q, &X);
+    std::vector<Aabb> boxes;
+    for (std::size_t l = 0; l < X.size(); ++l) {
+      const BoundedBody& body = arm.bounded.link_body(static_cast<int>(l));
+      for (const BoundingSphere& s : body.spheres) boxes.push_back(SphereAabb(s, X[l]));
+    }
+    queries.push_back(std::move(boxes));
+  }
+  std::size_t i = 0, candidates = 0, n = 0;
+  for (auto _ : state) {
+    for (const Aabb& box : queries[i++ % queries.size()])
+      tree.Query(box, 0.0, [&](int) {
+        ++candidates;
+        return false;
+      });
+    ++n;
+  }
+  state.counters["candidates"] = static_cast<double>(candidates) / std::max<std::size_t>(n, 1);
+}
+
+void BroadPhaseOwnTree(benchmark::State& state, const Arm& arm) {
+  RunBroadPhaseOnly(state, arm, *TheWorld().own_tree);
+}
+void BroadPhaseFclTree(benchmark::State& state, const Arm& arm) {
+  RunBroadPhaseOnly(state, arm, *TheWorld().fcl_tree);
+}
+
+void RobotVsSceneExact(benchmark::State& state, const Arm& arm) {
+  const World& w = TheWorld();
+  std::vector<Pose> X;
+  std::size_t i = 0, hits = 0, n = 0;
+  for (auto _ : state) {
+    ComputeLinkPoses(arm.model, Pose::Identity(), w.configurations[i++ % w.configurations.size()], &X);
+    const bool hit = ExactRobotCollides(arm.exact, X, w.exact_objects);
     hits += hit;
     ++n;
     benchmark::DoNotOptimize(hit);
@@ -193,12 +314,33 @@ void BM_SweptVsScene_Exact(benchmark::State& state) {
   state.counters["collide_rate"] = static_cast<double>(hits) / std::max<std::size_t>(n, 1);
 }
 
-BENCHMARK(BM_RobotVsScene_Bounded);
-BENCHMARK(BM_RobotVsScene_Exact);
+// The static cases once per arm: <case>/<arm> (ur_like_mesh always, ur5 with shared data).
+void RegisterArmBenchmarks() {
+  const World& w = TheWorld();
+  std::vector<std::pair<std::string, const Arm*>> arms = {{"ur_like_mesh", &w.mesh_arm}};
+  if (w.ur5) arms.emplace_back("ur5", w.ur5.get());
+  using Case = void (*)(benchmark::State&, const Arm&);
+  const std::vector<std::pair<std::string, Case>> cases = {
+      {"BM_RobotVsScene_Bounded", &RobotVsSceneBounded}, {"BM_RobotVsScene_OwnTree", &RobotVsSceneOwnTree},
+      {"BM_RobotVsScene_FclTree", &RobotVsSceneFclTree}, {"BM_RobotVsScene_Exact", &RobotVsSceneExact},
+      {"BM_BroadPhase_OwnTree", &BroadPhaseOwnTree},     {"BM_BroadPhase_FclTree", &BroadPhaseFclTree}};
+  for (const auto& [arm_name, arm] : arms)
+    for (const auto& [case_name, run] : cases)
+      benchmark::RegisterBenchmark((case_name + "/" + arm_name).c_str(),
+                                   [run, arm](benchmark::State& state) { run(state, *arm); });
+}
+
 BENCHMARK(BM_SweptVsScene_Bounded);
 BENCHMARK(BM_SweptVsScene_Exact);
 
 }  // namespace
 }  // namespace kaboum::geometry
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  kaboum::geometry::RegisterArmBenchmarks();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -57,8 +57,8 @@ class AabbTree {
   /// The box enclosing everything (empty box when there are no leaves).
   Aabb bounds() const { return nodes_.empty() ? Aabb{} : nodes_[0].box; }
 
-  /// Calls `visit(index)` for every input box overlapping `query` (within `margin`); stops
-  /// early and returns true as soon as `visit` returns true.
+  /// Calls `visit(index)` for exactly the input boxes overlapping `query` (within `margin`);
+  /// stops early and returns true as soon as `visit` returns true.
   template <typename Visit>
   bool Query(const Aabb& query, double margin, Visit&& visit) const {
     if (nodes_.empty()) return false;
@@ -69,8 +69,8 @@ class AabbTree {
       const Node& node = nodes_[stack[--top]];
       if (!node.box.Overlaps(query, margin)) continue;
       if (node.count > 0) {
-        for (int k = 0; k < node.count; ++k)
-          if (visit(leaf_index_[node.first + k])) return true;
+        for (int k = node.first; k < node.first + node.count; ++k)
+          if (leaf_boxes_[k].Overlaps(query, margin) && visit(leaf_index_[k])) return true;
       } else {
         stack[top++] = node.first;
         stack[top++] = node.first + 1;
@@ -88,6 +88,7 @@ class AabbTree {
   int Build(const std::vector<Aabb>& boxes, int begin, int end, int node);
   std::vector<Node> nodes_;
   std::vector<int> leaf_index_;
+  std::vector<Aabb> leaf_boxes_;  ///< boxes in leaf_index_ order
 };
 
 }  // namespace kaboum::geometry

@@ -10,8 +10,10 @@
 /// that care (the tests do) check containment separately.
 
 #include <memory>
+#include <type_traits>
 #include <vector>
 
+#include "kaboum/geometry/broad_phase.h"
 #include "kaboum/geometry/convex.h"
 #include "kaboum/geometry/mesh.h"
 #include "kaboum/geometry/pose.h"
@@ -86,5 +88,31 @@ class FclConvex {
 
 /// fcl::collide on two FclConvex with the libccd GJK solver (FCL's default for convex).
 bool FclConvexCollide(const FclConvex& a, const Pose& X_WA, const FclConvex& b, const Pose& X_WB);
+
+/// Baseline for the broad phase: FCL's DynamicAABBTreeCollisionManager over fixed boxes,
+/// with the query interface of AabbTree (broad_phase.h), so the same narrow phase can run
+/// behind either tree. Not thread safe (the query object is reused).
+class FclAabbTree {
+ public:
+  /// Registers one FCL object per box (its AABB equals the box) and builds the tree.
+  explicit FclAabbTree(const std::vector<Aabb>& boxes);
+  ~FclAabbTree();
+  FclAabbTree(FclAabbTree&&) noexcept;
+  FclAabbTree& operator=(FclAabbTree&&) noexcept;
+
+  /// Calls `visit(index)` for every box overlapping `query` grown by `margin`; stops early
+  /// and returns true as soon as `visit` returns true (AabbTree::Query's contract).
+  template <typename Visit>
+  bool Query(const Aabb& query, double margin, Visit&& visit) {
+    auto thunk = [](void* context, int index) { return (*static_cast<std::remove_reference_t<Visit>*>(context))(index); };
+    return QueryImpl(query, margin, thunk, &visit);
+  }
+
+  struct Impl;
+
+ private:
+  bool QueryImpl(const Aabb& query, double margin, bool (*visit)(void*, int), void* context);
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace kaboum::geometry
