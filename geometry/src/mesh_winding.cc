@@ -77,19 +77,32 @@ bool FastWindingNumber::RayCrossings(const Eigen::Vector3d& origin, const Eigen:
                                      std::uint32_t skip, int* count) const {
   constexpr double kBary = 1e-7;  // relative margin to edges and vertices
   const double min_s = 1e-9 * diagonal_;
+  const Eigen::Vector3d inv_dir = dir.cwiseInverse();
   *count = 0;
   std::uint32_t stack[128];
   int top = 0;
   stack[top++] = 0;
   while (top > 0) {
     const Node& node = nodes_[stack[--top]];
-    // Does the ray meet the node's bounding sphere (at s > 0)?
-    const Eigen::Vector3d oc = node.centre - origin;
-    const double along = oc.dot(dir);
-    const double r2 = node.radius * node.radius;
-    const double off2 = oc.squaredNorm() - along * along;
-    if (off2 > r2 * (1.0 + 1e-9) + 1e-300) continue;
-    if (along < 0.0 && oc.squaredNorm() > r2 * (1.0 + 1e-9)) continue;
+    // Slab test: does the ray (s > 0) meet the node's box, padded by min_s?
+    double s_near = 0.0;
+    double s_far = std::numeric_limits<double>::infinity();
+    bool miss = false;
+    for (int axis = 0; axis < 3 && !miss; ++axis) {
+      const double lo = node.lo[axis] - min_s - origin[axis];
+      const double hi = node.hi[axis] + min_s - origin[axis];
+      if (dir[axis] == 0.0) {
+        miss = lo > 0.0 || hi < 0.0;
+        continue;
+      }
+      double a = lo * inv_dir[axis];
+      double b = hi * inv_dir[axis];
+      if (a > b) std::swap(a, b);
+      s_near = std::max(s_near, a);
+      s_far = std::min(s_far, b);
+      miss = s_near > s_far;
+    }
+    if (miss) continue;
     if (node.count == 0) {
       stack[top++] = node.left;
       stack[top++] = node.right;
@@ -151,12 +164,16 @@ std::uint32_t FastWindingNumber::Build(std::uint32_t first, std::uint32_t count)
   }
   const Eigen::Vector3d centre = area > 0.0 ? Eigen::Vector3d(weighted / area) : 0.5 * (lo + hi);
   double radius = 0.0;
+  Eigen::Vector3d vlo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d vhi = -vlo;
   for (std::uint32_t k = first; k < first + count; ++k) {
     for (auto v : mesh_.triangles[order_[k]]) {
       radius = std::max(radius, (mesh_.vertices[v] - centre).norm());
+      vlo = vlo.cwiseMin(mesh_.vertices[v]);
+      vhi = vhi.cwiseMax(mesh_.vertices[v]);
     }
   }
-  Node node{centre, dipole, radius, first, count, 0, 0};
+  Node node{centre, dipole, radius, vlo, vhi, first, count, 0, 0};
   if (count > 8) {
     int axis = 0;
     (hi - lo).maxCoeff(&axis);

@@ -1,5 +1,5 @@
 // Whole-robot bounding convex decomposition (issue 3, acceptance 3 and 4): UR5 and Panda
-// visual meshes at ε = 0.03 m, reporting pieces, vertices and time; baseline in the same
+// visual meshes at ε = 0.03 m (UR5 also at 0.01 m), reporting pieces, vertices and time; baseline in the same
 // run: the bounding mesh simplification alone (step 1 of the pipeline). Without the
 // shared data (or with KABOUM_BENCH_SMOKE) a generated torus stands in.
 #include <cstdlib>
@@ -37,11 +37,11 @@ std::vector<TriangleMesh> Robot(const std::string& folder, std::size_t* triangle
   return links;
 }
 
-void Decompose(benchmark::State& state, const std::string& folder) {
+void Decompose(benchmark::State& state, const std::string& folder, double epsilon) {
   std::size_t triangles = 0;
   const auto links = Robot(folder, &triangles);
   DecompositionOptions options;
-  options.epsilon = 0.03;
+  options.epsilon = epsilon;
   std::size_t pieces = 0;
   std::size_t vertices = 0;
   for (auto _ : state) {
@@ -57,6 +57,7 @@ void Decompose(benchmark::State& state, const std::string& folder) {
   state.counters["input_triangles"] = static_cast<double>(triangles);
   state.counters["pieces"] = static_cast<double>(pieces);
   state.counters["vertices"] = static_cast<double>(vertices);
+  state.counters["epsilon_m"] = epsilon;
 }
 
 void Simplify(benchmark::State& state, const std::string& folder) {
@@ -73,11 +74,14 @@ void Simplify(benchmark::State& state, const std::string& folder) {
   state.counters["bounding_mesh_vertices"] = static_cast<double>(vertices);
 }
 
-BENCHMARK_CAPTURE(Decompose, ur5, std::string("robots/ur5/meshes/ur5/visual"))
+BENCHMARK_CAPTURE(Decompose, ur5, std::string("robots/ur5/meshes/ur5/visual"), 0.03)
+    ->Unit(benchmark::kSecond)->Iterations(1);
+// ε = 0.01 m: the robot model geom2 loads by default (target: whole UR5 ≤ 5 s).
+BENCHMARK_CAPTURE(Decompose, ur5_eps_0_01, std::string("robots/ur5/meshes/ur5/visual"), 0.01)
     ->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK_CAPTURE(Simplify, ur5_baseline, std::string("robots/ur5/meshes/ur5/visual"))
     ->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(Decompose, panda, std::string("robots/panda/meshes/visual"))
+BENCHMARK_CAPTURE(Decompose, panda, std::string("robots/panda/meshes/visual"), 0.03)
     ->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace

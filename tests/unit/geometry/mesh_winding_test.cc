@@ -25,9 +25,9 @@ TriangleMesh BlobWithInvertedSphere() {
 }
 
 TEST(FastWindingNumberTest, AgreesWithBruteForceAtSeededPoints) {
-  // Property: the hierarchical value is within 0.1 (a margin well inside the ¼ that the
-  // simplifier relies on) of the exact (brute-force) winding
-  // number at random points in and around a lumpy blob, a torus and an inverted sphere.
+  // Property: the hierarchical value is within 0.1 (the margin the simplifier's threshold
+  // 0.6 relies on) of the exact (brute-force) winding number at random points in and
+  // around a lumpy blob, a torus and an inverted sphere.
   std::mt19937 rng(1234);
   for (const TriangleMesh& mesh :
        {MakeBlob(4, 0.3, 7), MakeTorus(1.0, 0.3, 48, 16), BlobWithInvertedSphere()}) {

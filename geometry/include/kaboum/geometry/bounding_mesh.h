@@ -48,9 +48,11 @@ struct BoundingMeshOptions {
   /// does not protect them; kept fixed, they stay on the output surface. Default true.
   bool freeze_unsupported = true;
   /// Back-side winding number below which a triangle counts as unsupported. 1 for every
-  /// triangle of a closed embedded mesh, ≤ 0 behind inverted flaps. Default 0.75 (a margin
-  /// of ¼ above ½ for the approximation error: freezing more is always safe). Range (0, 1].
-  double unsupported_threshold = 0.75;
+  /// triangle of a closed embedded mesh (counted exactly there), ≤ 0 behind inverted flaps.
+  /// Default 0.6: ½ plus a margin of 0.1 for the hierarchical approximation used on open
+  /// meshes (measured error ≤ 0.07; freezing more is always safe, but 0.75 froze so much of
+  /// the open Panda meshes that their decomposition grew from 21 to 24 pieces). Range (0, 1].
+  double unsupported_threshold = 0.6;
 };
 
 /// Counts and timing of one simplification.

@@ -52,6 +52,8 @@ class FastWindingNumber {
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // area-weighted centroid
     Eigen::Vector3d dipole = Eigen::Vector3d::Zero();  // Σ ½ (b − a) × (c − a)
     double radius = 0.0;  // max distance from centre to a cluster vertex
+    Eigen::Vector3d lo = Eigen::Vector3d::Zero();  // bounds of the cluster's vertices
+    Eigen::Vector3d hi = Eigen::Vector3d::Zero();
     std::uint32_t first = 0, count = 0;  // leaf: triangle range in order_; inner: count = 0
     std::uint32_t left = 0, right = 0;
   };
