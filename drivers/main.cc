@@ -12,7 +12,7 @@
 
 #include "kaboum/common/error.h"
 #include "kaboum/drivers/executor_service.h"
-#include "kaboum/protocol/dds.h"
+#include "kaboum/protocol/dds_options.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -21,16 +21,14 @@ extern "C" void OnSignal(int) { g_stop = true; }
 
 int main(int argc, char** argv) {
   CLI::App app{"kaboum-exec: follows KABouM plan trees on the robot drivers"};
-  std::string config, hidden, level = "info", xml, tag, state_dir;
-  int domain = -1;
+  std::string config, hidden, level = "info", state_dir;
+  kaboum::protocol::DdsFlags dds;
   double time_scale = -1.0;
   app.add_option("-c,--config", config, "JSON configuration (deploy/config/kaboum-exec.json)");
   app.add_option("--hidden-world", hidden, "hidden-world JSON answering sensing (simulation)");
   app.add_option("--time-scale", time_scale, "simulated seconds per second (0 = instant)");
-  app.add_option("--state-dir", state_dir, "folder for executions.jsonl");
-  app.add_option("--domain", domain, "DDS domain id (default $KABOUM_DDS_DOMAIN or 0)");
-  app.add_option("--dds-tag", tag, "discovery tag of the loopback configuration");
-  app.add_option("--dds-xml", xml, "Cyclone XML configuration (overrides loopback)");
+  app.add_option("--state-dir", state_dir, "folder of the execution journal (executions.jsonl)");
+  kaboum::protocol::AddDdsOptions(app, dds);
   app.add_option("--log-level", level, "trace|debug|info|warn|error");
   CLI11_PARSE(app, argc, argv);
   try {
@@ -41,9 +39,7 @@ int main(int argc, char** argv) {
     if (!config.empty()) options = kaboum::drivers::LoadExecutorOptions(config, options);
     if (!hidden.empty()) options.hidden_world = kaboum::drivers::LoadHiddenWorld(hidden);
     if (time_scale >= 0.0) options.simulation.time_scale = time_scale;
-    if (domain >= 0) options.dds.domain_id = static_cast<std::uint32_t>(domain);
-    if (!tag.empty()) options.dds.xml = kaboum::protocol::LoopbackXml(tag);
-    if (!xml.empty()) options.dds.xml = xml;
+    dds.ApplyTo(options.dds);
     if (!state_dir.empty()) {
       std::filesystem::create_directories(state_dir);
       options.state_dir = state_dir;

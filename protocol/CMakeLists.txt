@@ -7,5 +7,5 @@ endif()
 idlc_generate(TARGET kaboum_protocol_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/idl/kaboum_wire.idl
               DEFAULT_EXTENSIBILITY final)
 kaboum_add_library(kaboum_protocol ALIAS kaboum::protocol
-  DEPS_PUBLIC kaboum::common CycloneDDS::ddsc nlohmann_json::nlohmann_json
+  DEPS_PUBLIC kaboum::common CycloneDDS::ddsc nlohmann_json::nlohmann_json CLI11::CLI11
   DEPS_PRIVATE kaboum_protocol_idl Threads::Threads)

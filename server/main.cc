@@ -1,13 +1,15 @@
 // kaboumd: the KABouM planning daemon (see server/include/kaboum/server/daemon.h).
 // Signals: SIGTERM/SIGINT stop (requests in flight stay journaled and resume on restart);
-// SIGHUP is acknowledged (configuration changes take effect on restart).
+// SIGHUP re-reads the configuration (file + the same flags), validates it and applies the
+// live part (limits, queue, time limits, retention, log level); a bad file is rejected with a
+// log line and the running configuration stays.
 #include <csignal>
 #include <iostream>
 #include <thread>
 
 #include <CLI/CLI.hpp>
 
-#include "kaboum/protocol/dds.h"
+#include "kaboum/protocol/dds_options.h"
 #include "kaboum/server/daemon.h"
 #include "kaboum/server/knowledge_backend.h"
 #include "kaboum/server/systemd_notify.h"
@@ -21,28 +23,23 @@ extern "C" void OnHup(int) { g_hup = true; }
 
 int main(int argc, char** argv) {
   CLI::App app{"kaboumd: the KABouM planning daemon"};
-  std::string config_path, state_dir, cache_dir, level, xml, tag;
-  int domain = -1, workers = 0;
-  app.add_option("-c,--config", config_path, "JSON configuration (deploy/config/kaboumd.json)");
-  app.add_option("--state-dir", state_dir, "journal folder (empty: nothing survives a restart)");
-  app.add_option("--cache-dir", cache_dir, "scene and extern* caches (default: the state dir)");
-  app.add_option("--workers", workers, "planning worker threads");
-  app.add_option("--domain", domain, "DDS domain id (default $KABOUM_DDS_DOMAIN or 0)");
-  app.add_option("--dds-tag", tag, "discovery tag of the loopback configuration");
-  app.add_option("--dds-xml", xml, "Cyclone XML configuration (overrides loopback)");
-  app.add_option("--log-level", level, "trace|debug|info|warn|error|off");
+  kaboum::server::ServerFlags f;
+  app.add_option("-c,--config", f.config_path, "JSON configuration (deploy/config/kaboumd.json)");
+  app.add_option("--state-dir", f.state_dir, "journal folder (empty: nothing survives a restart)");
+  app.add_option("--cache-dir", f.cache_dir, "scene and extern* caches (default: the state dir)");
+  app.add_option("--workers", f.workers, "planning worker threads");
+  app.add_option("--queue-capacity", f.queue_capacity, "requests waiting for a worker");
+  app.add_option("--finished-retention", f.finished_retention, "finished requests kept");
+  app.add_option("--max-payload-bytes", f.max_payload_bytes, "largest PlanRequest");
+  app.add_option("--max-scene-bytes", f.max_scene_bytes, "largest scene (inline or uploaded)");
+  app.add_option("--max-memory-bytes", f.max_memory_bytes, "planner state memory per request");
+  app.add_option("--default-time-limit", f.default_time_limit_s, "seconds when a request gives none");
+  app.add_option("--max-time-limit", f.max_time_limit_s, "upper bound on a request's time limit (s)");
+  app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
+  kaboum::protocol::AddDdsOptions(app, f.dds);
   CLI11_PARSE(app, argc, argv);
   try {
-    kaboum::server::ServerConfig config;
-    config.dds = kaboum::protocol::DefaultDdsConfig();
-    if (!config_path.empty()) config = kaboum::server::LoadServerConfig(config_path, config);
-    if (!state_dir.empty()) config.state_dir = state_dir;
-    if (!cache_dir.empty()) config.cache_dir = cache_dir;
-    if (workers > 0) config.workers = workers;
-    if (domain >= 0) config.dds.domain_id = static_cast<std::uint32_t>(domain);
-    if (!tag.empty()) config.dds.xml = kaboum::protocol::LoopbackXml(tag);
-    if (!xml.empty()) config.dds.xml = xml;
-    if (!level.empty()) config.log_level = level;
+    const kaboum::server::ServerConfig config = kaboum::server::BuildServerConfig(f);
     const auto caches = config.cache_dir.empty() ? config.state_dir : config.cache_dir;
     auto backend = std::make_unique<kaboum::server::KnowledgeBackend>(
         caches.empty() ? std::filesystem::path{} : caches / "externs");
@@ -61,8 +58,9 @@ int main(int argc, char** argv) {
       while (!done) {
         if (g_hup.exchange(false)) {
           SystemdNotifier::Reloading();
-          std::cerr << "kaboumd: SIGHUP: configuration changes take effect on restart\n";
-          SystemdNotifier::Ready("serving");
+          const auto r = daemon.Reload([&] { return kaboum::server::BuildServerConfig(f); });
+          SystemdNotifier::Ready(r.applied ? "serving (configuration reloaded)"
+                                           : "serving (configuration reload rejected)");
         }
         if (period && std::chrono::steady_clock::now() >= next) {
           SystemdNotifier::Watchdog();

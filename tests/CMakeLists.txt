@@ -46,6 +46,11 @@ kaboum_add_test_suite(kaboum_integration_tests integration LABEL integration TIM
 # The integration tests start the real daemon and executor processes.
 if(TARGET kaboum_integration_tests AND TARGET kaboumd AND TARGET kaboum-exec)
   add_dependencies(kaboum_integration_tests kaboumd kaboum-exec)
+  if(TARGET kaboum)  # install_test.cc runs `cmake --install` and the installed kaboum CLI
+    add_dependencies(kaboum_integration_tests kaboum)
+  endif()
+  target_compile_definitions(kaboum_integration_tests PRIVATE
+                             KABOUM_CMAKE_COMMAND="${CMAKE_COMMAND}")
 endif()
 # security_test.cc runs every foreign DDS identity as its own process (one Cyclone
 # configuration per process): tests/kaboum_security_probe.

@@ -192,7 +192,12 @@ WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& c
       for (auto& s : it->second) {
         out.status_history.push_back(s);
         out.final_status = s;
-        if (s.state == protocol::RequestState::kExecuting) executed = true;
+        // A watcher may see only the last status (durable, last value per request): the
+        // daemon's stats say whether the request was handed to the executor.
+        if (s.state == protocol::RequestState::kExecuting ||
+            s.stats_json.find("\"executed\":true") != std::string::npos) {
+          executed = true;
+        }
         if (cb.on_status) cb.on_status(s);
         if (protocol::IsTerminal(s.state)) terminal = true;
       }

@@ -89,6 +89,15 @@ int ChildProcess::Stop(int signal, std::chrono::milliseconds grace) {
   return status_;
 }
 
+std::optional<int> ChildProcess::Wait(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (Running()) {
+    if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+    std::this_thread::sleep_for(5ms);  // polling a child's exit; there is no fd to wait on
+  }
+  return status_;
+}
+
 std::string FindSibling(const std::string& name) {
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);

@@ -9,6 +9,7 @@
 #include "kaboum/client/cli.h"
 #include "kaboum/client/client.h"
 #include "kaboum/common/error.h"
+#include "kaboum/protocol/dds_options.h"
 #include "kaboum/protocol/plan_tree.h"
 
 namespace kaboum::client {
@@ -27,21 +28,18 @@ std::string Bar(double p, int width = 24) {
 
 // Options shared by every system command.
 struct Common {
-  int domain = -1;
-  std::string tag;
+  protocol::DdsFlags dds;
   double timeout_s = 300.0;
   bool json = false;
 
   void Add(CLI::App* cmd) {
-    cmd->add_option("--domain", domain, "DDS domain id (default $KABOUM_DDS_DOMAIN or 0)");
-    cmd->add_option("--dds-tag", tag, "discovery tag (default $KABOUM_DDS_TAG)");
+    protocol::AddDdsOptions(*cmd, dds, /*with_xml=*/false);
     cmd->add_option("--timeout", timeout_s, "seconds to wait (default 300)");
     cmd->add_flag("--json", json, "machine-readable JSON output");
   }
   ClientOptions Options() const {
     ClientOptions o;
-    if (domain >= 0) o.dds.domain_id = static_cast<std::uint32_t>(domain);
-    if (!tag.empty()) o.dds.xml = protocol::LoopbackXml(tag);
+    dds.ApplyTo(o.dds);
     return o;
   }
   std::chrono::milliseconds timeout() const {

@@ -42,6 +42,7 @@ struct RequestRun {
   json context;
   std::map<std::pair<std::uint32_t, std::uint32_t>, json> branches;  // (epoch, id) -> branch
   bool terminal = false;  // daemon says the request is over (cancelled, failed, ...)
+  bool succeeded = false;  // ... and succeeded: an earlier executor ran it
   std::string terminal_reason;
 };
 
@@ -58,11 +59,13 @@ class Service {
         waitset_(participant_) {
     waitset_.Attach(branches_);
     waitset_.Attach(statuses_);
+    if (!options_.state_dir.empty()) journal_path_ = options_.state_dir + "/executions.jsonl";
   }
 
   ExecutorStats Run() {
     spdlog::info("kaboum-exec '{}' on DDS domain {}: ready", options_.executor_id,
                  participant_.domain_id());
+    RecoverFromJournal();
     if (options_.on_ready) options_.on_ready();
     while (!stop_) {
       if (options_.heartbeat) options_.heartbeat();
@@ -92,6 +95,56 @@ class Service {
   std::set<Key> finished_;
   std::deque<Key> queue_;
   ExecutorStats stats_;
+  std::string journal_path_;  // <state_dir>/executions.jsonl; empty: no journal
+  std::set<Key> ended_;       // the daemon says these are over (seen before any branch)
+  std::map<Key, std::set<std::string>> nodes_;  // step instances published per request
+  std::deque<Key> published_;                   // finished requests, oldest first
+
+  // Keeps the step statuses of this many finished requests durable; older instances are
+  // unregistered so a long-running executor's memory stays bounded.
+  static constexpr std::size_t kStatusRetention = 64;
+
+  void AppendJournal(const json& line) {
+    if (journal_path_.empty()) return;
+    std::ofstream log(journal_path_, std::ios::app);
+    log << line.dump() << "\n";
+    log.flush();
+  }
+
+  // The execution journal: {"op":"started"} when a request starts, {"ok":...} when it
+  // ends. Requests that ended are never run again (the daemon's branches are durable, so a
+  // restarted executor receives them again); requests that started but never ended were
+  // interrupted by a crash: the robot's state is unknown, so they are aborted (reported
+  // failed), not resumed. Requests that never started run normally.
+  void RecoverFromJournal() {
+    if (journal_path_.empty()) return;
+    std::ifstream in(journal_path_);
+    std::set<Key> started;
+    std::vector<Key> order;
+    std::string line;
+    while (std::getline(in, line)) {
+      try {
+        const json j = json::parse(line);
+        const Key key{j.at("client_id").get<std::string>(), j.at("request_id").get<std::string>()};
+        if (j.value("op", "") == "started") {
+          if (started.insert(key).second) order.push_back(key);
+        } else {
+          finished_.insert(key);
+        }
+      } catch (const json::exception&) {
+        continue;  // a torn last line after a crash
+      }
+    }
+    for (const auto& key : order) {
+      if (finished_.count(key)) continue;
+      spdlog::warn("request {}/{}: interrupted by an executor restart; aborting", key.first, key.second);
+      Finish(key, false,
+             "aborted: kaboum-exec restarted during execution; the robot's state after the "
+             "interruption is unknown, so the plan is not resumed",
+             json::object());
+      finished_.insert(key);
+    }
+  }
 
   // Takes every available branch and status sample into runs_.
   void Poll() {
@@ -106,6 +159,7 @@ class Service {
                      b.branch_id, e.what());
         continue;
       }
+      if (ended_.count(key)) continue;
       const bool is_new = !runs_.count(key);
       RequestRun& run = runs_[key];
       if (!b.context_json.empty()) {
@@ -119,13 +173,17 @@ class Service {
       if (is_new) queue_.push_back(key);
     }
     for (auto& s : statuses_.Take(256)) {
+      // A request the daemon ended stops; one that succeeded (the daemon only says so after
+      // an executor finished it) is never run again.
+      if (!protocol::IsTerminal(s.state)) continue;
       const Key key{s.client_id, s.request_id};
       auto it = runs_.find(key);
-      if (it != runs_.end() && (s.state == protocol::RequestState::kCancelled ||
-                                s.state == protocol::RequestState::kFailed ||
-                                s.state == protocol::RequestState::kRejected)) {
+      if (it != runs_.end()) {
         it->second.terminal = true;
+        it->second.succeeded = s.state == protocol::RequestState::kSucceeded;
         it->second.terminal_reason = std::string(protocol::ToString(s.state)) + ": " + s.message;
+      } else if (!finished_.count(key) && s.state == protocol::RequestState::kSucceeded) {
+        ended_.insert(key);
       }
     }
   }
@@ -141,6 +199,26 @@ class Service {
     s.message = r.message;
     s.stamp_ns = protocol::SteadyNowNs();
     exec_status_.Write(s);
+    nodes_[key].insert(r.node_id);
+  }
+
+  // Unregisters the step statuses of the oldest finished requests beyond kStatusRetention.
+  void ForgetOld(const Key& finished) {
+    published_.push_back(finished);
+    while (published_.size() > kStatusRetention) {
+      const Key old = published_.front();
+      published_.pop_front();
+      ExecutionStatus s;
+      s.client_id = old.first;
+      s.request_id = old.second;
+      for (const auto& node : nodes_[old]) {
+        s.node_id = node;
+        exec_status_.Dispose(s);
+      }
+      s.node_id = "__end__";
+      exec_status_.Dispose(s);
+      nodes_.erase(old);
+    }
   }
 
   void Finish(const Key& key, bool ok, const std::string& message, const json& world) {
@@ -156,13 +234,9 @@ class Service {
     s.stamp_ns = protocol::SteadyNowNs();
     exec_status_.Write(s);
     if (ok) ++stats_.requests_succeeded;
-    if (!options_.state_dir.empty()) {
-      std::ofstream log(options_.state_dir + "/executions.jsonl", std::ios::app);
-      log << json{{"client_id", key.first}, {"request_id", key.second}, {"ok", ok},
-                  {"message", message}, {"world", world}}
-                 .dump()
-          << "\n";
-    }
+    AppendJournal({{"client_id", key.first}, {"request_id", key.second}, {"ok", ok},
+                   {"message", message}, {"world", world}});
+    ForgetOld(key);
     spdlog::info("request {}/{}: execution {} ({})", key.first, key.second,
                  ok ? "succeeded" : "failed", message);
   }
@@ -218,8 +292,16 @@ class Service {
   }
 
   void Execute(const Key& key) {
-    ++stats_.requests_run;
+    Poll();  // a status saying the request is over may have arrived with its branch
     RequestRun& run = runs_[key];
+    if (run.succeeded || finished_.count(key)) {
+      spdlog::info("request {}/{}: not run again (already executed)", key.first, key.second);
+      finished_.insert(key);
+      runs_.erase(key);
+      return;
+    }
+    ++stats_.requests_run;
+    AppendJournal({{"op", "started"}, {"client_id", key.first}, {"request_id", key.second}});
     spdlog::info("request {}/{}: executing", key.first, key.second);
     std::unique_ptr<SimulatedDriver> driver;
     try {

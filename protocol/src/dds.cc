@@ -91,7 +91,7 @@ KABOUM_CODEC(PlanStatus, topic::kPlanStatus, QosProfile::kState)
 KABOUM_CODEC(PlanResult, topic::kPlanResult, QosProfile::kStream)
 KABOUM_CODEC(PlanBranch, topic::kPlanBranch, QosProfile::kBranch)
 KABOUM_CODEC(SensingUpdate, topic::kSensing, QosProfile::kCommand)
-KABOUM_CODEC(ExecutionStatus, topic::kExecutionStatus, QosProfile::kState)
+KABOUM_CODEC(ExecutionStatus, topic::kExecutionStatus, QosProfile::kStateLive)
 KABOUM_CODEC(Cancel, topic::kCancel, QosProfile::kCommand)
 KABOUM_CODEC(SceneChunk, topic::kSceneChunk, QosProfile::kStream)
 KABOUM_CODEC(Command, topic::kCommand, QosProfile::kCommand)
@@ -182,6 +182,7 @@ dds_qos_t* MakeQos(QosProfile profile) {
       dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
       break;
     case QosProfile::kState:
+    case QosProfile::kStateLive:
       dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
       break;
@@ -193,7 +194,7 @@ dds_qos_t* MakeQos(QosProfile profile) {
       dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 4);
       break;
   }
-  if (profile == QosProfile::kBranch) {
+  if (profile == QosProfile::kBranch || profile == QosProfile::kStateLive) {
     dds_qset_liveliness(qos, DDS_LIVELINESS_AUTOMATIC, DDS_MSECS(kLivelinessLeaseMs));
   }
   return qos;

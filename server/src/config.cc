@@ -18,7 +18,16 @@ void ValidateServerConfig(const ServerConfig& c) {
   if (c.queue_capacity < 1 || c.queue_capacity > 100000) {
     bad("queue_capacity", std::to_string(c.queue_capacity), "1..100000");
   }
+  if (c.finished_retention < 1 || c.finished_retention > 1000000) {
+    bad("finished_retention", std::to_string(c.finished_retention), "1..1000000");
+  }
   if (c.max_payload_bytes < 1024) bad("max_payload_bytes", std::to_string(c.max_payload_bytes), ">= 1024");
+  if (c.max_scene_bytes < 1024) bad("max_scene_bytes", std::to_string(c.max_scene_bytes), ">= 1024");
+  if (c.max_memory_bytes < (1u << 20)) {
+    bad("max_memory_bytes", std::to_string(c.max_memory_bytes), ">= 1048576 (1 MiB)");
+  }
+  static const std::set<std::string> kLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
+  if (!kLevels.count(c.log_level)) bad("log_level", "'" + c.log_level + "'", "trace|debug|info|warn|error|critical|off");
   if (!(c.default_time_limit_s > 0.0)) {
     bad("default_time_limit_s", std::to_string(c.default_time_limit_s), "> 0");
   }
@@ -26,6 +35,35 @@ void ValidateServerConfig(const ServerConfig& c) {
     bad("max_time_limit_s", std::to_string(c.max_time_limit_s), ">= default_time_limit_s");
   }
   if (c.dds.domain_id > 230) bad("dds_domain", std::to_string(c.dds.domain_id), "0..230");
+}
+
+std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerConfig& b) {
+  std::vector<std::string> out;
+  if (a.workers != b.workers) out.push_back("workers");
+  if (a.state_dir != b.state_dir) out.push_back("state_dir");
+  if (a.cache_dir != b.cache_dir) out.push_back("cache_dir");
+  if (a.dds.domain_id != b.dds.domain_id || a.dds.xml != b.dds.xml) out.push_back("dds");
+  return out;
+}
+
+ServerConfig BuildServerConfig(const ServerFlags& f) {
+  ServerConfig c;
+  c.dds = protocol::DefaultDdsConfig();
+  if (!f.config_path.empty()) c = LoadServerConfig(f.config_path, c);
+  if (!f.state_dir.empty()) c.state_dir = f.state_dir;
+  if (!f.cache_dir.empty()) c.cache_dir = f.cache_dir;
+  if (!f.log_level.empty()) c.log_level = f.log_level;
+  if (f.workers > 0) c.workers = f.workers;
+  if (f.queue_capacity > 0) c.queue_capacity = f.queue_capacity;
+  if (f.finished_retention > 0) c.finished_retention = f.finished_retention;
+  if (f.max_payload_bytes > 0) c.max_payload_bytes = f.max_payload_bytes;
+  if (f.max_scene_bytes > 0) c.max_scene_bytes = f.max_scene_bytes;
+  if (f.max_memory_bytes > 0) c.max_memory_bytes = f.max_memory_bytes;
+  if (f.default_time_limit_s > 0) c.default_time_limit_s = f.default_time_limit_s;
+  if (f.max_time_limit_s > 0) c.max_time_limit_s = f.max_time_limit_s;
+  f.dds.ApplyTo(c.dds);
+  ValidateServerConfig(c);
+  return c;
 }
 
 ServerConfig LoadServerConfig(const std::filesystem::path& path) {
@@ -47,7 +85,7 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
   }
   if (!j.is_object()) throw InvalidArgument("kaboumd configuration '" + path.string() + "': expected an object");
   static const std::set<std::string> kKeys = {
-      "workers", "queue_capacity", "max_payload_bytes", "default_time_limit_s",
+      "workers", "queue_capacity", "finished_retention", "max_payload_bytes", "max_scene_bytes", "max_memory_bytes", "default_time_limit_s",
       "max_time_limit_s", "state_dir", "cache_dir", "log_level", "dds_domain", "dds_tag", "dds_xml"};
   for (const auto& [key, value] : j.items()) {
     if (!kKeys.count(key) && key.rfind('_', 0) != 0) {  // "_comment" etc. are comments
@@ -57,7 +95,10 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
   try {
     c.workers = j.value("workers", c.workers);
     c.queue_capacity = j.value("queue_capacity", c.queue_capacity);
+    c.finished_retention = j.value("finished_retention", c.finished_retention);
     c.max_payload_bytes = j.value("max_payload_bytes", c.max_payload_bytes);
+    c.max_scene_bytes = j.value("max_scene_bytes", c.max_scene_bytes);
+    c.max_memory_bytes = j.value("max_memory_bytes", c.max_memory_bytes);
     c.default_time_limit_s = j.value("default_time_limit_s", c.default_time_limit_s);
     c.max_time_limit_s = j.value("max_time_limit_s", c.max_time_limit_s);
     if (j.contains("state_dir")) c.state_dir = j["state_dir"].get<std::string>();

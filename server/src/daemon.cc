@@ -42,6 +42,12 @@ json DaemonStats::ToJson() const {
           {"sensing_updates", sensing_updates},
           {"replans", replans},
           {"resumed", resumed},
+          {"interrupted", interrupted},
+          {"executor_lost", executor_lost},
+          {"forgotten", forgotten},
+          {"config_reloads", config_reloads},
+          {"config_reload_failures", config_reload_failures},
+          {"last_reload", last_reload},
           {"scenes_preprocessed", scenes.preprocessed},
           {"scene_memory_hits", scenes.memory_hits},
           {"scene_disk_hits", scenes.disk_hits}};
@@ -65,6 +71,7 @@ struct Daemon::Impl {
     std::vector<ExecutedStep> history;
     std::string failed_action;
     bool replan = false;  // the next worker run is a replan
+    bool executor_lost = false;  // marked while the executor's liveliness is lost
     json stats = json::object();
   };
 
@@ -90,6 +97,8 @@ struct Daemon::Impl {
   std::condition_variable cv;
   std::map<Key, std::shared_ptr<Entry>> entries;
   std::deque<std::shared_ptr<Entry>> queue;
+  std::deque<Key> finished;  // terminal entries, oldest first (finished_retention)
+  std::size_t executors_alive = 0;
   bool stopping = false;
   std::atomic<bool> ready{false};
   DaemonStats counters;
@@ -152,6 +161,30 @@ struct Daemon::Impl {
                    protocol::ToString(state), why, message);
     }
     PublishLocked(e, why, message, protocol::IsTerminal(state) ? 1.0 : 0.0);
+    if (protocol::IsTerminal(state)) {
+      finished.emplace_back(e.request.client_id, e.request.request_id);
+      ForgetOldLocked();
+    }
+  }
+
+  // Drops the oldest finished requests beyond finished_retention: their entries and their
+  // durable DDS instances (status, result, branches), so a long-running daemon's memory
+  // stays bounded. Precondition: mu held.
+  void ForgetOldLocked() {
+    while (finished.size() > config.finished_retention) {
+      const Key key = finished.front();
+      finished.pop_front();
+      auto it = entries.find(key);
+      if (it == entries.end()) continue;
+      const Entry& e = *it->second;
+      for (std::uint32_t b = 0; b < e.branches.size(); ++b) {
+        branch_writer.Dispose({key.first, key.second, b, e.epoch, "", ""});
+      }
+      result_writer.Dispose({key.first, key.second, false, "", ""});
+      status_writer.Dispose({key.first, key.second, e.state, "", 0.0, "", "", "", 0});
+      entries.erase(it);
+      ++counters.forgotten;
+    }
   }
 
   // A rejection for a message that has no (or another) entry: only a status is published.
@@ -174,9 +207,15 @@ struct Daemon::Impl {
 
   // ---- DDS handlers ------------------------------------------------------------------
 
+  // The limits of the live configuration (Reload may change them).
+  ServerConfig LiveConfig() const {
+    std::lock_guard lock(mu);
+    return config;
+  }
+
   void Accept(const protocol::PlanRequest& r, bool resumed) {
     const Key key{r.client_id, r.request_id};
-    const RequestCheck check = CheckPlanRequest(r, config);
+    const RequestCheck check = CheckPlanRequest(r, LiveConfig());
     if (!check.ok) {
       RejectKey(r.client_id, r.request_id, check.reason, check.message);
       return;
@@ -189,10 +228,11 @@ struct Daemon::Impl {
                     "' was already submitted");
       return;
     }
-    if (queue.size() >= config.queue_capacity) {
+    if (!resumed && queue.size() >= config.queue_capacity) {
+      const std::size_t capacity = config.queue_capacity;
       lock.unlock();
       RejectKey(r.client_id, r.request_id, reason::kQueueFull,
-                "queue holds " + std::to_string(config.queue_capacity) + " requests");
+                "queue holds " + std::to_string(capacity) + " requests (queue_capacity)");
       return;
     }
     auto e = std::make_shared<Entry>();
@@ -201,6 +241,15 @@ struct Daemon::Impl {
     e->time_limit_s = check.time_limit_s;
     if (!resumed) journal.Accepted(r);
     entries[key] = e;
+    if (resumed && journal.was_executing(r.client_id, r.request_id)) {
+      // Handed to the executor before the daemon stopped: the executor stopped the robot
+      // when our liveliness was lost, so the plan cannot be resumed from its start.
+      ++counters.interrupted;
+      SetStateLocked(*e, RequestState::kFailed, "failed", std::string(reason::kInterrupted),
+                     "kaboumd restarted while the request was executing; the executor "
+                     "stopped the robot (daemon liveliness lost); resubmit to run it again");
+      return;
+    }
     queue.push_back(e);
     ++counters.accepted;
     if (resumed) ++counters.resumed;
@@ -377,7 +426,17 @@ struct Daemon::Impl {
       }
       Reply(c, true, std::to_string(body.size()) + " requests", body);
     } else if (c.verb == "stats") {
-      Reply(c, true, "daemon counters", StatsLocked().ToJson());
+      json body = StatsLocked().ToJson();
+      const ServerConfig live = LiveConfig();
+      body["limits"] = {{"queue_capacity", live.queue_capacity},
+                        {"finished_retention", live.finished_retention},
+                        {"max_payload_bytes", live.max_payload_bytes},
+                        {"max_scene_bytes", live.max_scene_bytes},
+                        {"max_memory_bytes", live.max_memory_bytes},
+                        {"default_time_limit_s", live.default_time_limit_s},
+                        {"max_time_limit_s", live.max_time_limit_s},
+                        {"log_level", live.log_level}};
+      Reply(c, true, "daemon counters", body);
     } else {
       Reply(c, false, "unknown command '" + c.verb + "', expected scene.put|scene.list|scene.rm|list|stats");
     }
@@ -385,7 +444,7 @@ struct Daemon::Impl {
 
   void HandleChunk(const protocol::SceneChunk& c) {
     try {
-      if (auto text = chunks.Add(c, config.max_payload_bytes)) {
+      if (auto text = chunks.Add(c, LiveConfig().max_scene_bytes)) {
         scenes.Put(*text);
         bad_scenes.erase(c.scene_hash);
       }
@@ -561,6 +620,8 @@ struct Daemon::Impl {
     }
     e.state = RequestState::kExecuting;  // before the branch, so a fast sensing update finds it
     e.phase = "executing";
+    e.stats["executed"] = true;  // tells watchers to expect the executor's "__end__" step
+    journal.Executing(e.request.client_id, e.request.request_id);
     SendBranchLocked(e, 0);
     PublishLocked(e);
   }
@@ -575,6 +636,69 @@ struct Daemon::Impl {
         e->stop.request_stop();
       }
     }
+  }
+
+  // Marks executing requests while no executor is alive (liveliness of its status writer),
+  // and unmarks them when one is back (it resumes or aborts them from its journal).
+  void WatchExecutor() {
+    const std::size_t alive = exec_status.alive_writers();
+    std::lock_guard lock(mu);
+    if (alive == executors_alive) return;
+    const bool lost = alive == 0;
+    executors_alive = alive;
+    for (auto& [k, e] : entries) {
+      if (e->state != RequestState::kExecuting || e->executor_lost == lost) continue;
+      e->executor_lost = lost;
+      e->phase = lost ? "executor_lost" : "executing";
+      if (lost) {
+        ++counters.executor_lost;
+        spdlog::warn("request {}/{}: executor lost while executing", k.first, k.second);
+        PublishLocked(*e, "executor_lost",
+                      "kaboum-exec lost (liveliness) while executing; a restarted executor "
+                      "resumes the request if it had not started it, else aborts it from its journal");
+      } else {
+        PublishLocked(*e);
+      }
+    }
+  }
+
+  ReloadResult Reload(const std::function<ServerConfig()>& load) {
+    ReloadResult r;
+    ServerConfig next;
+    try {
+      next = load();
+      ValidateServerConfig(next);
+    } catch (const std::exception& ex) {
+      r.message = std::string("configuration rejected, keeping the current one: ") + ex.what();
+      spdlog::error("kaboumd: SIGHUP: {}", r.message);
+      std::lock_guard lock(mu);
+      ++counters.config_reload_failures;
+      counters.last_reload = r.message;
+      return r;
+    }
+    std::lock_guard lock(mu);
+    const auto restart = RestartOnlyChanges(config, next);
+    config.queue_capacity = next.queue_capacity;
+    config.finished_retention = next.finished_retention;
+    config.max_payload_bytes = next.max_payload_bytes;
+    config.max_scene_bytes = next.max_scene_bytes;
+    config.max_memory_bytes = next.max_memory_bytes;
+    config.default_time_limit_s = next.default_time_limit_s;
+    config.max_time_limit_s = next.max_time_limit_s;
+    config.log_level = next.log_level;
+    spdlog::set_level(spdlog::level::from_str(config.log_level));
+    ForgetOldLocked();
+    r.applied = true;
+    r.message = "configuration applied";
+    if (!restart.empty()) {
+      r.message += "; changes to";
+      for (const auto& f : restart) r.message += " " + f;
+      r.message += " take effect on restart";
+    }
+    ++counters.config_reloads;
+    counters.last_reload = r.message;
+    spdlog::info("kaboumd: SIGHUP: {}", r.message);
+    return r;
   }
 
   void Run(const std::atomic<bool>& stop) {
@@ -606,6 +730,7 @@ struct Daemon::Impl {
         spdlog::error("kaboumd: error while handling a message: {}", ex.what());
       }
       EnforceDeadlines();
+      WatchExecutor();
     }
     spdlog::info("kaboumd: stopping");
     {
@@ -631,6 +756,10 @@ bool Daemon::WaitReady(std::chrono::milliseconds timeout) const {
     std::this_thread::sleep_for(1ms);
   }
   return true;
+}
+
+Daemon::ReloadResult Daemon::Reload(const std::function<ServerConfig()>& load) {
+  return impl_->Reload(load);
 }
 
 DaemonStats Daemon::stats() const {

@@ -33,13 +33,17 @@ Journal::Journal(std::filesystem::path path) : path_(std::move(path)) {
       json j;
       try {
         j = json::parse(line);
-        const std::string key = j.at("client_id").get<std::string>() + "\n" +
-                                j.at("request_id").get<std::string>();
+        const auto id = std::make_pair(j.at("client_id").get<std::string>(),
+                                       j.at("request_id").get<std::string>());
+        const std::string key = id.first + "\n" + id.second;
         if (j.at("op") == "accepted") {
           if (!open.count(key)) order.push_back(key);
           open[key] = FromJson(j);
+        } else if (j.at("op") == "executing") {
+          executing_.insert(id);
         } else if (j.at("op") == "finished") {
           open.erase(key);
+          executing_.erase(id);
         }
       } catch (const json::exception&) {
         continue;  // a torn last line after a crash
@@ -59,6 +63,10 @@ Journal::Journal(std::filesystem::path path) : path_(std::move(path)) {
       json j = ToJson(r);
       j["op"] = "accepted";
       c << j.dump() << "\n";
+      if (was_executing(r.client_id, r.request_id)) {
+        c << json{{"op", "executing"}, {"client_id", r.client_id}, {"request_id", r.request_id}}.dump()
+          << "\n";
+      }
     }
   }
   std::filesystem::rename(tmp, path_);
@@ -77,6 +85,10 @@ void Journal::Accepted(const protocol::PlanRequest& request) {
   json j = ToJson(request);
   j["op"] = "accepted";
   Append(j.dump());
+}
+
+void Journal::Executing(const std::string& client_id, const std::string& request_id) {
+  Append(json{{"op", "executing"}, {"client_id", client_id}, {"request_id", request_id}}.dump());
 }
 
 void Journal::Finished(const std::string& client_id, const std::string& request_id,

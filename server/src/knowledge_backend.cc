@@ -160,6 +160,7 @@ PlanOutcome KnowledgeBackend::Plan(const PlanJob& job, std::stop_token stop) {
     options.time_limit = job.options.time_limit_s > 0 ? job.options.time_limit_s
                                                       : std::numeric_limits<double>::infinity();
     options.max_expansions = job.options.max_expansions;
+    options.max_memory_bytes = job.options.max_memory_bytes;
   } catch (const Error& e) {
     return Bad(reason::kBadOptions, e.what());
   }
@@ -190,7 +191,9 @@ PlanOutcome KnowledgeBackend::Plan(const PlanJob& job, std::stop_token stop) {
       return out;
     case planner::PlanStatus::kLimitReached:
       out.status = PlanOutcome::Status::kLimit;
-      out.reason = std::string(result.limit == "time" ? reason::kTimeLimit : reason::kExpansionLimit);
+      out.reason = std::string(result.limit == "time"     ? reason::kTimeLimit
+                               : result.limit == "memory" ? reason::kMemoryLimit
+                                                          : reason::kExpansionLimit);
       out.message = "planner limit reached: " + result.limit;
       return out;
   }

@@ -17,7 +17,7 @@ RequestOptions ParseRequestOptions(const std::string& text) {
   }
   if (!j.is_object()) throw InvalidArgument("options: expected a JSON object, got " + j.dump());
   static const std::set<std::string> kKeys = {"search",         "epsilon", "time_limit_s",
-                                              "max_expansions", "execute", "validate"};
+                                              "max_expansions", "max_memory_bytes", "execute", "validate"};
   for (const auto& [k, v] : j.items()) {
     if (!kKeys.count(k)) throw InvalidArgument("options: unknown key '" + k + "'");
   }
@@ -26,6 +26,7 @@ RequestOptions ParseRequestOptions(const std::string& text) {
     o.epsilon = j.value("epsilon", o.epsilon);
     o.time_limit_s = j.value("time_limit_s", o.time_limit_s);
     o.max_expansions = j.value("max_expansions", o.max_expansions);
+    o.max_memory_bytes = j.value("max_memory_bytes", o.max_memory_bytes);
     o.execute = j.value("execute", o.execute);
     o.validate = j.value("validate", o.validate);
   } catch (const nlohmann::json::exception& e) {

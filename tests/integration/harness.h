@@ -4,7 +4,13 @@
 /// as child processes, logs in a temp folder) on a DDS domain id and discovery tag that no
 /// other test process on this machine uses, plus helpers to build submissions of the demo
 /// scenarios. Used by every tests/integration/*_test.cc.
+///
+/// Stable API: System(hidden_world, time_scale), System(SystemSetup), StartDaemon /
+/// StopDaemon / DaemonRunning / daemon, StartExecutor / StopExecutor / executor, Options /
+/// Dds / Env / Xml / isolation / dir / Logs; Scenario, SubmissionFor, SlowSubmission,
+/// KillDaemonAtFirstRunningStep. Fields are only ever added to SystemSetup.
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -51,8 +57,16 @@ struct SystemSetup {
   /// e.g. CYCLONEDDS_URI of a secure role).
   std::vector<std::string> daemon_env, executor_env;
   /// Cyclone configuration of the test's own clients (System::Options): XML or a
-  /// "file://..." URI; empty: LoopbackXml(tag).
+  /// "file://..." URI; empty: Xml() (LoopbackXml(tag) + domain_xml_extra).
   std::string client_xml;
+  /// Extra arguments of kaboumd / kaboum-exec.
+  std::vector<std::string> daemon_args, exec_args;
+  /// Cyclone XML elements inserted into the <Domain> of the loopback configuration of every
+  /// process of this system and of its clients, e.g.
+  /// "<Internal><Test><XmitLossiness>200</XmitLossiness></Test></Internal>".
+  std::string domain_xml_extra;
+  /// Start kaboumd in the constructor (false: the test calls StartDaemon itself).
+  bool start_daemon = true;
 };
 
 /// Merges `extra` into `base`: an entry of extra replaces base's entry with the same KEY.
@@ -72,27 +86,21 @@ class System {
   explicit System(const std::string& hidden_world = "", double time_scale = 0.0)
       : System(SystemSetup{hidden_world, time_scale}) {}
   explicit System(SystemSetup setup) : setup_(std::move(setup)) {
-    StartDaemon();
-    if (!setup_.hidden_world.empty()) {
-      std::ostringstream ts;
-      ts << setup_.time_scale;
-      exec_ = std::make_unique<ChildProcess>(
-          std::vector<std::string>{(testing::BinaryDir() / "drivers/kaboum-exec").string(),
-                                   "--hidden-world", setup_.hidden_world, "--time-scale",
-                                   ts.str()},
-          MergeEnv(Env(), setup_.executor_env), (dir_.path() / "kaboum-exec.log").string());
-    }
+    if (setup_.start_daemon) StartDaemon();
+    if (!setup_.hidden_world.empty()) StartExecutor();
   }
   ~System() {
-    if (exec_) exec_->Stop(SIGTERM, 5s);
+    StopExecutor();
     StopDaemon();
   }
   System(const System&) = delete;
   System& operator=(const System&) = delete;
 
+  /// Starts kaboumd on this system's state folder with setup.daemon_args + `extra`.
   void StartDaemon(const std::vector<std::string>& extra = {}) {
     std::vector<std::string> argv = {(testing::BinaryDir() / "server/kaboumd").string(),
                                      "--state-dir", (dir_.path() / "state").string()};
+    argv.insert(argv.end(), setup_.daemon_args.begin(), setup_.daemon_args.end());
     argv.insert(argv.end(), extra.begin(), extra.end());
     daemon_ = std::make_unique<ChildProcess>(argv, MergeEnv(Env(), setup_.daemon_env),
                                              (dir_.path() / "kaboumd.log").string());
@@ -104,13 +112,45 @@ class System {
     return status;
   }
   bool DaemonRunning() { return daemon_ && daemon_->Running(); }
+  ChildProcess* daemon() { return daemon_.get(); }
+
+  /// Starts kaboum-exec (hidden world and time scale of the setup, setup.exec_args +
+  /// `extra`) with its own state folder exec-state/, which survives restarts (its journal).
+  void StartExecutor(const std::vector<std::string>& extra = {}) {
+    std::ostringstream ts;
+    ts << setup_.time_scale;
+    std::vector<std::string> argv = {(testing::BinaryDir() / "drivers/kaboum-exec").string(),
+                                     "--hidden-world", setup_.hidden_world, "--time-scale",
+                                     ts.str(), "--state-dir", (dir_.path() / "exec-state").string()};
+    argv.insert(argv.end(), setup_.exec_args.begin(), setup_.exec_args.end());
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    exec_ = std::make_unique<ChildProcess>(argv, MergeEnv(Env(), setup_.executor_env),
+                                           (dir_.path() / "kaboum-exec.log").string());
+  }
+  /// Stops kaboum-exec with `signal` (SIGKILL after 5 s); returns its waitpid status or -1.
+  int StopExecutor(int signal = SIGTERM) {
+    if (!exec_) return -1;
+    const int status = exec_->Stop(signal, 5s);
+    exec_.reset();
+    return status;
+  }
   ChildProcess* executor() { return exec_.get(); }
+
+  /// The loopback Cyclone XML of this system: LoopbackXml(tag) + setup.domain_xml_extra.
+  std::string Xml() const {
+    std::string xml = protocol::LoopbackXml(setup_.isolation.tag);
+    if (!setup_.domain_xml_extra.empty()) {
+      const auto at = xml.rfind("</Domain>");
+      KABOUM_DEMAND(at != std::string::npos);
+      xml.insert(at, setup_.domain_xml_extra);
+    }
+    return xml;
+  }
 
   ClientOptions Options(const std::string& id = "") const {
     ClientOptions o;
     o.dds.domain_id = setup_.isolation.domain_id;
-    o.dds.xml =
-        setup_.client_xml.empty() ? protocol::LoopbackXml(setup_.isolation.tag) : setup_.client_xml;
+    o.dds.xml = setup_.client_xml.empty() ? Xml() : setup_.client_xml;
     o.client_id = id;
     return o;
   }
@@ -118,10 +158,12 @@ class System {
   const Isolation& isolation() const { return setup_.isolation; }
   /// The system's temp folder (logs, state); removed with the System.
   const fs::path& dir() const { return dir_.path(); }
-  /// The harness's environment of every child process (domain, tag, no inline XML).
+  /// The harness's environment of every child process (domain, tag, and the inline XML
+  /// only when setup.domain_xml_extra is set).
   std::vector<std::string> Env() const {
     return {"KABOUM_DDS_DOMAIN=" + std::to_string(setup_.isolation.domain_id),
-            "KABOUM_DDS_TAG=" + setup_.isolation.tag, "KABOUM_DDS_XML="};
+            "KABOUM_DDS_TAG=" + setup_.isolation.tag,
+            "KABOUM_DDS_XML=" + (setup_.domain_xml_extra.empty() ? std::string() : Xml())};
   }
   std::string Logs() const {
     std::string out;
@@ -156,6 +198,35 @@ inline Submission SubmissionFor(const DemoScenario& s,
   sub.scene_inline = ReadFile(s.scene);
   sub.options_json = options.dump();
   return sub;
+}
+
+/// A large REMOVE problem (40 objects) that breadth-first search cannot finish quickly.
+inline Submission SlowSubmission(const nlohmann::json& options) {
+  std::string objects, init;
+  for (int i = 0; i < 40; ++i) {
+    objects += (i ? ", o" : "o") + std::to_string(i);
+    init += std::string(i ? ", " : "") + "add(Kf, !isRemoved(o" + std::to_string(i) + "))";
+  }
+  Submission sub;
+  sub.domain = ReadFile((testing::SourceDir() / "data/domains/remove_n.kab").string());
+  sub.problem = "problem slow for removeN\n objects: " + objects + " : object\n init: " + init +
+                "\n goal: forallK(?o : object) K(isRemoved(?o))\nend\n";
+  sub.scene_inline = R"({"externs": {"graspMotionCollides": []}})";
+  sub.options_json = options.dump();
+  return sub;
+}
+
+/// Watch callbacks that kill -9 the daemon of `sys` at the first running step the client
+/// sees (mid-execution); `*killed` tells whether it happened.
+inline WatchCallbacks KillDaemonAtFirstRunningStep(System& sys, bool* killed) {
+  WatchCallbacks cb;
+  cb.on_step = [&sys, killed](const protocol::ExecutionStatus& e) {
+    if (!*killed && e.state == protocol::StepState::kRunning) {
+      *killed = true;
+      sys.StopDaemon(SIGKILL);
+    }
+  };
+  return cb;
 }
 
 }  // namespace kaboum::client::integration

@@ -191,22 +191,6 @@ TEST(Concurrency, TenClientsFiveTasksEach) {
   EXPECT_EQ(ok.load(), 50) << sys.Logs();
 }
 
-// A large REMOVE problem that breadth-first search cannot finish quickly.
-Submission SlowSubmission(const json& options) {
-  std::string objects, init;
-  for (int i = 0; i < 40; ++i) {
-    objects += (i ? ", o" : "o") + std::to_string(i);
-    init += std::string(i ? ", " : "") + "add(Kf, !isRemoved(o" + std::to_string(i) + "))";
-  }
-  Submission sub;
-  sub.domain = ReadFile((testing::SourceDir() / "data/domains/remove_n.kab").string());
-  sub.problem = "problem slow for removeN\n objects: " + objects + " : object\n init: " + init +
-                "\n goal: forallK(?o : object) K(isRemoved(?o))\nend\n";
-  sub.scene_inline = R"({"externs": {"graspMotionCollides": []}})";
-  sub.options_json = options.dump();
-  return sub;
-}
-
 // A cancelled request stops within 100 ms and says why; the daemon keeps serving.
 TEST(Limits, CancelStopsWithin100ms) {
   System sys;
@@ -338,14 +322,8 @@ TEST(Liveliness, ExecutorStopsWhenDaemonDisappears) {
   System sys(s.hidden, /*time_scale=*/1.0);
   Client client(sys.Options());
   const std::string id = client.Submit(SubmissionFor(s));
-  WatchCallbacks cb;
   bool killed = false;
-  cb.on_step = [&](const protocol::ExecutionStatus& e) {
-    if (!killed && e.state == protocol::StepState::kRunning) {
-      killed = true;
-      sys.StopDaemon(SIGKILL);
-    }
-  };
+  const WatchCallbacks cb = KillDaemonAtFirstRunningStep(sys, &killed);
   client.Watch(id, cb, 4s);  // ends by timeout: the daemon never says "succeeded"
   ASSERT_TRUE(killed);
   // The executor's durable end status says why it stopped.

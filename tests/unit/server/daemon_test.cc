@@ -93,6 +93,59 @@ TEST(Journal, KeepsPendingRequestsAcrossRestart) {
   EXPECT_EQ(reopened.pending()[0].request_id, "r2");
 }
 
+// A request handed to the executor is marked in the journal until it finishes, and the
+// mark survives compaction.
+TEST(Journal, MarksExecutingRequests) {
+  testing::TempDir dir("kaboum-journal");
+  {
+    Journal j(dir.path() / "journal.jsonl");
+    j.Accepted({"c", "r1", "d", "p", "", "", ""});
+    j.Accepted({"c", "r2", "d", "p", "", "", ""});
+    j.Executing("c", "r1");
+    j.Executing("c", "r2");
+    j.Finished("c", "r2", RequestState::kSucceeded);
+  }
+  {
+    Journal compacted(dir.path() / "journal.jsonl");
+    EXPECT_TRUE(compacted.was_executing("c", "r1"));
+    EXPECT_FALSE(compacted.was_executing("c", "r2"));
+  }
+  Journal again(dir.path() / "journal.jsonl");
+  ASSERT_EQ(again.pending().size(), 1u);
+  EXPECT_TRUE(again.was_executing("c", "r1"));
+}
+
+// BuildServerConfig: file over defaults, flags over the file; the limit keys are parsed
+// and range-checked, naming the field.
+TEST(Config, FlagsOverrideFileAndLimitsAreChecked) {
+  testing::TempDir dir("kaboum-config");
+  const auto path = dir.path() / "c.json";
+  std::ofstream(path) << R"({"queue_capacity": 7, "max_scene_bytes": 5000, "max_memory_bytes": 2097152,
+                            "finished_retention": 9, "dds_domain": 3})";
+  ServerFlags f;
+  f.config_path = path;
+  f.max_scene_bytes = 6000;
+  f.dds.domain = 5;
+  const ServerConfig c = BuildServerConfig(f);
+  EXPECT_EQ(c.queue_capacity, 7u);
+  EXPECT_EQ(c.max_scene_bytes, 6000u);
+  EXPECT_EQ(c.max_memory_bytes, 2097152u);
+  EXPECT_EQ(c.finished_retention, 9u);
+  EXPECT_EQ(c.dds.domain_id, 5u);
+  ServerConfig d = c;
+  d.workers = c.workers + 1;
+  EXPECT_EQ(RestartOnlyChanges(c, d), std::vector<std::string>{"workers"});
+  std::ofstream(path) << R"({"max_memory_bytes": 10})";
+  try {
+    BuildServerConfig(f);
+    ADD_FAILURE() << "accepted max_memory_bytes 10";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_memory_bytes = 10"), std::string::npos) << e.what();
+  }
+  std::ofstream(path) << R"({"log_level": "loud"})";
+  EXPECT_THROW(BuildServerConfig(f), InvalidArgument);
+}
+
 // Configuration files reject unknown keys and out-of-range values, naming them.
 TEST(Config, ValidatesKeysAndRanges) {
   testing::TempDir dir("kaboum-config");
@@ -331,6 +384,42 @@ TEST_F(DaemonTest, ResumesJournaledRequestsAfterRestart) {
   seen_.clear();
   const auto s = AwaitStatus("long", [](const auto& st) { return st.state == RequestState::kFailed; });
   EXPECT_EQ(s.reason, protocol::reason::kTimeLimit);
+}
+
+// Reload: a loader that throws changes nothing (counted, message kept); a valid one applies
+// to the next request and names restart-only changes.
+TEST_F(DaemonTest, ReloadRejectsBadConfigAndAppliesGoodOne) {
+  auto bad = daemon_->Reload([]() -> ServerConfig { throw InvalidArgument("bad value x"); });
+  EXPECT_FALSE(bad.applied);
+  EXPECT_NE(bad.message.find("bad value x"), std::string::npos);
+  EXPECT_EQ(daemon_->stats().config_reload_failures, 1u);
+  ServerConfig next = config_;
+  next.max_payload_bytes = 2048;
+  next.workers = config_.workers + 1;
+  const auto good = daemon_->Reload([&] { return next; });
+  EXPECT_TRUE(good.applied);
+  EXPECT_NE(good.message.find("workers"), std::string::npos) << good.message;
+  EXPECT_EQ(daemon_->stats().config_reloads, 1u);
+  Submit("big", "ok", kScene, R"({"execute":false,"pad":")" + std::string(3000, 'x') + "\"}");
+  EXPECT_EQ(AwaitTerminal("big").reason, protocol::reason::kPayloadTooLarge);
+  Submit("small", "ok");
+  EXPECT_EQ(AwaitTerminal("small").state, RequestState::kSucceeded);
+}
+
+// Beyond finished_retention, the oldest finished requests are forgotten (bounded memory);
+// a forgotten id may be submitted again.
+TEST_F(DaemonTest, ForgetsFinishedRequestsBeyondRetention) {
+  StopDaemon();
+  config_.finished_retention = 2;
+  StartDaemon();
+  for (const char* id : {"a", "b", "c", "d"}) {
+    Submit(id, "ok");
+    EXPECT_EQ(AwaitTerminal(id).state, RequestState::kSucceeded);
+  }
+  EXPECT_EQ(daemon_->stats().forgotten, 2u);
+  seen_.clear();
+  Submit("a", "ok");
+  EXPECT_EQ(AwaitTerminal("a").state, RequestState::kSucceeded);
 }
 
 }  // namespace

@@ -46,5 +46,23 @@ TEST(CheckPlanRequest, RejectsWithReason) {
   EXPECT_NE(o.message.find("serch"), std::string::npos) << o.message;
 }
 
+// An inline scene above max_scene_bytes is scene_too_large (before the payload check); the
+// planner memory bound is the request's own capped at the config's, or the config's.
+TEST(CheckPlanRequest, SceneSizeAndMemoryLimits) {
+  ServerConfig config;
+  config.max_scene_bytes = 2048;
+  config.max_memory_bytes = 4u << 20;
+  protocol::PlanRequest r = Request();
+  r.scene_inline = std::string(3000, ' ');
+  const RequestCheck s = CheckPlanRequest(r, config);
+  EXPECT_EQ(s.reason, protocol::reason::kSceneTooLarge);
+  EXPECT_NE(s.message.find("limit 2048"), std::string::npos) << s.message;
+  EXPECT_EQ(CheckPlanRequest(Request(), config).options.max_memory_bytes, 4u << 20);
+  EXPECT_EQ(CheckPlanRequest(Request(R"({"max_memory_bytes":2097152})"), config).options.max_memory_bytes,
+            2097152u);
+  EXPECT_EQ(CheckPlanRequest(Request(R"({"max_memory_bytes":1073741824})"), config).options.max_memory_bytes,
+            4u << 20);
+}
+
 }  // namespace
 }  // namespace kaboum::server

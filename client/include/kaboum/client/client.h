@@ -113,6 +113,9 @@ class ChildProcess {
   /// Sends `signal`; waits up to `grace` for exit, then SIGKILLs. Returns the exit status
   /// (as from waitpid) or -1.
   int Stop(int signal, std::chrono::milliseconds grace);
+  /// Waits up to `timeout` for the process to exit by itself; returns its exit status (as
+  /// from waitpid) or nullopt if it still runs.
+  std::optional<int> Wait(std::chrono::milliseconds timeout);
   const std::string& log_path() const { return log_path_; }
 
  private:

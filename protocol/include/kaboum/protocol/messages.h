@@ -50,6 +50,10 @@ inline constexpr std::string_view kDuplicateRequest = "duplicate_request";
 inline constexpr std::string_view kUnknownRequest = "unknown_request";
 inline constexpr std::string_view kPayloadTooLarge = "payload_too_large";
 inline constexpr std::string_view kQueueFull = "queue_full";
+inline constexpr std::string_view kSceneTooLarge = "scene_too_large";
+inline constexpr std::string_view kMemoryLimit = "memory_limit";
+/// The daemon restarted while the request was executing (the executor stopped the robot).
+inline constexpr std::string_view kInterrupted = "interrupted";
 inline constexpr std::string_view kTimeLimit = "time_limit";
 inline constexpr std::string_view kExpansionLimit = "expansion_limit";
 inline constexpr std::string_view kCancelled = "cancelled";

@@ -11,7 +11,7 @@
 /// | kaboum/sensing           | SensingUpdate   | kCommand                              |
 /// | kaboum/reply             | Reply           | kStream   (reliable, transient local, keep all) |
 /// | kaboum/plan_status       | PlanStatus      | kState    (reliable, transient local, last value per key) |
-/// | kaboum/execution_status  | ExecutionStatus | kState                                |
+/// | kaboum/execution_status  | ExecutionStatus | kStateLive (kState + liveliness lease: the daemon notices a lost executor) |
 /// | kaboum/plan_result       | PlanResult      | kStream                               |
 /// | kaboum/plan_branch       | PlanBranch      | kBranch   (kStream + liveliness lease: the executor stops when the daemon disappears) |
 /// | kaboum/scene_chunk       | SceneChunk      | kStream                               |
@@ -40,10 +40,12 @@ enum class QosProfile {
   kState,    ///< RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: late joiners see current state
   kStream,   ///< RELIABLE, TRANSIENT_LOCAL, KEEP_ALL: late joiners see the whole stream
   kBranch,   ///< kStream + AUTOMATIC liveliness with kLivelinessLeaseMs
+  kStateLive,  ///< kState + AUTOMATIC liveliness with kLivelinessLeaseMs
 };
 
-/// Liveliness lease of the daemon's branch writer: an executor whose daemon has been silent
-/// this long stops the robot.
+/// Liveliness lease of the daemon's branch writer and the executor's status writer: an
+/// executor whose daemon has been silent this long stops the robot; a daemon whose executor
+/// has been silent this long marks the executing requests "executor_lost".
 inline constexpr std::int64_t kLivelinessLeaseMs = 1000;
 
 /// Payloads larger than this travel as SceneChunk samples of at most this many bytes.

@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
+#include "kaboum/protocol/dds_options.h"
 #include "kaboum/protocol/topics.h"
 
 namespace kaboum::server {
@@ -16,12 +18,24 @@ struct ServerConfig {
   protocol::DdsConfig dds;
   /// Planning worker threads, 1..64. Default 2.
   int workers = 2;
-  /// Requests waiting for a worker, 1..100000; a request beyond it is rejected with
+  /// Requests waiting for a worker (queue length), 1..100000; a request beyond it is rejected with
   /// reason "queue_full". Default 256.
   std::size_t queue_capacity = 256;
-  /// Largest domain + problem + inline scene of one PlanRequest, and largest chunked scene,
-  /// in bytes; larger ones are rejected with "payload_too_large". Default 8 MiB.
+  /// Largest domain + problem + inline scene + options of one PlanRequest in bytes, >= 1024;
+  /// a larger one is rejected with "payload_too_large". Default 8 MiB.
   std::size_t max_payload_bytes = 8u << 20;
+  /// Largest scene document in bytes (inline in a request, or uploaded in chunks), >= 1024;
+  /// a larger one is rejected with "scene_too_large". Default 64 MiB.
+  std::size_t max_scene_bytes = 64u << 20;
+  /// Bound on the planner's stored search states of one request in bytes (the planner's
+  /// own estimate, planner::SearchOptions::max_memory_bytes), >= 1 MiB; planning that
+  /// reaches it fails with "memory_limit". Default 1 GiB.
+  std::size_t max_memory_bytes = std::size_t{1} << 30;
+  /// Finished requests whose status, result and branches the daemon keeps (for `list`,
+  /// late watchers and duplicate-id checks), 1..1000000; older ones are forgotten (their
+  /// DDS instances unregistered) so memory stays bounded on a daemon that runs for months.
+  /// Default 256.
+  std::size_t finished_retention = 256;
   /// Planning time limit when a request gives none, seconds (> 0). Default 60.
   double default_time_limit_s = 60.0;
   /// Upper bound on a request's time limit, seconds (>= default). Default 600.
@@ -37,6 +51,34 @@ struct ServerConfig {
   /// logger when the Daemon is built. Default "info".
   std::string log_level = "info";
 };
+
+/// Which fields of a new configuration a running daemon applies (Daemon::Reload): the
+/// limits, queue capacity, time limits and log level. Changes to the others (workers,
+/// state_dir, cache_dir, dds) are reported and take effect on restart.
+/// Returns the names of the restart-only fields that differ between `a` and `b`.
+std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerConfig& b);
+
+/// Command-line overrides of kaboumd (kaboumd --help); zero / negative / empty = not given.
+struct ServerFlags {
+  std::filesystem::path config_path;  ///< --config: JSON file; empty = built-in defaults
+  std::filesystem::path state_dir;    ///< --state-dir
+  std::filesystem::path cache_dir;    ///< --cache-dir
+  std::string log_level;              ///< --log-level
+  int workers = 0;                    ///< --workers
+  std::size_t queue_capacity = 0;     ///< --queue-capacity
+  std::size_t finished_retention = 0; ///< --finished-retention
+  std::size_t max_payload_bytes = 0;  ///< --max-payload-bytes
+  std::size_t max_scene_bytes = 0;    ///< --max-scene-bytes
+  std::size_t max_memory_bytes = 0;   ///< --max-memory-bytes
+  double default_time_limit_s = -1;   ///< --default-time-limit
+  double max_time_limit_s = -1;       ///< --max-time-limit
+  protocol::DdsFlags dds;             ///< --domain, --dds-tag, --dds-xml
+};
+
+/// The daemon's configuration: documented defaults with protocol::DefaultDdsConfig(), then
+/// the file (if any), then the flags; validated. Called at start and again on SIGHUP.
+/// Throws IoError / ParseError / InvalidArgument like LoadServerConfig.
+ServerConfig BuildServerConfig(const ServerFlags& flags);
 
 /// Reads a configuration file over `defaults` (keys starting with '_' are comments). Throws
 /// IoError if unreadable, ParseError on malformed JSON, InvalidArgument on an unknown key or a value out of range (naming both).

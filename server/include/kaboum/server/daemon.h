@@ -13,11 +13,17 @@
 ///  - Cancel -> queued requests end at once, planning stops via its stop token, executing
 ///    requests are marked cancelled (the executor stops the robot).
 ///  - Command: "scene.put" (after SceneChunk upload), "scene.list", "scene.rm", "list",
-///    "stats".
+///    "stats" (counters + the live limits).
+///  - Faults: a restart re-queues journaled requests that had not reached the executor and
+///    fails those that had ("interrupted"); the executor's liveliness lost while requests
+///    execute marks them (phase "executor_lost") until a restarted executor resumes them
+///    (not yet started) or aborts them from its journal (started: ends execution_failed).
+///  - Retention: beyond finished_retention finished requests, the oldest are forgotten.
 /// Every bad input gets a PlanStatus kRejected (or Reply ok=false) with a reason; nothing a
 /// client sends can stop the daemon.
 
 #include <atomic>
+#include <functional>
 #include <memory>
 
 #include <nlohmann/json.hpp>
@@ -38,6 +44,12 @@ struct DaemonStats {
   std::uint64_t sensing_updates = 0;
   std::uint64_t replans = 0;
   std::uint64_t resumed = 0;  ///< requests re-queued from the journal at start
+  std::uint64_t interrupted = 0;  ///< executing at the last stop: failed "interrupted" at start
+  std::uint64_t executor_lost = 0;  ///< times the executor's liveliness was lost mid-execution
+  std::uint64_t forgotten = 0;  ///< finished requests dropped beyond finished_retention
+  std::uint64_t config_reloads = 0;  ///< configurations applied by Reload
+  std::uint64_t config_reload_failures = 0;  ///< configurations Reload rejected
+  std::string last_reload;  ///< what the last Reload did (or why it rejected the file)
   SceneStoreStats scenes;
   nlohmann::json ToJson() const;
 };
@@ -58,6 +70,20 @@ class Daemon {
   /// Blocks until the DDS endpoints and workers are up (or `timeout`); true if they are.
   bool WaitReady(std::chrono::milliseconds timeout) const;
   DaemonStats stats() const;
+
+  /// What Reload did.
+  struct ReloadResult {
+    bool applied = false;
+    /// "applied" + the restart-only fields that changed, or why the configuration was
+    /// rejected (the loader's exception message).
+    std::string message;
+  };
+  /// Replaces the live configuration (limits, queue capacity, time limits, retention, log
+  /// level; see RestartOnlyChanges) with `load()`'s, which is validated first. If `load`
+  /// throws (unreadable file, bad JSON, a value out of range) nothing changes and the
+  /// failure is logged, counted and returned. New limits apply to requests accepted after
+  /// the call. Thread safe (SIGHUP handler thread).
+  ReloadResult Reload(const std::function<ServerConfig()>& load);
 
  private:
   struct Impl;

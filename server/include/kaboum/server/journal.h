@@ -1,14 +1,18 @@
 #pragma once
 /// @file
 /// The request journal: an append-only JSON-lines file in the state folder recording every
-/// accepted request and every finished one, so a restarted kaboumd re-queues the requests
-/// it accepted but never finished. Each line is flushed before Append returns.
+/// accepted request, every request handed to the executor, and every finished one, so a
+/// restarted kaboumd re-queues the requests it accepted but never finished, and reports the
+/// ones that were executing as failed ("interrupted": the executor stopped the robot when
+/// the daemon's liveliness was lost, so re-running the plan from its start is not safe).
+/// Each line is flushed before Append returns.
 ///
 /// Thread safety: Append and Pending may be called concurrently.
 
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -25,17 +29,24 @@ class Journal {
 
   /// Records an accepted request.
   void Accepted(const protocol::PlanRequest& request);
+  /// Records that a request's plan was handed to the executor.
+  void Executing(const std::string& client_id, const std::string& request_id);
   /// Records that a request reached a terminal state.
   void Finished(const std::string& client_id, const std::string& request_id,
                 protocol::RequestState state);
   /// Requests accepted but not finished when the journal was opened (oldest first).
   const std::vector<protocol::PlanRequest>& pending() const { return pending_; }
+  /// The pending requests that were executing when the journal was opened.
+  bool was_executing(const std::string& client_id, const std::string& request_id) const {
+    return executing_.count({client_id, request_id}) > 0;
+  }
 
  private:
   std::filesystem::path path_;
   std::mutex mutex_;
   std::ofstream out_;
   std::vector<protocol::PlanRequest> pending_;
+  std::set<std::pair<std::string, std::string>> executing_;
 
   void Append(const std::string& line);
 };

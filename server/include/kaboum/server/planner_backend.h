@@ -19,7 +19,7 @@ namespace kaboum::server {
 
 /// Per-request options (PlanRequest::options_json), every key optional:
 /// {"search": "gbfs", "epsilon": 0.01, "time_limit_s": <config default>,
-///  "max_expansions": 0, "execute": true, "validate": true}
+///  "max_expansions": 0, "max_memory_bytes": 0, "execute": true, "validate": true}
 struct RequestOptions {
   /// bfs | dfs | ids | gbfs | astar. Default "gbfs".
   std::string search = "gbfs";
@@ -29,6 +29,9 @@ struct RequestOptions {
   double time_limit_s = 0.0;
   /// Expansion limit (0 = none). Default 0.
   std::uint64_t max_expansions = 0;
+  /// Bound on the planner's stored states in bytes (0 = the daemon's max_memory_bytes; a
+  /// larger value is capped to it). Default 0.
+  std::uint64_t max_memory_bytes = 0;
   /// Send the plan to the executor. Default true.
   bool execute = true;
   /// Validate the plan (ValidatePlan) before accepting it. Default true.

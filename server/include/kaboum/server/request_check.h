@@ -1,8 +1,8 @@
 #pragma once
 /// @file
 /// The daemon's first look at a PlanRequest sample as it arrives from DDS, before it
-/// touches any daemon state: ids present, payload within the size limit, options that
-/// parse, the effective time limit. A pure function, so it is unit-tested and fuzzed
+/// touches any daemon state: ids present, inline scene and payload within the size limits,
+/// options that parse, the effective time and memory limits. A pure function, so it is unit-tested and fuzzed
 /// (tests/fuzz/request_decode_fuzz.cc) without DDS. Duplicate ids and the queue capacity
 /// are checked afterwards by the daemon, against its state.
 
@@ -17,11 +17,13 @@ namespace kaboum::server {
 /// The outcome of CheckPlanRequest.
 struct RequestCheck {
   bool ok = false;
-  /// protocol::reason::k… when !ok (bad_options, payload_too_large), else empty.
+  /// protocol::reason::k… when !ok (bad_options, scene_too_large, payload_too_large), else
+  /// empty.
   std::string reason;
   /// Human-readable explanation for the PlanStatus when !ok.
   std::string message;
-  /// The parsed options (meaningful when ok).
+  /// The parsed options (meaningful when ok); max_memory_bytes is the effective bound (the
+  /// request's own, capped at config.max_memory_bytes, or config.max_memory_bytes).
   RequestOptions options;
   /// Planning time limit in seconds: the request's own (capped at
   /// config.max_time_limit_s) or config.default_time_limit_s.
