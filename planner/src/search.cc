@@ -258,6 +258,12 @@ class Searcher {
       std::vector<Item> items;
       std::unordered_map<std::size_t, std::vector<int>> seen;
       int found = -1;
+      // This step's states are freed when it ends: so is their share of the memory limit.
+      struct Release {
+        std::uint64_t* memory;
+        std::uint64_t bytes = 0;
+        ~Release() { *memory -= bytes; }
+      } step_bytes{&memory_};
       // Breadth-first over helpful actions for a strictly better state.
       items.push_back({s, -1, -1, true, helpful});
       seen[s.Hash()].push_back(0);
@@ -293,6 +299,7 @@ class Searcher {
           items.push_back({std::move(y), static_cast<int>(q), a, !pending && hy < RelaxedHeuristic::kInfinity,
                            std::move(yh)});
           memory_ += items.back().state.bytes();
+          step_bytes.bytes += items.back().state.bytes();
           // A state that branches on a sensed outcome counts as progress unless it is
           // worse: branching only adds knowledge.
           if (goal || hy < h0 || (pending && hy <= h0)) {
@@ -428,6 +435,8 @@ class Searcher {
   long SolveGraph(KState start, PlanTree* plan, bool top_level = false) {
     nodes_.clear();
     index_.clear();
+    memory_ -= graph_bytes_;
+    graph_bytes_ = 0;
     const bool heuristic = options_.algorithm == SearchAlgorithm::kGreedyBestFirst ||
                            options_.algorithm == SearchAlgorithm::kAStar;
     if (options_.algorithm == SearchAlgorithm::kAStar && !(options_.astar_weight >= 1.0))
@@ -475,6 +484,7 @@ class Searcher {
       *fresh = true;
       const int id = static_cast<int>(nodes_.size());
       memory_ += s.bytes() + sizeof(Node);
+      graph_bytes_ += s.bytes() + sizeof(Node);
       nodes_.push_back(Node{});
       Node& node = nodes_.back();
       node.state = std::move(s);
@@ -780,7 +790,7 @@ class Searcher {
   std::stop_token stop_;
   std::chrono::steady_clock::time_point start_;
   SearchStatistics stats_;
-  std::uint64_t memory_ = 0;
+  std::uint64_t memory_ = 0, graph_bytes_ = 0;
   int iteration_ = 0;
   std::unique_ptr<RelaxedHeuristic> heuristic_;
   std::deque<Node> nodes_;
