@@ -1,9 +1,11 @@
 #include "kaboum/geometry/predicates.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "kaboum/common/error.h"
+#include "kaboum/geometry/convex_offset.h"
 
 namespace kaboum::geometry {
 
@@ -178,6 +180,24 @@ bool BodyInside(const BoundedBody& inner, const Pose& X_WI, const ConvexSet& out
     if (!contained) return false;
   }
   return true;
+}
+
+InclusionContainer MakeInclusionContainer(const ConvexSet& pieces, double epsilon) {
+  if (!(epsilon >= 0) || !std::isfinite(epsilon))
+    throw InvalidArgument("MakeInclusionContainer: epsilon is " + std::to_string(epsilon) +
+                          ", expected a finite value >= 0 (m)");
+  InclusionContainer container;
+  container.epsilon = epsilon;
+  for (const ConvexPolytope& piece : pieces) {
+    ConvexPolytope trimmed = TrimConvex(piece, epsilon);
+    if (!trimmed.vertices.empty() && !trimmed.planes.empty()) container.trimmed.push_back(std::move(trimmed));
+  }
+  return container;
+}
+
+bool BodyInside(const BoundedBody& inner, const Pose& X_WI, const InclusionContainer& outer,
+                const Pose& X_WO) {
+  return BodyInside(inner, X_WI, outer.trimmed, X_WO, 0.0);
 }
 
 }  // namespace kaboum::geometry

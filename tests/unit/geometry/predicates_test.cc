@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "kaboum/common/error.h"
 #include "kaboum/geometry/convex_hull.h"
 #include "kaboum/geometry/exact_baseline.h"
 #include "kaboum/geometry/kinematics.h"
@@ -285,6 +286,135 @@ TEST(PredicatesTest, InclusionNeverClaimsInsideWhenNot) {
   }
   EXPECT_GT(inside, n / 100);
   EXPECT_EQ(claimed, inside);  // exact convex models: bounded == exact
+}
+
+// A random object pose for inclusion: half around a random interior point of `container`
+// (rejection sampling in its box with the ray-parity oracle), half within 5 cm of a
+// random point of its surface (the borderline cases).
+Pose PoseInOrNear(std::mt19937& rng, const TriangleMesh& container) {
+  Aabb box;
+  for (const Eigen::Vector3d& v : container.vertices) box.Extend({v, v});
+  if (rng() % 2 == 0) {
+    std::uniform_real_distribution<double> u(0, 1);
+    const auto& t = container.triangles[rng() % container.triangles.size()];
+    double a = u(rng), b = u(rng);
+    if (a + b > 1) a = 1 - a, b = 1 - b;
+    const Eigen::Vector3d& p0 = container.vertices[t[0]];
+    const Eigen::Vector3d p = p0 + a * (container.vertices[t[1]] - p0) + b * (container.vertices[t[2]] - p0);
+    return RandomPose(rng, p - Eigen::Vector3d::Constant(0.05), p + Eigen::Vector3d::Constant(0.05));
+  }
+  for (;;) {
+    const Pose X = RandomPose(rng, box.lo, box.hi);
+    if (InsideMesh(container, X.translation())) return X;
+  }
+}
+
+struct InclusionStats {
+  int samples = 0, inside = 0, claimed = 0, false_inside = 0, deep = 0, deep_claimed = 0;
+};
+
+// Inclusion against an independent oracle: the object is inside the real container mesh
+// iff all its vertices are (ray parity) and no triangles cross (FCL), as the containers
+// have no cavities. Counts bounded "inside" without the oracle's (false_inside); with
+// `deep_precision`, an object farther than ε from the container's surface must be
+// reported inside.
+InclusionStats RunInclusion(const TriangleMesh& container_mesh, const InclusionContainer& container,
+                            int samples, std::uint32_t seed, bool deep_precision) {
+  std::mt19937 rng(seed);
+  const ExactMesh exact_container(container_mesh);
+  InclusionStats st;
+  for (int i = 0; i < samples; ++i) {
+    TriangleMesh object = RandomObject(rng);
+    for (Eigen::Vector3d& v : object.vertices) v *= 0.5;
+    const Pose X = PoseInOrNear(rng, container_mesh);
+    const ExactMesh exact_object(object);
+    bool truth = !ExactCollide(exact_object, X, exact_container, Pose::Identity());
+    for (std::size_t k = 0; k < object.vertices.size() && truth; ++k)
+      truth = InsideMesh(container_mesh, X * object.vertices[k]);
+    const bool bounded = BodyInside(MakeBoundedBody({ComputeConvexHull(object.vertices)}), X, container, Pose::Identity());
+    ++st.samples;
+    st.inside += truth;
+    st.claimed += bounded;
+    st.false_inside += bounded && !truth;
+    if (truth && ExactDistance(exact_object, X, exact_container, Pose::Identity()) > container.epsilon + 1e-6) {
+      ++st.deep;
+      st.deep_claimed += bounded;
+      if (deep_precision) {
+        EXPECT_TRUE(bounded) << "sample " << i << ": deeper than ε inside, reported not inside";
+      }
+    }
+  }
+  if (std::getenv("KABOUM_PROPERTY_REPORT"))
+    std::printf("inclusion trim %.3f: samples %d inside %d claimed %d false inside %d (deeper than trim: %d, claimed %d)\n",
+                container.epsilon, st.samples, st.inside, st.claimed, st.false_inside, st.deep, st.deep_claimed);
+  return st;
+}
+
+// Convex containers (exact hulls) trimmed by ε: never "inside" when the object is not, and
+// always "inside" when it is more than ε inside (ε-precise).
+TEST(PredicatesTest, InclusionInTrimmedConvexContainerIsOneSidedAndPrecise) {
+  std::mt19937 rng(81);
+  const int n = PropertySamples(2000);
+  InclusionStats total;
+  for (int c = 0; c < 5; ++c) {
+    TriangleMesh container_mesh = RandomObject(rng);
+    for (Eigen::Vector3d& v : container_mesh.vertices) v *= 3.0;
+    const InclusionContainer container =
+        MakeInclusionContainer({ComputeConvexHull(container_mesh.vertices)}, kEpsilon);
+    const InclusionStats st = RunInclusion(container_mesh, container, n / 5, 82 + c, true);
+    EXPECT_EQ(st.false_inside, 0);
+    total.inside += st.inside;
+    total.claimed += st.claimed;
+  }
+  EXPECT_GT(total.claimed, 0);
+  EXPECT_GT(total.inside, total.claimed);  // the ε band: inside, but not certainly
+}
+
+// The generated arm's L, Z, T and dumbbell link prisms scaled up 3x, decomposed at
+// ε_d = ε/2 through the loader: non-convex containers with right-angle concave edges.
+RobotModel NonConvexContainers(const std::filesystem::path& folder) {
+  std::string links;
+  const char* names[] = {"base_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_3_link"};
+  for (const char* name : names)
+    links += std::string("<link name=\"") + name + "\"><collision><geometry><mesh filename=\"" +
+             (testing::SourceDir() / "data/robots/ur_like_mesh/meshes" / (std::string(name) + ".obj")).string() +
+             "\" scale=\"3 3 3\"/></geometry></collision></link>\n";
+  std::string joints;
+  for (std::size_t k = 1; k < std::size(names); ++k)
+    joints += "<joint name=\"j" + std::to_string(k) + "\" type=\"fixed\"><parent link=\"base_link\"/><child link=\"" +
+              names[k] + "\"/></joint>\n";
+  UrdfLoadOptions options;
+  options.allowed_roots = {testing::SourceDir() / "data/robots"};
+  options.cache_directory = testing_internal::TestCacheDir();
+  options.decomposition_epsilon = LinkModelEpsilon(kEpsilon);
+  return ParseUrdf("<robot name=\"containers\">\n" + links + joints + "</robot>\n", folder / "containers.urdf", options);
+}
+
+// Decomposed non-convex containers trimmed by ε = 2·ε_d ≥ √3·ε_d: never "inside" when the
+// object is not.
+TEST(PredicatesTest, InclusionInTrimmedDecompositionNeverClaimsInsideWhenNot) {
+  testing::TempDir dir;
+  const RobotModel containers = NonConvexContainers(dir.path());
+  int claimed = 0, inside = 0;
+  for (const Link& link : containers.links()) {
+    SCOPED_TRACE(link.name);
+    ASSERT_GT(link.convex.size(), 1u);
+    const int n = PropertySamples(2000) / 5;
+    const InclusionStats st = RunInclusion(link.mesh, MakeInclusionContainer(link.convex, kEpsilon), n, 90, false);
+    EXPECT_EQ(st.false_inside, 0);
+    claimed += st.claimed;
+    inside += st.inside;
+  }
+  EXPECT_GT(claimed, inside / 4);  // not vacuous: many inside objects are recognised
+}
+
+// Bad trim depths are refused.
+TEST(PredicatesTest, InclusionContainerRejectsBadEpsilon) {
+  const ConvexSet box = {ComputeConvexHull(BoxMesh({0.2, 0.2, 0.2}).vertices)};
+  EXPECT_THROW(MakeInclusionContainer(box, -0.01), InvalidArgument);
+  EXPECT_THROW(MakeInclusionContainer(box, std::nan("")), InvalidArgument);
+  EXPECT_TRUE(MakeInclusionContainer(box, 0.2).trimmed.empty());  // thinner than 2ε
+  EXPECT_EQ(MakeInclusionContainer(box, 0.05).trimmed.size(), 1u);
 }
 
 // Distance bounds bracket the exact distance between convex bodies.

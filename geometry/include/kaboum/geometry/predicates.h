@@ -123,8 +123,32 @@ bool RobotSelfCollides(const BoundedRobot& robot, const std::vector<Pose>& X_WL,
 /// (4) Whether `inner` (placed at X_WI) is certainly inside `outer` (at X_WO): every inner
 /// piece's vertices lie at least `depth` (m) inside one single outer piece's planes. Outer
 /// pieces need planes (pieces without planes never contain anything). Pass the container's
-/// ε-trimmed pieces so "inside" is never reported when the real body is not inside.
+/// ε-trimmed pieces (see InclusionContainer) so "inside" is never reported when the real
+/// body is not inside.
 bool BodyInside(const BoundedBody& inner, const Pose& X_WI, const ConvexSet& outer,
                 const Pose& X_WO, double depth = 0.0);
+
+/// The container side of inclusion (paper §4.3): the ε-trimmed pieces of the container's
+/// convex model (TrimConvex, convex_offset.h): every point lies at least ε inside its
+/// piece. One-sidedness needs the trimmed pieces inside the real container: true for any
+/// ε ≥ 0 when the pieces are exact (the hull of a convex container, Link::convex_error 0).
+/// A decomposition sticks out by up to ε_d and may round off concave edges and corners, so
+/// trim by ε ≥ ε_d / sin(α/2), α the narrowest opening angle of a concave edge or gap of the
+/// container: ε ≥ √2·ε_d for right-angle concave edges, √3·ε_d for right-angle concave
+/// corners (the budget ε_d = ε/2 of urdf_loader.h gives 2·ε_d). Precision: a body at least
+/// ε inside one single convex piece is reported inside.
+struct InclusionContainer {
+  ConvexSet trimmed;     ///< non-empty trimmed pieces, container frame
+  double epsilon = 0.0;  ///< the trim depth (m)
+};
+
+/// Trims every piece by `epsilon` (m); pieces thinner than 2ε vanish. Throws
+/// kaboum::InvalidArgument for a negative or non-finite ε. Cost: one dual hull per piece.
+InclusionContainer MakeInclusionContainer(const ConvexSet& pieces, double epsilon);
+
+/// (4) Whether `inner` (at X_WI) is certainly inside the container (at X_WO): every inner
+/// piece lies inside one single trimmed piece.
+bool BodyInside(const BoundedBody& inner, const Pose& X_WI, const InclusionContainer& outer,
+                const Pose& X_WO);
 
 }  // namespace kaboum::geometry
