@@ -1,6 +1,6 @@
 // The fault matrix of issue 8 (acceptance 3): kill -9 the executor mid-execution, kill -9 the
-// daemon mid-plan and restart it, 20% packet loss both ways, a network partition that heals,
-// and 12 DDS participants on one host. Each test counts its accepted requests: every one
+// daemon mid-plan and restart it, a client that disconnects, 20% packet loss both ways, a
+// network partition that heals, and 12 DDS participants on one host. Each test counts its accepted requests: every one
 // must end completed or failed with a reason ("no accepted request lost").
 #include <gtest/gtest.h>
 
@@ -172,6 +172,34 @@ TEST(Faults, DaemonKilledMidExecutionReportsInterrupted) {
   EXPECT_EQ(t.lost, 0) << t.lost_ids << sys.Logs();
   EXPECT_EQ(t.results.at(id).final_status.reason, protocol::reason::kInterrupted) << sys.Logs();
   EXPECT_EQ(t.succeeded, 1);
+}
+
+// A client that disconnects mid-execution does not affect it: the request belongs to the
+// daemon; another client (same client id as the owner, or any) later sees it succeed.
+TEST(Faults, ClientDisconnectDoesNotAffectExecution) {
+  const DemoScenario s = Scenario("remove_5");
+  System sys(s.hidden, /*time_scale=*/8.0);
+  std::string id, owner;
+  {
+    Client first(sys.Options());
+    owner = first.client_id();
+    id = first.Submit(SubmissionFor(s));
+    bool running = false;
+    WatchCallbacks cb;
+    cb.on_step = [&](const protocol::ExecutionStatus& e) {
+      running = running || e.state == protocol::StepState::kRunning;
+    };
+    for (int i = 0; i < 300 && !running; ++i) first.Watch(id, cb, 100ms);
+    ASSERT_TRUE(running) << sys.Logs();
+  }  // the first client leaves DDS here, mid-execution
+  Client later(sys.Options());
+  const Tally t = Count(later, {id}, 60s, owner);
+  EXPECT_EQ(t.succeeded, 1) << t.lost_ids << sys.Logs();
+  const WatchResult& r = t.results.at(id);
+  ASSERT_TRUE(r.steps.count("__end__"));
+  EXPECT_EQ(CheckDemoWorld("remove_5", json::parse(r.steps.at("__end__").world_json),
+                           json::parse(ReadFile(s.hidden)), json::parse(ReadFile(s.scene))),
+            "");
 }
 
 // 20% of outgoing packets dropped by every process (Cyclone's Internal/Test/XmitLossiness,
