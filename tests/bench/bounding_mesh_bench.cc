@@ -3,6 +3,7 @@
 // a generated lumpy blob. Baseline measured in the same run: the same loop restricted to
 // Garland–Heckbert's unconstrained placement is not available, so the baseline reported
 // is the cost of repairing (welding) the input mesh, a linear pass over the same data.
+#include <cstdint>
 #include <cstdlib>
 #include <string>
 
@@ -57,6 +58,11 @@ void BM_BoundingMeshSimplification(benchmark::State& state) {
     contractions += stats.contractions;
   }
   state.SetLabel(name);
+  // items_per_second = contractions per CPU second of the whole call (it includes the
+  // unsupported-triangle classification, reported separately as classify_s).
+  state.SetItemsProcessed(static_cast<std::int64_t>(contractions));
+  state.counters["classify_s"] = stats.classify_seconds;
+  state.counters["unsupported_triangles"] = static_cast<double>(stats.unsupported_triangles);
   state.counters["input_vertices"] = static_cast<double>(stats.input_vertices);
   state.counters["output_vertices"] = static_cast<double>(stats.output_vertices);
   state.counters["contractions"] = static_cast<double>(stats.contractions);
