@@ -1,5 +1,7 @@
 #include "kaboum/drivers/executor_service.h"
 
+#include <malloc.h>
+
 #include <deque>
 #include <fstream>
 #include <map>
@@ -374,6 +376,7 @@ class Service {
     Finish(key, ok, message, driver->WorldJson());
     finished_.insert(key);
     runs_.erase(key);
+    ::malloc_trim(0);  // long-running: return the freed pages of this request to the system
   }
 };
 

@@ -1,5 +1,7 @@
 #include "kaboum/server/daemon.h"
 
+#include <malloc.h>
+
 #include <condition_variable>
 #include <deque>
 #include <map>
@@ -706,6 +708,7 @@ struct Daemon::Impl {
     std::vector<std::thread> workers;
     for (int i = 0; i < config.workers; ++i) workers.emplace_back([this] { Worker(); });
     ready = true;
+    auto next_trim = Clock::now() + 10s;
     spdlog::info("kaboumd: serving on DDS domain {} with {} workers, backend {}",
                  participant.domain_id(), config.workers, backend->name());
     while (!stop) {
@@ -731,6 +734,13 @@ struct Daemon::Impl {
       }
       EnforceDeadlines();
       WatchExecutor();
+      if (Clock::now() >= next_trim) {
+        // A daemon that runs for months: hand freed heap pages back to the system, so the
+        // resident size follows the live data rather than the high-water mark of many
+        // short-lived requests and DDS participants.
+        ::malloc_trim(0);
+        next_trim = Clock::now() + 10s;
+      }
     }
     spdlog::info("kaboumd: stopping");
     {

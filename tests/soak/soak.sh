@@ -7,6 +7,8 @@
 # thread counts grew; 2 on a setup problem or a failed request.
 #
 #   tests/soak/soak.sh [BUILD_DIR] [N] [WARMUP]      (defaults: build 1000 100)
+#   SOAK_SUBMIT_FLAGS=--no-execute tests/soak/soak.sh ...   (plan only; executor idle)
+#   SOAK_DAEMON_FLAGS="--finished-retention 16" tests/soak/soak.sh ...   (extra kaboumd flags)
 #
 # Each request plans REMOVE 5 and executes it on the simulated robot (time scale 0).
 set -uo pipefail
@@ -25,7 +27,7 @@ export KABOUM_DDS_XML=
 unset CYCLONEDDS_URI
 data="$root/data"
 
-"$build/server/kaboumd" --state-dir "$work/state" --log-level warn >"$work/kaboumd.log" 2>&1 &
+"$build/server/kaboumd" --state-dir "$work/state" --log-level warn ${SOAK_DAEMON_FLAGS:-} >"$work/kaboumd.log" 2>&1 &
 daemon=$!
 "$build/drivers/kaboum-exec" --hidden-world "$data/demo/remove_5.hidden.json" --time-scale 0 \
   --state-dir "$work/exec" --log-level warn >"$work/kaboum-exec.log" 2>&1 &
@@ -45,7 +47,7 @@ sample() { echo "$(rss $daemon) $(fds $daemon) $(threads $daemon) $(rss $exec_pi
 
 submit() {
   "$build/client/kaboum" submit "$data/domains/remove_n.kab" "$data/demo/remove_5.kab" \
-    "$data/demo/remove_5.scene.json" --watch --json --timeout 60 >"$work/last.json" 2>&1
+    "$data/demo/remove_5.scene.json" --watch --json --timeout 60 ${SOAK_SUBMIT_FLAGS:-} >"$work/last.json" 2>&1
 }
 
 printf "%8s %12s %6s %8s %12s %6s %8s %8s\n" requests daemon_rss_kB fds threads exec_rss_kB fds threads s/request
