@@ -49,6 +49,14 @@ bool BoundedScene::Collides(const ConvexShape& shape, const Aabb& box, double ma
   });
 }
 
+bool BoundedScene::MayCollide(const Eigen::Vector3d& center, double radius, double margin) const {
+  const Aabb box{center.array() - radius, center.array() + radius};
+  return tree_.Query(box, margin, [&](int i) {
+    const double r = radius + pieces_[i].radius + margin;
+    return (pieces_[i].center - center).squaredNorm() <= r * r;
+  });
+}
+
 bool BoundedScene::Collides(const ConvexShape& shape, const Eigen::Vector3d& center, double radius,
                             double margin, int* hit_body) const {
   GjkOptions options;
@@ -65,7 +73,12 @@ bool BoundedScene::Collides(const ConvexShape& shape, const Eigen::Vector3d& cen
 }
 
 BoundedRobot::BoundedRobot(const RobotModel& model) : model_(&model) {
-  for (const Link& link : model.links()) links_.push_back(MakeBoundedBody(link.convex));
+  for (const Link& link : model.links()) {
+    links_.push_back(MakeBoundedBody(link.convex));
+    ConvexPolytope all;
+    for (const ConvexPolytope& p : link.convex) all.vertices.insert(all.vertices.end(), p.vertices.begin(), p.vertices.end());
+    link_spheres_.push_back(ComputeBoundingSphere(all));
+  }
 }
 
 std::size_t BoundedRobot::num_pieces() const {
@@ -129,7 +142,14 @@ bool RobotCollides(const BoundedRobot& robot, const std::vector<Pose>& X_WL,
     throw InvalidArgument("RobotCollides: " + std::to_string(X_WL.size()) + " link poses, expected " +
                           std::to_string(n));
   for (std::size_t l = 0; l < n; ++l) {
-    if (BodyVsScene(robot.link_body(static_cast<int>(l)), X_WL[l], scene, options.margin)) return true;
+    const BoundedBody& body = robot.link_body(static_cast<int>(l));
+    if (body.pieces.empty()) continue;
+    // One query for the whole link first: most links are far from every scene piece.
+    if (body.pieces.size() > 1) {
+      const BoundingSphere& s = robot.link_sphere(static_cast<int>(l));
+      if (!scene.MayCollide(X_WL[l] * s.center, s.radius, options.margin)) continue;
+    }
+    if (BodyVsScene(body, X_WL[l], scene, options.margin)) return true;
   }
   for (const HeldObject& h : held) {
     if (BodyVsScene(*h.body, X_WL.at(h.link) * h.X_LO, scene, options.margin)) return true;

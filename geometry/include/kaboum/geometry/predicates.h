@@ -64,6 +64,9 @@ class BoundedScene {
   /// comes within `margin` of any scene piece. Sets *hit_body to the body hit, if given.
   bool Collides(const ConvexShape& shape, const Aabb& box, double margin,
                 int* hit_body = nullptr) const;
+  /// Whether any scene piece's bounding sphere comes within `margin` of the world sphere
+  /// (center, radius): false means nothing inside that sphere can collide. Broad phase only.
+  bool MayCollide(const Eigen::Vector3d& center, double radius, double margin) const;
   /// Same, with a world bounding sphere of the shape (margin included) for a cheaper
   /// rejection of candidates whose boxes overlap.
   bool Collides(const ConvexShape& shape, const Eigen::Vector3d& center, double radius,
@@ -87,12 +90,15 @@ class BoundedRobot {
   explicit BoundedRobot(const RobotModel& model);
   const RobotModel& model() const { return *model_; }
   const BoundedBody& link_body(int link) const { return links_[link]; }
+  /// A sphere (link frame) around all of the link's pieces; radius 0 without pieces.
+  const BoundingSphere& link_sphere(int link) const { return link_spheres_[link]; }
   /// Total convex pieces over all links.
   std::size_t num_pieces() const;
 
  private:
   const RobotModel* model_;
   std::vector<BoundedBody> links_;
+  std::vector<BoundingSphere> link_spheres_;
 };
 
 /// (1) Whether two placed bodies collide (within the margin).
