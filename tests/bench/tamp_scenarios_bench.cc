@@ -4,7 +4,8 @@
 // named *_calls / counts). REMOVE n is generated for n = 2..20 in two layouts (random and
 // in radial rows, where only the front object of a row can be picked); the baseline in
 // the same run is the exact-geometry variant (dense FCL replay instead of bounding swept
-// volumes) of the same scenario. KABOUM_BENCH_SMOKE=1 (ctest) runs only small instances.
+// volumes) of the same scenario. BIMANUAL ASSEMBLY runs with breadth-first search (paper
+// table 3), bounded and exact. KABOUM_BENCH_SMOKE=1 (ctest) runs only small instances.
 
 #include <benchmark/benchmark.h>
 
@@ -146,6 +147,9 @@ void Report(benchmark::State& state, const ScenarioReport& r) {
   state.counters["convex_bodies"] = static_cast<double>(g.convex_bodies);
   state.counters["collision_checks"] = static_cast<double>(g.collision_checks);
   state.counters["collision_s"] = g.collision_seconds;
+  // Time in the geometric predicates (swept volumes + collision checks): what the paper's
+  // bounded-vs-exact comparison (table 3 "Variant") measures; IK and paths are the same.
+  state.counters["predicates_s"] = g.sweep_seconds + g.collision_seconds;
   state.counters["positive_pct"] =
       g.collision_checks ? 100.0 * g.positive_checks / g.collision_checks : 0.0;
   state.counters["geometric_states"] = static_cast<double>(r.geometric_states);
@@ -237,6 +241,8 @@ int main(int argc, char** argv) {
       {"bartender", "bartender", false, SearchAlgorithm::kGreedyBestFirst, false},
       {"bartender_bfs", "bartender", false, SearchAlgorithm::kBreadthFirst, false},
       {"bartender_exact", "bartender", true, SearchAlgorithm::kGreedyBestFirst, false},
+      {"bimanual_assembly_bfs", "bimanual_assembly", false, SearchAlgorithm::kBreadthFirst, true},
+      {"bimanual_assembly_bfs_exact", "bimanual_assembly", true, SearchAlgorithm::kBreadthFirst, false},
   };
   for (const Case& c : cases) {
     if (Smoke() && !c.in_smoke) continue;

@@ -1,5 +1,6 @@
 #include "kaboum/tamp/externs.h"
 
+#include <initializer_list>
 #include <set>
 
 #include "kaboum/common/error.h"
@@ -183,6 +184,51 @@ class Library {
     return world_->MotionHitsObject(*m, other.type, X_other);
   }
 
+  // Whether `m` hits any scene object (at its initial pose) other than those in `skip`.
+  bool HitsOtherObjects(const Motion& m, std::initializer_list<const ObjectSpec*> skip) const {
+    for (const auto& o : world_->scene().objects) {
+      bool skipped = false;
+      for (const ObjectSpec* s : skip) skipped = skipped || s->name == o.name;
+      if (!skipped && world_->MotionHitsObject(m, o.type, o.X_WO)) return true;
+    }
+    return false;
+  }
+
+  bool CanAssemble(Args a) const {
+    constexpr const char* p = "canAssemble";
+    if (a.size() != 3) BadArity(p, a, "3 (robot, child object, parent object)");
+    const int r = Robot(p, a, 0);
+    const ObjectSpec& child = Object(p, a, 1);
+    const ObjectSpec& parent = Object(p, a, 2);
+    if (child.name == parent.name) return false;
+    const auto m = world_->AssembleMotion(r, child.type, parent.type, parent.X_WO);
+    return m && !HitsOtherObjects(*m, {&child, &parent});
+  }
+
+  bool CanAssembleBimanual(Args a) const {
+    constexpr const char* p = "canAssembleBimanual";
+    if (a.size() != 4) BadArity(p, a, "4 (holding robot, parent object, inserting robot, child object)");
+    const int holder = Robot(p, a, 0);
+    const ObjectSpec& parent = Object(p, a, 1);
+    const int inserter = Robot(p, a, 2);
+    const ObjectSpec& child = Object(p, a, 3);
+    if (holder == inserter || child.name == parent.name) return false;
+    const auto b = world_->PlanBimanualAssembly(holder, parent.type, inserter, child.type);
+    return b && !HitsOtherObjects(b->present, {&child, &parent}) && !HitsOtherObjects(b->insert, {&child, &parent});
+  }
+
+  bool CanHandover(Args a) const {
+    constexpr const char* p = "canHandover";
+    if (a.size() != 3) BadArity(p, a, "3 (giving robot, object, taking robot)");
+    const int giver = Robot(p, a, 0);
+    const ObjectSpec& o = Object(p, a, 1);
+    const int taker = Robot(p, a, 2);
+    if (giver == taker) return false;
+    const auto h = world_->PlanHandover(giver, o.type, taker);
+    return h && !HitsOtherObjects(h->present, {&o}) && !HitsOtherObjects(h->take, {&o}) &&
+           !HitsOtherObjects(h->release, {&o});
+  }
+
  private:
   std::shared_ptr<const World> world_;
 };
@@ -193,7 +239,8 @@ const std::vector<std::string>& GenericExternNames() {
   static const std::vector<std::string> kNames = {
       "isReachable",     "graspMotionCollides", "placeMotionCollides",    "includes",
       "canTransfer",     "canTransferUpright",  "transferCollides",       "transferUprightCollides",
-      "transferCollidesAt", "transferUprightCollidesAt"};
+      "transferCollidesAt", "transferUprightCollidesAt", "canAssemble", "canAssembleBimanual",
+      "canHandover"};
   return kNames;
 }
 
@@ -217,6 +264,9 @@ void RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<c
                              [lib](Args a) { return lib->TransferCollides(a, TransferMode::kJoint); });
   registry.RegisterPredicate("transferUprightCollidesAt",
                              [lib](Args a) { return lib->TransferCollides(a, TransferMode::kUpright); });
+  registry.RegisterPredicate("canAssemble", [lib](Args a) { return lib->CanAssemble(a); });
+  registry.RegisterPredicate("canAssembleBimanual", [lib](Args a) { return lib->CanAssembleBimanual(a); });
+  registry.RegisterPredicate("canHandover", [lib](Args a) { return lib->CanHandover(a); });
 }
 
 }  // namespace kaboum::tamp

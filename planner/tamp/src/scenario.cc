@@ -31,6 +31,8 @@ struct ObjState {
   Pose X_WO = Pose::Identity();
   int held_by = -1;
   bool gone = false;
+  std::string attached_to;       ///< assembled into this object (moves with it)
+  Pose X_PO = Pose::Identity();  ///< pose in the object it is attached to
 };
 using WorldState = std::map<std::string, ObjState>;
 
@@ -40,7 +42,7 @@ class Replayer {
 
   ReplayResult Run() {
     WorldState state;
-    for (const auto& o : world_.scene().objects) state[o.name] = ObjState{o.type, o.X_WO, -1, false};
+    for (const auto& o : world_.scene().objects) state[o.name] = ObjState{o.type, o.X_WO, -1, false, "", Pose::Identity()};
     result_.valid = true;
     Walk(plan_.root, state, "");
     if (!result_.valid) result_.waypoints = 0;
@@ -55,15 +57,25 @@ class Replayer {
     }
   }
 
-  // Checks motion m against the environment and every object on the table except `skip`.
-  bool Check(const Motion& m, const WorldState& state, const std::string& skip, const std::string& where) {
+  // The object an attached object is (transitively) assembled into.
+  static std::string Root(const WorldState& state, std::string name) {
+    for (int depth = 0; depth < 16 && !state.at(name).attached_to.empty(); ++depth) name = state.at(name).attached_to;
+    return name;
+  }
+
+  // Checks motion m against the environment and every object on the table except `skip`
+  // and everything assembled with it (`skip2` likewise, if not empty).
+  bool Check(const Motion& m, const WorldState& state, const std::string& skip, const std::string& where,
+             const std::string& skip2 = "") {
     ++result_.motions;
     if (world_.ExactMotionHitsEnvironment(m)) {
       Fail(where, "the motion collides with a static obstacle or another robot (exact replay)");
       return false;
     }
+    const std::string root = Root(state, skip), root2 = skip2.empty() ? "" : Root(state, skip2);
     for (const auto& [name, o] : state) {
-      if (name == skip || o.gone || o.held_by >= 0) continue;
+      const std::string r = Root(state, name);
+      if (r == root || r == root2 || o.gone || state.at(r).held_by >= 0) continue;
       if (world_.ExactMotionHitsObject(m, o.type, o.X_WO)) {
         Fail(where, "the motion collides with object " + name + " (exact replay)");
         return false;
@@ -86,7 +98,10 @@ class Replayer {
     }
     const std::string where = path + node.ActionText();
     const ActionBindingSpec* b = world_.scene().FindAction(node.action);
-    if (b && b->motion != M::kNone) {
+    if (b && (b->motion == M::kReturn || b->motion == M::kAssemble || b->motion == M::kAssembleBimanual ||
+              b->motion == M::kHandover)) {
+      if (!ApplyComposite(*b, node, state, where, node_index)) return;
+    } else if (b && b->motion != M::kNone) {
       if (!Apply(*b, node, state, where, node_index)) return;
     }
     Walk(node.next, std::move(state), path + node.ActionText() + " ");
@@ -150,7 +165,11 @@ class Replayer {
           m = world_.TransferMotion(r, o.type, o.X_WO, *X_to,
                                     b.motion == M::kTransfer ? TransferMode::kJoint : TransferMode::kUpright);
           break;
-        case M::kNone: break;
+        case M::kNone:
+        case M::kReturn:  // composite motions: ApplyComposite
+        case M::kAssemble:
+        case M::kAssembleBimanual:
+        case M::kHandover: break;
       }
       if (m && !world_.MotionHitsEnvironment(*m)) {
         motion = m;
@@ -186,9 +205,144 @@ class Replayer {
         o.held_by = -1;
         break;
       }
-      case M::kNone: break;
+      case M::kNone:
+      case M::kReturn:
+      case M::kAssemble:
+      case M::kAssembleBimanual:
+      case M::kHandover: break;
     }
     if (b.drop) o.gone = true;
+    return true;
+  }
+
+  ObjState* FindObject(const planner::PlanNode& node, int arg, WorldState& state, const std::string& where) {
+    auto it = state.find(Arg(node, arg));
+    if (it == state.end()) {
+      Fail(where, "'" + Arg(node, arg) + "' is not an object of the scene");
+      return nullptr;
+    }
+    return &it->second;
+  }
+  int FindRobot(const planner::PlanNode& node, int arg, const std::string& where) {
+    const int r = world_.FindRobot(Arg(node, arg));
+    if (r < 0) Fail(where, "'" + Arg(node, arg) + "' is not a robot of the scene");
+    return r;
+  }
+  // Moves everything assembled into `name` along with it (after its pose changed).
+  static void MoveAttached(WorldState& state, const std::string& name) {
+    for (int pass = 0; pass < 16; ++pass)
+      for (auto& [other, o] : state)
+        if (!o.attached_to.empty() && (o.attached_to == name || Root(state, other) == name))
+          o.X_WO = state.at(o.attached_to).X_WO * o.X_PO;
+  }
+  void Count(std::size_t node_index, std::size_t waypoints) {
+    if (counted_.insert(node_index).second) result_.waypoints += waypoints;
+  }
+
+  // Return, assemble, bimanual assembly and handover: motions of one or two robots whose
+  // robot-robot checks are replayed exactly too.
+  bool ApplyComposite(const ActionBindingSpec& b, const planner::PlanNode& node, WorldState& state,
+                      const std::string& where, std::size_t node_index) {
+    ObjState* o = FindObject(node, b.object_arg, state, where);
+    if (!o) return false;
+    const std::string object = Arg(node, b.object_arg);
+    if (b.motion == M::kReturn || b.motion == M::kAssemble) {
+      const int r = b.robot_arg >= 0 ? FindRobot(node, b.robot_arg, where) : o->held_by;
+      if (r < 0 || o->held_by != r) {
+        Fail(where, "the robot does not hold " + object);
+        return false;
+      }
+      std::optional<Motion> m;
+      ObjState* parent = nullptr;
+      Pose X_to = world_.scene().FindObject(object)->X_WO;
+      if (b.motion == M::kReturn) {
+        m = world_.PlaceMotion(r, o->type, X_to);
+        if (m && world_.MotionHitsEnvironment(*m)) m.reset();
+      } else {
+        parent = FindObject(node, b.parent_arg, state, where);
+        if (!parent) return false;
+        m = world_.AssembleMotion(r, o->type, parent->type, parent->X_WO);
+        if (m) X_to = parent->X_WO * world_.scene().FindAssembly(parent->type, o->type)->X_PC;
+      }
+      if (!m) {
+        Fail(where, "no motion for this action (unreachable or colliding)");
+        return false;
+      }
+      const std::string parent_name = parent ? Arg(node, b.parent_arg) : "";
+      if (!Check(*m, state, object, where, parent_name)) return false;
+      if (parent && world_.ExactMotionHitsObject(*m, parent->type, parent->X_WO, /*held_too=*/false)) {
+        Fail(where, "the robot collides with " + parent_name + " (exact replay)");
+        return false;
+      }
+      Count(node_index, m->waypoints.size());
+      o->held_by = -1;
+      o->X_WO = X_to;
+      if (parent) {
+        o->attached_to = parent_name;
+        o->X_PO = parent->X_WO.inverse() * X_to;
+      }
+      MoveAttached(state, object);
+      return true;
+    }
+    const int r1 = FindRobot(node, b.robot_arg, where);
+    const int r2 = FindRobot(node, b.robot2_arg, where);
+    if (r1 < 0 || r2 < 0) return false;
+    if (r1 == r2) {
+      Fail(where, "both robots are the same");
+      return false;
+    }
+    if (b.motion == M::kAssembleBimanual) {
+      ObjState* parent = FindObject(node, b.parent_arg, state, where);
+      if (!parent) return false;
+      const std::string parent_name = Arg(node, b.parent_arg);
+      if (parent->held_by != r1 || o->held_by != r2) {
+        Fail(where, "the robots do not hold " + parent_name + " and " + object);
+        return false;
+      }
+      const auto bm = world_.PlanBimanualAssembly(r1, parent->type, r2, o->type);
+      if (!bm) {
+        Fail(where, "no bimanual assembly motion (unreachable or colliding)");
+        return false;
+      }
+      if (!Check(bm->present, state, parent_name, where, object) || !Check(bm->insert, state, object, where, parent_name))
+        return false;
+      if (world_.ExactMotionHitsRobotAt(bm->insert, r1, bm->present.waypoints.back(), bm->present.held.back())) {
+        Fail(where, "the inserting robot collides with the holding robot or its part (exact replay)");
+        return false;
+      }
+      Count(node_index, bm->present.waypoints.size() + bm->insert.waypoints.size());
+      parent->X_WO = bm->X_site;
+      MoveAttached(state, parent_name);
+      o->held_by = -1;
+      o->attached_to = parent_name;
+      o->X_PO = world_.scene().FindAssembly(parent->type, o->type)->X_PC;
+      o->X_WO = bm->X_site * o->X_PO;
+      MoveAttached(state, object);
+      return true;
+    }
+    // kHandover
+    if (o->held_by != r1) {
+      Fail(where, "the giving robot does not hold " + object);
+      return false;
+    }
+    const auto h = world_.PlanHandover(r1, o->type, r2);
+    const auto approach = h ? world_.GraspMotion(r2, o->type, h->X_WO) : std::nullopt;
+    if (!h || !approach) {
+      Fail(where, "no handover motion (unreachable or colliding)");
+      return false;
+    }
+    if (!Check(h->present, state, object, where) || !Check(h->take, state, object, where) ||
+        !Check(h->release, state, object, where))
+      return false;
+    if (world_.ExactMotionHitsRobotAt(*approach, r1, h->present.waypoints.back(), std::nullopt) ||
+        world_.ExactMotionHitsRobotAt(h->release, r2, approach->waypoints.back(), std::nullopt)) {
+      Fail(where, "the two arms collide during the handover (exact replay)");
+      return false;
+    }
+    Count(node_index, h->present.waypoints.size() + h->take.waypoints.size() + h->release.waypoints.size());
+    o->held_by = r2;
+    o->X_WO = h->X_WO;
+    MoveAttached(state, object);
     return true;
   }
 

@@ -195,6 +195,11 @@ const ActionBindingSpec* Scene::FindAction(const std::string& name) const {
     if (a.action == name) return &a;
   return nullptr;
 }
+const AssemblySpec* Scene::FindAssembly(const std::string& parent_type, const std::string& child_type) const {
+  for (const auto& a : assemblies)
+    if (a.parent_type == parent_type && a.child_type == child_type) return &a;
+  return nullptr;
+}
 const RegionSpec* Scene::FindRegion(const std::string& name) const {
   for (const auto& g : regions)
     if (g.name == name) return &g;
@@ -237,7 +242,8 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
   if (root.contains("sampling")) {
     const json& s = root["sampling"];
     r.ExpectObject(s, "/sampling",
-                   {"seed", "ik_restarts", "placement_samples", "lift_height", "validation_step"});
+                   {"seed", "ik_restarts", "placement_samples", "lift_height", "validation_step",
+                    "handover_height", "handover_samples"});
     if (s.contains("seed")) scene.sampling.seed = static_cast<unsigned>(r.Int(s["seed"], "/sampling/seed", 0));
     if (s.contains("ik_restarts"))
       scene.sampling.ik_restarts = r.Int(s["ik_restarts"], "/sampling/ik_restarts", 1);
@@ -246,6 +252,10 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
           r.Int(s["placement_samples"], "/sampling/placement_samples", 1);
     if (s.contains("lift_height"))
       scene.sampling.lift_height = r.Positive(s["lift_height"], "/sampling/lift_height");
+    if (s.contains("handover_height"))
+      scene.sampling.handover_height = r.Positive(s["handover_height"], "/sampling/handover_height");
+    if (s.contains("handover_samples"))
+      scene.sampling.handover_samples = r.Int(s["handover_samples"], "/sampling/handover_samples", 1);
     if (s.contains("validation_step"))
       scene.sampling.validation_step =
           r.Positive(s["validation_step"], "/sampling/validation_step");
@@ -391,7 +401,7 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
   });
 
   r.Array(root, "", "assemblies", [&](const json& j, const std::string& at) {
-    r.ExpectObject(j, at, {"parent_type", "child_type", "X_PC"});
+    r.ExpectObject(j, at, {"parent_type", "child_type", "X_PC", "site"});
     AssemblySpec a;
     a.parent_type = r.String(r.Member(j, at, "parent_type"), at + "/parent_type");
     a.child_type = r.String(r.Member(j, at, "child_type"), at + "/child_type");
@@ -400,6 +410,11 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
     if (!scene.object_types.count(a.child_type))
       r.Fail(at + "/child_type", "unknown object type \"" + a.child_type + "\"");
     a.X_PC = r.ReadPose(r.Member(j, at, "X_PC"), at + "/X_PC");
+    if (j.contains("site")) {
+      a.site = r.String(j["site"], at + "/site");
+      if (!scene.FindLocation(a.site))
+        r.Fail(at + "/site", "unknown location \"" + a.site + "\" (not defined under /locations)");
+    }
     scene.assemblies.push_back(a);
   });
   if (root.contains("actions")) {
@@ -408,22 +423,33 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
     for (auto it = acts.begin(); it != acts.end(); ++it) {
       const std::string at = "/actions/" + it.key();
       const json& j = it.value();
-      r.ExpectObject(j, at, {"motion", "robot", "object", "location", "then"});
+      r.ExpectObject(j, at, {"motion", "robot", "object", "location", "then", "parent", "robot2"});
       ActionBindingSpec a;
       a.action = it.key();
       const std::string motion = r.String(r.Member(j, at, "motion"), at + "/motion");
       using M = ActionBindingSpec::Motion;
       static const std::map<std::string, M> kMotions = {
           {"none", M::kNone},         {"pick", M::kPick},         {"place", M::kPlace},
-          {"grasp", M::kGrasp},       {"transfer", M::kTransfer}, {"transfer_upright", M::kTransferUpright}};
+          {"grasp", M::kGrasp},       {"transfer", M::kTransfer}, {"transfer_upright", M::kTransferUpright},
+          {"return", M::kReturn},     {"assemble", M::kAssemble}, {"assemble_bimanual", M::kAssembleBimanual},
+          {"handover", M::kHandover}};
       const auto m = kMotions.find(motion);
       if (m == kMotions.end())
         r.Fail(at + "/motion", "unknown motion \"" + motion +
-                                   "\" (expected none, pick, place, grasp, transfer, transfer_upright)");
+                                   "\" (expected none, pick, place, grasp, transfer, transfer_upright, "
+                                   "return, assemble, assemble_bimanual, handover)");
       a.motion = m->second;
       if (j.contains("robot")) a.robot_arg = r.Int(j["robot"], at + "/robot", 0);
       if (j.contains("object")) a.object_arg = r.Int(j["object"], at + "/object", 0);
       if (j.contains("location")) a.location_arg = r.Int(j["location"], at + "/location", 0);
+      if (j.contains("parent")) a.parent_arg = r.Int(j["parent"], at + "/parent", 0);
+      if (j.contains("robot2")) a.robot2_arg = r.Int(j["robot2"], at + "/robot2", 0);
+      if ((a.motion == M::kAssemble || a.motion == M::kAssembleBimanual) && a.parent_arg < 0)
+        r.Fail(at + "/parent", "missing required field (the argument naming the receiving object)");
+      if ((a.motion == M::kAssembleBimanual || a.motion == M::kHandover) &&
+          (a.robot_arg < 0 || a.robot2_arg < 0))
+        r.Fail(at + (a.robot_arg < 0 ? "/robot" : "/robot2"),
+               "missing required field (this motion needs both robots named)");
       if (j.contains("then")) {
         if (j["then"] != "drop") r.Fail(at + "/then", "expected \"drop\", got " + Reader::Dump(j["then"]));
         a.drop = true;

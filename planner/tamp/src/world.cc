@@ -390,9 +390,7 @@ std::optional<Motion> World::PickMotion(int r, const std::string& type, const Po
   m.held.push_back(held);
   m.support.assign(m.held.size(), false);
   m.support[grasp->approach.size()] = true;
-  std::lock_guard lock(mutex_);
-  ++stats_.path_calls;
-  stats_.path_seconds += Since(t0);
+  CountPath(t0);
   return m;
 }
 
@@ -406,9 +404,7 @@ std::optional<Motion> World::GraspMotion(int r, const std::string& type, const P
   m.waypoints.insert(m.waypoints.end(), grasp->approach.begin(), grasp->approach.end());
   m.held.assign(grasp->approach.size(), std::nullopt);
   m.support.assign(grasp->approach.size(), false);
-  std::lock_guard lock(mutex_);
-  ++stats_.path_calls;
-  stats_.path_seconds += Since(t0);
+  CountPath(t0);
   return m;
 }
 
@@ -417,29 +413,49 @@ std::size_t World::num_geometric_states() const {
   return grasp_cache_.size();
 }
 
+Motion World::Presenting(int r, const std::string& type, const GraspSolution& grasp) const {
+  Motion m;
+  m.robot = r;
+  const Held held{type, grasp.X_TO};
+  m.waypoints = {home(r)};
+  for (auto it = grasp.lift.rbegin(); it != grasp.lift.rend(); ++it) {
+    m.waypoints.push_back(*it);
+    m.held.push_back(held);
+  }
+  m.support.assign(m.held.size(), false);
+  return m;
+}
+
+void World::CountPath(Clock::time_point t0) const {
+  std::lock_guard lock(mutex_);
+  ++stats_.path_calls;
+  stats_.path_seconds += Since(t0);
+}
+
+std::optional<Motion> World::PresentMotion(int r, const std::string& type, const Pose& X_WO) const {
+  const auto t0 = Clock::now();
+  const auto grasp = SolveGrasp(r, type, X_WO);
+  if (!grasp) return std::nullopt;
+  Motion m = Presenting(r, type, *grasp);
+  CountPath(t0);
+  return m;
+}
+
 std::optional<Motion> World::PlaceMotion(int r, const std::string& type, const Pose& X_WO) const {
   const auto t0 = Clock::now();
   const auto grasp = SolveGrasp(r, type, X_WO);
   if (!grasp) return std::nullopt;
-  Motion m;
-  m.robot = r;
-  const Held held{type, grasp->X_TO};
-  m.waypoints = {home(r)};
-  for (auto it = grasp->lift.rbegin(); it != grasp->lift.rend(); ++it) {
-    m.waypoints.push_back(*it);
-    m.held.push_back(held);
-  }
+  // Present the object at X_WO, then release it and retreat home.
+  Motion m = Presenting(r, type, *grasp);
   for (auto it = grasp->approach.rbegin() + 1; it != grasp->approach.rend(); ++it) {
     m.waypoints.push_back(*it);
     m.held.push_back(std::nullopt);
   }
   m.waypoints.push_back(home(r));
   m.held.push_back(std::nullopt);
-  m.support.assign(m.held.size(), false);
+  m.support.resize(m.held.size(), false);
   m.support[grasp->lift.size() - 1] = true;
-  std::lock_guard lock(mutex_);
-  ++stats_.path_calls;
-  stats_.path_seconds += Since(t0);
+  CountPath(t0);
   return m;
 }
 
@@ -556,14 +572,16 @@ bool World::CachedPredicate(const std::string& key, const std::function<bool()>&
   return hit;
 }
 
-bool World::MotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO) const {
+bool World::MotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO,
+                             bool held_too) const {
   // The motion key is built once per query (it is long: every waypoint) and shared by the
   // predicate and the swept-volume caches.
   const std::string motion_key = MotionKey(m);
-  return CachedPredicate(motion_key + "#obj:" + type_name + PoseKey(X_WO), [&] {
-    if (!options_.exact_predicates) return SweepHitsObject(*SweepWithKey(m, motion_key), type_name, X_WO);
+  return CachedPredicate(motion_key + (held_too ? "#obj:" : "#links:") + type_name + PoseKey(X_WO), [&] {
+    if (!options_.exact_predicates)
+      return SweepHitsObject(*SweepWithKey(m, motion_key), type_name, X_WO, held_too);
     const auto t0 = Clock::now();
-    const bool hit = ExactMotionHitsObject(m, type_name, X_WO);
+    const bool hit = ExactMotionHitsObject(m, type_name, X_WO, held_too);
     CountCheck(hit, t0);
     return hit;
   });
@@ -595,7 +613,8 @@ std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const st
   const auto t0 = Clock::now();
   const RobotData& rd = *robots_[m.robot];
   auto sweep = std::make_shared<SweptVolume>();
-  for (auto* view : {&sweep->all, &sweep->vs_objects, &sweep->vs_statics}) view->epsilon = scene_.epsilon;
+  for (auto* view : {&sweep->all, &sweep->vs_objects, &sweep->vs_statics, &sweep->robot_only})
+    view->epsilon = scene_.epsilon;
   g::SweptVolumeOptions options;
   options.epsilon = scene_.epsilon;
   // One ComputeSweptVolume call per run of consecutive segments carrying the same object.
@@ -618,6 +637,7 @@ std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const st
       Append(sweep->all, piece);
       if (!resting) Append(sweep->vs_objects, piece);
       if (!resting && !root) Append(sweep->vs_statics, piece);
+      if (piece.link >= 0) Append(sweep->robot_only, piece);
     }
     begin = end;
   }
@@ -628,11 +648,13 @@ std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const st
   return sweep;
 }
 
-bool World::SweepHitsObject(const SweptVolume& sweep, const std::string& type_name, const Pose& X_WO) const {
+bool World::SweepHitsObject(const SweptVolume& sweep, const std::string& type_name, const Pose& X_WO,
+                            bool held_too) const {
   const auto t0 = Clock::now();
   g::PredicateOptions predicate;
   predicate.margin = scene_.epsilon;
-  const bool hit = g::SweptCollides(sweep.vs_objects, type_body(type_name), X_WO, predicate);
+  const bool hit =
+      g::SweptCollides(held_too ? sweep.vs_objects : sweep.robot_only, type_body(type_name), X_WO, predicate);
   CountCheck(hit, t0);
   return hit;
 }
@@ -647,12 +669,14 @@ bool World::SweepHitsEnvironment(const Motion& m, const SweptVolume& sweep) cons
   return hit;
 }
 
-bool World::ExactMotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO) const {
+bool World::ExactMotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO,
+                                  bool held_too) const {
   const RobotData& rd = *robots_[m.robot];
   const g::ExactMesh& obstacle = *types_.at(type_name)->exact;
   std::vector<Pose> poses;
   for (std::size_t i = 0; i + 1 < m.waypoints.size(); ++i) {
-    const g::ExactMesh* held = m.held[i] && !m.support[i] ? types_.at(m.held[i]->object_type)->exact.get() : nullptr;
+    const g::ExactMesh* held =
+        held_too && m.held[i] && !m.support[i] ? types_.at(m.held[i]->object_type)->exact.get() : nullptr;
     for (const auto& q : DenseSamples(m, i)) {
       g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &poses);
       for (std::size_t l = 0; l < poses.size(); ++l)
@@ -688,6 +712,116 @@ bool World::ExactMotionHitsEnvironment(const Motion& m) const {
     }
   }
   return false;
+}
+
+bool World::MotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd& q_other,
+                              const std::optional<Held>& held_other) const {
+  KABOUM_DEMAND(other >= 0 && other < num_robots() && other != m.robot);
+  const std::string motion_key = MotionKey(m);
+  std::string key = motion_key + "#robot:" + std::to_string(other) + ":" + QKey(q_other);
+  if (held_other) key += "H" + held_other->object_type + PoseKey(held_other->X_TO);
+  return CachedPredicate(key, [&] {
+    const auto t0 = Clock::now();
+    const RobotData& od = *robots_[other];
+    const std::vector<Pose> poses = LinkPoses(other, q_other);
+    const Pose X_WH = held_other ? poses[od.model->tool_link()] * held_other->X_TO : Pose::Identity();
+    bool hit = false;
+    if (!options_.exact_predicates) {
+      g::PredicateOptions predicate;
+      predicate.margin = scene_.epsilon;
+      const SweptVolume& sweep = *SweepWithKey(m, motion_key);
+      for (std::size_t l = 0; l < od.model->num_links() && !hit; ++l)
+        if (!od.model->links()[l].convex.empty())
+          hit = g::SweptCollides(sweep.all, od.bounded->link_body(static_cast<int>(l)), poses[l], predicate);
+      if (!hit && held_other)
+        hit = g::SweptCollides(sweep.robot_only, type_body(held_other->object_type), X_WH, predicate);
+    } else {
+      hit = ExactMotionHitsRobotAt(m, other, q_other, held_other);
+    }
+    CountCheck(hit, t0);
+    return hit;
+  });
+}
+
+bool World::ExactMotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd& q_other,
+                                   const std::optional<Held>& held_other) const {
+  const RobotData& od = *robots_[other];
+  const std::vector<Pose> poses = LinkPoses(other, q_other);
+  const Pose X_WH = held_other ? poses[od.model->tool_link()] * held_other->X_TO : Pose::Identity();
+  bool hit = false;
+  const RobotData& rd = *robots_[m.robot];
+  std::vector<Pose> moving;
+  for (std::size_t i = 0; i + 1 < m.waypoints.size() && !hit; ++i) {
+    const g::ExactMesh* held = m.held[i] ? types_.at(m.held[i]->object_type)->exact.get() : nullptr;
+    for (const auto& q : DenseSamples(m, i)) {
+      g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &moving);
+      for (std::size_t l = 0; l < moving.size() && !hit; ++l) {
+        const g::ExactMesh* mesh = rd.exact->link_mesh(static_cast<int>(l));
+        if (!mesh) continue;
+        for (std::size_t k = 0; k < poses.size() && !hit; ++k)
+          if (const g::ExactMesh* o = od.exact->link_mesh(static_cast<int>(k)))
+            hit = g::ExactCollide(*mesh, moving[l], *o, poses[k]);
+        if (!hit && held_other)
+          hit = g::ExactCollide(*mesh, moving[l], *types_.at(held_other->object_type)->exact, X_WH);
+      }
+      const Pose X_WM = held ? moving[rd.model->tool_link()] * m.held[i]->X_TO : Pose::Identity();
+      for (std::size_t k = 0; held && k < poses.size() && !hit; ++k)
+        if (const g::ExactMesh* o = od.exact->link_mesh(static_cast<int>(k)))
+          hit = g::ExactCollide(*held, X_WM, *o, poses[k]);
+      if (hit) break;
+    }
+  }
+  return hit;
+}
+
+std::optional<HandoverMotions> World::PlanHandover(int giver, const std::string& type, int taker) const {
+  KABOUM_DEMAND(giver != taker);
+  Pose X = Pose::Identity();
+  X.translation() = 0.5 * (robots_[giver]->X_WB.translation() + robots_[taker]->X_WB.translation());
+  X.translation().z() += scene_.sampling.handover_height;
+  for (int k = 0; k < scene_.sampling.handover_samples; ++k) {
+    X.linear() = Eigen::AngleAxisd(2.0 * M_PI * k / scene_.sampling.handover_samples, Eigen::Vector3d::UnitZ())
+                     .toRotationMatrix();
+    auto present = PresentMotion(giver, type, X);
+    if (!present || MotionHitsEnvironment(*present)) continue;
+    auto take = PickMotion(taker, type, X);
+    const auto approach = GraspMotion(taker, type, X);
+    if (!take || !approach || MotionHitsEnvironment(*take) ||
+        MotionHitsRobotAt(*approach, giver, present->waypoints.back(), std::nullopt))
+      continue;
+    auto release = GraspMotion(giver, type, X);
+    if (!release || MotionHitsEnvironment(*release) ||
+        MotionHitsRobotAt(*release, taker, approach->waypoints.back(), std::nullopt))
+      continue;
+    std::reverse(release->waypoints.begin(), release->waypoints.end());
+    return HandoverMotions{X, std::move(*present), std::move(*take), std::move(*release)};
+  }
+  return std::nullopt;
+}
+
+std::optional<BimanualMotions> World::PlanBimanualAssembly(int holder, const std::string& parent_type, int inserter,
+                                                           const std::string& child_type) const {
+  KABOUM_DEMAND(holder != inserter);
+  const AssemblySpec* spec = scene_.FindAssembly(parent_type, child_type);
+  if (!spec || spec->site.empty()) return std::nullopt;
+  const Pose X_site = scene_.FindLocation(spec->site)->X_WL;
+  auto present = PresentMotion(holder, parent_type, X_site);
+  if (!present || MotionHitsEnvironment(*present)) return std::nullopt;
+  auto insert = PlaceMotion(inserter, child_type, X_site * spec->X_PC);
+  if (!insert || MotionHitsEnvironment(*insert) ||
+      MotionHitsRobotAt(*insert, holder, present->waypoints.back(), present->held.back()))
+    return std::nullopt;
+  return BimanualMotions{X_site, std::move(*present), std::move(*insert)};
+}
+
+std::optional<Motion> World::AssembleMotion(int r, const std::string& child_type, const std::string& parent_type,
+                                            const Pose& X_parent) const {
+  const AssemblySpec* spec = scene_.FindAssembly(parent_type, child_type);
+  if (!spec) return std::nullopt;
+  auto m = PlaceMotion(r, child_type, X_parent * spec->X_PC);
+  if (!m || MotionHitsEnvironment(*m) || MotionHitsObject(*m, parent_type, X_parent, /*held_too=*/false))
+    return std::nullopt;
+  return m;
 }
 
 bool World::Includes(const RegionSpec& region, const std::string& type_name, const Pose& X_WO) const {

@@ -50,7 +50,7 @@ TEST(GenericTest, EveryScenarioLoadsWithOnlyTheGenericRegistry) {
     }
     EXPECT_THAT(RenderSceneSvg(*world), HasSubstr("<svg"));
   }
-  EXPECT_GE(scenarios, 3);
+  EXPECT_EQ(scenarios, 5);
 }
 
 // An object no robot can reach makes REMOVE unsolvable: the run ends (no hang) with
@@ -84,6 +84,35 @@ TEST(GenericTest, UnknownExternArgumentThrowsNamingIt) {
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_THAT(e.what(), HasSubstr("graspMotionCollides(can0, teapot): argument 2 'teapot' is not an object"));
+  }
+}
+
+// The assembly and handover externs answer from the scene's data only: an assembly the
+// scene does not define is false, a handover needs two different robots, and the bimanual
+// insertion needs the robot holding the parent to differ from the inserting one.
+TEST(GenericTest, AssemblyAndHandoverExternsFollowTheSceneData) {
+  auto world = std::make_shared<const World>(LoadScene(Dir("bimanual_assembly") / "scene.json"));
+  planner::ExternRegistry registry;
+  RegisterGenericExterns(registry, world);
+  auto call = [&](const char* name, std::vector<std::string> args) { return registry.Call(name, args, false).truth; };
+  EXPECT_TRUE(call("canAssemble", {"robot1", "o2", "o4"}));   // bearing onto the tree
+  EXPECT_TRUE(call("canAssemble", {"robot1", "o1", "o4"}));   // pipe over the tree
+  EXPECT_FALSE(call("canAssemble", {"robot1", "o4", "o2"}));  // no tree-into-bearing assembly
+  EXPECT_FALSE(call("canAssemble", {"robot2", "o1", "o4"}));  // robot2 has no pipe grasp
+  EXPECT_TRUE(call("canAssembleBimanual", {"robot1", "o1", "robot2", "o3"}));
+  EXPECT_FALSE(call("canAssembleBimanual", {"robot1", "o1", "robot1", "o3"}));
+  EXPECT_TRUE(call("canHandover", {"robot1", "o2", "robot2"}));
+  EXPECT_FALSE(call("canHandover", {"robot1", "o2", "robot1"}));
+  EXPECT_FALSE(call("canHandover", {"robot2", "o1", "robot1"}));  // robot2 cannot hold a pipe
+  // A bimanual assembly site must be a location of the scene.
+  std::ifstream in(Dir("bimanual_assembly") / "scene.json");
+  nlohmann::json scene = nlohmann::json::parse(in);
+  scene["assemblies"][1]["site"] = "nowhere";
+  try {
+    ParseScene(scene.dump(), Dir("bimanual_assembly") / "scene.json");
+    FAIL();
+  } catch (const ParseError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/assemblies/1/site: unknown location \"nowhere\""));
   }
 }
 

@@ -117,3 +117,59 @@ TEST(ScenarioTest, StackedPlansAndValidates) {
 
 }  // namespace
 }  // namespace kaboum::tamp
+
+namespace kaboum::tamp {
+namespace {
+
+// BIMANUAL ASSEMBLY with breadth-first search: the paper's 6-action plan (two assemblies
+// on the tree, one bimanual insertion of a bearing into the pipe held by the other arm),
+// every motion replayed exactly (FCL) including the inserting arm against the holding
+// arm, and the goal (a gearbox, nothing grasped) holds.
+TEST(ScenarioTest, BimanualAssemblyPlansWithBfsAndValidates) {
+  ScenarioOptions options;
+  options.search.algorithm = planner::SearchAlgorithm::kBreadthFirst;
+  const ScenarioReport r = RunScenario(Dir("bimanual_assembly"), options);
+  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  EXPECT_EQ(r.actions, 6u);
+  EXPECT_TRUE(r.replay.valid) << r.replay.error;
+  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
+  const std::string text = planner::PlanTreeToText(r.result.plan);
+  EXPECT_NE(text.find("assemblePipeBearing"), std::string::npos) << text;
+  EXPECT_NE(text.find("assemblePipeTree"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace kaboum::tamp
+
+namespace kaboum::tamp {
+namespace {
+
+// Handover emerges when only it reaches the goal: robot2 cannot pick bearing o2 itself, so
+// the plan picks it with robot1 and hands it over at a generated handover pose; the three
+// handover motions replay exactly, including each arm against the other.
+TEST(ScenarioTest, BimanualHandoverPlansAndReplays) {
+  ScenarioOptions options;
+  options.search.algorithm = planner::SearchAlgorithm::kBreadthFirst;
+  options.problem_text = R"(problem handover for bimanualAssembly
+  objects: o1, o2, o3, o4 : object
+           robot1, robot2 : robot
+  init: add(Kf, isHandEmpty(robot1)), add(Kf, isHandEmpty(robot2)),
+        add(Kf, isAPipe(o1)), add(Kf, isABearing(o2)), add(Kf, isABearing(o3)), add(Kf, isATree(o4)),
+        add(Kf, !isGrasped(o1)), add(Kf, !isGrasped(o2)), add(Kf, !isGrasped(o3)), add(Kf, !isGrasped(o4)),
+        add(Kf, !isContained(o1)), add(Kf, !isContained(o2)), add(Kf, !isContained(o3)),
+        add(Kf, !isContained(o4))
+  goal: K(isRobotGrasps(robot2, o2))
+end
+)";
+  const ScenarioReport r = RunScenario(Dir("bimanual_assembly"), options);
+  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  EXPECT_EQ(r.actions, 2u);
+  const std::string text = planner::PlanTreeToText(r.result.plan);
+  EXPECT_NE(text.find("handoverBearing(robot1, o2, robot2)"), std::string::npos) << text;
+  EXPECT_TRUE(r.replay.valid) << r.replay.error;
+  EXPECT_EQ(r.replay.motions, 4u);  // pick, then present + take + release
+  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
+}
+
+}  // namespace
+}  // namespace kaboum::tamp

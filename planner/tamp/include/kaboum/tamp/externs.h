@@ -19,6 +19,9 @@
 /// | canTransfer / canTransferUpright | (object, location) | the first robot able to grasp the object can carry it to the location (joint interpolation / Cartesian lines with the tool orientation fixed), clear of the environment |
 /// | transferCollides / transferUprightCollides | (object o, location l, object p) | that transfer of o to l sweeps into p at its initial pose (false if p = o) |
 /// | transferCollidesAt / transferUprightCollidesAt | (object o, location l, object p, location lp) | that transfer sweeps into p standing at lp |
+/// | canAssemble | (robot r, object c, object p) | r, holding c, can insert it into p at p's initial pose (scene `assemblies`: X_PC of c's type in p's type): place motion clear of the environment and other objects, r's links clear of p |
+/// | canAssembleBimanual | (robot h, object p, robot r, object c) | h presents p at the assembly's `site` and r inserts c into it there: motions clear of the environment and other objects, r's motion clear of h and p |
+/// | canHandover | (robot g, object o, robot t) | g can present o at a generated handover pose (midpoint of the bases, raised by `sampling.handover_height`, sampled yaw) where t can grasp it, each arm clear of the other |
 ///
 /// The language has no overloading, so a domain declares each name with one of its
 /// arities.

@@ -103,19 +103,31 @@ struct AssemblySpec {
   std::string parent_type;
   std::string child_type;
   Pose X_PC = Pose::Identity();
+  /// Optional: the location where one robot holds the parent while another inserts the
+  /// child (bimanual assembly); empty if the parent rests on the table.
+  std::string site;
 };
 
 /// How a symbolic action executes (and is replayed for validation): which motion primitive
 /// it runs and which action arguments (0-based) name the robot, the object and the
 /// location. Actions not listed have no motion (sensing, symbolic bookkeeping).
 struct ActionBindingSpec {
-  enum class Motion { kNone, kPick, kPlace, kGrasp, kTransfer, kTransferUpright };
+  enum class Motion {
+    kNone, kPick, kPlace, kGrasp, kTransfer, kTransferUpright,
+    kReturn,            ///< place the held object back at its initial pose
+    kAssemble,          ///< insert the held object into `parent_arg` resting where it is
+    kAssembleBimanual,  ///< `robot_arg` presents `parent_arg` at the assembly site,
+                        ///< `robot2_arg` inserts the object it holds (`object_arg`)
+    kHandover,          ///< `robot_arg` presents the object at a handover pose, `robot2_arg` takes it
+  };
   std::string action;
   Motion motion = Motion::kNone;
   int robot_arg = -1;     ///< -1: the first robot that can do it
   int object_arg = -1;
   int location_arg = -1;  ///< kPlace / kTransfer*: the destination
   bool drop = false;      ///< after the motion the held object leaves the scene (REMOVE)
+  int parent_arg = -1;    ///< kAssemble*: the object receiving the held one
+  int robot2_arg = -1;    ///< kAssembleBimanual, kHandover: the second robot
 };
 
 /// Sampling and motion settings (documented defaults).
@@ -125,6 +137,8 @@ struct SamplingSpec {
   int placement_samples = 12;    ///< candidate poses per region for placement sampling (≥ 1)
   double lift_height = 0.15;     ///< vertical retreat after grasp / before place (m, > 0)
   double validation_step = 0.005;  ///< dense replay: max tool displacement per sample (m)
+  double handover_height = 0.35;   ///< handover poses: height above the robots' mean base (m)
+  int handover_samples = 8;        ///< handover poses: yaw samples about the vertical (≥ 1)
 };
 
 /// A whole scene. Plain data; see LoadScene for validation.
@@ -146,6 +160,8 @@ struct Scene {
   const LocationSpec* FindLocation(const std::string& name) const;
   const RegionSpec* FindRegion(const std::string& name) const;
   const ActionBindingSpec* FindAction(const std::string& name) const;
+  /// The assembly of `child_type` into `parent_type`, or nullptr.
+  const AssemblySpec* FindAssembly(const std::string& parent_type, const std::string& child_type) const;
 };
 
 /// Parses and validates scene JSON. `source` names the text in messages and is the base

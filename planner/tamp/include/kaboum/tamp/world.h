@@ -79,6 +79,22 @@ struct SweptVolume {
   geometry::SweptVolume all;
   geometry::SweptVolume vs_objects;
   geometry::SweptVolume vs_statics;
+  geometry::SweptVolume robot_only;  ///< the robot's links, no held object
+};
+
+/// A handover: the giver presents the object at X_WO (`present`), the taker approaches and
+/// grasps it there (`take`: its pick motion, ending at home holding it), the giver lets go
+/// and retreats (`release`: the giver's approach at X_WO reversed).
+struct HandoverMotions {
+  Pose X_WO = Pose::Identity();
+  Motion present, take, release;
+};
+
+/// A bimanual assembly: the holder presents the parent at the assembly site (`present`),
+/// the inserter places the child at X_site · X_PC (`insert`, a place motion).
+struct BimanualMotions {
+  Pose X_site = Pose::Identity();
+  Motion present, insert;
 };
 
 /// How a motion moves an object between two poses.
@@ -138,22 +154,57 @@ class World {
   std::optional<Motion> TransferMotion(int r, const std::string& type, const Pose& X_from,
                                        const Pose& X_to, TransferMode mode) const;
 
+  /// Presents an object of `type` at X_WO: home → above (lift height) → X_WO, holding it
+  /// throughout (a handover or a held assembly part); the robot ends at the grasp.
+  std::optional<Motion> PresentMotion(int r, const std::string& type, const Pose& X_WO) const;
+
+  /// A handover of an object of `type` from robot `giver` to robot `taker` (different):
+  /// candidate poses are the object upright at the midpoint of the two bases, raised by
+  /// sampling.handover_height, at sampling.handover_samples yaws; the first whose motions
+  /// exist, are clear of the environment, and are clear of the other robot standing at
+  /// its handover configuration wins. nullopt if none. Objects are not checked (callers
+  /// check them against their world state).
+  std::optional<HandoverMotions> PlanHandover(int giver, const std::string& type, int taker) const;
+  /// The bimanual assembly of `child_type` into `parent_type` (scene assembly with a
+  /// `site`): motions exist, are clear of the environment, and the insertion is clear of
+  /// the holder and the parent it holds (the held child may touch the parent). nullopt if
+  /// the scene has no such assembly or a motion fails.
+  std::optional<BimanualMotions> PlanBimanualAssembly(int holder, const std::string& parent_type, int inserter,
+                                                      const std::string& child_type) const;
+  /// Single-arm assembly: robot r places the held child at X_parent · X_PC; the motion is
+  /// clear of the environment and its robot links clear of the parent. nullopt otherwise.
+  std::optional<Motion> AssembleMotion(int r, const std::string& child_type, const std::string& parent_type,
+                                       const Pose& X_parent) const;
+
   /// The bounding swept volume of `m` (cached by the motion's waypoints).
   std::shared_ptr<const SweptVolume> Sweep(const Motion& m) const;
   /// Bounded: does the sweep come within ε of an object of `type` at X_WO?
-  bool SweepHitsObject(const SweptVolume& sweep, const std::string& type, const Pose& X_WO) const;
+  bool SweepHitsObject(const SweptVolume& sweep, const std::string& type, const Pose& X_WO,
+                       bool held_too = true) const;
   /// Bounded: does the sweep come within ε of a static obstacle or another robot at home?
   bool SweepHitsEnvironment(const Motion& m, const SweptVolume& sweep) const;
 
   /// Exact dense replay (FCL on the original triangles, no ε): does the motion collide with
   /// an object of `type` at X_WO?
-  bool ExactMotionHitsObject(const Motion& m, const std::string& type, const Pose& X_WO) const;
+  bool ExactMotionHitsObject(const Motion& m, const std::string& type, const Pose& X_WO,
+                             bool held_too = true) const;
   /// Exact dense replay against statics and the other robots at home.
   bool ExactMotionHitsEnvironment(const Motion& m) const;
+  /// Exact dense replay against robot `other` at q_other and the object it holds (the
+  /// latter against m's robot links only), as MotionHitsRobotAt.
+  bool ExactMotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd& q_other,
+                              const std::optional<Held>& held_other) const;
 
   /// The predicate the externs use: does motion `m` hit an object of `type` at X_WO?
-  /// Bounded or exact per WorldOptions; results are cached.
-  bool MotionHitsObject(const Motion& m, const std::string& type, const Pose& X_WO) const;
+  /// Bounded or exact per WorldOptions; results are cached. `held_too` false checks only
+  /// the robot's links (the held object is meant to touch this one: an assembly mate).
+  bool MotionHitsObject(const Motion& m, const std::string& type, const Pose& X_WO,
+                        bool held_too = true) const;
+  /// Does motion `m` hit robot `other` standing at q_other (instead of at home), and the
+  /// object it holds (`held_other`, checked against m's robot links only: the two held
+  /// objects are assembly mates or a handed-over object)? Bounded or exact; cached.
+  bool MotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd& q_other,
+                         const std::optional<Held>& held_other) const;
   /// Likewise against statics and the other robots at home.
   bool MotionHitsEnvironment(const Motion& m) const;
   const WorldOptions& options() const { return options_; }
@@ -180,6 +231,9 @@ class World {
                                                            const Eigen::VectorXd& q_A,
                                                            long* ik_calls) const;
   std::optional<GraspSolution> SolveGrasp(int r, const std::string& type, const Pose& X_WO) const;
+  // home → above → the grasp, holding (the first part of a place motion).
+  Motion Presenting(int r, const std::string& type, const GraspSolution& grasp) const;
+  void CountPath(std::chrono::steady_clock::time_point t0) const;
   std::optional<Eigen::VectorXd> SolveIkWorld(int r, const Pose& X_WT, const Eigen::VectorXd& seed,
                                               int restarts, unsigned seed_value) const;
   std::vector<Eigen::VectorXd> DenseSamples(const Motion& m, std::size_t segment) const;
