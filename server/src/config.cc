@@ -82,6 +82,8 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
     j = nlohmann::json::parse(ss.str(), nullptr, true, /*ignore_comments=*/true);
   } catch (const nlohmann::json::parse_error& e) {
     throw ParseError({path.string(), 1, e.byte}, std::string("invalid JSON: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {  // out_of_range: a number like 1e999
+    throw ParseError({path.string(), 1, 1}, std::string("invalid JSON: ") + e.what());
   }
   if (!j.is_object()) throw InvalidArgument("kaboumd configuration '" + path.string() + "': expected an object");
   static const std::set<std::string> kKeys = {

@@ -12,7 +12,7 @@ RequestOptions ParseRequestOptions(const std::string& text) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for "1e999"
     throw InvalidArgument(std::string("options: invalid JSON: ") + e.what());
   }
   if (!j.is_object()) throw InvalidArgument("options: expected a JSON object, got " + j.dump());

@@ -168,7 +168,7 @@ SceneLookup SceneStore::Get(const std::string& text) {
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for "1e999"
     throw InvalidArgument(std::string("bad scene: invalid JSON: ") + e.what());
   }
   json artefact = preprocessor_(doc);

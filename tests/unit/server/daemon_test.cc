@@ -52,6 +52,7 @@ TEST(SceneStore, RejectsBadScenes) {
   SceneStore store;
   EXPECT_THROW(store.Get("{not json"), InvalidArgument);
   EXPECT_THROW(store.Get(R"({"name": 1})"), InvalidArgument);  // was a json type_error (fuzz)
+  EXPECT_THROW(store.Get("12E12099"), InvalidArgument);         // was json out_of_range (fuzz)
   try {
     store.Get(R"({"externs":{"isReachable":[["l0", 3]]}})");
     FAIL();

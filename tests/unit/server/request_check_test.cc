@@ -44,6 +44,11 @@ TEST(CheckPlanRequest, RejectsWithReason) {
   EXPECT_FALSE(o.ok);
   EXPECT_EQ(o.reason, protocol::reason::kBadOptions);
   EXPECT_NE(o.message.find("serch"), std::string::npos) << o.message;
+  // A number that overflows a double was a json out_of_range escaping (request_decode_fuzz):
+  // the daemon dropped the request without any status.
+  const RequestCheck n = CheckPlanRequest(Request(R"({"epsilon": 2e56789})"), config);
+  EXPECT_FALSE(n.ok);
+  EXPECT_EQ(n.reason, protocol::reason::kBadOptions);
 }
 
 // An inline scene above max_scene_bytes is scene_too_large (before the payload check); the
