@@ -96,7 +96,17 @@ if(KABOUM_BUILD_FUZZERS)
     add_executable(kaboum_${stem} ${src})
     target_compile_options(kaboum_${stem} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(kaboum_${stem} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_libraries(kaboum_${stem} PRIVATE kaboum::planner kaboum::protocol)
+    # Each target links only the module it fuzzes (the fuzz build compiles nothing else).
+    if(stem MATCHES "^(scene_json|request_decode)_fuzz$")
+      target_link_libraries(kaboum_${stem} PRIVATE kaboum::server)
+    elseif(stem STREQUAL "tamp_scene_fuzz")
+      target_link_libraries(kaboum_${stem} PRIVATE kaboum::tamp)
+      # Relative URDF paths of fuzzed scenes resolve as in a real scenario folder.
+      target_compile_definitions(kaboum_${stem} PRIVATE
+        KABOUM_FUZZ_SCENE_SOURCE="${PROJECT_SOURCE_DIR}/scenarios/remove_n/scene.json")
+    else()
+      target_link_libraries(kaboum_${stem} PRIVATE kaboum::planner)
+    endif()
   endforeach()
 endif()
 
