@@ -21,6 +21,14 @@ RequestOptions ParseRequestOptions(const std::string& text) {
   for (const auto& [k, v] : j.items()) {
     if (!kKeys.count(k)) throw InvalidArgument("options: unknown key '" + k + "'");
   }
+  // Counts must be JSON unsigned integers: converting a float such as 2e54 (or a negative
+  // number) to an unsigned type is undefined / wraps (found by request_decode_fuzz).
+  for (const char* key : {"max_expansions", "max_memory_bytes"}) {
+    if (j.contains(key) && !j[key].is_number_unsigned()) {
+      throw InvalidArgument(std::string("options: ") + key + " " + j[key].dump().substr(0, 40) +
+                            ", expected a non-negative integer");
+    }
+  }
   try {
     o.search = j.value("search", o.search);
     o.epsilon = j.value("epsilon", o.epsilon);

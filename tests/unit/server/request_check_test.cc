@@ -49,6 +49,14 @@ TEST(CheckPlanRequest, RejectsWithReason) {
   const RequestCheck n = CheckPlanRequest(Request(R"({"epsilon": 2e56789})"), config);
   EXPECT_FALSE(n.ok);
   EXPECT_EQ(n.reason, protocol::reason::kBadOptions);
+  // A count that is a float or negative was undefined behaviour converting to uint64 (fuzz).
+  for (const char* options : {R"({"max_expansions": 2.2e54})", R"({"max_expansions": -1})",
+                              R"({"max_memory_bytes": 1.5})"}) {
+    const RequestCheck c = CheckPlanRequest(Request(options), config);
+    EXPECT_FALSE(c.ok) << options;
+    EXPECT_EQ(c.reason, protocol::reason::kBadOptions) << options;
+  }
+  EXPECT_TRUE(CheckPlanRequest(Request(R"({"max_expansions": 1000})"), config).ok);
 }
 
 // An inline scene above max_scene_bytes is scene_too_large (before the payload check); the
