@@ -14,8 +14,9 @@ PACKAGES=(
   libqhull-dev libcli11-dev libsystemd-dev
   # link dependencies that Debian's assimp and Cyclone CMake configs name but do not pull in
   zlib1g-dev libminizip-dev libssl-dev
-  # test data from Debian (real meshes), openssl (test PKI for DDS Security)
-  assimp-testmodels openssl
+  # test data from Debian (real meshes), openssl (test PKI for DDS Security), iproute2
+  # (the partition fault test takes loopback down and up in a private network namespace)
+  assimp-testmodels openssl iproute2
   # systemd-analyze (unit verification in the tests)
   systemd
   # fuzzing / sanitizer runtime
