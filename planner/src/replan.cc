@@ -187,11 +187,23 @@ class Progression {
         p.init.push_back(std::move(e));
       }
     }
+    // A value an extern issued (a state symbol, paper §6) becomes an object of the
+    // function's value type, declared after the task's objects in first-use order.
+    std::map<int, int> issued;  // value id -> object index in `out`
     for (int ft = 0; ft < model_.num_fterms(); ++ft) {
-      const int v = state_.values[static_cast<std::size_t>(ft)];
+      int v = state_.values[static_cast<std::size_t>(ft)];
       if (v != kUnknown && v >= model_.num_objects()) {
-        forgotten->push_back(model_.FTermName(ft));
-      } else if (v != kUnknown) {
+        const int type = model_.fterm_value_type(ft);
+        if (type < 0) {
+          forgotten->push_back(model_.FTermName(ft));
+          v = kUnknown;
+        } else {
+          auto [it, fresh] = issued.emplace(v, static_cast<int>(out.num_objects()));
+          if (fresh) p.objects.push_back({eval_.ValueName(v), type});
+          v = it->second;
+        }
+      }
+      if (v != kUnknown) {
         Effect e = AddEffect(Database::kKf);
         e.atom.kind = Atom::Kind::kEquals;
         e.atom.args = {FunctionTerm(model_, ft), ObjectTerm(v)};

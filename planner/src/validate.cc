@@ -33,8 +33,18 @@ class Validator {
             const ValidateOptions& options)
       : model_(task), eval_(model_, externs), plan_(plan), options_(options) {
     plan.Validate();
+    if (!options.trace_terms.empty()) trace_.resize(plan.nodes.size());
     for (int a = 0; a < model_.num_atoms(); ++a) atom_by_name_[model_.AtomName(a)] = a;
     for (int f = 0; f < model_.num_fterms(); ++f) fterm_by_name_[model_.FTermName(f)] = f;
+    for (const auto& name : options_.trace_terms) {
+      auto it = fterm_by_name_.find(name);
+      // A 0-ary function may be named with or without its parentheses.
+      if (it == fterm_by_name_.end() && name.size() > 2 && name.compare(name.size() - 2, 2, "()") == 0)
+        it = fterm_by_name_.find(name.substr(0, name.size() - 2));
+      if (it == fterm_by_name_.end())
+        throw InvalidArgument("ValidatePlan: trace term '" + name + "' is not a ground function term of the task");
+      traced_.push_back(it->second);
+    }
     actions_.resize(plan.nodes.size());
     for (std::size_t i = 0; i < plan.nodes.size(); ++i) {
       const PlanNode& n = plan.nodes[i];
@@ -65,6 +75,8 @@ class Validator {
     result.valid = true;
     return result;
   }
+
+  std::vector<NodeTrace> TakeTrace() { return std::move(trace_); }
 
  private:
   void GroundNode(std::size_t i, const PlanNode& n) {
@@ -314,7 +326,13 @@ class Validator {
           return "precondition of " + n.ActionText() + " not known at node " + std::to_string(i);
         const World before = world;
         ApplyToWorld(a.effects, before, k, &world);
+        const bool trace = !traced_.empty() && !trace_[i].visited;
+        if (trace) trace_[i].before = TracedValues(k);
         k = eval_.Apply(a, k);
+        if (trace) {
+          trace_[i].after = TracedValues(k);
+          trace_[i].visited = true;
+        }
         if (std::string e = CheckSound(k, world, i); !e.empty()) return e;
         i = n.next;
         continue;
@@ -351,10 +369,18 @@ class Validator {
     }
   }
 
+  std::vector<std::string> TracedValues(const KState& k) const {
+    std::vector<std::string> out;
+    for (int f : traced_) out.push_back(eval_.ValueName(k.values[static_cast<std::size_t>(f)]));
+    return out;
+  }
+
   Model model_;
   Evaluator eval_;
   const PlanTree& plan_;
   ValidateOptions options_;
+  std::vector<int> traced_;
+  std::vector<NodeTrace> trace_;
   std::vector<GroundAction> actions_;
   std::unordered_map<std::string, int> atom_by_name_, fterm_by_name_;
 };
@@ -365,7 +391,9 @@ ValidationResult ValidatePlan(const Task& task, const PlanTree& plan, const Exte
                               const ValidateOptions& options) {
   if (!task.domain) throw InvalidArgument("ValidatePlan: the task has no domain");
   Validator v(task, plan, externs, options);
-  return v.Run();
+  ValidationResult result = v.Run();
+  result.trace = v.TakeTrace();
+  return result;
 }
 
 }  // namespace kaboum::planner

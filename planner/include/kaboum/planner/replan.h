@@ -49,8 +49,11 @@ struct ProgressResult {
   Task task;
   /// Indices (into the steps) of observations that contradicted the knowledge.
   std::vector<std::size_t> revised;
-  /// Function terms whose value was an extern's symbol that is not an object of the task:
-  /// a problem cannot state it, so it is forgotten (known before, unknown now).
+  /// A function term whose value is a symbol an extern issued (not an object of the task,
+  /// e.g. a geometric state symbol "g7", paper §6) keeps it: the symbol is declared as a new
+  /// object of the function's value type, after the task's objects, in order of first use.
+  /// Function terms whose issued value cannot be declared (no value type) are listed here:
+  /// known before, unknown now. Empty for every well-typed domain.
   std::vector<std::string> forgotten;
 };
 

@@ -25,6 +25,17 @@ struct ValidateOptions {
   std::uint64_t seed = 1234;
   /// Largest number of steps on one branch before reporting a (cyclic) plan as invalid.
   std::uint64_t max_steps = 1000000;
+  /// Function terms (e.g. "geo" or "geo()" for a 0-ary state-symbol function, "at(b1)")
+  /// whose values are recorded before and after every action node (ValidationResult::trace).
+  /// A name that is not a ground function term of the task throws InvalidArgument.
+  std::vector<std::string> trace_terms;
+};
+
+/// The traced values at one plan node (value names, "<unknown>" if unknown; one entry per
+/// ValidateOptions::trace_terms), from the first world that reached the node.
+struct NodeTrace {
+  bool visited = false;
+  std::vector<std::string> before, after;
 };
 
 struct ValidationResult {
@@ -34,6 +45,9 @@ struct ValidationResult {
   bool exhaustive = false;
   /// First failure: which world, which node, what went wrong.
   std::string error;
+  /// Indexed like plan.nodes when ValidateOptions::trace_terms is not empty (action nodes
+  /// only; other nodes stay unvisited), else empty.
+  std::vector<NodeTrace> trace;
 };
 
 /// Simulates `plan` in every world (problem hidden states if given, else all assignments,
