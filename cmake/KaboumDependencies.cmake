@@ -11,6 +11,7 @@ find_package(CycloneDDS 0.10 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(spdlog 1.10 REQUIRED)
 find_package(CLI11 REQUIRED)          # CLI parsing for kaboum/kaboumd/kaboum-exec
+find_package(ompl 1.5 REQUIRED)       # 1.5.2 (libompl-dev): sampling-based transit motions
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)   # sd_notify for Type=notify units
 
@@ -19,6 +20,18 @@ if(NOT TARGET urdfdom::urdfdom)
   target_include_directories(urdfdom_all SYSTEM INTERFACE ${urdfdom_INCLUDE_DIRS})
   target_link_libraries(urdfdom_all INTERFACE ${urdfdom_LIBRARIES})
   add_library(urdfdom::urdfdom ALIAS urdfdom_all)
+endif()
+
+# Debian's omplConfig.cmake defines only variables (no target); its pkg-config file forces
+# -std=c++14, so wrap the CMake variables in a target with system includes. Link libompl
+# alone: OMPL_LIBRARIES also names the Boost .so dev links and ODE, which libompl-dev does
+# not pull in (libompl.so carries its own NEEDED entries for their runtime libraries).
+if(NOT TARGET ompl::ompl)
+  list(GET OMPL_LIBRARIES 0 KABOUM_OMPL_LIBRARY)
+  add_library(ompl_all INTERFACE)
+  target_include_directories(ompl_all SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
+  target_link_libraries(ompl_all INTERFACE ${KABOUM_OMPL_LIBRARY})
+  add_library(ompl::ompl ALIAS ompl_all)
 endif()
 
 if(KABOUM_BUILD_TESTS)

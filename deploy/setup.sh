@@ -12,6 +12,8 @@ PACKAGES=(
   nlohmann-json3-dev libspdlog-dev libgtest-dev libgmock-dev libbenchmark-dev
   # well-kept extras: Qhull (robust convex hulls), CLI11 (CLIs), libsystemd (sd_notify)
   libqhull-dev libcli11-dev libsystemd-dev
+  # OMPL 1.5.2: sampling-based planners (RRTConnect) for transit motions in clutter
+  libompl-dev
   # link dependencies that Debian's assimp and Cyclone CMake configs name but do not pull in
   zlib1g-dev libminizip-dev libssl-dev
   # test data from Debian (real meshes), openssl (test PKI for DDS Security), iproute2

@@ -173,6 +173,32 @@ void Unique(const Reader& r, std::set<std::string>& names, const std::string& na
                "locations, regions and static obstacles must be distinct)");
 }
 
+// The transit settings of /sampling (motion between two configurations: direct joint
+// interpolation, or a sampling-based planner when the direct motion collides).
+void ParseTransit(const Reader& r, const json& s, SamplingSpec* sampling) {
+  if (s.contains("transit")) {
+    const std::string mode = r.String(s["transit"], "/sampling/transit");
+    if (mode == "direct") sampling->transit = SamplingSpec::Transit::kDirect;
+    else if (mode == "sampling") sampling->transit = SamplingSpec::Transit::kSampling;
+    else r.Fail("/sampling/transit", "expected \"direct\" or \"sampling\", got " + Reader::Dump(s["transit"]));
+  }
+  if (s.contains("transit_planner")) {
+    sampling->transit_planner = r.String(s["transit_planner"], "/sampling/transit_planner");
+    if (sampling->transit_planner != "RRTConnect" && sampling->transit_planner != "RRT")
+      r.Fail("/sampling/transit_planner",
+             "expected \"RRTConnect\" or \"RRT\", got " + Reader::Dump(s["transit_planner"]));
+  }
+  if (s.contains("transit_time_limit"))
+    sampling->transit_time_limit = r.Positive(s["transit_time_limit"], "/sampling/transit_time_limit");
+  if (s.contains("transit_max_states"))
+    sampling->transit_max_states = r.Int(s["transit_max_states"], "/sampling/transit_max_states", 1);
+  if (s.contains("transit_simplify")) {
+    if (!s["transit_simplify"].is_boolean())
+      r.Fail("/sampling/transit_simplify", "expected true or false, got " + Reader::Dump(s["transit_simplify"]));
+    sampling->transit_simplify = s["transit_simplify"].get<bool>();
+  }
+}
+
 }  // namespace
 
 const RobotSpec* Scene::FindRobot(const std::string& name) const {
@@ -243,7 +269,8 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
     const json& s = root["sampling"];
     r.ExpectObject(s, "/sampling",
                    {"seed", "ik_restarts", "placement_samples", "lift_height", "validation_step",
-                    "handover_height", "handover_samples"});
+                    "handover_height", "handover_samples", "transit", "transit_planner",
+                    "transit_time_limit", "transit_max_states", "transit_simplify"});
     if (s.contains("seed")) scene.sampling.seed = static_cast<unsigned>(r.Int(s["seed"], "/sampling/seed", 0));
     if (s.contains("ik_restarts"))
       scene.sampling.ik_restarts = r.Int(s["ik_restarts"], "/sampling/ik_restarts", 1);
@@ -259,6 +286,7 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
     if (s.contains("validation_step"))
       scene.sampling.validation_step =
           r.Positive(s["validation_step"], "/sampling/validation_step");
+    ParseTransit(r, s, &scene.sampling);
   }
 
   std::set<std::string> names;

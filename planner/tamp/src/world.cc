@@ -264,6 +264,9 @@ World::World(Scene scene, WorldOptions options)
 
 const g::RobotModel& World::robot(int i) const { return *robots_.at(i)->model; }
 const Eigen::VectorXd& World::home(int i) const { return robots_.at(i)->home; }
+const g::BoundedRobot& World::bounded_robot(int r) const { return *robots_.at(r)->bounded; }
+const Pose& World::base_pose(int r) const { return robots_.at(r)->X_WB; }
+const std::vector<bool>& World::rigid_with_root(int r) const { return robots_.at(r)->rigid_with_root; }
 const g::BoundedBody& World::type_body(const std::string& name) const { return types_.at(name)->body; }
 
 int World::FindRobot(const std::string& name) const {

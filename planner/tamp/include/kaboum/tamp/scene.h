@@ -139,6 +139,16 @@ struct SamplingSpec {
   double validation_step = 0.005;  ///< dense replay: max tool displacement per sample (m)
   double handover_height = 0.35;   ///< handover poses: height above the robots' mean base (m)
   int handover_samples = 8;        ///< handover poses: yaw samples about the vertical (≥ 1)
+  /// Transit segments (joint-space moves between two configurations, e.g. home → above a
+  /// pre-grasp): kDirect joins them by joint interpolation; kSampling plans around
+  /// obstacles with a sampling-based planner (kaboum/tamp/transit.h) when the direct
+  /// segment's swept volume collides with the statics or the other robots.
+  enum class Transit { kDirect, kSampling };
+  Transit transit = Transit::kDirect;
+  std::string transit_planner = "RRTConnect";  ///< "RRTConnect" or "RRT" (OMPL)
+  double transit_time_limit = 2.0;              ///< per planned transit (s, > 0, wall clock)
+  int transit_max_states = 5000;                ///< samples drawn per planned transit (≥ 1)
+  bool transit_simplify = true;                 ///< shortcut the planned path (re-checked)
 };
 
 /// A whole scene. Plain data; see LoadScene for validation.

@@ -132,6 +132,16 @@ class World {
   int num_robots() const { return static_cast<int>(robots_.size()); }
   int FindRobot(const std::string& name) const;
   const Eigen::VectorXd& home(int robot) const;
+  /// The bounded links of robot `r` (convex pieces per link) and its base pose X_WB.
+  const geometry::BoundedRobot& bounded_robot(int r) const;
+  const Pose& base_pose(int r) const;
+  /// Per link of robot `r`: no moving joint between it and the root (it stands on the
+  /// statics, so such links are not checked against them).
+  const std::vector<bool>& rigid_with_root(int r) const;
+  /// The static obstacles as one bounded scene (world frame).
+  const geometry::BoundedScene& statics_scene() const { return *statics_scene_; }
+  /// The other robots (all but `r`) standing at their homes, as one bounded scene.
+  const geometry::BoundedScene& others_at_home_scene(int r) const { return *others_scene_.at(r); }
   /// The tool pose X_WT of robot `r` at q (world frame).
   Pose ToolPose(int r, const Eigen::VectorXd& q) const;
   /// Link poses X_WL of robot `r` at q (world frame), indexed like robot(r).links().
