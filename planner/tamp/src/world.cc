@@ -601,6 +601,25 @@ bool World::MotionHitsEnvironment(const Motion& m) const {
   });
 }
 
+bool World::MotionHitsStatics(const Motion& m) const {
+  const std::string motion_key = MotionKey(m);
+  return CachedPredicate(motion_key + "#statics", [&] {
+    // The sweep is generated (and timed as sweep generation) before the check's clock.
+    const auto sweep = options_.exact_predicates ? nullptr : SweepWithKey(m, motion_key);
+    const auto t0 = Clock::now();
+    bool hit = false;
+    if (sweep) {
+      g::PredicateOptions predicate;
+      predicate.margin = scene_.epsilon;
+      hit = g::SweptCollides(sweep->vs_statics, *statics_scene_, predicate);
+    } else {
+      hit = ExactMotionHitsStatics(m);
+    }
+    CountCheck(hit, t0);
+    return hit;
+  });
+}
+
 std::shared_ptr<const SweptVolume> World::Sweep(const Motion& m) const { return SweepWithKey(m, MotionKey(m)); }
 
 std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const std::string& key) const {
@@ -692,7 +711,10 @@ bool World::ExactMotionHitsObject(const Motion& m, const std::string& type_name,
   return false;
 }
 
-bool World::ExactMotionHitsEnvironment(const Motion& m) const {
+bool World::ExactMotionHitsEnvironment(const Motion& m) const { return ExactHitsEnvironment(m, true); }
+bool World::ExactMotionHitsStatics(const Motion& m) const { return ExactHitsEnvironment(m, false); }
+
+bool World::ExactHitsEnvironment(const Motion& m, bool other_robots) const {
   const RobotData& rd = *robots_[m.robot];
   std::vector<Pose> poses;
   for (std::size_t i = 0; i + 1 < m.waypoints.size(); ++i) {
@@ -709,8 +731,9 @@ bool World::ExactMotionHitsEnvironment(const Motion& m) const {
         if (vs_statics)
           for (std::size_t s = 0; s < static_meshes_.size(); ++s)
             if (g::ExactCollide(*mesh, X, *static_meshes_[s], scene_.statics[s].X_WS)) return true;
-        for (const auto& [other, X_other] : rd.others_exact)
-          if (g::ExactCollide(*mesh, X, *other, X_other)) return true;
+        if (other_robots)
+          for (const auto& [other, X_other] : rd.others_exact)
+            if (g::ExactCollide(*mesh, X, *other, X_other)) return true;
       }
     }
   }

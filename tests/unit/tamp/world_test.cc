@@ -35,6 +35,26 @@ TEST(WorldTest, RemoveScenePicksAreReachableAndClearOfTable) {
   }
 }
 
+// MotionHitsStatics checks only the static obstacles: clear picks are clear (bounded and
+// exact, and never hit statics where MotionHitsEnvironment does not); the same pick with
+// its support segment unmarked (the can pressed into the table) hits them.
+TEST(WorldTest, MotionHitsStaticsSeesOnlyStatics) {
+  const World world((Scenario("remove_n")));
+  WorldOptions exact_options;
+  exact_options.exact_predicates = true;
+  const World exact(Scenario("remove_n"), exact_options);
+  for (const auto& o : world.scene().objects) {
+    const auto m = world.PickMotion(0, o.type, o.X_WO);
+    ASSERT_TRUE(m.has_value()) << o.name;
+    EXPECT_FALSE(world.MotionHitsStatics(*m)) << o.name;
+    EXPECT_FALSE(exact.MotionHitsStatics(*m)) << o.name;
+    Motion pressed = *m;
+    pressed.support.assign(pressed.support.size(), false);
+    EXPECT_TRUE(world.MotionHitsStatics(pressed)) << o.name;
+    EXPECT_TRUE(world.MotionHitsEnvironment(pressed)) << o.name;
+  }
+}
+
 }  // namespace
 }  // namespace kaboum::tamp
 

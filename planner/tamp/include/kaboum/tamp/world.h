@@ -200,6 +200,8 @@ class World {
                              bool held_too = true) const;
   /// Exact dense replay against statics and the other robots at home.
   bool ExactMotionHitsEnvironment(const Motion& m) const;
+  /// Exact dense replay against the static obstacles only.
+  bool ExactMotionHitsStatics(const Motion& m) const;
   /// Exact dense replay against robot `other` at q_other and the object it holds (the
   /// latter against m's robot links only), as MotionHitsRobotAt.
   bool ExactMotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd& q_other,
@@ -217,6 +219,9 @@ class World {
                          const std::optional<Held>& held_other) const;
   /// Likewise against statics and the other robots at home.
   bool MotionHitsEnvironment(const Motion& m) const;
+  /// Against the static obstacles only (a state map checks the other robots where its
+  /// state puts them, with MotionHitsRobotAt). Bounded or exact; cached.
+  bool MotionHitsStatics(const Motion& m) const;
   const WorldOptions& options() const { return options_; }
 
   /// ε-trimmed inclusion of an object of `type` at X_WO in `region` (never a false
@@ -247,6 +252,7 @@ class World {
   std::optional<Eigen::VectorXd> SolveIkWorld(int r, const Pose& X_WT, const Eigen::VectorXd& seed,
                                               int restarts, unsigned seed_value) const;
   std::vector<Eigen::VectorXd> DenseSamples(const Motion& m, std::size_t segment) const;
+  bool ExactHitsEnvironment(const Motion& m, bool other_robots) const;
   std::shared_ptr<const SweptVolume> SweepWithKey(const Motion& m, const std::string& key) const;
   bool CachedPredicate(const std::string& key, const std::function<bool()>& compute) const;
   void CountCheck(bool hit, std::chrono::steady_clock::time_point t0) const;
