@@ -78,8 +78,23 @@ IkResult SolveIk(const RobotModel& model, const Pose& X_BT, const Eigen::VectorX
       // Levenberg–Marquardt: try steps with growing damping until the error drops.
       bool improved = false;
       for (int tries = 0; tries < 8 && !improved; ++tries) {
-        const Eigen::MatrixXd A = Jc * Jc.transpose() + lambda * lambda * Eigen::MatrixXd::Identity(6, 6);
-        Eigen::VectorXd dq = Jc.transpose() * A.ldlt().solve(err.e);
+        // Active set: a joint at a limit that the step would push further out is locked
+        // (its column dropped) and the step re-solved, so the other joints take over; a
+        // clamped step would otherwise stall at the limit (e.g. a mobile base at its bound).
+        Eigen::MatrixXd Jl = Jc;
+        Eigen::VectorXd dq;
+        for (int pass = 0; pass <= n; ++pass) {
+          const Eigen::MatrixXd A = Jl * Jl.transpose() + lambda * lambda * Eigen::MatrixXd::Identity(6, 6);
+          dq = Jl.transpose() * A.ldlt().solve(err.e);
+          bool locked = false;
+          for (int k = 0; k < n; ++k) {
+            const int d = chain[k];
+            if (Jl.col(k).isZero() || !((q[d] <= lo[d] && dq[k] < 0) || (q[d] >= hi[d] && dq[k] > 0))) continue;
+            Jl.col(k).setZero();
+            locked = true;
+          }
+          if (!locked) break;
+        }
         const double norm = dq.cwiseAbs().maxCoeff();
         if (norm > options.max_step) dq *= options.max_step / norm;
         Eigen::VectorXd trial = q;

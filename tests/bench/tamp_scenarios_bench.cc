@@ -9,16 +9,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include <cmath>
 #include <cstdlib>
-#include <fstream>
-#include <random>
-#include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "kaboum/tamp/scenario.h"
-#include "kaboum/testing/data.h"
+#include "kaboum/testing/tamp_instances.h"
 
 namespace {
 
@@ -26,112 +20,15 @@ using namespace kaboum::tamp;
 
 bool Smoke() { return std::getenv("KABOUM_BENCH_SMOKE") != nullptr; }
 
-std::filesystem::path Dir(const std::string& name) {
-  return kaboum::testing::SourceDir() / "scenarios" / name;
-}
-
-nlohmann::json ReadJson(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  return nlohmann::json::parse(in);
-}
-
-// REMOVE n instance: the committed scene with its objects replaced. Cans face the robot
-// (their x axis points away from the base) so the side grasp approaches radially.
-void RemoveInstance(int n, bool line, ScenarioOptions* options) {
-  nlohmann::json scene = ReadJson(Dir("remove_n") / "scene.json");
-  std::vector<Eigen::Vector2d> xy;
-  if (line) {
-    // Radial rows of up to 5 cans, 0.1 m apart: only the front can of a row is free.
-    const int rows = (n + 4) / 5;
-    for (int i = 0; i < n; ++i) {
-      const int row = i % rows;
-      const int k = i / rows;
-      const double angle = rows == 1 ? 0.0 : -0.6 + 1.2 * row / (rows - 1);
-      const double r = 0.5 + 0.1 * k;
-      xy.emplace_back(r * std::cos(angle), r * std::sin(angle));
-    }
-  } else {
-    std::mt19937 rng(42 + n);
-    std::uniform_real_distribution<double> ux(0.48, 0.85), uy(-0.45, 0.45);
-    while (static_cast<int>(xy.size()) < n) {
-      const Eigen::Vector2d p(ux(rng), uy(rng));
-      bool ok = true;
-      for (const auto& q : xy) ok = ok && (p - q).norm() > 0.1;
-      if (ok) xy.push_back(p);
-    }
-  }
-  scene["objects"] = nlohmann::json::array();
-  std::ostringstream objects, init;
-  for (int i = 0; i < n; ++i) {
-    const std::string name = "can" + std::to_string(i);
-    scene["objects"].push_back({{"name", name},
-                                {"type", "can"},
-                                {"pose", {{"xyz", {xy[i].x(), xy[i].y(), 0.07}},
-                                          {"rpy", {0, 0, std::atan2(xy[i].y(), xy[i].x())}}}}});
-    objects << (i ? ", " : "") << name;
-    init << (i ? ", " : "") << "add(Kf, !isRemoved(" << name << "))";
-  }
-  options->scene_text = scene.dump();
-  options->problem_text = "problem removeGenerated for removeN\n  objects: " + objects.str() +
-                          " : object\n  init: " + init.str() +
-                          "\n  goal: forallK(?o : object) K(isRemoved(?o))\nend\n";
-}
-
-// STACKED n instance: n slots per stack (left, centre, right), b1..b(n-1) on the left, g
-// in the centre; the goal stack g, b1, .., b(n-1) on the right.
-void StackedInstance(int n, ScenarioOptions* options) {
-  nlohmann::json scene = ReadJson(Dir("stacked_n") / "scene.json");
-  // Tall stacks: a lower transit keeps the top slots reachable.
-  if (n > 6) scene["sampling"]["lift_height"] = 0.1;
-  const double x = scene["locations"][0]["pose"]["xyz"][0];
-  const std::vector<std::pair<std::string, double>> stacks = {{"left", 0.45}, {"centre", 0.0}, {"right", -0.45}};
-  scene["locations"] = nlohmann::json::array();
-  std::ostringstream slots, init, goal, blocks;
-  init << "add(Kf, handEmpty(mobile))";
-  for (const auto& [name, y] : stacks) {
-    for (int k = 1; k <= n; ++k) {
-      std::ostringstream sn;
-      sn << name << k;
-      const std::string slot = sn.str();
-      scene["locations"].push_back({{"name", slot}, {"pose", {{"xyz", {x, y, 0.3 + 0.025 + 0.05 * (k - 1)}}}}});
-      slots << (slots.tellp() > 0 ? ", " : "") << slot;
-      if (k == 1) {
-        init << ", add(Kf, ground(" << slot << "))";
-      } else {
-        init << ", add(Kf, above(" << slot << ", " << name << (k - 1) << "))";
-      }
-      const bool occupied = (name == "left" && k < n) || (name == "centre" && k == 1);
-      init << ", add(Kf, " << (occupied ? "!" : "") << "free(" << slot << "))";
-    }
-  }
-  scene["objects"] = nlohmann::json::array();
-  for (int k = 1; k < n; ++k) {
-    std::ostringstream bn, ln;
-    bn << 'b' << k;
-    ln << "left" << k;
-    const std::string b = bn.str();
-    scene["objects"].push_back({{"name", b}, {"type", "block"}, {"location", ln.str()}});
-    blocks << b << ", ";
-    init << ", add(Kf, getObjectLocation(" << b << ") = left" << k << ")";
-    goal << " & K(right" << (k + 1) << " = getObjectLocation(" << b << "))";
-  }
-  scene["objects"].push_back({{"name", "g"}, {"type", "block"}, {"location", "centre1"}});
-  init << ", add(Kf, getObjectLocation(g) = centre1)";
-  options->scene_text = scene.dump();
-  std::ostringstream problem;
-  problem << "problem stackedGenerated for stacked\n  objects: " << blocks.str()
-          << "g : block\n  mobile : robot\n  " << slots.str() << " : slot\n  init: " << init.str()
-          << "\n  goal: K(right1 = getObjectLocation(g))" << goal.str() << "\nend\n";
-  options->problem_text = problem.str();
-}
+std::filesystem::path Dir(const std::string& name) { return kaboum::testing::ScenarioDir(name); }
 
 void Report(benchmark::State& state, const ScenarioReport& r) {
   if (!r.solved()) {
     state.SkipWithError(r.no_plan_reason.c_str());
     return;
   }
-  if (!r.validation_error.empty() || (!r.replay.valid && r.replay.branches > 0)) {
-    state.SkipWithError(("invalid plan: " + r.validation_error + r.replay.error).c_str());
+  if (!r.validated) {
+    state.SkipWithError(("invalid plan: " + r.validation_error + " " + r.replay.error).c_str());
     return;
   }
   const GeometryStats& g = r.geometry;
@@ -176,12 +73,15 @@ void RunOnce(benchmark::State& state, const std::string& name, ScenarioOptions o
   const ScenarioReport checked = RunScenario(Dir(name), options);
   r.replay = checked.replay;
   r.validation_error = checked.validation_error;
+  r.validated = checked.validated;
   Report(state, r);
 }
 
 void BM_StackedN(benchmark::State& state) {
   ScenarioOptions options;
-  StackedInstance(static_cast<int>(state.range(0)), &options);
+  const kaboum::testing::TampInstance instance = kaboum::testing::StackedInstance(static_cast<int>(state.range(0)));
+  options.scene_text = instance.scene_text;
+  options.problem_text = instance.problem_text;
   options.search.algorithm = state.range(1) ? kaboum::planner::SearchAlgorithm::kBreadthFirst
                                             : kaboum::planner::SearchAlgorithm::kGreedyBestFirst;
   options.search.time_limit = 120;
@@ -191,7 +91,10 @@ void BM_StackedN(benchmark::State& state) {
 
 void BM_RemoveN(benchmark::State& state) {
   ScenarioOptions options;
-  RemoveInstance(static_cast<int>(state.range(0)), state.range(1) != 0, &options);
+  const kaboum::testing::TampInstance instance =
+      kaboum::testing::RemoveInstance(static_cast<int>(state.range(0)), state.range(1) != 0);
+  options.scene_text = instance.scene_text;
+  options.problem_text = instance.problem_text;
   options.world.exact_predicates = state.range(2) != 0;
   state.counters["n"] = static_cast<double>(state.range(0));
   RunOnce(state, "remove_n", options);

@@ -8,9 +8,13 @@
 #include <nlohmann/json.hpp>
 
 #include "kaboum/testing/data.h"
+#include "kaboum/testing/tamp_instances.h"
+#include "scenario_check.h"
 
 namespace kaboum::tamp {
 namespace {
+
+using testing_internal::PlannedAndValidated;
 
 std::filesystem::path Dir(const std::string& name) { return testing::SourceDir() / "scenarios" / name; }
 
@@ -18,11 +22,8 @@ std::filesystem::path Dir(const std::string& name) { return testing::SourceDir()
 // symbolic validation holds.
 TEST(ScenarioTest, RemoveNPlansAndValidates) {
   const ScenarioReport r = RunScenario(Dir("remove_n"));
-  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.actions, 5u);
-  EXPECT_TRUE(r.replay.valid) << r.replay.error;
-  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
-  EXPECT_TRUE(r.validated);
 }
 
 // The scene's robots without their "prefer" alternatives: the project's generated robots.
@@ -41,8 +42,7 @@ TEST(ScenarioTest, RemoveNUsesSharedUr5WhenPresent) {
   EXPECT_EQ(world.scene().robots[0].field, "/robots/0/prefer/0");
   EXPECT_EQ(world.robot(0).name(), "ur5");
   const ScenarioReport r = RunScenario(Dir("remove_n"));
-  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
-  EXPECT_TRUE(r.replay.valid) << r.replay.error;
+  ASSERT_TRUE(PlannedAndValidated(r));
 }
 
 // REMOVE n with the project's generated arm (what a fresh clone runs) plans and validates.
@@ -50,58 +50,37 @@ TEST(ScenarioTest, RemoveNWithGeneratedRobotPlansAndValidates) {
   ScenarioOptions options;
   options.scene_text = WithoutPreferredRobots("remove_n");
   const ScenarioReport r = RunScenario(Dir("remove_n"), options);
-  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.actions, 5u);
-  EXPECT_TRUE(r.replay.valid) << r.replay.error;
-  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
 }
 
-}  // namespace
-}  // namespace kaboum::tamp
-
-namespace kaboum::tamp {
-namespace {
 
 // FORCE SENSING: the plan weighs each container after grasping it and branches on the
 // outcome (4 leaves for 2 containers); spillable ones are carried upright. Every branch
 // replays without collision and validates symbolically.
 TEST(ScenarioTest, ForceSensingPlansContingentTreeAndValidates) {
   const ScenarioReport r = RunScenario(Dir("force_sensing"));
-  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.branches, 4u);
-  EXPECT_TRUE(r.replay.valid) << r.replay.error;
-  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
   const std::string text = planner::PlanTreeToText(r.result.plan);
   EXPECT_NE(text.find("transferUpright"), std::string::npos) << text;
   EXPECT_NE(text.find("senseWeight"), std::string::npos) << text;
 }
 
-}  // namespace
-}  // namespace kaboum::tamp
-
-namespace kaboum::tamp {
-namespace {
 
 // BARTENDER: four sensing actions give 16 branches; in every branch each empty bottle ends
 // in the dishwasher, which needs a hand-over for bottles on the left (left arm puts a
 // bottle at loc4/loc5, right arm takes it on); every branch replays without collision.
 TEST(ScenarioTest, BartenderPlansHandoverAndValidates) {
   const ScenarioReport r = RunScenario(Dir("bartender"));
-  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.branches, 16u);
-  EXPECT_TRUE(r.replay.valid) << r.replay.error;
-  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
   const std::string text = planner::PlanTreeToText(r.result.plan);
   const bool handover = text.find("putDown(robotleft, bottle0, loc4)") != std::string::npos ||
                         text.find("putDown(robotleft, bottle0, loc5)") != std::string::npos;
   EXPECT_TRUE(handover) << text;
 }
 
-}  // namespace
-}  // namespace kaboum::tamp
-
-namespace kaboum::tamp {
-namespace {
 
 // STACKED n (n = 4): the mobile manipulator restacks g, b1, b2, b3 on the right in 12
 // actions (the shortest plan); every pick and place is reachable and collision-free.
@@ -109,17 +88,25 @@ TEST(ScenarioTest, StackedPlansAndValidates) {
   ScenarioOptions options;
   options.search.algorithm = planner::SearchAlgorithm::kBreadthFirst;
   const ScenarioReport r = RunScenario(Dir("stacked_n"), options);
-  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.actions, 12u);
-  EXPECT_TRUE(r.replay.valid) << r.replay.error;
-  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
 }
 
-}  // namespace
-}  // namespace kaboum::tamp
 
-namespace kaboum::tamp {
-namespace {
+// STACKED n = 8 (the bench's tallest instance): every one of the 24 slots, up to 0.675 m
+// high, is reachable by the mobile manipulator (IK and the Cartesian approach and lift
+// lines, which used to stall with the base at its joint limit), and the plan restacks the
+// 8 blocks in 28 actions.
+TEST(ScenarioTest, StackedEightSlotsReachableAndPlans) {
+  const kaboum::testing::TampInstance instance = kaboum::testing::StackedInstance(8);
+  ScenarioOptions options;
+  options.scene_text = instance.scene_text;
+  options.problem_text = instance.problem_text;
+  options.validate = false;  // the n = 4 test replays; n = 8 replay takes ~10 s
+  const ScenarioReport r = RunScenario(Dir("stacked_n"), options);
+  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  EXPECT_EQ(r.actions, 28u);
+}
 
 // BIMANUAL ASSEMBLY with breadth-first search: the paper's 6-action plan (two assemblies
 // on the tree, one bimanual insertion of a bearing into the pipe held by the other arm),
@@ -129,20 +116,13 @@ TEST(ScenarioTest, BimanualAssemblyPlansWithBfsAndValidates) {
   ScenarioOptions options;
   options.search.algorithm = planner::SearchAlgorithm::kBreadthFirst;
   const ScenarioReport r = RunScenario(Dir("bimanual_assembly"), options);
-  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.actions, 6u);
-  EXPECT_TRUE(r.replay.valid) << r.replay.error;
-  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
   const std::string text = planner::PlanTreeToText(r.result.plan);
   EXPECT_NE(text.find("assemblePipeBearing"), std::string::npos) << text;
   EXPECT_NE(text.find("assemblePipeTree"), std::string::npos) << text;
 }
 
-}  // namespace
-}  // namespace kaboum::tamp
-
-namespace kaboum::tamp {
-namespace {
 
 // Handover emerges when only it reaches the goal: robot2 cannot pick bearing o2 itself, so
 // the plan picks it with robot1 and hands it over at a generated handover pose; the three
@@ -162,13 +142,11 @@ TEST(ScenarioTest, BimanualHandoverPlansAndReplays) {
 end
 )";
   const ScenarioReport r = RunScenario(Dir("bimanual_assembly"), options);
-  ASSERT_TRUE(r.solved()) << r.no_plan_reason;
+  ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.actions, 2u);
   const std::string text = planner::PlanTreeToText(r.result.plan);
   EXPECT_NE(text.find("handoverBearing(robot1, o2, robot2)"), std::string::npos) << text;
-  EXPECT_TRUE(r.replay.valid) << r.replay.error;
   EXPECT_EQ(r.replay.motions, 4u);  // pick, then present + take + release
-  EXPECT_TRUE(r.validation_error.empty()) << r.validation_error;
 }
 
 }  // namespace

@@ -1,0 +1,131 @@
+#pragma once
+/// @file
+/// Generated instances of the TAMP scenarios (REMOVE n, STACKED n) for tests and the
+/// paper-table benchmark: the committed scenario's scene.json with its objects (and, for
+/// STACKED, its slots) replaced, and a matching problem text. Data only; the scenarios
+/// still run through the generic externs. Header-only (nlohmann-json).
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "kaboum/testing/data.h"
+
+namespace kaboum::testing {
+
+/// A generated scene text and problem text for a scenario folder.
+struct TampInstance {
+  std::string scene_text;
+  std::string problem_text;
+};
+
+/// The committed scenario folder `scenarios/<name>`.
+inline std::filesystem::path ScenarioDir(const std::string& name) { return SourceDir() / "scenarios" / name; }
+
+/// scenarios/<name>/scene.json parsed.
+inline nlohmann::json ScenarioSceneJson(const std::string& name) {
+  std::ifstream in(ScenarioDir(name) / "scene.json");
+  return nlohmann::json::parse(in);
+}
+
+/// REMOVE n: n cans facing the arm (their x axis points away from the base, so the side
+/// grasp approaches radially). `line` false: seeded random positions at least 0.1 m apart;
+/// true: radial rows of up to 5 cans 0.1 m apart, where only a row's front can is free.
+inline TampInstance RemoveInstance(int n, bool line) {
+  nlohmann::json scene = ScenarioSceneJson("remove_n");
+  std::vector<std::pair<double, double>> xy;
+  if (line) {
+    const int rows = (n + 4) / 5;
+    for (int i = 0; i < n; ++i) {
+      const int row = i % rows;
+      const int k = i / rows;
+      const double angle = rows == 1 ? 0.0 : -0.6 + 1.2 * row / (rows - 1);
+      const double r = 0.5 + 0.1 * k;
+      xy.emplace_back(r * std::cos(angle), r * std::sin(angle));
+    }
+  } else {
+    std::mt19937 rng(42 + n);
+    std::uniform_real_distribution<double> ux(0.48, 0.85), uy(-0.45, 0.45);
+    while (static_cast<int>(xy.size()) < n) {
+      const std::pair<double, double> p(ux(rng), uy(rng));
+      bool ok = true;
+      for (const auto& q : xy) ok = ok && std::hypot(p.first - q.first, p.second - q.second) > 0.1;
+      if (ok) xy.push_back(p);
+    }
+  }
+  scene["objects"] = nlohmann::json::array();
+  std::ostringstream objects, init;
+  for (int i = 0; i < n; ++i) {
+    const std::string name = "can" + std::to_string(i);
+    const auto [x, y] = xy[static_cast<std::size_t>(i)];
+    scene["objects"].push_back(
+        {{"name", name}, {"type", "can"}, {"pose", {{"xyz", {x, y, 0.07}}, {"rpy", {0, 0, std::atan2(y, x)}}}}});
+    objects << (i ? ", " : "") << name;
+    init << (i ? ", " : "") << "add(Kf, !isRemoved(" << name << "))";
+  }
+  TampInstance out;
+  out.scene_text = scene.dump();
+  out.problem_text = "problem removeGenerated for removeN\n  objects: " + objects.str() +
+                     " : object\n  init: " + init.str() +
+                     "\n  goal: forallK(?o : object) K(isRemoved(?o))\nend\n";
+  return out;
+}
+
+/// STACKED n: three stacks (left, centre, right) of n slots each, 5 cm apart on the table,
+/// b1..b(n-1) on the left, g in the centre; the goal is the stack g, b1, .., b(n-1) on the
+/// right. Stacks taller than 6 use a 0.1 m transit lift so the top slots stay in reach.
+inline TampInstance StackedInstance(int n) {
+  nlohmann::json scene = ScenarioSceneJson("stacked_n");
+  if (n > 6) scene["sampling"]["lift_height"] = 0.1;
+  const double x = scene["locations"][0]["pose"]["xyz"][0];
+  const std::vector<std::pair<std::string, double>> stacks = {{"left", 0.45}, {"centre", 0.0}, {"right", -0.45}};
+  scene["locations"] = nlohmann::json::array();
+  std::ostringstream slots, init, goal, blocks;
+  init << "add(Kf, handEmpty(mobile))";
+  for (const auto& [name, y] : stacks) {
+    for (int k = 1; k <= n; ++k) {
+      std::ostringstream sn;
+      sn << name << k;
+      const std::string slot = sn.str();
+      scene["locations"].push_back({{"name", slot}, {"pose", {{"xyz", {x, y, 0.3 + 0.025 + 0.05 * (k - 1)}}}}});
+      slots << (slots.tellp() > 0 ? ", " : "") << slot;
+      if (k == 1) {
+        init << ", add(Kf, ground(" << slot << "))";
+      } else {
+        init << ", add(Kf, above(" << slot << ", " << name << (k - 1) << "))";
+      }
+      const bool occupied = (name == "left" && k < n) || (name == "centre" && k == 1);
+      init << ", add(Kf, " << (occupied ? "!" : "") << "free(" << slot << "))";
+    }
+  }
+  scene["objects"] = nlohmann::json::array();
+  for (int k = 1; k < n; ++k) {
+    std::ostringstream bn, ln;
+    bn << 'b' << k;
+    ln << "left" << k;
+    const std::string b = bn.str();
+    scene["objects"].push_back({{"name", b}, {"type", "block"}, {"location", ln.str()}});
+    blocks << b << ", ";
+    init << ", add(Kf, getObjectLocation(" << b << ") = left" << k << ")";
+    goal << " & K(right" << (k + 1) << " = getObjectLocation(" << b << "))";
+  }
+  scene["objects"].push_back({{"name", "g"}, {"type", "block"}, {"location", "centre1"}});
+  init << ", add(Kf, getObjectLocation(g) = centre1)";
+  std::ostringstream problem;
+  problem << "problem stackedGenerated for stacked\n  objects: " << blocks.str() << "g : block\n  mobile : robot\n  "
+          << slots.str() << " : slot\n  init: " << init.str() << "\n  goal: K(right1 = getObjectLocation(g))"
+          << goal.str() << "\nend\n";
+  TampInstance out;
+  out.scene_text = scene.dump();
+  out.problem_text = problem.str();
+  return out;
+}
+
+}  // namespace kaboum::testing
