@@ -2,11 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdint>
+#include <ctime>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -14,12 +15,14 @@
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/mesh_winding.h"
-#include "mesh_internal.h"
 
 namespace kaboum::geometry {
 namespace {
 
 constexpr std::uint32_t kNil = UINT32_MAX;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+using Plane = ContractionPlane;
 
 // Symmetric 4x4 quadric: f(v) = [v;1]^T Q [v;1], stored as its 10 distinct entries.
 struct Quadric {
@@ -36,7 +39,7 @@ struct Quadric {
   }
 };
 
-// f(v) = v^T A v + 2 b^T v + c, with A positive definite after regularisation.
+// f(v) = v^T A v + 2 b^T v + c.
 struct Problem {
   Eigen::Matrix3d A;
   Eigen::Vector3d b;
@@ -53,17 +56,15 @@ Problem MakeProblem(const Quadric& q1, const Quadric& q2, const Eigen::Vector3d&
   p.c = q.ww;
   // A weak pull towards the edge midpoint makes flat and cylindrical regions (singular A)
   // well posed; it only raises costs, so stopping at ε² stays conservative.
-  const double w = 1e-5 * std::max(p.A.trace(), 1e-300);
+  const double w = 1e-5 * std::max(q.xx + q.yy + q.zz, 1e-300);
   p.A.diagonal().array() += w;
   p.b -= w * midpoint;
   p.c += w * midpoint.squaredNorm();
   return p;
 }
 
-struct Plane {
-  Eigen::Vector3d n;
-  double d;
-};
+// ---------------------------------------------------------------------------------------
+// Algorithm 1 as the paper states it (fallback and test oracle).
 
 // Solves the KKT system of min f s.t. n_i·v + d_i = tau (i in S): up to 6 unknowns.
 bool SolveEquality(const Problem& p, const Plane* const* active, int m, double tau,
@@ -107,21 +108,15 @@ bool SolveEquality(const Problem& p, const Plane* const* active, int m, double t
   return v->allFinite();
 }
 
-struct Candidate {
-  bool feasible = false;
-  double cost = std::numeric_limits<double>::infinity();
-  Eigen::Vector3d v = Eigen::Vector3d::Zero();
-};
-
-// Algorithm 1: enumerate 0/1/2/3-subsets of active planes and keep the best feasible
-// candidate; a feasible KKT point (multipliers ≥ 0) is the global optimum of this convex
-// QP, so the search stops there.
-Candidate EnumerateContraction(const Problem& p, const std::vector<Plane>& planes, double tau) {
-  Candidate best;
-  const int k = static_cast<int>(planes.size());
+// Enumerate 0/1/2/3-subsets of active planes and keep the best feasible candidate; a
+// feasible KKT point (multipliers ≥ 0) is the global optimum of this convex QP, so the
+// search stops there. Planes with a non-finite offset impose nothing.
+ContractionPoint Enumerate(const Problem& p, const Plane* planes, int k, double tau) {
+  ContractionPoint best;
+  best.enumerated = true;
   auto feasible = [&](const Eigen::Vector3d& v) {
-    for (const auto& pl : planes) {
-      if (pl.n.dot(v) + pl.d < 0.5 * tau) return false;
+    for (int i = 0; i < k; ++i) {
+      if (planes[i].n.dot(v) + planes[i].d < 0.5 * tau) return false;
     }
     return true;
   };
@@ -168,93 +163,218 @@ Candidate EnumerateContraction(const Problem& p, const std::vector<Plane>& plane
   return best;
 }
 
-// The same optimum found faster: a dual active-set walk from the unconstrained minimiser
-// (add the most violated plane, drop planes with negative multipliers). It only returns
-// when it reaches a feasible KKT point, which is the unique optimum; otherwise (cycling,
-// singular subsets) the exhaustive enumeration above decides.
-Candidate OptimiseContraction(const Problem& p, const std::vector<Plane>& planes, double tau,
-                              std::size_t* fallbacks) {
-  const Plane* active[4];
-  int m = 0;
-  double mu[4];
-  Eigen::Vector3d v;
-  if (!SolveEquality(p, active, 0, tau, &v, mu)) {
-    ++*fallbacks;
-    return EnumerateContraction(p, planes, tau);
+// ---------------------------------------------------------------------------------------
+// Dual active-set solver (Goldfarb–Idnani 1983 specialised to 3 unknowns).
+//
+// With A = L Lᵀ and v = v0 + L⁻ᵀu (v0 the unconstrained minimum), f(v) = f(v0) + |u|² and
+// plane i reads gᵢᵀu ≥ sᵢ with gᵢ = L⁻¹nᵢ, sᵢ = τ − dᵢ − nᵢᵀv0: the problem is the
+// projection of the origin onto a polyhedron. The walk keeps u = Σ λⱼgⱼ with λ ≥ 0 (dual
+// feasible) and adds the most violated plane with a full or partial step (the partial
+// step drops the active plane whose multiplier reaches 0); it ends at a primal feasible
+// point, which is then the unique optimum.
+
+// Cholesky factor of a symmetric 3x3 matrix (lower triangle, inverse diagonal).
+struct Cholesky3 {
+  double l10 = 0, l20 = 0, l21 = 0, i00 = 0, i11 = 0, i22 = 0;
+  bool Factor(const Eigen::Matrix3d& A) {
+    const double d0 = A(0, 0);
+    if (!(d0 > 0.0)) return false;
+    const double l00 = std::sqrt(d0);
+    i00 = 1.0 / l00;
+    l10 = A(1, 0) * i00;
+    l20 = A(2, 0) * i00;
+    const double d1 = A(1, 1) - l10 * l10;
+    if (!(d1 > 1e-14 * A(1, 1))) return false;
+    i11 = 1.0 / std::sqrt(d1);
+    l21 = (A(2, 1) - l20 * l10) * i11;
+    const double d2 = A(2, 2) - l20 * l20 - l21 * l21;
+    if (!(d2 > 1e-14 * A(2, 2))) return false;
+    i22 = 1.0 / std::sqrt(d2);
+    return std::isfinite(i00 + i11 + i22 + l10 + l20 + l21);
   }
-  for (int iter = 0; iter < 24; ++iter) {
-    // Drop the most negative multiplier first (keeps the walk dual feasible).
-    int worst = -1;
-    double worst_mu = -1e-12;
-    for (int i = 0; i < m; ++i) {
-      if (mu[i] < worst_mu) {
-        worst_mu = mu[i];
-        worst = i;
+  // L⁻¹ x
+  Eigen::Vector3d Forward(const Eigen::Vector3d& x) const {
+    const double y0 = x.x() * i00;
+    const double y1 = (x.y() - l10 * y0) * i11;
+    const double y2 = (x.z() - l20 * y0 - l21 * y1) * i22;
+    return {y0, y1, y2};
+  }
+  // L⁻ᵀ y
+  Eigen::Vector3d Backward(const Eigen::Vector3d& y) const {
+    const double x2 = y.z() * i22;
+    const double x1 = (y.y() - l21 * x2) * i11;
+    const double x0 = (y.x() - l10 * x1 - l20 * x2) * i00;
+    return {x0, x1, x2};
+  }
+};
+
+enum class WalkResult { kOptimal, kGaveUp };
+
+constexpr int kMaxWalkSteps = 40;
+
+WalkResult DualActiveSet(const Cholesky3& L, const Eigen::Vector3d& v0, const Plane* planes,
+                         int k, double tau, Eigen::Vector3d* v_out) {
+  Eigen::Vector3d u = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v = v0;
+  int active[3];
+  Eigen::Vector3d g[3];
+  double lambda[3];
+  int m = 0;
+  int steps = 0;
+  const double accept = 0.5 * tau;
+  for (;;) {
+    int p = -1;
+    double worst = accept;
+    for (int i = 0; i < k; ++i) {
+      const double value = planes[i].n.dot(v) + planes[i].d;
+      if (value < worst) {
+        worst = value;
+        p = i;
       }
     }
-    if (worst < 0) {
-      const Plane* violated = nullptr;
-      double most = 0.0;
-      for (const auto& pl : planes) {
-        const double s = pl.n.dot(v) + pl.d - 0.5 * tau;
-        if (s < most) {
-          bool in_set = false;
-          for (int i = 0; i < m; ++i) in_set = in_set || active[i] == &pl;
-          if (in_set) continue;
-          most = s;
-          violated = &pl;
+    if (p < 0) {
+      *v_out = v;
+      return WalkResult::kOptimal;
+    }
+    for (int j = 0; j < m; ++j) {
+      if (active[j] == p) return WalkResult::kGaveUp;  // rounding: an active plane violated
+    }
+    const Eigen::Vector3d gp = L.Forward(planes[p].n);
+    const double sp = tau - planes[p].d - planes[p].n.dot(v0);
+    const double gp2 = gp.squaredNorm();
+    double lambda_p = 0.0;
+    for (;;) {
+      if (++steps > kMaxWalkSteps) return WalkResult::kGaveUp;
+      // r = (NᵀN)⁻¹Nᵀgp (how the active multipliers trade against the new one) and
+      // z = gp − N r (the primal step direction, orthogonal to the active normals).
+      double r[3] = {0.0, 0.0, 0.0};
+      Eigen::Vector3d z = gp;
+      if (m == 1) {
+        r[0] = g[0].dot(gp) / g[0].squaredNorm();
+        z -= r[0] * g[0];
+      } else if (m == 2) {
+        const double a00 = g[0].squaredNorm();
+        const double a01 = g[0].dot(g[1]);
+        const double a11 = g[1].squaredNorm();
+        const double det = a00 * a11 - a01 * a01;
+        if (!(det > 1e-14 * a00 * a11)) return WalkResult::kGaveUp;
+        const double q0 = g[0].dot(gp);
+        const double q1 = g[1].dot(gp);
+        r[0] = (a11 * q0 - a01 * q1) / det;
+        r[1] = (a00 * q1 - a01 * q0) / det;
+        z -= r[0] * g[0] + r[1] * g[1];
+      } else if (m == 3) {
+        const Eigen::Vector3d c12 = g[1].cross(g[2]);
+        const double det = g[0].dot(c12);
+        if (!(std::abs(det) > 1e-7 * g[0].norm() * c12.norm())) return WalkResult::kGaveUp;
+        r[0] = gp.dot(c12) / det;
+        r[1] = g[0].dot(gp.cross(g[2])) / det;
+        r[2] = g[0].dot(g[1].cross(gp)) / det;
+        z.setZero();
+      }
+      const double zz = z.squaredNorm();
+      const double violation = sp - gp.dot(u);
+      const bool full_possible = zz > 1e-14 * gp2;
+      const double t2 = full_possible ? violation / zz : kInf;
+      double t1 = kInf;
+      int drop = -1;
+      for (int j = 0; j < m; ++j) {
+        if (r[j] > 0.0) {
+          const double t = lambda[j] / r[j];
+          if (t < t1) {
+            t1 = t;
+            drop = j;
+          }
         }
       }
-      if (violated == nullptr) {
-        Candidate c;
+      // No dual step either: the planes admit no point (or are numerically dependent);
+      // the enumeration decides.
+      if (drop < 0 && !full_possible) return WalkResult::kGaveUp;
+      const double t = std::min(t1, t2);
+      if (full_possible) u += t * z;
+      for (int j = 0; j < m; ++j) lambda[j] -= t * r[j];
+      lambda_p += t;
+      if (full_possible && t2 <= t1) {
+        active[m] = p;
+        g[m] = gp;
+        lambda[m] = lambda_p;
+        ++m;
+        break;
+      }
+      // Partial step: plane `drop` leaves the active set, p stays pending.
+      --m;
+      active[drop] = active[m];
+      g[drop] = g[m];
+      lambda[drop] = lambda[m];
+    }
+    v = v0 + L.Backward(u);
+    if (!v.allFinite()) return WalkResult::kGaveUp;
+  }
+}
+
+ContractionPoint Optimise(const Problem& p, const Plane* planes, int k, double tau) {
+  Cholesky3 L;
+  if (L.Factor(p.A)) {
+    const Eigen::Vector3d v0 = -L.Backward(L.Forward(p.b));
+    Eigen::Vector3d v;
+    switch (DualActiveSet(L, v0, planes, k, tau, &v)) {
+      case WalkResult::kOptimal: {
+        ContractionPoint c;
         c.feasible = true;
         c.v = v;
         c.cost = p.Eval(v);
         return c;
       }
-      if (m == 3) {
-        // Four candidate planes in 3-D: swap the new one for one of the three whose
-        // replacement keeps every multiplier non-negative.
-        bool swapped = false;
-        for (int r = 0; r < 3 && !swapped; ++r) {
-          const Plane* trial[3] = {active[0], active[1], active[2]};
-          trial[r] = violated;
-          Eigen::Vector3d tv;
-          double tmu[3];
-          if (!SolveEquality(p, trial, 3, tau, &tv, tmu)) continue;
-          if (tmu[0] < 0.0 || tmu[1] < 0.0 || tmu[2] < 0.0) continue;
-          active[r] = violated;
-          swapped = true;
-        }
-        if (!swapped) break;
-      } else {
-        active[m++] = violated;
-      }
-    } else {
-      active[worst] = active[m - 1];
-      --m;
+      case WalkResult::kGaveUp:
+        break;
     }
-    if (!SolveEquality(p, active, m, tau, &v, mu)) break;
   }
-  ++*fallbacks;
-  return EnumerateContraction(p, planes, tau);
+  return Enumerate(p, planes, k, tau);
 }
 
-// 16 bytes keep the heap cache friendly. `stamp` mixes both endpoint versions; a stale
+// Lower bound of the constrained optimum: the unconstrained quadric minimum. It ignores the
+// planes, so it stays a lower bound when a neighbour's contraction changes the star
+// (only a change of an endpoint's quadric, which re-pushes the edge, invalidates it).
+// Keys that include the star planes (worst single violated plane) were measured: 2.6
+// instead of 5.6 evaluations per contraction on igea, but the contraction order they
+// give grew the UR5 ε = 0.01 decomposition from 38 to 49 pieces (docs/geometry.md).
+double QuadricMinimum(const Problem& p) {
+  Cholesky3 L;
+  if (!L.Factor(p.A)) return 0.0;
+  const Eigen::Vector3d v0 = -L.Backward(L.Forward(p.b));
+  const double value = p.c + p.b.dot(v0);
+  return std::isfinite(value) ? std::max(value, 0.0) : 0.0;
+}
+
+// 20 bytes keep the heap cache friendly. `stamp` mixes both endpoint versions; a stale
 // entry that slips through only costs one extra evaluation (costs and the link condition
-// are recomputed on pop), it can never break enclosure.
+// are recomputed on pop), it can never break enclosure. `slot` names a cached optimum
+// (re-queued entries) or is kNil.
 struct Entry {
   float key;
-  std::uint32_t a, b, stamp;
+  std::uint32_t a, b, stamp, slot;
   bool operator<(const Entry& o) const { return key > o.key; }  // min-heap via std heap
 };
+
+// The optimum of a re-queued edge, valid while neither endpoint's star changes.
+struct CachedOptimum {
+  Eigen::Vector3d v;
+  double cost;
+  std::uint32_t geom_a, geom_b;
+};
+
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 class Simplifier {
  public:
   Simplifier(const TriangleMesh& mesh, const BoundingMeshOptions& options)
       : options_(options) {
     const std::size_t n = mesh.vertices.size();
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(kInf);
     Eigen::Vector3d hi = -lo;
     for (const auto& v : mesh.vertices) {
       lo = lo.cwiseMin(v);
@@ -270,99 +390,42 @@ class Simplifier {
       for (auto& t : tri_) std::swap(t[1], t[2]);
     }
     tri_alive_.assign(tri_.size(), 1);
+    plane_.resize(tri_.size());
     quad_.assign(n, Quadric{});
     vfirst_.assign(n, kNil);
     cnext_.assign(tri_.size() * 3, kNil);
+    valence_.assign(n, 0);
     alive_.assign(n, 0);
     version_.assign(n, 0);
-    mark_a_.assign(n, 0);
-    mark_b_.assign(n, 0);
-    for (std::uint32_t t = 0; t < tri_.size(); ++t) {
+    mark_.assign(n, 0);
+    geom_.assign(n, 0);
+    // Corner lists in reverse order, so each vertex lists its triangles in input order.
+    for (std::size_t tt = tri_.size(); tt-- > 0;) {
+      const auto t = static_cast<std::uint32_t>(tt);
       for (int k = 0; k < 3; ++k) {
         const std::uint32_t v = tri_[t][k];
         cnext_[3 * t + k] = vfirst_[v];
         vfirst_[v] = 3 * t + k;
         alive_[v] = 1;
+        ++valence_[v];
       }
-      Plane pl;
-      if (TrianglePlane(t, &pl)) {
+    }
+    for (std::uint32_t t = 0; t < tri_.size(); ++t) {
+      UpdatePlane(t);
+      const Plane& pl = plane_[t];
+      if (std::isfinite(pl.d)) {
         for (int k = 0; k < 3; ++k) quad_[tri_[t][k]].AddPlane(pl.n, pl.d);
       }
     }
-    TriangleMesh oriented{{}, tri_};
-    oriented.vertices.resize(n);
-    frozen_ = internal::IrregularVertices(oriented);
+    FreezeIrregular();
     cos_turn_ = std::cos(options.max_normal_turn);
-    star_.reserve(64);
-    planes_.reserve(64);
+    eps2_ = options.epsilon * options.epsilon;
+    star_a_.reserve(64);
+    star_b_.reserve(64);
+    planes_.reserve(128);
+    cache_.reserve(1024);
   }
 
-  TriangleMesh Run(BoundingMeshStats* stats) {
-    const auto classify_start = std::chrono::steady_clock::now();
-    if (options_.freeze_unsupported && options_.direction == BoundingDirection::kOutward) {
-      FreezeUnsupported(stats);
-    }
-    stats->classify_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - classify_start).count();
-    const auto start = std::chrono::steady_clock::now();
-    timespec cpu_start{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu_start);
-    std::size_t live_vertices = 0;
-    for (std::size_t v = 0; v < alive_.size(); ++v) {
-      if (alive_[v]) {
-        ++live_vertices;
-        if (frozen_[v]) ++stats->frozen_vertices;
-      }
-    }
-    stats->input_vertices = live_vertices;
-    stats->input_triangles = tri_.size();
-    // Initial queue: every interior edge once (from the triangle where a < b along it).
-    heap_.reserve(tri_.size() * 2);
-    for (std::uint32_t t = 0; t < tri_.size(); ++t) {
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t a = tri_[t][k];
-        const std::uint32_t b = tri_[t][(k + 1) % 3];
-        if (a < b) PushLowerBound(a, b);
-      }
-    }
-    std::make_heap(heap_.begin(), heap_.end());
-    const double eps2 = options_.epsilon * options_.epsilon;
-    while (!heap_.empty()) {
-      if (options_.target_vertices > 0 && live_vertices <= options_.target_vertices) break;
-      std::pop_heap(heap_.begin(), heap_.end());
-      Entry e = heap_.back();
-      heap_.pop_back();
-      if (!alive_[e.a] || !alive_[e.b] || Stamp(e.a, e.b) != e.stamp) continue;
-      if (e.key >= eps2) break;  // (quadric lower bounds or earlier exact costs)
-      // Exact cost with the current stars (they may have changed since the push).
-      ++stats->evaluations;
-      const Candidate c = Evaluate(e.a, e.b);
-      if (!c.feasible || c.cost >= eps2) continue;  // re-queued when a's quadric changes
-      // Compare as stored (float) so an entry re-queued with its exact key is accepted
-      // the next time it comes up: no ping-pong between nearly equal costs.
-      if (!heap_.empty() && static_cast<float>(c.cost) > heap_.front().key) {
-        e.key = static_cast<float>(c.cost);  // a priority only: the exact cost is recomputed when popped
-        heap_.push_back(e);
-        std::push_heap(heap_.begin(), heap_.end());
-        continue;
-      }
-      if (Contract(e.a, e.b, c.v)) {
-        ++stats->contractions;
-        --live_vertices;
-        stats->max_cost = std::max(stats->max_cost, c.cost);
-      }
-    }
-    stats->exhaustive_searches = fallbacks_;
-    stats->seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    timespec cpu_end{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu_end);
-    stats->cpu_seconds = static_cast<double>(cpu_end.tv_sec - cpu_start.tv_sec) +
-                         1e-9 * static_cast<double>(cpu_end.tv_nsec - cpu_start.tv_nsec);
-    return Extract(stats);
-  }
-
- private:
   // Vertices of triangles whose back side is outside the input solid are not protected by
   // the enclosure argument (it only covers points of {w >= 1/2} and their limits): keep them
   // where they are. Positions are still the input's (relative to centre_).
@@ -377,19 +440,127 @@ class Simplifier {
     }
   }
 
-  bool TrianglePlane(std::uint32_t t, Plane* pl) const {
+  TriangleMesh Run(BoundingMeshStats* stats) {
+    std::size_t live_vertices = 0;
+    for (std::size_t v = 0; v < alive_.size(); ++v) {
+      if (alive_[v]) {
+        ++live_vertices;
+        if (frozen_[v]) ++stats->frozen_vertices;
+      }
+    }
+    stats->input_vertices = live_vertices;
+    stats->input_triangles = tri_.size();
+    InitialQueue();
+    const double eps2 = eps2_;
+    while (!heap_.empty()) {
+      if (options_.target_vertices > 0 && live_vertices <= options_.target_vertices) break;
+      std::pop_heap(heap_.begin(), heap_.end());
+      const Entry e = heap_.back();
+      heap_.pop_back();
+      bool cached = false;
+      if (e.slot != kNil) {
+        const CachedOptimum& k = cache_[e.slot];
+        cached = k.geom_a == geom_[e.a] && k.geom_b == geom_[e.b];
+        free_slots_.push_back(e.slot);
+      }
+      if (!alive_[e.a] || !alive_[e.b] || Stamp(e.a, e.b) != e.stamp) continue;
+      if (e.key >= eps2) break;  // lower bounds (or exact costs of re-queued entries)
+      ContractionPoint c;
+      if (cached) {
+        // Re-queued with its exact cost and neither star changed since: same optimum.
+        const CachedOptimum& k = cache_[e.slot];
+        c.feasible = true;
+        c.v = k.v;
+        c.cost = k.cost;
+        GatherStar(e.a, &star_a_);
+        GatherStar(e.b, &star_b_);
+      } else {
+        // Exact cost with the current stars (they may have changed since the push).
+        ++stats->evaluations;
+        c = Evaluate(e.a, e.b);
+        if (!c.feasible || c.cost >= eps2) continue;  // re-queued when a or b moves
+        // Compare as stored (float) so an entry re-queued with its exact key is accepted
+        // the next time it comes up: no ping-pong between nearly equal costs.
+        if (!heap_.empty() && static_cast<float>(c.cost) > heap_.front().key) {
+          Push(Entry{static_cast<float>(c.cost), e.a, e.b, e.stamp, CacheOptimum(e.a, e.b, c)});
+          continue;
+        }
+      }
+      if (Contract(e.a, e.b, c.v)) {
+        ++stats->contractions;
+        --live_vertices;
+        stats->max_cost = std::max(stats->max_cost, c.cost);
+      }
+    }
+    stats->exhaustive_searches = fallbacks_;
+    stats->queue_pushes = pushes_;
+    return Extract(stats);
+  }
+
+ private:
+  void UpdatePlane(std::uint32_t t) {
     const Eigen::Vector3d& p0 = pos_[tri_[t][0]];
     const Eigen::Vector3d n = (pos_[tri_[t][1]] - p0).cross(pos_[tri_[t][2]] - p0);
     const double len = n.norm();
-    if (!(len > 1e-300)) return false;
-    pl->n = n / len;
-    pl->d = -pl->n.dot(p0);
-    return true;
+    Plane& pl = plane_[t];
+    if (!(len > 1e-300)) {
+      pl.n.setZero();
+      pl.d = kInf;  // degenerate: no constraint (the certified side test rejects it)
+      return;
+    }
+    pl.n = n / len;
+    pl.d = -pl.n.dot(p0);
   }
 
-  // Live triangles around v, pruning dead corners from its list on the way.
-  template <typename F>
-  void ForEachTriangle(std::uint32_t v, F&& f) {
+  // Boundary, non-manifold and inconsistently oriented vertices (the same set as
+  // internal::IrregularVertices, in linear time from the corner lists): a vertex is
+  // regular iff its triangles form one closed fan, every edge to a neighbour used once in
+  // each direction.
+  void FreezeIrregular() {
+    frozen_.assign(pos_.size(), 0);
+    for (const auto& t : tri_) {
+      if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+        for (auto v : t) frozen_[v] = 1;
+      }
+    }
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> prev;  // (previous vertex, slot)
+    std::vector<std::uint32_t> next;
+    for (std::uint32_t v = 0; v < pos_.size(); ++v) {
+      if (vfirst_[v] == kNil || frozen_[v]) continue;
+      prev.clear();
+      next.clear();
+      for (std::uint32_t c = vfirst_[v]; c != kNil; c = cnext_[c]) {
+        const auto& tr = tri_[c / 3];
+        const int k = static_cast<int>(c % 3);
+        next.push_back(tr[(k + 1) % 3]);
+        prev.emplace_back(tr[(k + 2) % 3], static_cast<std::uint32_t>(prev.size()));
+      }
+      std::sort(prev.begin(), prev.end());
+      bool regular = true;
+      for (std::size_t i = 1; i < prev.size() && regular; ++i) {
+        regular = prev[i].first != prev[i - 1].first;
+      }
+      // successor of slot i: the slot whose previous vertex is next[i]; one cycle through
+      // every slot, each reached once (so next values are distinct too).
+      std::size_t slot = 0;
+      for (std::size_t step = 0; step < next.size() && regular; ++step) {
+        const auto it = std::lower_bound(prev.begin(), prev.end(),
+                                         std::make_pair(next[slot], std::uint32_t{0}));
+        if (it == prev.end() || it->first != next[slot]) {
+          regular = false;
+          break;
+        }
+        slot = it->second;
+        if (slot == 0 && step + 1 < next.size()) regular = false;
+      }
+      if (regular && slot != 0) regular = false;
+      if (!regular) frozen_[v] = 1;
+    }
+  }
+
+  // Live corners around v (3·triangle + position), pruning dead ones from its list.
+  void GatherStar(std::uint32_t v, std::vector<std::uint32_t>* out) {
+    out->clear();
     std::uint32_t* link = &vfirst_[v];
     while (*link != kNil) {
       const std::uint32_t c = *link;
@@ -397,8 +568,24 @@ class Simplifier {
         *link = cnext_[c];
         continue;
       }
-      f(c / 3, c % 3);
+      out->push_back(c);
       link = &cnext_[c];
+    }
+  }
+
+  bool HasVertex(std::uint32_t corner, std::uint32_t x) const {
+    const auto& tr = tri_[corner / 3];
+    const std::uint32_t k = corner % 3;
+    return tr[k == 2 ? 0 : k + 1] == x || tr[k == 0 ? 2 : k - 1] == x;
+  }
+
+  // Appends the constraint planes of the listed corners' triangles, skipping those that
+  // also contain `skip` (already gathered from the other endpoint) and degenerate ones.
+  void AppendPlanes(const std::vector<std::uint32_t>& star, std::uint32_t skip) {
+    for (const std::uint32_t c : star) {
+      if (skip != kNil && HasVertex(c, skip)) continue;
+      const Plane& pl = plane_[c / 3];
+      if (std::isfinite(pl.d)) planes_.push_back(pl);
     }
   }
 
@@ -406,148 +593,179 @@ class Simplifier {
     return version_[a] * 0x9E3779B1u + version_[b];
   }
 
-  void PushLowerBound(std::uint32_t a, std::uint32_t b) {
-    if (frozen_[a] || frozen_[b]) return;
+  void Push(const Entry& e) {
+    heap_.push_back(e);
+    std::push_heap(heap_.begin(), heap_.end());
+  }
+
+  // Lower-bound key of edge (a, b).
+  Entry BoundEntry(std::uint32_t a, std::uint32_t b) {
     const Problem p = MakeProblem(quad_[a], quad_[b], 0.5 * (pos_[a] + pos_[b]));
-    Eigen::Vector3d v;
-    double mu[1];
-    if (!SolveEquality(p, nullptr, 0, 0.0, &v, mu)) v = 0.5 * (pos_[a] + pos_[b]);
-    const double key = std::max(p.Eval(v), 0.0);
-    heap_.push_back(Entry{static_cast<float>(key), a, b, Stamp(a, b)});
+    ++pushes_;
+    return Entry{static_cast<float>(QuadricMinimum(p)), a, b, Stamp(a, b), kNil};
   }
 
-  void PushAndHeapify(std::uint32_t a, std::uint32_t b) {
-    const std::size_t before = heap_.size();
-    PushLowerBound(a, b);
-    if (heap_.size() > before) std::push_heap(heap_.begin(), heap_.end());
-  }
-
-  void CollectPlanes(std::uint32_t a, std::uint32_t b) {
-    planes_.clear();
-    auto add = [&](std::uint32_t t, int) {
-      Plane pl;
-      if (!TrianglePlane(t, &pl)) return;
-      for (auto& q : planes_) {
-        if ((q.n - pl.n).squaredNorm() < 1e-24) {
-          q.d = std::min(q.d, pl.d);
-          return;
-        }
+  // Initial queue: every edge between two movable vertices once (from the triangle where
+  // a < b along it), keyed by its bound.
+  void InitialQueue() {
+    heap_.reserve(tri_.size() * 3 / 2);
+    for (std::uint32_t t = 0; t < tri_.size(); ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t a = tri_[t][k];
+        const std::uint32_t b = tri_[t][(k + 1) % 3];
+        if (a >= b || frozen_[a] || frozen_[b]) continue;
+        const Entry e = BoundEntry(a, b);
+        if (e.key < eps2_) heap_.push_back(e);
       }
-      planes_.push_back(pl);
-    };
-    ForEachTriangle(a, add);
-    ForEachTriangle(b, [&](std::uint32_t t, int k) {
-      const auto& tr = tri_[t];
-      if (tr[(k + 1) % 3] == a || tr[(k + 2) % 3] == a) return;  // already seen from a
-      add(t, k);
-    });
+    }
+    std::make_heap(heap_.begin(), heap_.end());
   }
 
-  Candidate Evaluate(std::uint32_t a, std::uint32_t b) {
-    CollectPlanes(a, b);
+  // Re-keys every edge around a after a moved (a's star is in star_a_).
+  void PushEdgesAround(std::uint32_t a) {
+    for (const std::uint32_t c : star_a_) {
+      const std::uint32_t b = tri_[c / 3][(c % 3 + 1) % 3];
+      if (frozen_[b]) continue;
+      const Entry e = BoundEntry(a, b);
+      if (e.key < eps2_) Push(e);  // an edge whose bound reaches ε² is never contracted
+    }
+  }
+
+  std::uint32_t CacheOptimum(std::uint32_t a, std::uint32_t b, const ContractionPoint& c) {
+    std::uint32_t slot;
+    if (!free_slots_.empty()) {
+      slot = free_slots_.back();
+      free_slots_.pop_back();
+    } else {
+      slot = static_cast<std::uint32_t>(cache_.size());
+      cache_.emplace_back();
+    }
+    cache_[slot] = CachedOptimum{c.v, c.cost, geom_[a], geom_[b]};
+    return slot;
+  }
+
+  // Exact optimum for contracting (a, b); leaves both stars in star_a_ / star_b_.
+  ContractionPoint Evaluate(std::uint32_t a, std::uint32_t b) {
+    GatherStar(a, &star_a_);
+    GatherStar(b, &star_b_);
+    planes_.clear();
+    AppendPlanes(star_a_, kNil);
+    AppendPlanes(star_b_, a);
     const Problem p = MakeProblem(quad_[a], quad_[b], 0.5 * (pos_[a] + pos_[b]));
-    return OptimiseContraction(p, planes_, tau_, &fallbacks_);
+    ContractionPoint c = Optimise(p, planes_.data(), static_cast<int>(planes_.size()), tau_);
+    if (c.enumerated) ++fallbacks_;
+    return c;
   }
 
-  std::size_t Valence(std::uint32_t v) {
-    std::size_t count = 0;
-    ForEachTriangle(v, [&](std::uint32_t, int) { ++count; });
-    return count;
+  // Shewchuk's orient3d error bound: is v provably on the outer side of triangle t?
+  bool ProvablyOutside(std::uint32_t t, const Eigen::Vector3d& v) const {
+    const auto& tr = tri_[t];
+    const Eigen::Vector3d e1 = pos_[tr[1]] - pos_[tr[0]];
+    const Eigen::Vector3d e2 = pos_[tr[2]] - pos_[tr[0]];
+    const Eigen::Vector3d e3 = v - pos_[tr[0]];
+    const double det = e1.cross(e2).dot(e3);
+    const Eigen::Vector3d a1 = e1.cwiseAbs();
+    const Eigen::Vector3d a2 = e2.cwiseAbs();
+    const Eigen::Vector3d a3 = e3.cwiseAbs();
+    const double permanent = a3.x() * (a1.y() * a2.z() + a1.z() * a2.y()) +
+                             a3.y() * (a1.z() * a2.x() + a1.x() * a2.z()) +
+                             a3.z() * (a1.x() * a2.y() + a1.y() * a2.x());
+    // Shewchuk's orient3d bound is 7.8e-16 · permanent; 1e-15 leaves headroom.
+    return det > 1e-15 * permanent;
   }
 
+  // Moving corner c's vertex to v keeps its triangle non-degenerate and turns its normal
+  // by at most max_normal_turn.
+  bool KeepsOrientation(std::uint32_t c, const Eigen::Vector3d& v) const {
+    const auto& tr = tri_[c / 3];
+    const std::uint32_t k = c % 3;
+    const Eigen::Vector3d& p1 = pos_[tr[k == 2 ? 0 : k + 1]];
+    const Eigen::Vector3d& p2 = pos_[tr[k == 0 ? 2 : k - 1]];
+    const Eigen::Vector3d new_n = (p1 - v).cross(p2 - v);
+    const double nn = new_n.norm();
+    return nn > 1e-20 * diag_ * diag_ && new_n.dot(plane_[c / 3].n) >= cos_turn_ * nn;
+  }
+
+  // Contracts b into a at v if the link condition, the certified side test and the
+  // fold-over guard allow it. star_a_ / star_b_ hold the current stars (from Evaluate).
   bool Contract(std::uint32_t a, std::uint32_t b, const Eigen::Vector3d& v) {
     // Link condition: the common neighbours of a and b are exactly the two opposite
     // vertices of the two triangles sharing edge ab.
-    ++stamp_;
-    ForEachTriangle(a, [&](std::uint32_t t, int) {
-      for (auto x : tri_[t]) mark_a_[x] = stamp_;
-    });
+    if (++stamp_ == 0) {
+      std::fill(mark_.begin(), mark_.end(), 0);
+      stamp_ = 1;
+    }
+    for (const std::uint32_t c : star_a_) {
+      for (const auto x : tri_[c / 3]) mark_[x] = stamp_;
+    }
     int shared = 0;
     std::uint32_t opposite[2] = {kNil, kNil};
+    std::uint32_t dead[2] = {kNil, kNil};
     int common = 0;
-    ForEachTriangle(b, [&](std::uint32_t t, int k) {
-      const auto& tr = tri_[t];
-      if (tr[(k + 1) % 3] == a || tr[(k + 2) % 3] == a) {
-        const std::uint32_t o = tr[(k + 1) % 3] == a ? tr[(k + 2) % 3] : tr[(k + 1) % 3];
-        if (shared < 2) opposite[shared] = o;
+    for (const std::uint32_t c : star_b_) {
+      const auto& tr = tri_[c / 3];
+      const std::uint32_t k = c % 3;
+      const std::uint32_t x1 = tr[k == 2 ? 0 : k + 1];
+      const std::uint32_t x2 = tr[k == 0 ? 2 : k - 1];
+      if (x1 == a || x2 == a) {
+        if (shared < 2) {
+          opposite[shared] = x1 == a ? x2 : x1;
+          dead[shared] = c / 3;
+        }
         ++shared;
       }
-      for (auto x : tr) {
-        if (x == a || x == b) continue;
-        if (mark_a_[x] == stamp_ && mark_b_[x] != stamp_) {
-          mark_b_[x] = stamp_;
+      for (const std::uint32_t x : {x1, x2}) {
+        if (x != a && mark_[x] == stamp_) {
+          mark_[x] = 0;  // count each common neighbour once
           ++common;
         }
       }
-    });
+    }
     if (shared != 2 || common != 2 || opposite[0] == opposite[1]) return false;
-    if (Valence(opposite[0]) <= 3 || Valence(opposite[1]) <= 3) return false;
-    // Certified side test (Shewchuk's orient3d error bound): v' must be on the outer side
-    // of every star triangle in exact arithmetic, not only of the rounded unit planes the
-    // optimiser used (slivers have badly rounded normals). This is what the enclosure
-    // proof needs: every tetrahedron (t, v') is positively oriented.
-    bool ok = true;
-    auto outer_side = [&](std::uint32_t t, int) {
-      const auto& tr = tri_[t];
-      const Eigen::Vector3d e1 = pos_[tr[1]] - pos_[tr[0]];
-      const Eigen::Vector3d e2 = pos_[tr[2]] - pos_[tr[0]];
-      const Eigen::Vector3d e3 = v - pos_[tr[0]];
-      const double det = e1.cross(e2).dot(e3);
-      const Eigen::Vector3d a1 = e1.cwiseAbs();
-      const Eigen::Vector3d a2 = e2.cwiseAbs();
-      const Eigen::Vector3d a3 = e3.cwiseAbs();
-      const double permanent = a3.x() * (a1.y() * a2.z() + a1.z() * a2.y()) +
-                               a3.y() * (a1.z() * a2.x() + a1.x() * a2.z()) +
-                               a3.z() * (a1.x() * a2.y() + a1.y() * a2.x());
-      // Shewchuk's orient3d bound is 7.8e-16 · permanent; 1e-15 leaves headroom.
-      const double bound = 1e-15 * permanent;
-      if (!(det > bound)) ok = false;
-    };
-    ForEachTriangle(a, outer_side);
-    if (!ok) return false;
-    ForEachTriangle(b, outer_side);
-    if (!ok) return false;
+    if (valence_[opposite[0]] <= 3 || valence_[opposite[1]] <= 3) return false;
+    // Certified side test: v' must be on the outer side of every star triangle in exact
+    // arithmetic, not only of the rounded unit planes the optimiser used (slivers have
+    // badly rounded normals). This is what the enclosure proof needs: every tetrahedron
+    // (t, v') is positively oriented.
+    for (const std::uint32_t c : star_a_) {
+      if (!ProvablyOutside(c / 3, v)) return false;
+    }
+    for (const std::uint32_t c : star_b_) {
+      if (!HasVertex(c, a) && !ProvablyOutside(c / 3, v)) return false;
+    }
     // Fold-over and degeneracy guard on every surviving triangle.
-    auto check = [&](std::uint32_t t, int k, std::uint32_t other) {
-      const auto& tr = tri_[t];
-      if (tr[(k + 1) % 3] == other || tr[(k + 2) % 3] == other) return;  // removed
-      const Eigen::Vector3d& p1 = pos_[tr[(k + 1) % 3]];
-      const Eigen::Vector3d& p2 = pos_[tr[(k + 2) % 3]];
-      const Eigen::Vector3d old_n = (p1 - pos_[tr[k]]).cross(p2 - pos_[tr[k]]);
-      const Eigen::Vector3d new_n = (p1 - v).cross(p2 - v);
-      const double nn = new_n.norm();
-      if (!(nn > 1e-20 * diag_ * diag_) ||
-          new_n.dot(old_n) < cos_turn_ * nn * old_n.norm()) {
-        ok = false;
-      }
-    };
-    ForEachTriangle(a, [&](std::uint32_t t, int k) { check(t, k, b); });
-    if (!ok) return false;
-    ForEachTriangle(b, [&](std::uint32_t t, int k) { check(t, k, a); });
-    if (!ok) return false;
+    for (const std::uint32_t c : star_a_) {
+      if (!HasVertex(c, b) && !KeepsOrientation(c, v)) return false;
+    }
+    for (const std::uint32_t c : star_b_) {
+      if (!HasVertex(c, a) && !KeepsOrientation(c, v)) return false;
+    }
     // Apply: b merges into a at v.
-    ForEachTriangle(b, [&](std::uint32_t t, int k) {
-      const auto& tr = tri_[t];
-      if (tr[(k + 1) % 3] == a || tr[(k + 2) % 3] == a) tri_alive_[t] = 0;
-    });
-    std::uint32_t c = vfirst_[b];
-    while (c != kNil) {
-      const std::uint32_t next = cnext_[c];
-      if (tri_alive_[c / 3]) {
-        tri_[c / 3][c % 3] = a;
-        cnext_[c] = vfirst_[a];
-        vfirst_[a] = c;
-      }
-      c = next;
+    ++tick_;
+    tri_alive_[dead[0]] = 0;
+    tri_alive_[dead[1]] = 0;
+    --valence_[opposite[0]];
+    --valence_[opposite[1]];
+    valence_[a] = valence_[a] + valence_[b] - 4;
+    for (const std::uint32_t c : star_b_) {
+      if (!tri_alive_[c / 3]) continue;
+      tri_[c / 3][c % 3] = a;
+      cnext_[c] = vfirst_[a];
+      vfirst_[a] = c;
     }
     vfirst_[b] = kNil;
     alive_[b] = 0;
     pos_[a] = v;
     quad_[a] += quad_[b];
-    // Only a's quadric changed, so only edges around a need new lower bounds; entries of
-    // other edges keep valid lower bounds and get their exact cost when popped.
     ++version_[a];
-    ForEachTriangle(a, [&](std::uint32_t t, int k) { PushAndHeapify(a, tri_[t][(k + 1) % 3]); });
+    GatherStar(a, &star_a_);
+    for (const std::uint32_t c : star_a_) {
+      UpdatePlane(c / 3);
+      for (const auto x : tri_[c / 3]) geom_[x] = tick_;  // their stars changed
+    }
+    // Only a's quadric changed, so only edges around a get new keys; other edges whose
+    // star changed keep their keys as priorities and get their exact cost when popped.
+    PushEdgesAround(a);
     return true;
   }
 
@@ -578,23 +796,49 @@ class Simplifier {
   double diag_ = 0;
   double tau_ = 0;
   double cos_turn_ = 0;
+  double eps2_ = 0;
   std::vector<Eigen::Vector3d> pos_;
   std::vector<std::array<std::uint32_t, 3>> tri_;
+  std::vector<Plane> plane_;  // per triangle: current unit normal and offset
   std::vector<char> tri_alive_;
   std::vector<Quadric> quad_;
-  std::vector<std::uint32_t> vfirst_, cnext_;
+  std::vector<std::uint32_t> vfirst_, cnext_;  // vertex → corner linked lists
+  std::vector<std::uint32_t> valence_;         // live triangles per vertex
   std::vector<char> alive_, frozen_;
-  std::vector<std::uint32_t> version_, mark_a_, mark_b_;
+  std::vector<std::uint32_t> version_, mark_;
+  std::vector<std::uint32_t> geom_;  // per vertex: changes whenever its star changes
   std::uint32_t stamp_ = 0;
-  std::vector<std::uint32_t> star_, ring_;
-  std::vector<Plane> planes_;
+  std::uint32_t tick_ = 0;  // contractions so far (< vertex count: never wraps)
+  std::vector<std::uint32_t> star_a_, star_b_;  // scratch: corners around a and b
+  std::vector<Plane> planes_;                   // scratch: constraint planes
   std::vector<Entry> heap_;
-
- public:
+  std::vector<CachedOptimum> cache_;
+  std::vector<std::uint32_t> free_slots_;
   std::size_t fallbacks_ = 0;
+  std::size_t pushes_ = 0;
 };
 
+Problem ProblemOf(const Eigen::Matrix3d& A, const Eigen::Vector3d& b, double c) {
+  Problem p;
+  p.A = A;
+  p.b = b;
+  p.c = c;
+  return p;
+}
+
 }  // namespace
+
+ContractionPoint SolveContractionPoint(const Eigen::Matrix3d& A, const Eigen::Vector3d& b,
+                                       double c, std::span<const ContractionPlane> planes,
+                                       double tau) {
+  return Optimise(ProblemOf(A, b, c), planes.data(), static_cast<int>(planes.size()), tau);
+}
+
+ContractionPoint EnumerateContractionPoint(const Eigen::Matrix3d& A, const Eigen::Vector3d& b,
+                                           double c, std::span<const ContractionPlane> planes,
+                                           double tau) {
+  return Enumerate(ProblemOf(A, b, c), planes.data(), static_cast<int>(planes.size()), tau);
+}
 
 TriangleMesh ComputeBoundingMesh(const TriangleMesh& mesh, const BoundingMeshOptions& options,
                                  BoundingMeshStats* stats) {
@@ -629,8 +873,25 @@ TriangleMesh ComputeBoundingMesh(const TriangleMesh& mesh, const BoundingMeshOpt
   if (stats == nullptr) stats = &local;
   *stats = BoundingMeshStats{};
   if (mesh.triangles.empty()) return {};
+  const auto wall_start = std::chrono::steady_clock::now();
+  const double cpu_start = ThreadCpuSeconds();
   Simplifier simplifier(mesh, options);
-  return simplifier.Run(stats);
+  double classify_cpu = 0.0;
+  if (options.freeze_unsupported && options.direction == BoundingDirection::kOutward) {
+    const auto classify_start = std::chrono::steady_clock::now();
+    const double classify_cpu_start = ThreadCpuSeconds();
+    simplifier.FreezeUnsupported(stats);
+    classify_cpu = ThreadCpuSeconds() - classify_cpu_start;
+    stats->classify_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - classify_start)
+            .count();
+  }
+  TriangleMesh out = simplifier.Run(stats);
+  stats->seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count() -
+      stats->classify_seconds;
+  stats->cpu_seconds = ThreadCpuSeconds() - cpu_start - classify_cpu;
+  return out;
 }
 
 }  // namespace kaboum::geometry

@@ -1,8 +1,8 @@
-// Bounding mesh simplification speed (issue 3, acceptance 4): contractions per second on
-// one thread, on igea.faces.ply (134k vertices) when the shared data is present, else on
-// a generated lumpy blob. Baseline measured in the same run: the same loop restricted to
-// Garland–Heckbert's unconstrained placement is not available, so the baseline reported
-// is the cost of repairing (welding) the input mesh, a linear pass over the same data.
+// Bounding mesh simplification speed (issue 3, acceptance 4): contractions per CPU second
+// of the contraction loop on one thread, on igea.faces.ply (134k vertices) when the shared
+// data is present, and always on a generated lumpy blob (icosphere level 6 or 7, 41k/164k
+// vertices; level 3 in smoke runs) so a fresh clone measures too. Baseline measured in the
+// same run: repairing (welding) the same input, a linear pass over the same data.
 #include <cstdint>
 #include <cstdlib>
 #include <string>
@@ -11,6 +11,7 @@
 
 #include "kaboum/geometry/bounding_mesh.h"
 #include "kaboum/geometry/mesh_io.h"
+#include "kaboum/geometry/mesh_repair.h"
 #include "kaboum/geometry/mesh_shapes.h"
 #include "kaboum/testing/data.h"
 
@@ -20,32 +21,31 @@ using namespace kaboum::geometry;
 
 bool Smoke() { return std::getenv("KABOUM_BENCH_SMOKE") != nullptr; }
 
-const TriangleMesh& Input(std::string* name) {
-  static std::string label;
-  static const TriangleMesh mesh = [] {
-    const auto path = kaboum::testing::SharedData("meshes/igea.faces.ply");
-    if (!Smoke() && !path.empty()) {
-      label = "igea.faces.ply";
-      return LoadMesh(path).mesh;
-    }
-    label = "generated blob";
-    return MakeBlob(Smoke() ? 3 : 7, 0.3, 42);
-  }();
-  *name = label;
+const TriangleMesh& Igea() {
+  static const TriangleMesh mesh =
+      LoadMesh(kaboum::testing::SharedData("meshes/igea.faces.ply")).mesh;
   return mesh;
 }
 
-void BM_BoundingMeshSimplification(benchmark::State& state) {
-  std::string name;
-  const TriangleMesh& mesh = Input(&name);
-  BoundingMeshOptions options;
+const TriangleMesh& Blob() {
+  static const TriangleMesh mesh = MakeBlob(Smoke() ? 3 : 7, 0.3, 42);
+  return mesh;
+}
+
+double Diagonal(const TriangleMesh& mesh) {
   Eigen::Vector3d lo = mesh.vertices.front();
   Eigen::Vector3d hi = lo;
   for (const auto& v : mesh.vertices) {
     lo = lo.cwiseMin(v);
     hi = hi.cwiseMax(v);
   }
-  options.epsilon = 1e-3 * static_cast<double>(state.range(0)) * (hi - lo).norm();
+  return (hi - lo).norm();
+}
+
+// Argument: ε in thousandths of the bounding-box diagonal.
+void Simplify(benchmark::State& state, const TriangleMesh& mesh) {
+  BoundingMeshOptions options;
+  options.epsilon = 1e-3 * static_cast<double>(state.range(0)) * Diagonal(mesh);
   BoundingMeshStats stats;
   double loop_seconds = 0.0;
   double cpu_seconds = 0.0;
@@ -57,38 +57,61 @@ void BM_BoundingMeshSimplification(benchmark::State& state) {
     cpu_seconds += stats.cpu_seconds;
     contractions += stats.contractions;
   }
-  state.SetLabel(name);
   // items_per_second = contractions per CPU second of the whole call (it includes the
   // unsupported-triangle classification, reported separately as classify_s).
   state.SetItemsProcessed(static_cast<std::int64_t>(contractions));
+  const auto count = [](std::size_t n) { return static_cast<double>(n); };
   state.counters["classify_s"] = stats.classify_seconds;
-  state.counters["unsupported_triangles"] = static_cast<double>(stats.unsupported_triangles);
-  state.counters["input_vertices"] = static_cast<double>(stats.input_vertices);
-  state.counters["output_vertices"] = static_cast<double>(stats.output_vertices);
-  state.counters["contractions"] = static_cast<double>(stats.contractions);
-  state.counters["evaluations"] = static_cast<double>(stats.evaluations);
-  state.counters["exhaustive"] = static_cast<double>(stats.exhaustive_searches);
+  state.counters["unsupported_triangles"] = count(stats.unsupported_triangles);
+  state.counters["input_vertices"] = count(stats.input_vertices);
+  state.counters["output_vertices"] = count(stats.output_vertices);
+  state.counters["contractions"] = count(stats.contractions);
+  state.counters["evaluations"] = count(stats.evaluations);
+  state.counters["exhaustive"] = count(stats.exhaustive_searches);
+  state.counters["evals_per_contraction"] =
+      stats.contractions > 0 ? count(stats.evaluations) / count(stats.contractions) : 0.0;
   state.counters["contractions_per_s"] =
-      loop_seconds > 0 ? static_cast<double>(contractions) / loop_seconds : 0.0;
-  // The machine is shared: thread CPU time is the one-core figure the target refers to.
+      loop_seconds > 0 ? count(contractions) / loop_seconds : 0.0;
+  // The machine is shared: thread CPU time of the contraction loop is the one-core figure
+  // the target (300k contractions/s) refers to.
   state.counters["contractions_per_cpu_s"] =
-      cpu_seconds > 0 ? static_cast<double>(contractions) / cpu_seconds : 0.0;
+      cpu_seconds > 0 ? count(contractions) / cpu_seconds : 0.0;
 }
-// Argument: ε in thousandths of the bounding-box diagonal.
-BENCHMARK(BM_BoundingMeshSimplification)->Arg(2)->Arg(10)->Unit(benchmark::kMillisecond);
 
-void BM_RepairBaseline(benchmark::State& state) {
-  std::string name;
-  const TriangleMesh& mesh = Input(&name);
+void Repair(benchmark::State& state, const TriangleMesh& mesh) {
   for (auto _ : state) {
     TriangleMesh copy = mesh;
     const auto report = RepairMesh(copy);
     benchmark::DoNotOptimize(report.components);
   }
-  state.SetLabel(name);
 }
-BENCHMARK(BM_RepairBaseline)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  struct Input {
+    const char* name;
+    const TriangleMesh& (*mesh)();
+  };
+  std::vector<Input> inputs = {{"blob", &Blob}};
+  if (!Smoke() && !kaboum::testing::SharedData("meshes/igea.faces.ply").empty()) {
+    inputs.insert(inputs.begin(), Input{"igea", &Igea});
+  }
+  for (const auto& input : inputs) {
+    const std::string suffix = std::string("_") + input.name;
+    const auto get = input.mesh;
+    benchmark::RegisterBenchmark(("BM_BoundingMeshSimplification" + suffix).c_str(),
+                                 [get](benchmark::State& s) { Simplify(s, get()); })
+        ->Arg(2)
+        ->Arg(10)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("BM_RepairBaseline" + suffix).c_str(),
+                                 [get](benchmark::State& s) { Repair(s, get()); })
+        ->Unit(benchmark::kMillisecond);
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

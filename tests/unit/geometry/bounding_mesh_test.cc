@@ -172,6 +172,68 @@ TEST(BoundingMeshTest, TargetVertexCountStopsEarly) {
   EXPECT_GE(out.num_vertices(), 50u);
 }
 
+TEST(BoundingMeshTest, ActiveSetSolverMatchesTheEnumeration) {
+  // The dual active-set QP gives the same optimum (cost and point) as the paper's
+  // 0/1/2/3-active-plane enumeration on seeded random positive-definite problems with
+  // 1–16 planes (many violated at the unconstrained minimum), and decides almost all of
+  // them without falling back to the enumeration.
+  std::mt19937 rng(20261213);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  constexpr double kTau = 1e-9;
+  int agreed = 0;
+  int infeasible = 0;
+  int walked = 0;
+  int walk_only = 0;
+  constexpr int kProblems = 3000;
+  for (int trial = 0; trial < kProblems; ++trial) {
+    SCOPED_TRACE(trial);
+    Eigen::Matrix3d M;
+    for (int i = 0; i < 9; ++i) M(i / 3, i % 3) = g(rng);
+    const Eigen::Matrix3d A = M * M.transpose() + (0.01 + u(rng)) * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d b(g(rng), g(rng), g(rng));
+    const double c = 1.0 + u(rng);
+    const Eigen::Vector3d vmin = -A.ldlt().solve(b);
+    const int k = 1 + static_cast<int>(u(rng) * 16.0);
+    std::vector<ContractionPlane> planes(static_cast<std::size_t>(k));
+    // Normals spread around one axis, as around a surface vertex (a non-empty region).
+    const Eigen::Vector3d axis = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    for (auto& pl : planes) {
+      pl.n = (axis + 0.6 * Eigen::Vector3d(g(rng), g(rng), g(rng))).normalized();
+      // Offsets around the unconstrained minimum: most planes cut it off.
+      pl.d = -pl.n.dot(vmin) - 0.5 + 0.7 * u(rng);
+    }
+    const ContractionPoint walk = SolveContractionPoint(A, b, c, planes, kTau);
+    const ContractionPoint oracle = EnumerateContractionPoint(A, b, c, planes, kTau);
+    if (walk.feasible) {
+      for (const auto& pl : planes) EXPECT_GE(pl.n.dot(walk.v) + pl.d, 0.5 * kTau);
+    }
+    if (walk.feasible && !oracle.feasible) {
+      // Rare: three nearly dependent planes meet far away and the enumeration's KKT
+      // system is too ill-conditioned for it; the walk's point is checked feasible above.
+      ++walk_only;
+      continue;
+    }
+    ASSERT_EQ(walk.feasible, oracle.feasible);
+    if (!oracle.feasible) {
+      ++infeasible;
+      continue;
+    }
+    if (!walk.enumerated) ++walked;
+    EXPECT_NEAR(walk.cost, oracle.cost, 1e-8 * (1.0 + std::abs(oracle.cost)));
+    EXPECT_LE((walk.v - oracle.v).norm(), 1e-6 * (1.0 + oracle.v.norm()));
+    ++agreed;
+  }
+  RecordProperty("agreed", agreed);
+  RecordProperty("walked", walked);
+  RecordProperty("infeasible", infeasible);
+  RecordProperty("walk_only", walk_only);
+  EXPECT_GT(agreed, kProblems / 2);  // the generator yields mostly feasible problems
+  EXPECT_GE(walked, agreed * 99 / 100);
+  EXPECT_LT(infeasible, kProblems / 2);
+  EXPECT_LE(walk_only, kProblems / 200);
+}
+
 TEST(BoundingMeshTest, RejectsNonPositiveEpsilon) {
   // ε ≤ 0 or NaN is a caller error.
   BoundingMeshOptions options;

@@ -18,6 +18,10 @@
 /// freeze_unsupported).
 
 #include <cstddef>
+#include <limits>
+#include <span>
+
+#include <Eigen/Core>
 
 #include "kaboum/geometry/mesh.h"
 
@@ -65,11 +69,14 @@ struct BoundingMeshStats {
   std::size_t frozen_vertices = 0;  ///< boundary / non-manifold vertices never moved
   std::size_t evaluations = 0;      ///< constrained contraction-point optimisations
   std::size_t exhaustive_searches = 0;  ///< of which needed the full subset enumeration
+  std::size_t queue_pushes = 0;     ///< priority-queue entries created (lower-bound keys)
   std::size_t unsupported_triangles = 0;  ///< back side not inside the input (kept fixed)
   double classify_seconds = 0.0;  ///< wall time of the unsupported-triangle search
   double max_cost = 0.0;            ///< largest accepted cost (m²)
-  double seconds = 0.0;             ///< wall time of the contraction loop
-  double cpu_seconds = 0.0;         ///< CPU time of this thread in the contraction loop
+  /// Wall time of the simplification: setup (quadrics, adjacency, plane cache, initial
+  /// queue), contraction loop and output, without the unsupported-triangle search.
+  double seconds = 0.0;
+  double cpu_seconds = 0.0;  ///< CPU time of this thread over the same part as `seconds`
 };
 
 /// Simplifies `mesh` into a bounding mesh. Preconditions: welded, consistently oriented
@@ -77,8 +84,42 @@ struct BoundingMeshStats {
 /// Euler characteristic (link condition, valence ≥ 3 kept). Unused input vertices are
 /// dropped. Throws InvalidArgument for ε ≤ 0 or non-finite, an out-of-range option, or a
 /// mesh with out-of-range indices. Single-threaded; O(n log n); no heap allocation per
-/// contraction. Thread safe (no shared state).
+/// contraction (scratch buffers grow amortised). Thread safe (no shared state).
 TriangleMesh ComputeBoundingMesh(const TriangleMesh& mesh, const BoundingMeshOptions& options,
                                  BoundingMeshStats* stats = nullptr);
+
+/// One half-space constraint of a contraction point: nᵀv + d ≥ τ, n a unit normal.
+struct ContractionPlane {
+  Eigen::Vector3d n;
+  double d = 0.0;
+};
+
+/// Result of one contraction-point optimisation.
+struct ContractionPoint {
+  bool feasible = false;  ///< false: no point satisfies every plane (cost = +inf)
+  double cost = std::numeric_limits<double>::infinity();  ///< vᵀAv + 2bᵀv + c at `v`
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  bool enumerated = false;  ///< the active-set walk gave up and the enumeration decided
+};
+
+/// The contraction-point QP of Algorithm 1, exposed for tests and tools: minimise
+/// vᵀAv + 2bᵀv + c subject to nᵢᵀv + dᵢ ≥ τ for every plane (a returned point satisfies
+/// every plane to within τ/2: nᵢᵀv + dᵢ ≥ τ/2). `A` must be symmetric positive definite
+/// (the simplifier regularises it); τ ≥ 0, in the units of v. Solved by a dual active-set
+/// method (Goldfarb–Idnani, in the coordinates where the quadric is |u|²) from the
+/// unconstrained minimum: O(k) per step, a few steps; when it cannot finish (A not
+/// positive definite, dependent planes, step limit) it falls back to
+/// EnumerateContractionPoint. Thread safe, no allocation.
+ContractionPoint SolveContractionPoint(const Eigen::Matrix3d& A, const Eigen::Vector3d& b,
+                                       double c, std::span<const ContractionPlane> planes,
+                                       double tau);
+
+/// The same optimum by the paper's enumeration (every 0/1/2/3-subset of active planes,
+/// each a small KKT system; the first feasible KKT point is optimal, else the cheapest
+/// feasible candidate). O(k³) systems in the worst case; the fallback and test oracle of
+/// SolveContractionPoint. Thread safe, no allocation.
+ContractionPoint EnumerateContractionPoint(const Eigen::Matrix3d& A, const Eigen::Vector3d& b,
+                                           double c, std::span<const ContractionPlane> planes,
+                                           double tau);
 
 }  // namespace kaboum::geometry
