@@ -25,5 +25,8 @@ install(FILES systemd/kaboum.sysusers.conf DESTINATION lib/sysusers.d RENAME kab
 # Demo scenarios and domains (`kaboum demo` finds them in P/share/kaboum/data).
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/demo ${PROJECT_SOURCE_DIR}/data/domains
         DESTINATION ${CMAKE_INSTALL_DATADIR}/kaboum/data)
+# TAMP scenarios (`kaboum demo` runs BARTENDER from P/share/kaboum/scenarios, which is
+# kaboumd's scene root there: --scene-root / scene_roots).
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/kaboum)
 install(PROGRAMS security/make-test-pki.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/kaboum/security)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)

@@ -27,6 +27,9 @@ int main(int argc, char** argv) {
   app.add_option("-c,--config", f.config_path, "JSON configuration (deploy/config/kaboumd.json)");
   app.add_option("--state-dir", f.state_dir, "journal folder (empty: nothing survives a restart)");
   app.add_option("--cache-dir", f.cache_dir, "scene and extern* caches (default: the state dir)");
+  app.add_option("--scene-root", f.scene_roots,
+                 "folder TAMP scenes may read robot files from (repeatable; the first is the base of a scene's dir)");
+  app.add_option("--max-memory-scenes", f.max_memory_scenes, "preprocessed scenes kept in memory (LRU)");
   app.add_option("--workers", f.workers, "planning worker threads");
   app.add_option("--queue-capacity", f.queue_capacity, "requests waiting for a worker");
   app.add_option("--finished-retention", f.finished_retention, "finished requests kept");

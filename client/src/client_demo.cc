@@ -37,6 +37,50 @@ std::optional<DemoScenario> FindDemoScenario(const std::string& name, const std:
   return s;
 }
 
+std::string TampSceneDocument(const std::string& dir, const std::string& scene_text) {
+  return json{{"format", "kaboum-tamp-scene/1"}, {"dir", dir}, {"scene", scene_text}}.dump();
+}
+
+std::string FindScenariosDir(const std::string& data_dir) {
+  std::vector<fs::path> candidates;
+  if (const char* env = std::getenv("KABOUM_SCENARIOS_DIR"); env && *env) candidates.emplace_back(env);
+  if (!data_dir.empty()) candidates.push_back(fs::path(data_dir).parent_path() / "scenarios");
+  for (const auto& c : candidates) {
+    std::error_code ec;
+    if (fs::exists(c / "bartender" / "scene.json", ec)) return fs::weakly_canonical(c, ec).string();
+  }
+  return "";
+}
+
+std::optional<DemoScenario> FindTampDemoScenario(const std::string& name, const std::string& data_dir) {
+  if (name != "bartender") return std::nullopt;
+  const std::string root = FindScenariosDir(data_dir);
+  if (root.empty()) {
+    throw IoError("demo scenario " + name + ": no scenarios folder (set KABOUM_SCENARIOS_DIR)");
+  }
+  const fs::path dir = fs::path(root) / name;
+  DemoScenario s{name,
+                 (dir / "domain.kab").string(),
+                 (dir / "problem.kab").string(),
+                 (dir / "scene.json").string(),
+                 (fs::path(data_dir) / "demo" / (name + "_tamp.hidden.json")).string(),
+                 name,
+                 root};
+  for (const auto* f : {&s.domain, &s.problem, &s.scene, &s.hidden}) {
+    if (!fs::exists(*f)) throw IoError("demo scenario " + name + ": missing file '" + *f + "'");
+  }
+  return s;
+}
+
+Submission DemoSubmission(const DemoScenario& s, const std::string& options_json) {
+  Submission sub;
+  sub.domain = ReadFile(s.domain);
+  sub.problem = ReadFile(s.problem);
+  sub.scene_inline = s.tamp_dir.empty() ? ReadFile(s.scene) : TampSceneDocument(s.tamp_dir, ReadFile(s.scene));
+  sub.options_json = options_json;
+  return sub;
+}
+
 std::string CheckDemoWorld(const std::string& scenario, const json& world, const json& hidden,
                            const json& scene) {
   auto in_region = [&](const std::string& region, const std::string& object) {
@@ -81,7 +125,8 @@ int RunDemo(const DemoOptions& options, std::ostream& out) {
   }
   std::optional<DemoScenario> scenario;
   try {
-    scenario = FindDemoScenario(options.scenario, data);
+    if (!options.facts) scenario = FindTampDemoScenario(options.scenario, data);
+    if (!scenario) scenario = FindDemoScenario(options.scenario, data);
   } catch (const Error& e) {
     out << "kaboum demo: " << e.what() << "\n";
     return 2;
@@ -107,14 +152,19 @@ int RunDemo(const DemoOptions& options, std::ostream& out) {
                                         "KABOUM_DDS_TAG=" + tag, "KABOUM_DDS_XML="};
   std::ostringstream ts;
   ts << options.time_scale;
-  out << "KABouM demo: " << options.scenario << " on the simulated robot\n"
+  out << "KABouM demo: " << options.scenario << " on the simulated robot"
+      << (scenario->tamp_dir.empty() ? " (fact-table scene)" : " (real geometry: scenarios/" + scenario->tamp_dir + ")")
+      << "\n"
       << "  DDS: loopback only, private domain " << domain << ", discovery tag " << tag << "\n"
       << "  logs: " << work.string() << "\n";
   int code = 1;
   bool keep = options.keep_logs;
   {
-    ChildProcess daemon({daemon_bin, "--state-dir", (work / "state").string()}, env,
-                        (work / "kaboumd.log").string());
+    std::vector<std::string> daemon_argv = {daemon_bin, "--state-dir", (work / "state").string()};
+    if (!scenario->scene_root.empty()) {
+      daemon_argv.insert(daemon_argv.end(), {"--scene-root", scenario->scene_root});
+    }
+    ChildProcess daemon(daemon_argv, env, (work / "kaboumd.log").string());
     ChildProcess executor({exec_bin, "--hidden-world", scenario->hidden, "--time-scale", ts.str()},
                           env, (work / "kaboum-exec.log").string());
     out << "  started kaboumd (pid " << daemon.pid() << ") and kaboum-exec (pid "
@@ -129,11 +179,7 @@ int RunDemo(const DemoOptions& options, std::ostream& out) {
         out << "kaboum demo: kaboumd did not come up; see " << (work / "kaboumd.log").string() << "\n";
         return 2;
       }
-      Submission sub;
-      sub.domain = ReadFile(scenario->domain);
-      sub.problem = ReadFile(scenario->problem);
-      sub.scene_inline = ReadFile(scenario->scene);
-      sub.options_json = json{{"time_limit_s", 60}}.dump();
+      const Submission sub = DemoSubmission(*scenario, json{{"time_limit_s", 60}}.dump());
       const std::string id = client.Submit(sub);
       out << "  submitted " << fs::path(scenario->domain).filename().string() << " + "
           << fs::path(scenario->problem).filename().string() << " as " << client.client_id()

@@ -213,7 +213,7 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     auto* cmd = app.add_subcommand("submit", "submit a task to kaboumd");
     struct Args {
       Common common;
-      std::string domain, problem, scene, scene_hash, search = "gbfs", id;
+      std::string domain, problem, scene, scene_hash, tamp_dir, search = "gbfs", id;
       double time_limit = 0;
       bool watch = false, no_execute = false, no_validate = false;
     };
@@ -222,6 +222,8 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     cmd->add_option("PROBLEM", a->problem, "problem file (.kab)")->required();
     cmd->add_option("SCENE", a->scene, "scene file (JSON), sent inline");
     cmd->add_option("--scene-hash", a->scene_hash, "a scene uploaded with `kaboum scene put`");
+    cmd->add_option("--tamp-dir", a->tamp_dir,
+                    "send SCENE (a scene.json) as a TAMP scene whose folder under kaboumd's scene root is this");
     cmd->add_option("--search", a->search, "bfs|dfs|ids|gbfs|astar (default gbfs)");
     cmd->add_option("--time-limit", a->time_limit, "planning time limit in seconds");
     cmd->add_option("--id", a->id, "request id (default generated)");
@@ -238,7 +240,7 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
       if (!domain || !problem || !scene) return;
       s.domain = *domain;
       s.problem = *problem;
-      s.scene_inline = *scene;
+      s.scene_inline = a->tamp_dir.empty() || scene->empty() ? *scene : TampSceneDocument(a->tamp_dir, *scene);
       s.scene_hash = a->scene_hash;
       json o = {{"search", a->search}, {"execute", !a->no_execute}, {"validate", !a->no_validate}};
       if (a->time_limit > 0) o["time_limit_s"] = a->time_limit;
@@ -381,7 +383,8 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     auto* cmd = app.add_subcommand("demo", "run a scenario end to end: kaboumd + kaboum-exec + client on loopback");
     auto o = std::make_shared<DemoOptions>();
     cmd->add_option("SCENARIO", o->scenario, "bartender (default) | force_sensing | remove_5");
-    cmd->add_option("--time-scale", o->time_scale, "simulated seconds per second (default 4)");
+    cmd->add_flag("--facts", o->facts, "bartender: the fact-table scene instead of real geometry");
+    cmd->add_option("--time-scale", o->time_scale, "simulated seconds per second (default 8)");
     cmd->add_option("--timeout", o->timeout_s, "seconds before giving up (default 120)");
     cmd->add_flag("--json", o->json, "also print the result as JSON");
     cmd->add_flag("--keep-logs", o->keep_logs, "keep the daemon/executor logs");

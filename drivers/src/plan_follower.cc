@@ -60,26 +60,39 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
   if (auto begin = driver_.BeginStep(r.label); !begin.ok) return fail(begin.message);
   const std::string action = step.value("action", "");
   const json args = step.value("args", json::array());
-  json parts = actions_.contains(action) ? actions_[action] : json::object();
-  if (!parts.is_array()) parts = json::array({parts});
+  json templates = actions_.contains(action) ? actions_[action] : json::object();
+  if (!templates.is_array()) templates = json::array({templates});
+  // The daemon's own parts (a TAMP scene's motion) replace the templates' motion parts.
+  const bool daemon_parts = step.contains("parts") && step["parts"].is_array();
+  const json parts = daemon_parts ? step["parts"] : templates;
   std::string literal;
-  for (const json& tmpl : parts) {
+  for (const json& t : templates) {
+    if (literal.empty() && t.contains("sense") && t["sense"].is_string()) literal = Substitute(t["sense"], args);
+  }
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const json& tmpl = parts[i];
     auto field = [&](const char* key) {
       return tmpl.contains(key) && tmpl[key].is_string() ? Substitute(tmpl[key], args)
                                                          : std::string();
     };
-    if (literal.empty()) literal = field("sense");
     const std::string robot = field("robot");
     const std::string target = field("move_to");
-    if (!target.empty() || (step.contains("path") && &tmpl == &parts[0])) {
+    const json* path = tmpl.contains("path") ? &tmpl["path"]
+                       : (i == 0 && step.contains("path")) ? &step["path"]
+                                                            : nullptr;
+    if (!target.empty() || path) {
       if (robot.empty()) return fail("template of '" + action + "' moves but names no robot");
       std::vector<std::vector<double>> waypoints;
       const auto state = driver_.ReadState();
       auto it = state.joints.find(robot);
       if (it == state.joints.end()) return fail("driver has no robot '" + robot + "'");
       waypoints.push_back(it->second);
-      if (step.contains("path") && &tmpl == &parts[0]) {
-        for (const auto& q : step["path"]) waypoints.push_back(q.get<std::vector<double>>());
+      if (path) {
+        try {
+          for (const auto& q : *path) waypoints.push_back(q.get<std::vector<double>>());
+        } catch (const json::exception& e) {
+          return fail("step path of '" + action + "' is not a list of joint vectors: " + e.what());
+        }
       } else {
         auto q = driver_.ConfigAt(robot, target);
         if (!q) return fail("no joint configuration of " + robot + " at '" + target + "'");
@@ -91,7 +104,7 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
       } catch (const Error& e) {
         return fail(e.what());
       }
-      const double base = static_cast<double>(&tmpl - &parts[0]) / static_cast<double>(parts.size());
+      const double base = static_cast<double>(i) / static_cast<double>(parts.size());
       auto progress = [&](double p) {
         // Report at most every 10 % to keep status traffic small.
         const double total = base + p / static_cast<double>(parts.size());

@@ -103,9 +103,13 @@ SimulatedDriver::SimulatedDriver(const json& world, const json& hidden,
   if (hidden.is_object()) {
     facts_ = ObjectOr(hidden, "facts");
     weights_ = ObjectOr(hidden, "weights");
-    for (const auto& f : hidden.value("fail", json::array())) {
-      if (!f.is_string()) throw InvalidArgument("hidden world: 'fail' must list step labels");
-      fail_.insert(f.get<std::string>());
+    for (const char* key : {"fail", "fail_once"}) {
+      const json list = hidden.value(key, json::array());
+      if (!list.is_array()) throw InvalidArgument(std::string("hidden world: '") + key + "' must list step labels");
+      for (const auto& f : list) {
+        if (!f.is_string()) throw InvalidArgument(std::string("hidden world: '") + key + "' must list step labels");
+        (std::string(key) == "fail" ? fail_ : fail_once_).insert(f.get<std::string>());
+      }
     }
   }
 }
@@ -126,6 +130,8 @@ DriverResult SimulatedDriver::Start() {
 
 DriverResult SimulatedDriver::BeginStep(const std::string& label) {
   if (fail_.count(label)) return DriverResult::Fail("hidden world: step " + label + " fails");
+  std::lock_guard lock(mutex_);
+  if (fail_once_.erase(label)) return DriverResult::Fail("hidden world: step " + label + " fails (once)");
   return DriverResult::Ok();
 }
 

@@ -34,6 +34,9 @@ void ValidateServerConfig(const ServerConfig& c) {
   if (!(c.max_time_limit_s >= c.default_time_limit_s)) {
     bad("max_time_limit_s", std::to_string(c.max_time_limit_s), ">= default_time_limit_s");
   }
+  if (c.max_memory_scenes < 1 || c.max_memory_scenes > 100000) {
+    bad("max_memory_scenes", std::to_string(c.max_memory_scenes), "1..100000");
+  }
   if (c.dds.domain_id > 230) bad("dds_domain", std::to_string(c.dds.domain_id), "0..230");
 }
 
@@ -42,6 +45,8 @@ std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerC
   if (a.workers != b.workers) out.push_back("workers");
   if (a.state_dir != b.state_dir) out.push_back("state_dir");
   if (a.cache_dir != b.cache_dir) out.push_back("cache_dir");
+  if (a.scene_roots != b.scene_roots) out.push_back("scene_roots");
+  if (a.max_memory_scenes != b.max_memory_scenes) out.push_back("max_memory_scenes");
   if (a.dds.domain_id != b.dds.domain_id || a.dds.xml != b.dds.xml) out.push_back("dds");
   return out;
 }
@@ -52,6 +57,8 @@ ServerConfig BuildServerConfig(const ServerFlags& f) {
   if (!f.config_path.empty()) c = LoadServerConfig(f.config_path, c);
   if (!f.state_dir.empty()) c.state_dir = f.state_dir;
   if (!f.cache_dir.empty()) c.cache_dir = f.cache_dir;
+  if (!f.scene_roots.empty()) c.scene_roots = f.scene_roots;
+  if (f.max_memory_scenes > 0) c.max_memory_scenes = f.max_memory_scenes;
   if (!f.log_level.empty()) c.log_level = f.log_level;
   if (f.workers > 0) c.workers = f.workers;
   if (f.queue_capacity > 0) c.queue_capacity = f.queue_capacity;
@@ -88,7 +95,7 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
   if (!j.is_object()) throw InvalidArgument("kaboumd configuration '" + path.string() + "': expected an object");
   static const std::set<std::string> kKeys = {
       "workers", "queue_capacity", "finished_retention", "max_payload_bytes", "max_scene_bytes", "max_memory_bytes", "default_time_limit_s",
-      "max_time_limit_s", "state_dir", "cache_dir", "log_level", "dds_domain", "dds_tag", "dds_xml"};
+      "max_time_limit_s", "state_dir", "cache_dir", "scene_roots", "max_memory_scenes", "log_level", "dds_domain", "dds_tag", "dds_xml"};
   for (const auto& [key, value] : j.items()) {
     if (!kKeys.count(key) && key.rfind('_', 0) != 0) {  // "_comment" etc. are comments
       throw InvalidArgument("kaboumd configuration '" + path.string() + "': unknown key '" + key + "'");
@@ -105,6 +112,11 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
     c.max_time_limit_s = j.value("max_time_limit_s", c.max_time_limit_s);
     if (j.contains("state_dir")) c.state_dir = j["state_dir"].get<std::string>();
     if (j.contains("cache_dir")) c.cache_dir = j["cache_dir"].get<std::string>();
+    if (j.contains("scene_roots")) {
+      c.scene_roots.clear();
+      for (const auto& r : j["scene_roots"]) c.scene_roots.emplace_back(r.get<std::string>());
+    }
+    c.max_memory_scenes = j.value("max_memory_scenes", c.max_memory_scenes);
     c.log_level = j.value("log_level", c.log_level);
     if (j.contains("dds_domain")) c.dds.domain_id = j["dds_domain"].get<std::uint32_t>();
     if (j.contains("dds_tag")) c.dds.xml = protocol::LoopbackXml(j["dds_tag"].get<std::string>());

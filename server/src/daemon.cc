@@ -15,6 +15,7 @@
 #include "kaboum/protocol/plan_tree.h"
 #include "kaboum/server/journal.h"
 #include "kaboum/server/request_check.h"
+#include "kaboum/server/tamp_backend.h"
 
 namespace kaboum::server {
 namespace {
@@ -31,6 +32,15 @@ std::filesystem::path CacheRoot(const ServerConfig& c) {
 }
 
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+void PrefixNodeIds(json& node, const std::string& prefix) {
+  if (!node.is_object()) return;
+  if (node.contains("id") && node["id"].is_string()) node["id"] = prefix + node["id"].get<std::string>();
+  if (node.contains("next")) PrefixNodeIds(node["next"], prefix);
+  if (node.contains("branches") && node["branches"].is_object()) {
+    for (auto& [outcome, child] : node["branches"].items()) PrefixNodeIds(child, prefix);
+  }
+}
 
 }  // namespace
 
@@ -52,7 +62,8 @@ json DaemonStats::ToJson() const {
           {"last_reload", last_reload},
           {"scenes_preprocessed", scenes.preprocessed},
           {"scene_memory_hits", scenes.memory_hits},
-          {"scene_disk_hits", scenes.disk_hits}};
+          {"scene_disk_hits", scenes.disk_hits},
+          {"scene_evictions", scenes.evictions}};
 }
 
 struct Daemon::Impl {
@@ -111,7 +122,8 @@ struct Daemon::Impl {
   Impl(ServerConfig c, std::unique_ptr<PlannerBackend> b)
       : config((ValidateServerConfig(c), std::move(c))),
         backend(std::move(b)),
-        scenes(CacheRoot(config).empty() ? std::filesystem::path{} : CacheRoot(config) / "scenes"),
+        scenes(CacheRoot(config).empty() ? std::filesystem::path{} : CacheRoot(config) / "scenes", {},
+               SceneStoreOptions{config.scene_roots, config.max_memory_scenes}),
         journal(config.state_dir.empty() ? std::filesystem::path{}
                                          : config.state_dir / "journal.jsonl"),
         participant(config.dds) {
@@ -328,10 +340,25 @@ struct Daemon::Impl {
         e.history.push_back({step.value("action", ""), step.value("args", std::vector<std::string>{}),
                              step.value("sensed", ""), outcome});
       };
+      // Replans from the knowledge state after e.history (design card step 5).
+      auto replan = [&](const std::string& why) {
+        e.replan = true;
+        e.phase = "replanning";
+        ++counters.replans;
+        queue.push_front(it->second);
+        cv.notify_one();
+        spdlog::info("request {}/{}: {}, replanning", u.client_id, u.request_id, why);
+      };
       if (u.outcome == "true" || u.outcome == "false") {
-        if (!at_sense || !b["sense"]["outcomes"].contains(u.outcome)) break;
+        if (!at_sense) break;
         for (const auto& s : b["steps"]) record(s, "");
         record(b["sense"], u.outcome);
+        if (!b["sense"]["outcomes"].contains(u.outcome)) {
+          // An observation the plan has no branch for: plan again from what is known now.
+          e.failed_action.clear();
+          replan("unexpected observation " + b["sense"].value("sensed", "") + " = " + u.outcome);
+          return;
+        }
         SendBranchLocked(e, b["sense"]["outcomes"][u.outcome].get<std::uint32_t>());
         return;
       }
@@ -339,13 +366,7 @@ struct Daemon::Impl {
         for (std::size_t i = 0; i < failed_at && i < b["steps"].size(); ++i) record(b["steps"][i], "");
         const json& failed = at_sense ? b["sense"] : b["steps"][failed_at];
         e.failed_action = protocol::StepLabel(failed);
-        e.replan = true;
-        e.phase = "replanning";
-        ++counters.replans;
-        queue.push_front(it->second);
-        cv.notify_one();
-        spdlog::info("request {}/{}: step {} failed, replanning", u.client_id, u.request_id,
-                     e.failed_action);
+        replan("step " + e.failed_action + " failed");
         return;
       }
       break;
@@ -593,6 +614,15 @@ struct Daemon::Impl {
       SetStateLocked(e, RequestState::kCancelled, "cancelled", std::string(reason::kCancelled), "cancelled while planning");
       return;
     }
+    if (replan) {
+      // Node ids of a replanned tree restart at n0: prefix them with the epoch so step
+      // statuses of the two plans stay apart.
+      const std::string prefix = "e" + std::to_string(e.epoch + 1) + ".";
+      PrefixNodeIds(out.tree, prefix);
+      json motions = json::object();
+      for (auto& [id, parts] : out.motions.items()) motions[prefix + id] = std::move(parts);
+      out.motions = std::move(motions);
+    }
     try {
       protocol::ValidatePlanTree(out.tree);
     } catch (const Error& ex) {
@@ -609,6 +639,7 @@ struct Daemon::Impl {
       e.stats["epoch"] = e.epoch;
     }
     e.branches = protocol::SplitIntoBranches(out.tree);
+    AttachMotions(e.branches, out.motions);
     protocol::PlanResult result;
     result.client_id = e.request.client_id;
     result.request_id = e.request.request_id;

@@ -1,5 +1,6 @@
 #include "kaboum/server/knowledge_backend.h"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -7,6 +8,8 @@
 #include "kaboum/common/error.h"
 #include "kaboum/planner/planner.h"
 #include "kaboum/protocol/messages.h"
+#include "kaboum/server/tamp_backend.h"
+#include "kaboum/tamp/externs.h"
 
 namespace kaboum::server {
 namespace {
@@ -112,6 +115,16 @@ void KnowledgeBackend::Persist(const std::string& hash, const planner::ExternCac
 }
 
 PlanOutcome KnowledgeBackend::Plan(const PlanJob& job, std::stop_token stop) {
+  return Run(job, nullptr, stop);
+}
+
+PlanOutcome KnowledgeBackend::Replan(const PlanJob& job, const std::vector<ExecutedStep>& history,
+                                     const std::string& /*failed_action*/, std::stop_token stop) {
+  return Run(job, &history, stop);
+}
+
+PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<ExecutedStep>* history,
+                                  std::stop_token stop) {
   std::shared_ptr<const planner::Domain> domain;
   try {
     domain = planner::ParseDomain(job.domain, "<request domain>");
@@ -125,10 +138,26 @@ PlanOutcome KnowledgeBackend::Plan(const PlanJob& job, std::stop_token stop) {
   } catch (const Error& e) {
     return Bad(reason::kMalformedProblem, e.what());
   }
-  const std::string hash = job.scene ? job.scene->hash : "";
+  const std::string hash = !job.scene ? ""
+                           : job.scene->extern_cache_key.empty() ? job.scene->hash
+                                                                 : job.scene->extern_cache_key;
   auto cache = CacheFor(hash);
   planner::ExternRegistry externs(cache);
+  const std::shared_ptr<const tamp::World> world = job.scene ? job.scene->world : nullptr;
+  tamp::GeometryStats geometry_before;
+  if (world) {
+    const auto& generic = tamp::GenericExternNames();
+    for (const auto& decl : domain->externs) {
+      if (std::find(generic.begin(), generic.end(), decl.name) == generic.end()) {
+        return Bad(reason::kBadScene, "extern '" + decl.name + "' declared by domain '" + domain->name +
+                                          "' is not a generic TAMP extern (kaboum/tamp/externs.h)");
+      }
+    }
+    tamp::RegisterGenericExterns(externs, world);
+    geometry_before = world->stats();
+  }
   for (const auto& decl : domain->externs) {
+    if (world) break;
     const std::set<std::vector<std::string>>* table = nullptr;
     if (job.scene) {
       auto it = job.scene->facts.find(decl.name);
@@ -153,6 +182,26 @@ PlanOutcome KnowledgeBackend::Plan(const PlanJob& job, std::stop_token stop) {
       });
     }
   }
+  std::vector<ExecutedAction> prefix;
+  if (history) {
+    std::vector<planner::ExecutedStep> steps;
+    for (const auto& h : *history) {
+      if (!h.action.empty() && h.action != "observe") {
+        steps.push_back(planner::ExecutedStep::Action(h.action, h.args));
+        prefix.push_back({h.action, h.args});
+      }
+      if (!h.outcome.empty()) steps.push_back(planner::ExecutedStep::Observation(h.observation, h.outcome));
+    }
+    try {
+      task = planner::ProgressTask(task, steps, externs).task;
+    } catch (const Error& e) {
+      PlanOutcome failed;
+      failed.status = PlanOutcome::Status::kNoPlan;
+      failed.reason = std::string(reason::kExecutionFailed);
+      failed.message = std::string("cannot replan: the executed steps do not progress the task: ") + e.what();
+      return failed;
+    }
+  }
   planner::SearchOptions options;
   PlanOutcome out;
   try {
@@ -171,14 +220,20 @@ PlanOutcome KnowledgeBackend::Plan(const PlanJob& job, std::stop_token stop) {
     return Bad(reason::kBadScene, std::string("planning failed on the scene's externs: ") + e.what());
   }
   const auto& st = result.statistics;
-  std::uint64_t hits = 0;
-  for (const auto& [name, s] : st.externs) hits += s.cache_hits;
+  std::uint64_t hits = 0, executions = 0;
+  for (const auto& [name, s] : st.externs) {
+    hits += s.cache_hits;
+    executions += s.calls;
+  }
   out.stats = {{"expansions", st.expansions},
                {"generated", st.generated},
                {"search_s", st.seconds},
                {"extern_calls", st.extern_calls()},
                {"extern_cache_hits", hits},
+               {"extern_executions", executions},  // calls the cache did not answer
                {"extern_cache_size", cache->size()}};
+  if (world) out.stats["geometry"] = GeometryStatsToJson(GeometryStatsDelta(world->stats(), geometry_before));
+  if (history) out.stats["replanned_from_steps"] = history->size();
   switch (result.status) {
     case planner::PlanStatus::kSolved: break;
     case planner::PlanStatus::kUnsolvable:
@@ -213,6 +268,7 @@ PlanOutcome KnowledgeBackend::Plan(const PlanJob& job, std::stop_token stop) {
   out.status = PlanOutcome::Status::kSolved;
   out.tree = PlanTreeToProtocol(result.plan);
   out.stats["plan_text"] = planner::PlanTreeToText(result.plan);
+  if (world) out.motions = MotionsForPlan(*world, out.tree, prefix);
   return out;
 }
 

@@ -4,8 +4,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
 #include "kaboum/common/hash.h"
+#include "kaboum/server/tamp_backend.h"
 
 namespace kaboum::server {
 namespace {
@@ -89,9 +91,14 @@ std::vector<protocol::SceneChunk> MakeChunks(const std::string& text, std::size_
   return out;
 }
 
-SceneStore::SceneStore(std::filesystem::path cache_dir, Preprocessor preprocessor)
+SceneStore::SceneStore(std::filesystem::path cache_dir, Preprocessor preprocessor,
+                       SceneStoreOptions options)
     : cache_dir_(std::move(cache_dir)),
-      preprocessor_(preprocessor ? std::move(preprocessor) : Preprocessor(&PreprocessFactScene)) {
+      preprocessor_(preprocessor ? std::move(preprocessor) : Preprocessor(&PreprocessFactScene)),
+      options_(std::move(options)) {
+  if (options_.max_memory_scenes < 1) {
+    throw InvalidArgument("SceneStore: max_memory_scenes is 0, expected >= 1");
+  }
   if (!cache_dir_.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(cache_dir_, ec);
@@ -143,7 +150,7 @@ json SceneStore::PreprocessFactScene(const json& scene) {
             {"actions", scene.value("actions", json::object())}}}};
 }
 
-std::shared_ptr<const Scene> SceneStore::FromArtefact(const std::string& hash, const json& a) const {
+std::shared_ptr<Scene> SceneStore::FromArtefact(const std::string& hash, const json& a) const {
   auto scene = std::make_shared<Scene>();
   scene->hash = hash;
   scene->name = a.value("name", "");
@@ -154,6 +161,14 @@ std::shared_ptr<const Scene> SceneStore::FromArtefact(const std::string& hash, c
   }
   scene->execution = a.value("execution", json::object());
   scene->preprocess_seconds = a.value("preprocess_seconds", 0.0);
+  scene->extern_cache_key = hash;
+  if (a.value("kind", "facts") == "tamp") {
+    TampScene tamp = LoadTampScene(a.value("document", json::object()), options_.scene_roots);
+    scene->kind = "tamp";
+    scene->world = std::move(tamp.world);
+    scene->extern_cache_key = tamp.extern_cache_key;
+    scene->execution = std::move(tamp.execution);
+  }
   return scene;
 }
 
@@ -162,20 +177,110 @@ std::filesystem::path SceneStore::PathOf(const std::string& hash) const {
 }
 
 SceneLookup SceneStore::Get(const std::string& text) {
-  const std::string hash = ContentHasher().Add(text).hex();
-  if (auto hit = GetByHash(hash)) return *hit;
+  auto hit = Lookup(ContentHasher().Add(text).hex(), &text);
+  KABOUM_DEMAND(hit.has_value());
+  return *hit;
+}
+
+std::optional<SceneLookup> SceneStore::GetByHash(const std::string& hash) { return Lookup(hash, nullptr); }
+
+void SceneStore::InsertLocked(const std::string& hash, std::shared_ptr<const Scene> scene) {
+  scenes_[hash] = {std::move(scene), ++use_clock_};
+  while (scenes_.size() > options_.max_memory_scenes) {
+    auto oldest = scenes_.begin();
+    for (auto it = scenes_.begin(); it != scenes_.end(); ++it) {
+      if (it->second.last_use < oldest->second.last_use) oldest = it;
+    }
+    scenes_.erase(oldest);
+    ++evictions_;
+  }
+}
+
+std::optional<SceneLookup> SceneStore::Lookup(const std::string& hash, const std::string* text) {
+  std::promise<std::shared_ptr<const Scene>> promise;
+  {
+    std::unique_lock lock(mutex_);
+    if (auto it = scenes_.find(hash); it != scenes_.end()) {
+      it->second.last_use = ++use_clock_;
+      ++memory_hits_;
+      return SceneLookup{it->second.scene, SceneSource::kMemory, 0.0};
+    }
+    if (auto it = loading_.find(hash); it != loading_.end()) {
+      // Another lookup is preprocessing this scene: wait for it (its exception is ours).
+      auto pending = it->second;
+      lock.unlock();
+      auto scene = pending.get();
+      if (!scene) return text ? Lookup(hash, text) : std::nullopt;  // it was a by-hash miss
+      ++memory_hits_;
+      return SceneLookup{scene, SceneSource::kMemory, 0.0};
+    }
+    loading_[hash] = promise.get_future().share();
+  }
+  SceneSource source = SceneSource::kPreprocessed;
+  double seconds = 0.0;
+  std::shared_ptr<const Scene> scene;
+  try {
+    scene = Load(hash, text, &source, &seconds);
+  } catch (...) {
+    {
+      std::lock_guard lock(mutex_);
+      loading_.erase(hash);
+    }
+    promise.set_exception(std::current_exception());
+    throw;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    if (scene) InsertLocked(hash, scene);
+    loading_.erase(hash);
+  }
+  promise.set_value(scene);
+  if (!scene) return std::nullopt;
+  return SceneLookup{scene, source, seconds};
+}
+
+std::shared_ptr<const Scene> SceneStore::Load(const std::string& hash, const std::string* text,
+                                              SceneSource* source, double* seconds) {
   const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  if (!cache_dir_.empty() && IsHash(hash)) {
+    std::ifstream in(PathOf(hash));
+    if (in) {
+      std::stringstream ss;
+      ss << in.rdbuf();
+      std::shared_ptr<Scene> scene;
+      try {
+        scene = FromArtefact(hash, json::parse(ss.str()));
+      } catch (const json::exception&) {
+        // A corrupt cache entry is a miss; it is rewritten below.
+      }
+      if (scene) {
+        ++disk_hits_;
+        *source = SceneSource::kDisk;
+        *seconds = scene->kind == "tamp" ? elapsed() : 0.0;
+        return scene;
+      }
+    }
+  }
+  if (!text) return nullptr;
   json doc;
   try {
-    doc = json::parse(text);
+    doc = json::parse(*text);
   } catch (const json::exception& e) {  // parse_error, or out_of_range for "1e999"
     throw InvalidArgument(std::string("bad scene: invalid JSON: ") + e.what());
   }
-  json artefact = preprocessor_(doc);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  artefact["preprocess_seconds"] = seconds;
-  auto scene = FromArtefact(hash, artefact);
+  json artefact;
+  if (IsTampSceneDocument(doc)) {
+    artefact = {{"name", doc.value("name", doc.value("dir", ""))}, {"kind", "tamp"}, {"document", doc}};
+  } else {
+    artefact = preprocessor_(doc);
+  }
+  auto scene = FromArtefact(hash, artefact);  // TAMP: builds the World (the expensive part)
+  *seconds = elapsed();
+  artefact["preprocess_seconds"] = *seconds;
+  scene->preprocess_seconds = *seconds;
   if (!cache_dir_.empty()) {
     // Write-then-rename so a crash never leaves a half-written cache entry.
     const auto tmp = PathOf(hash).string() + ".tmp";
@@ -187,35 +292,8 @@ SceneLookup SceneStore::Get(const std::string& text) {
     std::filesystem::rename(tmp, PathOf(hash), ec);
   }
   ++preprocessed_;
-  std::lock_guard lock(mutex_);
-  scenes_[hash] = scene;
-  return {scene, SceneSource::kPreprocessed, seconds};
-}
-
-std::optional<SceneLookup> SceneStore::GetByHash(const std::string& hash) {
-  {
-    std::lock_guard lock(mutex_);
-    auto it = scenes_.find(hash);
-    if (it != scenes_.end()) {
-      ++memory_hits_;
-      return SceneLookup{it->second, SceneSource::kMemory, 0.0};
-    }
-  }
-  if (cache_dir_.empty() || !IsHash(hash)) return std::nullopt;
-  std::ifstream in(PathOf(hash));
-  if (!in) return std::nullopt;
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::shared_ptr<const Scene> scene;
-  try {
-    scene = FromArtefact(hash, json::parse(ss.str()));
-  } catch (const json::exception&) {
-    return std::nullopt;  // a corrupt cache entry is a miss; it is rewritten on the next Get
-  }
-  ++disk_hits_;
-  std::lock_guard lock(mutex_);
-  scenes_[hash] = scene;
-  return SceneLookup{scene, SceneSource::kDisk, 0.0};
+  *source = SceneSource::kPreprocessed;
+  return scene;
 }
 
 bool SceneStore::Remove(const std::string& hash) {
@@ -235,7 +313,7 @@ std::vector<std::pair<std::string, std::string>> SceneStore::List() const {
   std::map<std::string, std::string> all;
   {
     std::lock_guard lock(mutex_);
-    for (const auto& [h, s] : scenes_) all[h] = s->name;
+    for (const auto& [h, s] : scenes_) all[h] = s.scene->name;
   }
   if (!cache_dir_.empty()) {
     std::error_code ec;
@@ -250,7 +328,7 @@ std::vector<std::pair<std::string, std::string>> SceneStore::List() const {
 }
 
 SceneStoreStats SceneStore::stats() const {
-  return {preprocessed_.load(), memory_hits_.load(), disk_hits_.load()};
+  return {preprocessed_.load(), memory_hits_.load(), disk_hits_.load(), evictions_.load()};
 }
 
 }  // namespace kaboum::server

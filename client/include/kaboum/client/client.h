@@ -137,7 +137,24 @@ std::string ReadFile(const std::string& path);
 struct DemoScenario {
   std::string name;
   std::string domain, problem, scene, hidden;
+  /// TAMP scenarios (real geometry): the scene's folder under `scene_root` (kaboumd
+  /// --scene-root); `scene` is its scene.json, sent as TampSceneDocument(tamp_dir, ...).
+  /// Empty for fact-table scenarios.
+  std::string tamp_dir, scene_root;
 };
+
+/// A TAMP scene document ("kaboum-tamp-scene/1", docs/system.md) carrying `scene_text`
+/// (a scene.json) verbatim; `dir` names its folder under the daemon's first scene root.
+std::string TampSceneDocument(const std::string& dir, const std::string& scene_text);
+/// The scenarios folder: $KABOUM_SCENARIOS_DIR, else "scenarios" beside `data_dir`.
+/// Empty if neither holds bartender/scene.json.
+std::string FindScenariosDir(const std::string& data_dir);
+/// The TAMP (real geometry) demo scenario `name`: "bartender" (scenarios/bartender, hidden
+/// world data/demo/bartender_tamp.hidden.json). nullopt for other names. Throws IoError if
+/// a file is missing.
+std::optional<DemoScenario> FindTampDemoScenario(const std::string& name, const std::string& data_dir);
+/// The submission of `s` (inline scene; a TAMP scenario's scene wrapped as a document).
+Submission DemoSubmission(const DemoScenario& s, const std::string& options_json);
 /// The scenario `name` (bartender | force_sensing | remove_5) under `data_dir`; nullopt if
 /// the name is unknown. Throws IoError if a file is missing.
 std::optional<DemoScenario> FindDemoScenario(const std::string& name, const std::string& data_dir);
@@ -167,13 +184,16 @@ int ExitCodeFor(const WatchResult& result);
 /// Options of `kaboum demo`.
 struct DemoOptions {
   std::string scenario = "bartender";  ///< bartender | force_sensing | remove_5
-  double time_scale = 4.0;             ///< simulated seconds per second
+  /// bartender: the fact-table scene (data/demo) instead of real geometry (scenarios/).
+  bool facts = false;
+  double time_scale = 8.0;             ///< simulated seconds per second
   bool json = false;                   ///< print a JSON summary instead of text
   bool keep_logs = false;              ///< keep the daemon/executor logs folder
   double timeout_s = 120.0;            ///< whole-demo timeout
 };
 
-/// Runs the demo end to end: starts kaboumd and kaboum-exec on a private loopback domain,
+/// Runs the demo end to end: starts kaboumd (with the scenarios folder as its scene root)
+/// and kaboum-exec on a private loopback domain,
 /// submits the scenario, prints the plan tree and the execution live, checks the final
 /// simulated world against the hidden world, stops the processes. Returns the exit code
 /// (0 = success, 1 = the task failed or a check failed, 2 = setup problem).

@@ -13,7 +13,8 @@
 /// Hidden world JSON (a file given to kaboum-exec):
 ///   {"facts": {"isEmpty(bottle0)": true, ...},          // direct answers to sensing
 ///    "weights": {"bottle0": 0.02, ...},                 // kg, for "weight_above" sensors
-///    "fail": ["pickUp(bottle1,left,loc1)"]}             // steps whose motion fails
+///    "fail": ["pickUp(bottle1,left,loc1)"],             // steps whose motion fails
+///    "fail_once": ["putDown(bottle1,left,loc1)"]}       // steps that fail the first time only
 
 #include <atomic>
 #include <chrono>
@@ -59,7 +60,7 @@ class SimulatedDriver final : public Driver {
   /// "held_by": ".."}}, "robots": {name: {"joints": [..], "at": ".."}},
   /// "regions": {name: [objects whose position is inside, held or not]}}.
   nlohmann::json WorldJson() const;
-  /// Steps marked to fail in the hidden world.
+  /// Steps marked to fail (always) in the hidden world.
   const std::set<std::string>& failing_steps() const { return fail_; }
 
  private:
@@ -89,6 +90,7 @@ class SimulatedDriver final : public Driver {
   nlohmann::json facts_;
   nlohmann::json weights_;
   std::set<std::string> fail_;
+  std::set<std::string> fail_once_;  // erased when they failed
   bool started_ = false;
 
   Robot& RobotOrThrow(const std::string& name);

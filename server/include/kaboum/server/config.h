@@ -47,6 +47,13 @@ struct ServerConfig {
   /// Disk caches (scenes/: preprocessed scenes, externs/: extern* results), both keyed by
   /// scene content hash. Empty: state_dir. Default empty.
   std::filesystem::path cache_dir;
+  /// Folders TAMP scenes ("kaboum-tamp-scene/1", tamp_backend.h) may read robot files
+  /// from; the first is the base of a scene document's "dir" (e.g. the source or installed
+  /// scenarios/ folder). Empty (default): TAMP scenes are rejected. Restart-only.
+  std::vector<std::filesystem::path> scene_roots;
+  /// Preprocessed scenes kept in memory (least recently used dropped first; the disk cache
+  /// keeps them), 1..100000. Default 16. Restart-only.
+  std::size_t max_memory_scenes = 16;
   /// spdlog level name (trace, debug, info, warn, error, off), applied to the default
   /// logger when the Daemon is built. Default "info".
   std::string log_level = "info";
@@ -54,7 +61,8 @@ struct ServerConfig {
 
 /// Which fields of a new configuration a running daemon applies (Daemon::Reload): the
 /// limits, queue capacity, time limits and log level. Changes to the others (workers,
-/// state_dir, cache_dir, dds) are reported and take effect on restart.
+/// state_dir, cache_dir, scene_roots, max_memory_scenes, dds) are reported and take effect
+/// on restart.
 /// Returns the names of the restart-only fields that differ between `a` and `b`.
 std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerConfig& b);
 
@@ -63,6 +71,8 @@ struct ServerFlags {
   std::filesystem::path config_path;  ///< --config: JSON file; empty = built-in defaults
   std::filesystem::path state_dir;    ///< --state-dir
   std::filesystem::path cache_dir;    ///< --cache-dir
+  std::vector<std::filesystem::path> scene_roots;  ///< --scene-root (repeatable; replaces the file's)
+  std::size_t max_memory_scenes = 0;  ///< --max-memory-scenes
   std::string log_level;              ///< --log-level
   int workers = 0;                    ///< --workers
   std::size_t queue_capacity = 0;     ///< --queue-capacity

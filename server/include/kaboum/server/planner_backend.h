@@ -65,8 +65,12 @@ struct PlanOutcome {
   std::string message;
   /// kSolved: the plan in protocol form.
   nlohmann::json tree;
-  /// Counters: expansions, extern calls, cache hits, seconds, validation.
+  /// Counters: expansions, extern calls, cache hits, seconds, validation; for TAMP scenes
+  /// "geometry" (tamp::GeometryStats of this request, tamp_backend.h).
   nlohmann::json stats = nlohmann::json::object();
+  /// kSolved on a TAMP scene: driver parts of the motion steps by node id
+  /// (MotionsForPlan, tamp_backend.h); the daemon attaches them to the branches.
+  nlohmann::json motions = nlohmann::json::object();
 };
 
 class PlannerBackend {

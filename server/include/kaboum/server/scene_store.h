@@ -4,18 +4,28 @@
 /// the content hash of the scene text, so the same scene is preprocessed once per daemon
 /// lifetime and once per machine (a restarted daemon loads the cached artefact).
 ///
-/// A scene (until the TAMP binding provides geometric ones) is a JSON document:
-///   {"name": "bartender",
-///    "externs": {"isReachable": [["loc0","left"], ...], ...},  // fact tables: true iff listed
-///    "world": {...}, "actions": {...}}    // execution context for kaboum-exec (simulated_driver.h,
-///                                         // plan_follower.h)
-/// Preprocessing validates it and builds the fact tables; a later TAMP binding plugs in its
-/// own Preprocessor (meshes -> bounding convex decompositions) through the same store.
+/// Two kinds of scene document:
+///  - fact scenes ({"format": "kaboum-fact-scene/1"} or no format):
+///      {"name": "bartender",
+///       "externs": {"isReachable": [["loc0","left"], ...], ...},  // fact tables: true iff listed
+///       "world": {...}, "actions": {...}}  // execution context for kaboum-exec
+///                                          // (simulated_driver.h, plan_follower.h)
+///    Preprocessing validates it and builds the fact tables.
+///  - TAMP scenes ({"format": "kaboum-tamp-scene/1"}, tamp_backend.h): preprocessing loads
+///    the scene into a tamp::World (robots, bounding decompositions, bounded bodies) whose
+///    generic externs answer the planner. The World lives in memory only; the disk cache
+///    keeps the validated document, and a disk hit rebuilds the World (geometry's own disk
+///    cache keeps the decompositions, so that is fast).
+/// Memory holds at most SceneStoreOptions::max_memory_scenes scenes; the least recently used
+/// one is dropped from memory (not from disk) beyond that. Concurrent first lookups of one
+/// scene preprocess it once (the others wait for it).
 ///
 /// Thread safety: all members may be called concurrently.
 
 #include <atomic>
+#include <cstdint>
 #include <filesystem>
+#include <future>
 #include <functional>
 #include <map>
 #include <memory>
@@ -29,14 +39,25 @@
 
 #include "kaboum/protocol/messages.h"
 
+namespace kaboum::tamp {
+class World;
+}  // namespace kaboum::tamp
+
 namespace kaboum::server {
 
 /// A preprocessed scene. Immutable; shared by the requests that use it.
 struct Scene {
   std::string hash;  ///< ContentHasher hex of the scene text
   std::string name;
-  /// extern name -> set of argument tuples for which it is true.
+  /// "facts" or "tamp".
+  std::string kind = "facts";
+  /// extern name -> set of argument tuples for which it is true (fact scenes).
   std::map<std::string, std::set<std::vector<std::string>>> facts;
+  /// TAMP scenes: the preprocessed geometry answering the generic externs; null otherwise.
+  std::shared_ptr<const tamp::World> world;
+  /// Key of the scene's extern* cache: `hash` for fact scenes; for TAMP scenes the hash of
+  /// the document and of the robot files it loaded.
+  std::string extern_cache_key;
   /// {"world": ..., "actions": ...} sent to the executor with the root branch.
   nlohmann::json execution;
   /// Seconds the preprocessing took when it ran (also when loaded from disk: the original).
@@ -50,7 +71,8 @@ const char* ToString(SceneSource source);
 struct SceneLookup {
   std::shared_ptr<const Scene> scene;
   SceneSource source = SceneSource::kPreprocessed;
-  /// Preprocessing time spent by this lookup (0 for memory and disk hits).
+  /// Preprocessing time spent by this lookup: 0 for memory hits and fact-scene disk hits;
+  /// a TAMP disk hit rebuilds its World and reports that time.
   double seconds = 0.0;
 };
 
@@ -59,6 +81,17 @@ struct SceneStoreStats {
   std::uint64_t preprocessed = 0;
   std::uint64_t memory_hits = 0;
   std::uint64_t disk_hits = 0;
+  /// Scenes dropped from memory by the LRU limit (still on disk).
+  std::uint64_t evictions = 0;
+};
+
+/// Options of a SceneStore.
+struct SceneStoreOptions {
+  /// Folders TAMP scenes may read files from; the first is the base of a document's `dir`
+  /// (tamp_backend.h). Empty (default): TAMP scenes are rejected.
+  std::vector<std::filesystem::path> scene_roots;
+  /// Scenes kept in memory (LRU), >= 1. Default 16.
+  std::size_t max_memory_scenes = 16;
 };
 
 /// Reassembles a payload sent as protocol::SceneChunk samples.
@@ -91,13 +124,17 @@ class SceneStore {
   using Preprocessor = std::function<nlohmann::json(const nlohmann::json& scene)>;
 
   /// `cache_dir` empty: memory only. Creates the folder if needed (throws IoError if it
-  /// cannot). `preprocessor` empty: the fact-table preprocessor described above.
-  explicit SceneStore(std::filesystem::path cache_dir = {}, Preprocessor preprocessor = {});
+  /// cannot). `preprocessor` empty: the fact-table preprocessor described above (used for
+  /// every document that is not a TAMP scene).
+  explicit SceneStore(std::filesystem::path cache_dir = {}, Preprocessor preprocessor = {},
+                      SceneStoreOptions options = {});
 
   /// The scene for `text`: memory, else disk cache, else preprocessed now (and cached).
-  /// Throws InvalidArgument (message starts "bad scene:") for malformed scene text.
+  /// Throws InvalidArgument (message starts "bad scene:") for malformed scene text; a bad
+  /// TAMP scene throws the scene loader's ParseError / IoError / InvalidArgument unchanged.
   SceneLookup Get(const std::string& text);
   /// The scene with content hash `hash` previously Put or cached; nullopt if unknown.
+  /// Throws as Get when a cached TAMP scene cannot be rebuilt (its files changed).
   std::optional<SceneLookup> GetByHash(const std::string& hash);
   /// Stores (and preprocesses) `text`; returns its lookup. Throws as Get.
   SceneLookup Put(const std::string& text) { return Get(text); }
@@ -111,13 +148,26 @@ class SceneStore {
   static nlohmann::json PreprocessFactScene(const nlohmann::json& scene);
 
  private:
+  struct Cached {
+    std::shared_ptr<const Scene> scene;
+    std::uint64_t last_use = 0;
+  };
   std::filesystem::path cache_dir_;
   Preprocessor preprocessor_;
+  SceneStoreOptions options_;
   mutable std::mutex mutex_;
-  std::map<std::string, std::shared_ptr<const Scene>> scenes_;
-  std::atomic<std::uint64_t> preprocessed_{0}, memory_hits_{0}, disk_hits_{0};
+  std::map<std::string, Cached> scenes_;
+  std::uint64_t use_clock_ = 0;
+  // Scenes being loaded or preprocessed now: later lookups of the same hash wait for them.
+  std::map<std::string, std::shared_future<std::shared_ptr<const Scene>>> loading_;
+  std::atomic<std::uint64_t> preprocessed_{0}, memory_hits_{0}, disk_hits_{0}, evictions_{0};
 
-  std::shared_ptr<const Scene> FromArtefact(const std::string& hash, const nlohmann::json& artefact) const;
+  std::optional<SceneLookup> Lookup(const std::string& hash, const std::string* text);
+  // Disk, else (with text) preprocessing; null if neither has it.
+  std::shared_ptr<const Scene> Load(const std::string& hash, const std::string* text,
+                                    SceneSource* source, double* seconds);
+  void InsertLocked(const std::string& hash, std::shared_ptr<const Scene> scene);
+  std::shared_ptr<Scene> FromArtefact(const std::string& hash, const nlohmann::json& artefact) const;
   std::filesystem::path PathOf(const std::string& hash) const;
 };
 

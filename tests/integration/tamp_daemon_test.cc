@@ -1,0 +1,217 @@
+// Integration tests of TAMP scenes in the daemon: real kaboumd and kaboum-exec processes
+// plan the scenarios' scene.json with real geometry (tamp::World, generic externs) over DDS,
+// and the plan equals the offline tamp::RunScenario plan.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "kaboum/client/client.h"
+#include "kaboum/planner/planner.h"
+#include "kaboum/protocol/plan_tree.h"
+#include "kaboum/tamp/scenario.h"
+#include "kaboum/tamp/scene.h"
+#include "kaboum/testing/data.h"
+#include "harness.h"
+
+namespace kaboum::client {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace integration;
+using nlohmann::json;
+using namespace std::chrono_literals;
+using protocol::RequestState;
+
+fs::path ScenariosDir() { return fs::weakly_canonical(testing::SourceDir() / "scenarios"); }
+
+// The daemon's scene roots: the source scenarios/ and, when present, the shared data
+// (REMOVE n prefers the UR5 there, like the offline run).
+std::vector<std::string> SceneRootArgs() {
+  std::vector<std::string> args = {"--scene-root", ScenariosDir().string()};
+  std::error_code ec;
+  if (fs::exists(testing::SharedDataDir(), ec)) {
+    args.insert(args.end(), {"--scene-root", fs::weakly_canonical(testing::SharedDataDir()).string()});
+  }
+  return args;
+}
+
+SystemSetup TampSetup(const std::string& hidden_world) {
+  SystemSetup setup;
+  setup.hidden_world = hidden_world;
+  setup.daemon_args = SceneRootArgs();
+  return setup;
+}
+
+Submission ScenarioSubmission(const std::string& dir, const json& options = json::object()) {
+  const fs::path d = ScenariosDir() / dir;
+  Submission s;
+  s.domain = ReadFile((d / "domain.kab").string());
+  s.problem = ReadFile((d / "problem.kab").string());
+  s.scene_inline = TampSceneDocument(dir, ReadFile((d / "scene.json").string()));
+  s.options_json = options.dump();
+  return s;
+}
+
+std::string OfflinePlanText(const std::string& dir) {
+  const tamp::ScenarioReport report = tamp::RunScenario(ScenariosDir() / dir);
+  EXPECT_TRUE(report.solved()) << report.no_plan_reason;
+  EXPECT_TRUE(report.validated) << report.replay.error << report.validation_error;
+  return planner::PlanTreeToText(report.result.plan);
+}
+
+json PlanStats(const WatchResult& r) {
+  return r.result && !r.result->stats_json.empty() ? json::parse(r.result->stats_json) : json::object();
+}
+
+// Submits `dir` twice to one daemon with an executor: both plans equal the offline plan and
+// execute to the goal; the second hits the preprocessed scene and the extern* cache.
+void PlanTwiceAndCompare(const std::string& dir, const std::string& hidden_world) {
+  const std::string offline = OfflinePlanText(dir);
+  System sys(TampSetup(hidden_world));
+  Client client(sys.Options());
+  ASSERT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  json first_stats;
+  for (int round = 0; round < 2; ++round) {
+    const WatchResult r = client.Watch(client.Submit(ScenarioSubmission(dir)), {}, 120s);
+    ASSERT_FALSE(r.timed_out) << sys.Logs();
+    ASSERT_EQ(r.final_status.state, RequestState::kSucceeded)
+        << r.final_status.reason << ": " << r.final_status.message << "\n" << sys.Logs();
+    const json stats = PlanStats(r);
+    EXPECT_EQ(stats["planner"]["plan_text"], offline) << "round " << round;
+    ASSERT_TRUE(stats["planner"].contains("geometry")) << stats.dump(2);
+    ASSERT_TRUE(r.steps.count("__end__"));
+    EXPECT_EQ(r.steps.at("__end__").state, protocol::StepState::kSucceeded) << r.steps.at("__end__").message;
+    if (round == 0) {
+      first_stats = stats;
+      EXPECT_EQ(stats["scene_source"], "preprocessed");
+      EXPECT_GT(stats["preprocess_s"].get<double>(), 0.0);
+      EXPECT_GT(stats["planner"]["extern_executions"].get<std::uint64_t>(), 0u);
+      EXPECT_GT(stats["planner"]["geometry"]["collision_checks"].get<long>(), 0);
+    } else {
+      // The World is reused (no preprocessing) and every extern* answer comes from the
+      // scene's cache: no extern procedure runs, so no geometry is computed while planning.
+      EXPECT_EQ(stats["scene_source"], "memory");
+      EXPECT_EQ(stats["preprocess_s"].get<double>(), 0.0);
+      EXPECT_EQ(stats["planner"]["extern_executions"].get<std::uint64_t>(), 0u);
+      EXPECT_GT(stats["planner"]["extern_cache_hits"].get<std::uint64_t>(), 0u);
+      EXPECT_EQ(stats["planner"]["geometry"]["ik_calls"].get<long>(), 0);
+      EXPECT_EQ(stats["planner"]["geometry"]["collision_checks"].get<long>(), 0);
+      ::testing::Test::RecordProperty("first_plan_s", std::to_string(first_stats["plan_s"].get<double>()));
+      ::testing::Test::RecordProperty("second_plan_s", std::to_string(stats["plan_s"].get<double>()));
+      ::testing::Test::RecordProperty("preprocess_s", std::to_string(first_stats["preprocess_s"].get<double>()));
+    }
+  }
+  const json daemon = json::parse(client.Command("stats", nullptr, 10s).body_json);
+  EXPECT_EQ(daemon["scenes_preprocessed"], 1);
+}
+
+// BARTENDER with real geometry over DDS: the plan equals RunScenario's, it executes in the
+// simulated executor with every empty bottle ending in the dishwasher, and a second request
+// reuses the preprocessed World and the extern* cache.
+TEST(TampDaemon, BartenderEqualsOfflinePlanExecutesAndHitsCaches) {
+  const std::string hidden = (testing::SourceDir() / "data/demo/bartender_tamp.hidden.json").string();
+  PlanTwiceAndCompare("bartender", hidden);
+}
+
+// REMOVE 5 with real geometry over DDS: same checks (no sensing; the UR5 when shared data
+// is present, else the generated arm, exactly as offline).
+TEST(TampDaemon, RemoveFiveEqualsOfflinePlanExecutesAndHitsCaches) {
+  PlanTwiceAndCompare("remove_n", (testing::SourceDir() / "data/demo/remove_5.hidden.json").string());
+}
+
+// The executed BARTENDER world: the bottles the hidden world calls empty are in the
+// dishwasher region (the executor moved them along the World's motions).
+TEST(TampDaemon, BartenderFinalWorldMatchesHiddenWorld) {
+  const auto s = FindTampDemoScenario("bartender", (testing::SourceDir() / "data").string());
+  ASSERT_TRUE(s.has_value());
+  System sys(TampSetup(s->hidden));
+  Client client(sys.Options());
+  ASSERT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  const WatchResult r = client.Watch(client.Submit(DemoSubmission(*s, "{}")), {}, 120s);
+  ASSERT_EQ(r.final_status.state, RequestState::kSucceeded) << r.final_status.message << sys.Logs();
+  const json world = json::parse(r.steps.at("__end__").world_json);
+  EXPECT_EQ(CheckDemoWorld("bartender", world, json::parse(ReadFile(s->hidden)), json::object()), "")
+      << world.dump(2);
+  // Every motion step moved the robot along its waypoints: each bottle left its start.
+  EXPECT_NE(world["objects"]["bottle3"]["location"], "loc3") << world.dump(2);
+}
+
+// Bad TAMP scenes are rejected with the scene loader's own message (file:line:col and JSON
+// pointer), a dir escaping the root and a URDF outside the roots with what is wrong.
+TEST(TampDaemon, BadScenesRejectedWithLoaderMessage) {
+  System sys(TampSetup(""));
+  Client client(sys.Options());
+  ASSERT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  const fs::path scene_path = ScenariosDir() / "bartender" / "scene.json";
+  const std::string good = ReadFile(scene_path.string());
+  auto reject = [&](const std::string& scene_doc) {
+    Submission s = ScenarioSubmission("bartender", {{"execute", false}});
+    s.scene_inline = scene_doc;
+    const WatchResult r = client.Watch(client.Submit(s), {}, 60s);
+    EXPECT_EQ(r.final_status.state, RequestState::kRejected) << r.final_status.message;
+    EXPECT_EQ(r.final_status.reason, protocol::reason::kBadScene);
+    return r.final_status.message;
+  };
+  // A field the loader rejects: the daemon's message is the loader's.
+  std::string bad = good;
+  const auto at = bad.find("\"epsilon\": 0.01");
+  ASSERT_NE(at, std::string::npos);
+  bad.replace(at, 15, "\"epsilon\": -1.0");
+  std::string loader_message;
+  try {
+    tamp::ParseScene(bad, scene_path);
+  } catch (const Error& e) {
+    loader_message = e.what();
+  }
+  ASSERT_FALSE(loader_message.empty());
+  EXPECT_EQ(reject(TampSceneDocument("bartender", bad)), loader_message);
+  // A folder outside the scene root.
+  EXPECT_NE(reject(TampSceneDocument("../../etc", good)).find("escapes the scene root"), std::string::npos);
+  // A URDF outside every scene root (a copy of the project's arm in a temp folder).
+  testing::TempDir outside("kaboum-tamp-outside");
+  fs::create_directories(outside.path() / "robots");
+  fs::copy_file(ScenariosDir() / "robots/kaboum_arm6.urdf", outside.path() / "robots/arm.urdf");
+  std::string foreign = good;
+  for (std::size_t p; (p = foreign.find("../robots/kaboum_arm6.urdf")) != std::string::npos;) {
+    foreign.replace(p, 26, (outside.path() / "robots/arm.urdf").string());
+  }
+  EXPECT_NE(reject(TampSceneDocument("bartender", foreign)).find("outside the scene roots"), std::string::npos);
+  // The daemon keeps serving: the good scene still plans.
+  const WatchResult ok = client.Watch(client.Submit(ScenarioSubmission("bartender", {{"execute", false}})), {}, 60s);
+  EXPECT_EQ(ok.final_status.state, RequestState::kSucceeded) << ok.final_status.message;
+}
+
+// Replanning: the simulated driver fails putDown once; the daemon progresses the task
+// through the executed prefix, replans, streams the new plan (epoch 1) and the executor
+// finishes it at the goal with the hidden world's expectations met.
+TEST(TampDaemon, ReplansAfterAFailedActionAndReachesTheGoal) {
+  testing::TempDir dir("kaboum-tamp-replan");
+  json hidden = json::parse(ReadFile((testing::SourceDir() / "data/demo/bartender_tamp.hidden.json").string()));
+  hidden["fail_once"] = {"putDown(robotright,bottle3,dw0)"};
+  const fs::path hidden_path = dir.path() / "hidden.json";
+  std::ofstream(hidden_path) << hidden.dump();
+  System sys(TampSetup(hidden_path.string()));
+  Client client(sys.Options());
+  ASSERT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  const WatchResult r = client.Watch(client.Submit(ScenarioSubmission("bartender")), {}, 120s);
+  ASSERT_FALSE(r.timed_out) << sys.Logs();
+  ASSERT_EQ(r.final_status.state, RequestState::kSucceeded)
+      << r.final_status.reason << ": " << r.final_status.message << "\n" << sys.Logs();
+  const json stats = json::parse(r.final_status.stats_json);
+  EXPECT_EQ(stats["epoch"], 1) << stats.dump(2);
+  EXPECT_GT(stats["planner"]["replanned_from_steps"].get<int>(), 0);
+  bool failed_seen = false;
+  for (const auto& step : r.step_history) {
+    failed_seen = failed_seen || (step.state == protocol::StepState::kFailed &&
+                                  step.action == "putDown(robotright,bottle3,dw0)");
+  }
+  EXPECT_TRUE(failed_seen);
+  const json world = json::parse(r.steps.at("__end__").world_json);
+  EXPECT_EQ(CheckDemoWorld("bartender", world, hidden, json::object()), "") << world.dump(2);
+  const json daemon = json::parse(client.Command("stats", nullptr, 10s).body_json);
+  EXPECT_EQ(daemon["replans"], 1);
+}
+
+}  // namespace
+}  // namespace kaboum::client
