@@ -172,6 +172,13 @@ World::World(Scene scene, WorldOptions options)
     : scene_(std::move(scene)), options_(options) {
   const auto t0 = Clock::now();
   const std::string file = scene_.source.string() + ": error: ";
+  // The link model spends what the swept volume and the GJK margin leave of ε (see
+  // link_epsilon()); the decomposition accepts [1e-4, 1] m.
+  if (!(scene_.epsilon >= 2e-4 && scene_.epsilon <= 2))
+    throw InvalidArgument(file + "/epsilon: " + std::to_string(scene_.epsilon) +
+                          " m is outside [2e-4, 2] m (the link models are decomposed within "
+                          "epsilon/2, which must lie in [1e-4, 1] m)");
+  const double link_eps = link_epsilon();
   for (std::size_t i = 0; i < scene_.robots.size(); ++i) {
     const RobotSpec& spec = scene_.robots[i];
     const std::string at = spec.field.empty() ? "/robots/" + std::to_string(i) : spec.field;
@@ -179,6 +186,7 @@ World::World(Scene scene, WorldOptions options)
     try {
       g::UrdfLoadOptions load;
       load.tool_link = spec.tool_link;
+      load.decomposition_epsilon = link_eps;
       rd->model = std::make_unique<g::RobotModel>(NarrowLimits(g::LoadUrdf(spec.urdf, load), spec, at));
     } catch (const InvalidArgument& e) {
       const std::string what = e.what();
@@ -261,6 +269,8 @@ World::World(Scene scene, WorldOptions options)
   }
   stats_.preprocessing_seconds = Since(t0);
 }
+
+double World::link_epsilon() const { return g::LinkModelEpsilon(scene_.epsilon, predicate_margin()); }
 
 const g::RobotModel& World::robot(int i) const { return *robots_.at(i)->model; }
 const Eigen::VectorXd& World::home(int i) const { return robots_.at(i)->home; }
@@ -610,7 +620,7 @@ bool World::MotionHitsStatics(const Motion& m) const {
     bool hit = false;
     if (sweep) {
       g::PredicateOptions predicate;
-      predicate.margin = scene_.epsilon;
+      predicate.margin = predicate_margin();
       hit = g::SweptCollides(sweep->vs_statics, *statics_scene_, predicate);
     } else {
       hit = ExactMotionHitsStatics(m);
@@ -674,7 +684,7 @@ bool World::SweepHitsObject(const SweptVolume& sweep, const std::string& type_na
                             bool held_too) const {
   const auto t0 = Clock::now();
   g::PredicateOptions predicate;
-  predicate.margin = scene_.epsilon;
+  predicate.margin = predicate_margin();
   const bool hit =
       g::SweptCollides(held_too ? sweep.vs_objects : sweep.robot_only, type_body(type_name), X_WO, predicate);
   CountCheck(hit, t0);
@@ -684,7 +694,7 @@ bool World::SweepHitsObject(const SweptVolume& sweep, const std::string& type_na
 bool World::SweepHitsEnvironment(const Motion& m, const SweptVolume& sweep) const {
   const auto t0 = Clock::now();
   g::PredicateOptions predicate;
-  predicate.margin = scene_.epsilon;
+  predicate.margin = predicate_margin();
   const bool hit = g::SweptCollides(sweep.vs_statics, *statics_scene_, predicate) ||
                    g::SweptCollides(sweep.all, *others_scene_[m.robot], predicate);
   CountCheck(hit, t0);
@@ -754,7 +764,7 @@ bool World::MotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd&
     bool hit = false;
     if (!options_.exact_predicates) {
       g::PredicateOptions predicate;
-      predicate.margin = scene_.epsilon;
+      predicate.margin = predicate_margin();
       const SweptVolume& sweep = *SweepWithKey(m, motion_key);
       for (std::size_t l = 0; l < od.model->num_links() && !hit; ++l)
         if (!od.model->links()[l].convex.empty())

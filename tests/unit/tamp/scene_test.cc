@@ -104,6 +104,20 @@ TEST(SceneTest, NonPositiveEpsilonRejected) {
   EXPECT_THAT(ErrorOf(j), HasSubstr("/epsilon: expected a number > 0"));
 }
 
+// An ε too small for the link models it implies (ε/2 below the decomposition's 1e-4 m)
+// fails preprocessing naming /epsilon.
+TEST(SceneTest, EpsilonTooSmallForLinkModelNamesField) {
+  json j = Base();
+  j["epsilon"] = 1e-5;
+  try {
+    World w(ParseScene(j.dump(), RemoveScene()));
+    FAIL() << "accepted epsilon = 1e-5";
+  } catch (const InvalidArgument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/epsilon: "));
+    EXPECT_THAT(e.what(), HasSubstr("outside [2e-4, 2] m"));
+  }
+}
+
 // Unknown fields, non-unit quaternions and duplicate names are rejected naming the field.
 TEST(SceneTest, UnknownFieldBadQuaternionDuplicateName) {
   json j = Base();

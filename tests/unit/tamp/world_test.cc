@@ -1,5 +1,6 @@
 #include "kaboum/tamp/world.h"
 
+#include <cmath>
 #include <fstream>
 #include <random>
 
@@ -99,9 +100,10 @@ TEST(WorldTest, BoundedSweepNeverMissesAnExactCollisionOnUr5Meshes) {
   ExpectBoundedNeverMissesExact(world);
 }
 
-// A stationary sweep (a motion that does not move) is the robot's bounding bodies
-// enlarged by ε: it hits a can touching the gripper and misses one 2ε away.
-TEST(WorldTest, StationarySweepIsTheEnlargedShape) {
+// A stationary sweep (a motion that does not move) is the robot's bounding bodies with no
+// GJK margin (the scene's ε goes to the link models and path discretisation): it hits a
+// can overlapping the gripper by ε/2 and misses one ε/2 clear of it.
+TEST(WorldTest, StationarySweepIsTheBoundedShape) {
   const World world((Scenario("remove_n")));
   Motion m;
   m.robot = 0;
@@ -112,11 +114,64 @@ TEST(WorldTest, StationarySweepIsTheEnlargedShape) {
   const Pose X_WT = world.ToolPose(0, world.home(0));
   // The hand box reaches 0.1 m behind the tool along -z_T and 0.065 m along ±y_T.
   Pose near = X_WT;
-  near.translation() += X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.03 + 0.5 * world.scene().epsilon, -0.08);
+  near.translation() += X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.03 - 0.5 * world.scene().epsilon, -0.08);
   Pose far = X_WT;
-  far.translation() += X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.0306 + 2.5 * world.scene().epsilon, -0.08);
+  far.translation() += X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.0306 + 0.5 * world.scene().epsilon, -0.08);
   EXPECT_TRUE(world.SweepHitsObject(*sweep, "can", near));
   EXPECT_FALSE(world.SweepHitsObject(*sweep, "can", far));
+  EXPECT_EQ(world.predicate_margin(), 0.0);
+  EXPECT_DOUBLE_EQ(world.link_epsilon(), 0.5 * world.scene().epsilon);
+}
+
+}  // namespace
+}  // namespace kaboum::tamp
+
+namespace kaboum::tamp {
+namespace {
+
+// ε-precision of the link model derived from the scene's ε (property test, UR5 meshes
+// decomposed within ε/2): the bounded predicate of the robot standing at home never
+// misses an exact collision with a seeded random can, and every false alarm is within ε
+// of the robot's original triangles (FCL distance, an independent oracle).
+TEST(WorldTest, Ur5LinkModelFromSceneEpsilonIsEpsilonPrecise) {
+  KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
+  const World world(LoadScene(testing::SourceDir() / "scenarios" / "remove_n" / "scene.json"));
+  ASSERT_EQ(world.robot(0).name(), "ur5");
+  const double eps = world.scene().epsilon;
+  for (const auto& link : world.robot(0).links())
+    if (!link.convex.empty() && std::isfinite(link.convex_error)) {
+      EXPECT_LE(link.convex_error, world.link_epsilon());
+    }
+  Motion still;
+  still.robot = 0;
+  still.waypoints = {world.home(0), world.home(0)};
+  still.held = {std::nullopt};
+  still.support = {false};
+  const auto sweep = world.Sweep(still);
+  const geometry::ExactRobot exact_robot(world.robot(0));
+  const geometry::ExactMesh can(ShapeMesh(world.type("can").shape));
+  const std::vector<Pose> links = world.LinkPoses(0, world.home(0));
+  const Eigen::Vector3d tool = world.ToolPose(0, world.home(0)).translation();
+  std::mt19937 rng(4321);
+  std::uniform_real_distribution<double> u(-0.25, 0.25);
+  int hits = 0, false_alarms = 0, near_misses = 0;
+  for (int i = 0; i < 600; ++i) {
+    Pose X = Pose::Identity();
+    X.translation() = tool + Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const bool bounded = world.SweepHitsObject(*sweep, "can", X);
+    const double d = geometry::ExactRobotDistance(exact_robot, links, {{&can, X}});
+    if (d <= 0) {
+      ++hits;
+      EXPECT_TRUE(bounded) << X.translation().transpose();
+    } else if (bounded) {
+      ++false_alarms;
+      EXPECT_LE(d, eps) << X.translation().transpose();
+    }
+    if (d > 0 && d <= eps) ++near_misses;
+  }
+  EXPECT_GT(hits, 10);
+  EXPECT_GT(near_misses, 5);  // cans within ε of the robot: where false alarms may occur
+  ::testing::Test::RecordProperty("false_alarms", false_alarms);
 }
 
 }  // namespace

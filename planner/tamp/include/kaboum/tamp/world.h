@@ -102,7 +102,8 @@ enum class TransferMode { kJoint, kUpright };
 
 /// Options of a World.
 struct WorldOptions {
-  /// false (default): predicates on bounding swept volumes (GJK on convex sets, margin ε);
+  /// false (default): predicates on bounding swept volumes (GJK on convex sets, see
+  /// World::link_epsilon for the ε budget);
   /// true: the exact-geometry variant (dense replay against the original triangles with
   /// FCL), for the paper's table 3 comparison.
   bool exact_predicates = false;
@@ -117,8 +118,10 @@ geometry::TriangleMesh ShapeMesh(const Shape& shape);
 /// A preprocessed scene and its motion / predicate primitives.
 class World {
  public:
-  /// Loads every robot and preprocesses every body. Throws InvalidArgument naming the field
-  /// (e.g. "/robots/0/home") for a home configuration of the wrong size or outside the
+  /// Loads every robot (mesh links decomposed within link_epsilon(), cached on disk by
+  /// geometry) and preprocesses every body. Throws InvalidArgument naming the field (e.g.
+  /// "/epsilon" when ε/2 is outside the decomposition's [1e-4, 1] m,
+  /// "/robots/0/home") for a home configuration of the wrong size or outside the
   /// limits, and ("/locations/3") for a location no robot can reach with any of its grasps;
   /// rethrows geometry::LoadUrdf errors prefixed with the robot's field.
   explicit World(Scene scene, WorldOptions options = {});
@@ -223,6 +226,14 @@ class World {
   /// state puts them, with MotionHitsRobotAt). Bounded or exact; cached.
   bool MotionHitsStatics(const Motion& m) const;
   const WorldOptions& options() const { return options_; }
+  /// The ε budget of the bounded collision predicates (scene ε, m): a swept volume spends
+  /// ε/2 on path discretisation (geometry/swept_volume.h), the GJK margin is
+  /// predicate_margin() = 0 (every model already encloses its shape), and mesh links are
+  /// decomposed within link_epsilon() = geometry::LinkModelEpsilon(ε, margin) = ε/2, so a
+  /// false alarm has an exact distance ≤ ε: the predicates are ε-precise by construction.
+  /// Primitive links and object shapes are exact hulls (no model error).
+  double predicate_margin() const { return 0.0; }
+  double link_epsilon() const;
 
   /// ε-trimmed inclusion of an object of `type` at X_WO in `region` (never a false
   /// "inside").

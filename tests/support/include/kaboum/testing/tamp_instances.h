@@ -36,25 +36,29 @@ inline nlohmann::json ScenarioSceneJson(const std::string& name) {
 }
 
 /// REMOVE n: n cans facing the arm (their x axis points away from the base, so the side
-/// grasp approaches radially). `line` false: seeded random positions at least 0.1 m apart;
-/// true: radial rows of up to 5 cans 0.1 m apart, where only a row's front can is free.
+/// grasp approaches radially), all at 0.52–0.84 m from the base (inside the reach of the
+/// generated arm and the UR5, 0.5–0.85 m) and on the table. `line` false: seeded random
+/// positions (radius, bearing in ±0.7 rad) at least 0.1 m apart; true: radial rows of up to
+/// 4 cans 0.1 m apart, where only a row's front can is free.
 inline TampInstance RemoveInstance(int n, bool line) {
   nlohmann::json scene = ScenarioSceneJson("remove_n");
   std::vector<std::pair<double, double>> xy;
   if (line) {
-    const int rows = (n + 4) / 5;
+    const int rows = (n + 3) / 4;
     for (int i = 0; i < n; ++i) {
       const int row = i % rows;
       const int k = i / rows;
       const double angle = rows == 1 ? 0.0 : -0.6 + 1.2 * row / (rows - 1);
-      const double r = 0.5 + 0.1 * k;
+      const double r = 0.52 + 0.1 * k;
       xy.emplace_back(r * std::cos(angle), r * std::sin(angle));
     }
   } else {
     std::mt19937 rng(42 + n);
-    std::uniform_real_distribution<double> ux(0.48, 0.85), uy(-0.45, 0.45);
+    std::uniform_real_distribution<double> ur(0.52, 0.84), ua(-0.7, 0.7);
     while (static_cast<int>(xy.size()) < n) {
-      const std::pair<double, double> p(ux(rng), uy(rng));
+      const double r = ur(rng);
+      const double a = ua(rng);
+      const std::pair<double, double> p(r * std::cos(a), r * std::sin(a));
       bool ok = true;
       for (const auto& q : xy) ok = ok && std::hypot(p.first - q.first, p.second - q.second) > 0.1;
       if (ok) xy.push_back(p);
