@@ -1,0 +1,271 @@
+#include "kaboum/tamp/transit.h"
+
+#include <fstream>
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "kaboum/common/error.h"
+#include "kaboum/geometry/exact_baseline.h"
+#include "kaboum/geometry/kinematics.h"
+#include "kaboum/tamp/world.h"
+#include "kaboum/testing/data.h"
+
+namespace kaboum::tamp {
+namespace {
+
+namespace g = kaboum::geometry;
+
+std::filesystem::path ScenePath() { return testing::SourceDir() / "tests" / "data" / "tamp" / "transit_wall.scene.json"; }
+
+nlohmann::json SceneJson() {
+  std::ifstream in(ScenePath());
+  return nlohmann::json::parse(in);
+}
+
+Eigen::VectorXd Q(std::initializer_list<double> values) {
+  Eigen::VectorXd q(static_cast<int>(values.size()));
+  int i = 0;
+  for (double v : values) q[i++] = v;
+  return q;
+}
+
+// The arm reaches low on its left (home) and must get to the mirror pose on its right.
+const Eigen::VectorXd kStart = Q({1.3, 0.6, 1.4, 0.5, 0, 0});
+const Eigen::VectorXd kGoal = Q({-1.3, 0.6, 1.4, 0.5, 0, 0});
+
+TransitProblem Problem(const World& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal) {
+  TransitProblem p;
+  p.robot = &world.bounded_robot(0);
+  p.X_WB = world.base_pose(0);
+  p.statics = &world.statics_scene();
+  p.epsilon = world.scene().epsilon;
+  p.q_start = start;
+  p.q_goal = goal;
+  return p;
+}
+
+TransitOptions Options(unsigned seed = 3) {
+  TransitOptions o;
+  o.seed = seed;
+  o.time_limit = 20;  // generous: the runs below end by finding a path or by max_states
+  o.max_states = 20000;
+  return o;
+}
+
+// A motion of robot 0 through the waypoints, holding nothing.
+Motion Through(const std::vector<Eigen::VectorXd>& waypoints) {
+  Motion m;
+  m.robot = 0;
+  m.waypoints = waypoints;
+  m.held.assign(waypoints.size() - 1, std::nullopt);
+  m.support.assign(waypoints.size() - 1, false);
+  return m;
+}
+
+class TransitTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    world_ = std::make_unique<World>(LoadScene(ScenePath()));
+    auto result = PlanTransit(Problem(*world_, kStart, kGoal), Options());
+    ASSERT_TRUE(result.has_value()) << result.error().reason;
+    path_ = std::make_unique<TransitPath>(std::move(result.value()));
+  }
+  static void TearDownTestSuite() {
+    path_.reset();
+    world_.reset();
+  }
+  static std::unique_ptr<World> world_;
+  static std::unique_ptr<TransitPath> path_;
+};
+std::unique_ptr<World> TransitTest::world_;
+std::unique_ptr<TransitPath> TransitTest::path_;
+
+// In the cluttered scene the direct joint interpolation collides (bounded and exact), and
+// PlanTransit finds a path with more than one edge from exactly the start to the goal.
+TEST_F(TransitTest, FindsAPathWhereTheDirectMotionCollides) {
+  const Motion direct = Through({kStart, kGoal});
+  EXPECT_TRUE(world_->MotionHitsEnvironment(direct));
+  EXPECT_TRUE(world_->ExactMotionHitsEnvironment(direct));
+  ASSERT_GE(path_->waypoints.size(), 3u);
+  EXPECT_EQ(path_->waypoints.front(), kStart);
+  EXPECT_EQ(path_->waypoints.back(), kGoal);
+  EXPECT_GT(path_->stats.edge_checks, 0);
+  EXPECT_GT(path_->stats.edge_collisions, 0);
+}
+
+// Every waypoint is inside the joint limits, and the bounding swept volume of every edge,
+// rebuilt by the World's own sweep (not PlanTransit's checker), misses the statics.
+TEST_F(TransitTest, EveryEdgeSweptVolumeIsFree) {
+  const g::RobotModel& model = world_->robot(0);
+  for (const auto& q : path_->waypoints)
+    for (int d = 0; d < q.size(); ++d) {
+      EXPECT_GE(q[d], model.lower_limits()[d]);
+      EXPECT_LE(q[d], model.upper_limits()[d]);
+    }
+  for (std::size_t i = 0; i + 1 < path_->waypoints.size(); ++i) {
+    const Motion edge = Through({path_->waypoints[i], path_->waypoints[i + 1]});
+    EXPECT_FALSE(world_->SweepHitsEnvironment(edge, *world_->Sweep(edge))) << "edge " << i;
+  }
+}
+
+// Dense exact replay: 2000 joint-interpolated sub-steps along the path (at least one per
+// 2 mrad of joint motion), every link's original triangles against every static's, with
+// FCL — no collision anywhere.
+TEST_F(TransitTest, DenseExactReplayFindsNoCollision) {
+  const g::RobotModel& model = world_->robot(0);
+  const g::ExactRobot exact(model);
+  std::vector<std::unique_ptr<g::ExactMesh>> statics;
+  for (const auto& s : world_->scene().statics) statics.push_back(std::make_unique<g::ExactMesh>(ShapeMesh(s.shape)));
+  const auto& w = path_->waypoints;
+  const double length = JointPathLength(w);
+  const int steps = std::max(2000, static_cast<int>(std::ceil(length / 0.002)));
+  int replayed = 0;
+  std::vector<Pose> poses;
+  for (std::size_t i = 0; i + 1 < w.size(); ++i) {
+    const int n = std::max(1, static_cast<int>(std::ceil(steps * (w[i + 1] - w[i]).norm() / length)));
+    for (int k = 0; k <= n; ++k) {
+      const Eigen::VectorXd q = w[i] + (w[i + 1] - w[i]) * (static_cast<double>(k) / n);
+      g::ComputeLinkPoses(model, world_->base_pose(0), q, &poses);
+      ++replayed;
+      for (std::size_t l = 0; l < poses.size(); ++l) {
+        const g::ExactMesh* mesh = exact.link_mesh(static_cast<int>(l));
+        if (!mesh || world_->rigid_with_root(0)[l]) continue;
+        for (std::size_t s = 0; s < statics.size(); ++s)
+          ASSERT_FALSE(g::ExactCollide(*mesh, poses[l], *statics[s], world_->scene().statics[s].X_WS))
+              << model.links()[l].name << " hits " << world_->scene().statics[s].name << " at edge " << i << " step " << k;
+      }
+    }
+  }
+  EXPECT_GE(replayed, 1000);
+  EXPECT_FALSE(world_->ExactMotionHitsEnvironment(Through(w)));
+}
+
+// The same seed gives the same path (waypoint for waypoint), in a fresh World too.
+TEST_F(TransitTest, SameSeedSamePath) {
+  const World again(LoadScene(ScenePath()));
+  const auto second = PlanTransit(Problem(again, kStart, kGoal), Options());
+  ASSERT_TRUE(second.has_value()) << second.error().reason;
+  ASSERT_EQ(second->waypoints.size(), path_->waypoints.size());
+  for (std::size_t i = 0; i < path_->waypoints.size(); ++i) EXPECT_EQ(second->waypoints[i], path_->waypoints[i]) << i;
+  EXPECT_EQ(second->stats.edge_checks, path_->stats.edge_checks);
+}
+
+// A goal configuration inside the wall fails before any planning, naming the obstacle.
+TEST_F(TransitTest, GoalInsideAnObstacleFailsFastWithTheReason) {
+  const Eigen::VectorXd in_wall = Q({0, 0.6, 1.4, 0.5, 0, 0});
+  const auto result = PlanTransit(Problem(*world_, kStart, in_wall), Options());
+  ASSERT_FALSE(result.has_value());
+  EXPECT_EQ(result.error().kind, TransitFailure::Kind::kInvalidGoal);
+  EXPECT_NE(result.error().reason.find("'wall'"), std::string::npos) << result.error().reason;
+  EXPECT_EQ(result.error().stats.edge_checks, 0);
+  EXPECT_EQ(result.error().stats.states_sampled, 0);
+}
+
+// A goal outside the joint limits is an invalid goal naming the joint.
+TEST_F(TransitTest, GoalOutsideJointLimitsIsRejected) {
+  const Eigen::VectorXd beyond = Q({-1.3, 0.6, 1.4, 0.5, 0, 4.0});
+  const auto result = PlanTransit(Problem(*world_, kStart, beyond), Options());
+  ASSERT_FALSE(result.has_value());
+  EXPECT_EQ(result.error().kind, TransitFailure::Kind::kInvalidGoal);
+  EXPECT_NE(result.error().reason.find("wrist_3"), std::string::npos) << result.error().reason;
+}
+
+// Malformed problems and options throw InvalidArgument.
+TEST_F(TransitTest, BadArgumentsThrow) {
+  TransitProblem p = Problem(*world_, kStart, kGoal);
+  p.q_goal = Q({0, 0});
+  EXPECT_THROW(PlanTransit(p, Options()), InvalidArgument);
+  p = Problem(*world_, kStart, kGoal);
+  p.epsilon = 0;
+  EXPECT_THROW(PlanTransit(p, Options()), InvalidArgument);
+  TransitOptions o = Options();
+  o.time_limit = 0;
+  EXPECT_THROW(PlanTransit(Problem(*world_, kStart, kGoal), o), InvalidArgument);
+  o = Options();
+  o.max_states = 0;
+  EXPECT_THROW(PlanTransit(Problem(*world_, kStart, kGoal), o), InvalidArgument);
+  EXPECT_THROW(ParseTransitPlanner("PRM"), InvalidArgument);
+}
+
+// When the direct edge is free, PlanTransit returns it without sampling.
+TEST_F(TransitTest, FreeDirectEdgeIsReturnedAsIs) {
+  const Eigen::VectorXd near = Q({1.1, 0.6, 1.4, 0.5, 0, 0});
+  const auto result = PlanTransit(Problem(*world_, kStart, near), Options());
+  ASSERT_TRUE(result.has_value()) << result.error().reason;
+  EXPECT_EQ(result->waypoints.size(), 2u);
+  EXPECT_EQ(result->stats.states_sampled, 0);
+}
+
+// RRT (single tree with goal bias) also solves the cluttered case, and its path is free.
+TEST_F(TransitTest, RrtAlsoFindsAFreePath) {
+  TransitOptions o = Options();
+  o.planner = TransitPlanner::kRrt;
+  const auto result = PlanTransit(Problem(*world_, kStart, kGoal), o);
+  ASSERT_TRUE(result.has_value()) << result.error().reason;
+  EXPECT_FALSE(world_->MotionHitsEnvironment(Through(result->waypoints)));
+}
+
+// The wall made tall and long and the arm kept leaning forward (shoulder lift ≥ 0.5 rad)
+// and in front (pan within ±1.5): no path exists.
+World DisconnectedWorld() {
+  nlohmann::json j = SceneJson();
+  j["static"][1]["shape"]["box"] = {1.9, 0.04, 2.0};
+  j["static"][1]["pose"]["xyz"] = {1.05, 0, 1.0};
+  j["robots"][0]["limits"] = {{"shoulder_pan", {-1.5, 1.5}}, {"shoulder_lift", {0.5, 1.6}}};
+  return World(ParseScene(j.dump(), ScenePath()));
+}
+
+// Without a path the planner stops at the time limit and says so: the run reports the
+// time-limit reason, and its wall clock stays within the limit plus a loose allowance for
+// the check in progress (a bound on termination, not a performance assert).
+TEST(TransitLimitsTest, TimeLimitIsRespected) {
+  const World world = DisconnectedWorld();
+  TransitOptions o;
+  o.time_limit = 0.3;
+  o.max_states = 1000000;
+  const auto result = PlanTransit(Problem(world, kStart, kGoal), o);
+  ASSERT_FALSE(result.has_value());
+  EXPECT_EQ(result.error().kind, TransitFailure::Kind::kTimeLimit) << result.error().reason;
+  EXPECT_NE(result.error().reason.find("time limit"), std::string::npos);
+  EXPECT_LT(result.error().stats.total_seconds, o.time_limit + 2.0);
+  EXPECT_GT(result.error().stats.states_sampled, 0);
+}
+
+// Without a path and with a large time limit, the planner stops after max_states samples.
+TEST(TransitLimitsTest, MaxStatesEndsAnImpossibleSearch) {
+  const World world = DisconnectedWorld();
+  TransitOptions o;
+  o.time_limit = 60;
+  o.max_states = 300;
+  const auto result = PlanTransit(Problem(world, kStart, kGoal), o);
+  ASSERT_FALSE(result.has_value());
+  EXPECT_EQ(result.error().kind, TransitFailure::Kind::kMaxStates) << result.error().reason;
+  EXPECT_EQ(result.error().stats.states_sampled, 300);
+}
+
+// Scene option sampling.transit: parsed with its companions; a bad value names the field.
+TEST(TransitSceneTest, SamplingTransitOptionsParseAndBadValuesNameTheField) {
+  const Scene scene = LoadScene(ScenePath());
+  EXPECT_EQ(scene.sampling.transit, SamplingSpec::Transit::kSampling);
+  EXPECT_EQ(scene.sampling.transit_time_limit, 5);
+  EXPECT_EQ(scene.sampling.transit_max_states, 20000);
+  EXPECT_EQ(ParseTransitPlanner(scene.sampling.transit_planner), TransitPlanner::kRrtConnect);
+  for (const auto& [field, value] : std::vector<std::pair<std::string, nlohmann::json>>{
+           {"transit", "teleport"}, {"transit_planner", "PRM"}, {"transit_time_limit", 0},
+           {"transit_max_states", 0}, {"transit_simplify", "yes"}}) {
+    nlohmann::json j = SceneJson();
+    j["sampling"][field] = value;
+    try {
+      ParseScene(j.dump(), ScenePath());
+      ADD_FAILURE() << field << " accepted";
+    } catch (const ParseError& e) {
+      EXPECT_NE(std::string(e.what()).find("/sampling/" + field), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace kaboum::tamp
