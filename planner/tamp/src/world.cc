@@ -50,16 +50,6 @@ constexpr double kIkOrientationTolerance = 1e-4;  // rad
 constexpr double kCartesianStep = 0.02;           // m between Cartesian line samples
 constexpr double kCartesianJointJump = 0.2;       // rad: larger means an IK branch switch
 
-std::string QKey(const Eigen::VectorXd& q) {
-  std::string k;
-  char buf[32];
-  for (int i = 0; i < q.size(); ++i) {
-    std::snprintf(buf, sizeof(buf), "%.6f,", q[i]);
-    k += buf;
-  }
-  return k;
-}
-
 Pose Lifted(const Pose& X, double h) {
   Pose L = X;
   L.translation().z() += h;
@@ -126,6 +116,16 @@ g::TriangleMesh ShapeMesh(const Shape& s) {
   }
   KABOUM_DEMAND(false);
   return {};
+}
+
+std::string ConfigurationKey(const Eigen::VectorXd& q) {
+  std::string k;
+  char buf[32];
+  for (int i = 0; i < q.size(); ++i) {
+    std::snprintf(buf, sizeof(buf), "%.6f,", q[i]);
+    k += buf;
+  }
+  return k;
 }
 
 std::string PoseKey(const Pose& X) {
@@ -391,18 +391,19 @@ std::optional<Motion> World::PickMotion(int r, const std::string& type, const Po
   m.robot = r;
   const Held held{type, grasp->X_TO};
   m.waypoints = {home(r)};
-  for (const auto& q : grasp->approach) {
-    m.waypoints.push_back(q);
+  AppendTransit(m, grasp->approach.front(), std::nullopt);
+  for (std::size_t i = 1; i < grasp->approach.size(); ++i) {
+    m.waypoints.push_back(grasp->approach[i]);
     m.held.push_back(std::nullopt);
   }
+  const std::size_t off_support = m.held.size();  // grasp → first lift sample
   for (std::size_t i = 1; i < grasp->lift.size(); ++i) {
     m.waypoints.push_back(grasp->lift[i]);
     m.held.push_back(held);
   }
-  m.waypoints.push_back(home(r));
-  m.held.push_back(held);
+  AppendTransit(m, home(r), held);
   m.support.assign(m.held.size(), false);
-  m.support[grasp->approach.size()] = true;
+  m.support[off_support] = true;
   CountPath(t0);
   return m;
 }
@@ -414,9 +415,10 @@ std::optional<Motion> World::GraspMotion(int r, const std::string& type, const P
   Motion m;
   m.robot = r;
   m.waypoints = {home(r)};
-  m.waypoints.insert(m.waypoints.end(), grasp->approach.begin(), grasp->approach.end());
-  m.held.assign(grasp->approach.size(), std::nullopt);
-  m.support.assign(grasp->approach.size(), false);
+  AppendTransit(m, grasp->approach.front(), std::nullopt);
+  m.waypoints.insert(m.waypoints.end(), grasp->approach.begin() + 1, grasp->approach.end());
+  m.held.resize(m.waypoints.size() - 1, std::nullopt);
+  m.support.assign(m.held.size(), false);
   CountPath(t0);
   return m;
 }
@@ -431,7 +433,8 @@ Motion World::Presenting(int r, const std::string& type, const GraspSolution& gr
   m.robot = r;
   const Held held{type, grasp.X_TO};
   m.waypoints = {home(r)};
-  for (auto it = grasp.lift.rbegin(); it != grasp.lift.rend(); ++it) {
+  AppendTransit(m, grasp.lift.back(), held);
+  for (auto it = grasp.lift.rbegin() + 1; it != grasp.lift.rend(); ++it) {
     m.waypoints.push_back(*it);
     m.held.push_back(held);
   }
@@ -460,14 +463,14 @@ std::optional<Motion> World::PlaceMotion(int r, const std::string& type, const P
   if (!grasp) return std::nullopt;
   // Present the object at X_WO, then release it and retreat home.
   Motion m = Presenting(r, type, *grasp);
+  const std::size_t onto_support = m.held.size() - 1;  // the last lowering sample → placed
   for (auto it = grasp->approach.rbegin() + 1; it != grasp->approach.rend(); ++it) {
     m.waypoints.push_back(*it);
     m.held.push_back(std::nullopt);
   }
-  m.waypoints.push_back(home(r));
-  m.held.push_back(std::nullopt);
-  m.support.resize(m.held.size(), false);
-  m.support[grasp->lift.size() - 1] = true;
+  AppendTransit(m, home(r), std::nullopt);
+  m.support.assign(m.held.size(), false);
+  m.support[onto_support] = true;
   CountPath(t0);
   return m;
 }
@@ -516,12 +519,11 @@ std::optional<Motion> World::TransferMotion(int r, const std::string& type, cons
     };
     m.waypoints.push_back(grasp->lift.front());
     add(grasp->lift, true);
-    add(*across, true);
+    if (mode == TransferMode::kJoint) AppendTransit(m, across->back(), held);
+    else add(*across, true);
     add(*down, true);
     add(*retreat, false);
-    m.waypoints.push_back(home(r));
-    m.held.push_back(std::nullopt);
-    m.support.push_back(false);
+    AppendTransit(m, home(r), std::nullopt);
     // Only the first lift segment and the last lowering segment touch the support.
     m.support.front() = true;
     for (std::size_t i = m.held.size(); i-- > 0;) {
@@ -554,7 +556,7 @@ std::vector<Eigen::VectorXd> World::DenseSamples(const Motion& m, std::size_t i)
 std::string World::MotionKey(const Motion& m) {
   std::string key = std::to_string(m.robot) + "|";
   for (std::size_t i = 0; i < m.waypoints.size(); ++i) {
-    key += QKey(m.waypoints[i]);
+    key += ConfigurationKey(m.waypoints[i]);
     if (i < m.held.size()) {
       key += m.held[i] ? "H" + m.held[i]->object_type + PoseKey(m.held[i]->X_TO) : "F";
       key += m.support[i] ? "s" : "";
@@ -754,7 +756,7 @@ bool World::MotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd&
                               const std::optional<Held>& held_other) const {
   KABOUM_DEMAND(other >= 0 && other < num_robots() && other != m.robot);
   const std::string motion_key = MotionKey(m);
-  std::string key = motion_key + "#robot:" + std::to_string(other) + ":" + QKey(q_other);
+  std::string key = motion_key + "#robot:" + std::to_string(other) + ":" + ConfigurationKey(q_other);
   if (held_other) key += "H" + held_other->object_type + PoseKey(held_other->X_TO);
   return CachedPredicate(key, [&] {
     const auto t0 = Clock::now();

@@ -37,14 +37,7 @@ const Eigen::VectorXd kStart = Q({1.3, 0.6, 1.4, 0.5, 0, 0});
 const Eigen::VectorXd kGoal = Q({-1.3, 0.6, 1.4, 0.5, 0, 0});
 
 TransitProblem Problem(const World& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal) {
-  TransitProblem p;
-  p.robot = &world.bounded_robot(0);
-  p.X_WB = world.base_pose(0);
-  p.statics = &world.statics_scene();
-  p.epsilon = world.scene().epsilon;
-  p.q_start = start;
-  p.q_goal = goal;
-  return p;
+  return world.MakeTransitProblem(0, start, goal);
 }
 
 TransitOptions Options(unsigned seed = 3) {
@@ -218,15 +211,20 @@ World DisconnectedWorld() {
   return World(ParseScene(j.dump(), ScenePath()));
 }
 
+Expected<TransitPath, TransitFailure> PlanDisconnected(double time_limit, int max_states) {
+  const World world = DisconnectedWorld();
+  TransitOptions o;
+  o.time_limit = time_limit;
+  o.max_states = max_states;
+  return PlanTransit(Problem(world, kStart, kGoal), o);
+}
+
 // Without a path the planner stops at the time limit and says so: the run reports the
 // time-limit reason, and its wall clock stays within the limit plus a loose allowance for
 // the check in progress (a bound on termination, not a performance assert).
 TEST(TransitLimitsTest, TimeLimitIsRespected) {
-  const World world = DisconnectedWorld();
-  TransitOptions o;
-  o.time_limit = 0.3;
-  o.max_states = 1000000;
-  const auto result = PlanTransit(Problem(world, kStart, kGoal), o);
+  const TransitOptions o{.time_limit = 0.3};
+  const auto result = PlanDisconnected(o.time_limit, 1000000);
   ASSERT_FALSE(result.has_value());
   EXPECT_EQ(result.error().kind, TransitFailure::Kind::kTimeLimit) << result.error().reason;
   EXPECT_NE(result.error().reason.find("time limit"), std::string::npos);
@@ -236,14 +234,69 @@ TEST(TransitLimitsTest, TimeLimitIsRespected) {
 
 // Without a path and with a large time limit, the planner stops after max_states samples.
 TEST(TransitLimitsTest, MaxStatesEndsAnImpossibleSearch) {
-  const World world = DisconnectedWorld();
-  TransitOptions o;
-  o.time_limit = 60;
-  o.max_states = 300;
-  const auto result = PlanTransit(Problem(world, kStart, kGoal), o);
+  const auto result = PlanDisconnected(60, 300);
   ASSERT_FALSE(result.has_value());
   EXPECT_EQ(result.error().kind, TransitFailure::Kind::kMaxStates) << result.error().reason;
   EXPECT_EQ(result.error().stats.states_sampled, 300);
+}
+
+// A World whose scene says sampling.transit `mode`.
+World WorldWithTransit(const std::string& mode) {
+  nlohmann::json j = SceneJson();
+  j["sampling"]["transit"] = mode;
+  return World(ParseScene(j.dump(), ScenePath()));
+}
+
+// With sampling.transit "sampling" the World's pick motion of the can behind the wall goes
+// around it (bounded and exact replay clear of the statics, its transits planned, and
+// cached: building it again plans nothing); with "direct" the same motion hits the wall.
+TEST(TransitWorldTest, PickMotionPlansItsTransitsAroundTheWall) {
+  const World sampling = WorldWithTransit("sampling");
+  const ObjectSpec& can = sampling.scene().objects[0];
+  const auto planned = sampling.PickMotion(0, can.type, can.X_WO);
+  ASSERT_TRUE(planned.has_value());
+  EXPECT_FALSE(sampling.MotionHitsEnvironment(*planned));
+  EXPECT_FALSE(sampling.ExactMotionHitsEnvironment(*planned));
+  EXPECT_EQ(sampling.stats().transit_plans, 2);  // home → pre-grasp, lifted → home (holding)
+  ASSERT_TRUE(sampling.PickMotion(0, can.type, can.X_WO).has_value());
+  EXPECT_EQ(sampling.stats().transit_plans, 2);
+  EXPECT_EQ(sampling.stats().transit_cache_hits, 2);
+
+  const World direct = WorldWithTransit("direct");
+  const auto straight = direct.PickMotion(0, can.type, can.X_WO);
+  ASSERT_TRUE(straight.has_value());
+  EXPECT_TRUE(direct.MotionHitsEnvironment(*straight));
+  EXPECT_GT(planned->waypoints.size(), straight->waypoints.size());
+  EXPECT_EQ(direct.stats().transit_plans, 0);
+}
+
+// PlanTransitMotion (the state map's move) avoids an object listed in the query: a can
+// standing where the object-free path's tool passes is missed by the new motion.
+TEST_F(TransitTest, PlanTransitMotionAvoidsListedObjects) {
+  TransitQuery query{.robot = 0, .q_start = kStart, .q_goal = kGoal};
+  const auto free = world_->PlanTransitMotion(query);
+  ASSERT_TRUE(free.has_value()) << free.error().reason;
+  const Eigen::VectorXd& mid = free->waypoints[free->waypoints.size() / 2];
+  const PlacedObject in_the_way{"can", world_->ToolPose(0, mid)};
+  ASSERT_TRUE(world_->MotionHitsObject(*free, in_the_way.type, in_the_way.X_WO));
+  query.objects = {in_the_way};
+  const auto around = world_->PlanTransitMotion(query);
+  ASSERT_TRUE(around.has_value()) << around.error().reason;
+  EXPECT_FALSE(world_->MotionHitsObject(*around, in_the_way.type, in_the_way.X_WO));
+  EXPECT_FALSE(world_->MotionHitsEnvironment(*around));
+  EXPECT_FALSE(world_->ExactMotionHitsObject(*around, in_the_way.type, in_the_way.X_WO));
+  query.others = {RobotAt{.robot = 1, .q = kStart}};
+  EXPECT_THROW(world_->PlanTransitMotion(query), InvalidArgument);
+}
+
+// Holding a can, the transit still finds a path whose swept volume (links and can) is free.
+TEST_F(TransitTest, HeldObjectIsPartOfTheCheckedSweep) {
+  const Held can{"can", Pose(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()))};
+  const auto held = world_->PlanTransitMotion({.robot = 0, .q_start = kStart, .q_goal = kGoal, .held = can});
+  ASSERT_TRUE(held.has_value()) << held.error().reason;
+  EXPECT_TRUE(held->held.front().has_value());
+  EXPECT_FALSE(world_->MotionHitsEnvironment(*held));
+  EXPECT_FALSE(world_->ExactMotionHitsEnvironment(*held));
 }
 
 // Scene option sampling.transit: parsed with its companions; a bad value names the field.

@@ -11,6 +11,11 @@
 /// geometry's FCL baseline (exact_baseline.h) on the original triangles. Every IK answer,
 /// motion, swept volume and predicate result is cached by its arguments, with hit counters.
 ///
+/// Transit segments (home ↔ above a grasp or place) are joint interpolation, or with the
+/// scene's sampling.transit "sampling" PlanTransit paths (transit.h) around the statics
+/// when the direct one collides; PlanTransitMotion plans one among explicit object poses
+/// and robot configurations (the §6 state map's `move`).
+///
 /// Motions assume every other robot rests at its home configuration (robots act one at a
 /// time). Links rigidly attached to a robot's root (standing on the table) are not checked
 /// against statics; no self-collision checks.
@@ -30,6 +35,7 @@
 #include "kaboum/geometry/robot_model.h"
 #include "kaboum/geometry/swept_volume.h"
 #include "kaboum/tamp/scene.h"
+#include "kaboum/tamp/transit.h"
 
 namespace kaboum::tamp {
 
@@ -49,6 +55,10 @@ struct GeometryStats {
   long grasp_cache_hits = 0;
   long sweep_cache_hits = 0;
   long predicate_cache_hits = 0;
+  /// Sampling-based transits planned (PlanTransit runs, direct ones included) and served
+  /// from the transit cache.
+  long transit_plans = 0;
+  long transit_cache_hits = 0;
 };
 
 /// One held object during a motion: its type and pose in the tool frame.
@@ -85,6 +95,29 @@ struct SweptVolume {
 /// A handover: the giver presents the object at X_WO (`present`), the taker approaches and
 /// grasps it there (`take`: its pick motion, ending at home holding it), the giver lets go
 /// and retreats (`release`: the giver's approach at X_WO reversed).
+/// An object standing still during a transit (PlanTransitMotion).
+struct PlacedObject {
+  std::string type;
+  Pose X_WO = Pose::Identity();
+};
+
+/// Another robot standing still during a transit, and what it holds.
+struct RobotAt {
+  int robot = -1;
+  Eigen::VectorXd q;
+  std::optional<Held> held;
+};
+
+/// A transit of one robot between two configurations (the §6 state map's `move`).
+struct TransitQuery {
+  int robot = -1;
+  Eigen::VectorXd q_start;
+  Eigen::VectorXd q_goal;
+  std::optional<Held> held;            ///< what the robot carries
+  std::vector<PlacedObject> objects;   ///< obstacles besides the statics
+  std::vector<RobotAt> others;         ///< other robots; a robot not listed stands at home
+};
+
 struct HandoverMotions {
   Pose X_WO = Pose::Identity();
   Motion present, take, release;
@@ -145,6 +178,25 @@ class World {
   const geometry::BoundedScene& statics_scene() const { return *statics_scene_; }
   /// The other robots (all but `r`) standing at their homes, as one bounded scene.
   const geometry::BoundedScene& others_at_home_scene(int r) const { return *others_scene_.at(r); }
+
+  /// A TransitProblem (transit.h) for robot `r` from q_start to q_goal among the statics
+  /// and the other robots at home, holding `held`; borrows this World's bodies (valid while
+  /// it lives) and uses the scene's ε.
+  TransitProblem MakeTransitProblem(int r, const Eigen::VectorXd& q_start, const Eigen::VectorXd& q_goal,
+                                    const std::optional<Held>& held = std::nullopt) const;
+  /// The scene's transit settings (sampling.transit_*) as TransitOptions; the seed is the
+  /// scene's sampling.seed.
+  TransitOptions transit_options() const;
+  /// A collision-free transit motion for the §6 `move` action: robot query.robot from
+  /// q_start to q_goal among the statics, query.objects and the other robots at their
+  /// listed configurations (unlisted ones at home), holding query.held. The direct joint
+  /// interpolation when its bounding swept volume is free, else PlanTransit (options: the
+  /// scene's, seeded from the scene seed and the query, so the answer does not depend on
+  /// call order). The motion's segments all carry query.held, none is a support segment.
+  /// Cached by every argument. Throws InvalidArgument for a bad robot index, an unknown
+  /// object type, or configurations of the wrong size.
+  Expected<Motion, TransitFailure> PlanTransitMotion(const TransitQuery& query) const;
+  Expected<Motion, TransitFailure> PlanTransitMotion(const TransitQuery& query, const TransitOptions& options) const;
   /// The tool pose X_WT of robot `r` at q (world frame).
   Pose ToolPose(int r, const Eigen::VectorXd& q) const;
   /// Link poses X_WL of robot `r` at q (world frame), indexed like robot(r).links().
@@ -263,6 +315,11 @@ class World {
   std::optional<Eigen::VectorXd> SolveIkWorld(int r, const Pose& X_WT, const Eigen::VectorXd& seed,
                                               int restarts, unsigned seed_value) const;
   std::vector<Eigen::VectorXd> DenseSamples(const Motion& m, std::size_t segment) const;
+  // Appends the transit from m.waypoints.back() to `to` carrying `held` (segments after the
+  // first waypoint, `to` included; held and support entries too): joint interpolation, or
+  // with sampling.transit "sampling" a PlanTransit path around the statics and the other
+  // robots at home when the direct segment hits them (direct again if none is found).
+  void AppendTransit(Motion& m, const Eigen::VectorXd& to, const std::optional<Held>& held) const;
   bool ExactHitsEnvironment(const Motion& m, bool other_robots) const;
   std::shared_ptr<const SweptVolume> SweepWithKey(const Motion& m, const std::string& key) const;
   bool CachedPredicate(const std::string& key, const std::function<bool()>& compute) const;
@@ -282,9 +339,12 @@ class World {
   mutable std::map<std::string, std::optional<GraspSolution>> grasp_cache_;
   mutable std::map<std::string, std::shared_ptr<const SweptVolume>> sweep_cache_;
   mutable std::map<std::string, bool> predicate_cache_;
+  mutable std::map<std::string, std::shared_ptr<const Expected<Motion, TransitFailure>>> transit_cache_;
 };
 
 /// A cache key for a pose (rounded to 1e-6 m / 1e-6 rad components).
 std::string PoseKey(const Pose& X);
+/// A cache key for a configuration (rounded to 1e-6 rad or m per joint).
+std::string ConfigurationKey(const Eigen::VectorXd& q);
 
 }  // namespace kaboum::tamp
