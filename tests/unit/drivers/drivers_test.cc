@@ -167,5 +167,36 @@ TEST(PlanFollower, ReportsInjectedFailures) {
   EXPECT_NE(out.message.find("fails"), std::string::npos);
 }
 
+// A step listed under fail_once fails the first time and succeeds when run again.
+TEST(PlanFollower, FailOnceStepSucceedsTheSecondTime) {
+  json hidden = Hidden();
+  hidden["fail_once"] = {"pickUp(b0,left,loc0)"};
+  SimulatedDriver sim(World(), hidden, {0.0, 100.0});
+  sim.Start();
+  PlanFollower follower(sim, Templates());
+  const json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "pickUp"}, {"args", {"b0", "left", "loc0"}}}}}, {"sense", nullptr}};
+  EXPECT_EQ(follower.RunBranch(branch, [](const StepReport&) {}, nullptr).kind, BranchOutcome::Kind::kFailed);
+  EXPECT_EQ(follower.RunBranch(branch, [](const StepReport&) {}, nullptr).kind, BranchOutcome::Kind::kGoal);
+}
+
+// A step's own parts (the daemon's motion) replace the template's: the robot moves along
+// each part's joint path, grips at its location, and ends at the last waypoint.
+TEST(PlanFollower, RunsTheStepsOwnMotionParts) {
+  SimulatedDriver sim(World(), Hidden(), {0.0, 100.0});
+  sim.Start();
+  PlanFollower follower(sim, Templates());
+  const json parts = json::parse(R"J([
+    {"robot": "left", "path": [[0.2, 0.1], [0.5, 0.2]], "move_to": "loc0", "grip": "close", "object": "b0"},
+    {"robot": "left", "path": [[0.7, 0.0], [1.0, -0.3]], "move_to": "dw", "grip": "open", "object": "b0"}])J");
+  json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "moveIt"}, {"args", {"b0"}}}}}, {"sense", nullptr}};
+  branch["steps"][0]["parts"] = parts;
+  const auto out = follower.RunBranch(branch, [](const StepReport&) {}, nullptr);
+  ASSERT_EQ(out.kind, BranchOutcome::Kind::kGoal) << out.message;
+  const json world = sim.WorldJson();
+  EXPECT_EQ(world["robots"]["left"]["joints"], json::array({1.0, -0.3}));
+  EXPECT_EQ(world["objects"]["b0"]["location"], "dw");
+  EXPECT_EQ(world["regions"]["dishwasher"], json::array({"b0"}));
+}
+
 }  // namespace
 }  // namespace kaboum::drivers

@@ -197,9 +197,22 @@ class FakeBackend : public PlannerBackend {
       {"id":"s","kind":"sense","action":"look","args":["x"],"sensed":"isEmpty(x)","branches":
         {"true":{"id":"t","kind":"action","action":"drop","args":["x"],"next":{"id":"g1","kind":"goal"}},
          "false":{"id":"g2","kind":"goal"}}}})J");
+    if (job.domain == "one-branch") out.tree["next"]["branches"].erase("false");
+    return out;
+  }
+  // Records what it was asked and plans one action to the goal.
+  PlanOutcome Replan(const PlanJob&, const std::vector<ExecutedStep>& history, const std::string& failed,
+                     std::stop_token) override {
+    replan_history = history;
+    replan_failed = failed;
+    PlanOutcome out;
+    out.status = PlanOutcome::Status::kSolved;
+    out.tree = json::parse(R"J({"id":"n0","kind":"action","action":"drop","args":["x"],"next":{"id":"n1","kind":"goal"}})J");
     return out;
   }
   std::string name() const override { return "fake"; }
+  static inline std::vector<ExecutedStep> replan_history;
+  static inline std::string replan_failed;
 };
 
 class DaemonTest : public ::testing::Test {
@@ -304,6 +317,32 @@ TEST_F(DaemonTest, StreamsBranchesOnSensing) {
   ASSERT_EQ(b.size(), 1u);
   EXPECT_EQ(b[0].branch_id, root["sense"]["outcomes"]["true"].get<std::uint32_t>());
   EXPECT_EQ(json::parse(b[0].branch_json)["steps"][0]["action"], "drop");
+}
+
+// An observation the plan has no branch for is recorded with the executed prefix and the
+// daemon streams a replanned tree (next epoch, node ids prefixed with it).
+TEST_F(DaemonTest, ReplansOnAnObservationThePlanHasNoBranchFor) {
+  Submit("r1", "one-branch", kScene, "{}");
+  AwaitStatus("r1", [](const auto& s) { return s.state == RequestState::kExecuting; });
+  ASSERT_TRUE(branches_->WaitForData(10s));
+  ASSERT_EQ(branches_->Take().size(), 1u);
+  sensing_->Write({"client", "r1", "s", "exec", "false", 0, ""});
+  protocol::PlanBranch replanned;
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (replanned.epoch == 0 && std::chrono::steady_clock::now() < deadline) {
+    for (auto& b : branches_->Take()) replanned = b;
+    branches_->WaitForData(50ms);
+  }
+  ASSERT_EQ(replanned.epoch, 1u);
+  EXPECT_EQ(replanned.branch_id, 0u);
+  const json branch = json::parse(replanned.branch_json);
+  EXPECT_EQ(branch["steps"][0]["node"], "e1.n0");
+  ASSERT_EQ(FakeBackend::replan_history.size(), 2u);
+  EXPECT_EQ(FakeBackend::replan_history[0].action, "pick");
+  EXPECT_EQ(FakeBackend::replan_history[1].observation, "isEmpty(x)");
+  EXPECT_EQ(FakeBackend::replan_history[1].outcome, "false");
+  EXPECT_TRUE(FakeBackend::replan_failed.empty());
+  EXPECT_EQ(daemon_->stats().replans, 1u);
 }
 
 // Bad input case: a malformed domain gets a rejected status with reason malformed_domain.
