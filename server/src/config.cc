@@ -113,6 +113,10 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
     if (j.contains("state_dir")) c.state_dir = j["state_dir"].get<std::string>();
     if (j.contains("cache_dir")) c.cache_dir = j["cache_dir"].get<std::string>();
     if (j.contains("scene_roots")) {
+      if (!j["scene_roots"].is_array()) {
+        throw InvalidArgument("kaboumd configuration '" + path.string() + "': scene_roots is " +
+                              j["scene_roots"].dump().substr(0, 80) + ", expected an array of folders");
+      }
       c.scene_roots.clear();
       for (const auto& r : j["scene_roots"]) c.scene_roots.emplace_back(r.get<std::string>());
     }
