@@ -241,11 +241,18 @@ const std::vector<std::string>& GenericExternNames() {
       "canTransfer",     "canTransferUpright",  "transferCollides",       "transferUprightCollides",
       "transferCollidesAt", "transferUprightCollidesAt", "canAssemble", "canAssembleBimanual",
       "canHandover"};
-  return kNames;
+  static const std::vector<std::string> kAll = [] {
+    std::vector<std::string> all = kNames;
+    all.insert(all.end(), StateExternNames().begin(), StateExternNames().end());
+    return all;
+  }();
+  return kAll;
 }
 
-void RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world) {
+std::shared_ptr<StateMap> RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world) {
   if (!world) throw InvalidArgument("RegisterGenericExterns: world is null");
+  auto states = std::make_shared<StateMap>(*world);
+  RegisterStateExterns(registry, world, states);
   auto lib = std::make_shared<const Library>(std::move(world));
   registry.RegisterPredicate("isReachable", [lib](Args a) { return lib->IsReachable(a); });
   registry.RegisterPredicate("graspMotionCollides", [lib](Args a) { return lib->GraspMotionCollides(a); });
@@ -267,6 +274,7 @@ void RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<c
   registry.RegisterPredicate("canAssemble", [lib](Args a) { return lib->CanAssemble(a); });
   registry.RegisterPredicate("canAssembleBimanual", [lib](Args a) { return lib->CanAssembleBimanual(a); });
   registry.RegisterPredicate("canHandover", [lib](Args a) { return lib->CanHandover(a); });
+  return states;
 }
 
 }  // namespace kaboum::tamp

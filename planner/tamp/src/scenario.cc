@@ -378,7 +378,8 @@ ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptio
   planner::Task task = planner::ParseTask(domain_text, (dir / "domain.kab").string(), problem_text,
                                           (dir / "problem.kab").string());
   planner::ExternRegistry registry;
-  RegisterGenericExterns(registry, world);
+  const std::shared_ptr<StateMap> states = RegisterGenericExterns(registry, world);
+  const bool stateful = UsesStateExterns(task);
 
   const auto t1 = Clock::now();
   report.result = planner::Plan(task, registry, options.search);
@@ -388,7 +389,7 @@ ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptio
   report.symbolic_seconds = std::max(0.0, report.planning_seconds - extern_seconds);
   report.geometry = world->stats();
   report.geometry.preprocessing_seconds = report.preprocessing_seconds;
-  report.geometric_states = world->num_geometric_states();
+  report.geometric_states = stateful ? states->size() : world->num_geometric_states();
   report.total_seconds = report.preprocessing_seconds + report.planning_seconds;
 
   if (!report.solved()) {
@@ -410,7 +411,8 @@ ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptio
   report.actions = report.result.plan.num_actions();
   report.branches = report.result.plan.num_leaves();
   if (options.validate) {
-    report.replay = ReplayPlan(*world, task, report.result.plan);
+    report.replay = stateful ? ReplayStatePlan(*world, *states, task, report.result.plan, registry)
+                             : ReplayPlan(*world, task, report.result.plan);
     const planner::ValidationResult v = planner::ValidatePlan(task, report.result.plan, registry);
     report.validation_error = v.valid ? "" : v.error;
     report.validated = report.replay.valid && v.valid;

@@ -1,7 +1,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -43,14 +45,24 @@ TEST(GenericTest, EveryScenarioLoadsWithOnlyTheGenericRegistry) {
     for (const auto& e : task.domain->externs) EXPECT_TRUE(registry.Contains(e.name)) << e.name;
     // Every symbolic object of the problem that the scene knows is a robot, object,
     // location or region of the scene (typos would silently make externs throw).
+    // State symbols and sample indices of the stateful externs are not scene names.
+    std::set<int> symbolic_types;
+    for (const auto& e : task.domain->externs) {
+      const auto& p = e.parameter_types;
+      if (std::find(StateExternNames().begin(), StateExternNames().end(), e.name) == StateExternNames().end()) continue;
+      symbolic_types.insert(p.front());
+      if (e.name == "place" && p.size() == 4) symbolic_types.insert(p[3]);
+      if (e.name == "move" && p.size() == 3) symbolic_types.insert(p[2]);
+    }
     for (const auto& o : task.problem.objects) {
+      if (symbolic_types.count(o.type)) continue;
       const Scene& s = world->scene();
       const bool known = s.FindRobot(o.name) || s.FindObject(o.name) || s.FindLocation(o.name) || s.FindRegion(o.name);
       EXPECT_TRUE(known) << o.name;
     }
     EXPECT_THAT(RenderSceneSvg(*world), HasSubstr("<svg"));
   }
-  EXPECT_EQ(scenarios, 5);
+  EXPECT_EQ(scenarios, 6);  // the five of the paper, BIMANUAL ASSEMBLY twice (stateful encoding)
 }
 
 // An object no robot can reach makes REMOVE unsolvable: the run ends (no hang) with

@@ -34,14 +34,17 @@
 #include <vector>
 
 #include "kaboum/planner/externs.h"
+#include "kaboum/tamp/state_map.h"
 #include "kaboum/tamp/world.h"
 
 namespace kaboum::tamp {
 
-/// The names RegisterGenericExterns binds.
+/// The names RegisterGenericExterns binds (the table above, then StateExternNames()).
 const std::vector<std::string>& GenericExternNames();
 
-/// Binds every generic extern on `registry`, answered by `world` (shared, kept alive).
-void RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world);
+/// Binds every generic extern on `registry`, answered by `world` (shared, kept alive),
+/// including the stateful externs of state_map.h on a fresh StateMap, which it returns
+/// (for ReplayStatePlan and the "geometric states" count).
+std::shared_ptr<StateMap> RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world);
 
 }  // namespace kaboum::tamp

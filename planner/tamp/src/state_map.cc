@@ -1,0 +1,160 @@
+#include "kaboum/tamp/state_map.h"
+
+#include <cmath>
+
+#include "kaboum/common/error.h"
+
+namespace kaboum::tamp {
+namespace {
+
+constexpr double kJointQuantum = 1e-5;     // rad (or m for prismatic joints)
+constexpr double kPositionQuantum = 1e-6;  // m
+constexpr double kRotationQuantum = 1e-6;  // rotation matrix entries
+
+// llround maps -1e-12 and 1e-12 to the same 0, so tiny sign noise does not split a state.
+void AppendQuantised(std::string* key, double value, double quantum) {
+  *key += std::to_string(std::llround(value / quantum));
+  *key += ',';
+}
+
+std::string Symbol(std::size_t n) {
+  std::string s(1, 'g');
+  s += std::to_string(n);
+  return s;
+}
+
+}  // namespace
+
+int GeometricState::HeldBy(int robot) const {
+  for (std::size_t o = 0; o < held.size(); ++o)
+    if (held[o] && held[o]->robot == robot) return static_cast<int>(o);
+  return -1;
+}
+
+bool GeometricState::InAssembly(int object, int root) const {
+  for (int o = object, depth = 0; o >= 0 && depth <= static_cast<int>(parent.size());
+       o = parent[static_cast<std::size_t>(o)], ++depth)
+    if (o == root) return true;
+  return false;
+}
+
+std::string GeometricState::Key() const {
+  std::string key;
+  for (const auto& qr : q) {
+    for (int i = 0; i < qr.size(); ++i) AppendQuantised(&key, qr[i], kJointQuantum);
+    key += ';';
+  }
+  for (std::size_t o = 0; o < X_WO.size(); ++o) {
+    for (int i = 0; i < 3; ++i) AppendQuantised(&key, X_WO[o].translation()[i], kPositionQuantum);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) AppendQuantised(&key, X_WO[o].linear()(i, j), kRotationQuantum);
+    if (held[o]) {
+      key += 'h';
+      key += std::to_string(held[o]->robot);
+      key += ':';
+      for (int i = 0; i < 3; ++i) AppendQuantised(&key, held[o]->X_TO.translation()[i], kPositionQuantum);
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) AppendQuantised(&key, held[o]->X_TO.linear()(i, j), kRotationQuantum);
+    }
+    key += 'p';
+    key += std::to_string(parent[o]);
+    key += ';';
+  }
+  return key;
+}
+
+GeometricState InitialState(const World& world) {
+  GeometricState s;
+  for (int r = 0; r < world.num_robots(); ++r) s.q.push_back(world.home(r));
+  for (const auto& o : world.scene().objects) s.X_WO.push_back(o.X_WO);
+  s.held.assign(s.X_WO.size(), std::nullopt);
+  s.parent.assign(s.X_WO.size(), -1);
+  return s;
+}
+
+StateMap::StateMap(const World& world) : world_(&world) { Intern(InitialState(world)); }
+
+std::string StateMap::Intern(const GeometricState& state) {
+  const std::size_t n_objects = world_->scene().objects.size();
+  if (state.q.size() != static_cast<std::size_t>(world_->num_robots()) || state.X_WO.size() != n_objects ||
+      state.held.size() != n_objects || state.parent.size() != n_objects)
+    throw InvalidArgument("StateMap::Intern: a state needs " + std::to_string(world_->num_robots()) +
+                          " robot configurations and " + std::to_string(n_objects) +
+                          " object poses, attachments and parents; got " + std::to_string(state.q.size()) +
+                          " / " + std::to_string(state.X_WO.size()));
+  for (std::size_t r = 0; r < state.q.size(); ++r)
+    if (state.q[r].size() != world_->robot(static_cast<int>(r)).num_dofs())
+      throw InvalidArgument("StateMap::Intern: robot " + std::to_string(r) + " has " +
+                            std::to_string(world_->robot(static_cast<int>(r)).num_dofs()) + " joints, the state gives " +
+                            std::to_string(state.q[r].size()));
+  const std::string key = state.Key();
+  std::lock_guard lock(mutex_);
+  ++interned_;
+  auto [it, fresh] = by_key_.emplace(key, states_.size());
+  if (fresh) states_.push_back(state);
+  return Symbol(it->second);
+}
+
+namespace {
+
+// The symbol number of "g<n>", or -1.
+long SymbolNumber(const std::string& symbol) {
+  if (symbol.size() < 2 || symbol[0] != 'g') return -1;
+  long n = 0;
+  for (std::size_t i = 1; i < symbol.size(); ++i) {
+    if (symbol[i] < '0' || symbol[i] > '9' || (i == 1 && symbol[i] == '0' && symbol.size() > 2)) return -1;
+    n = n * 10 + (symbol[i] - '0');
+    if (n > (1L << 40)) return -1;
+  }
+  return n;
+}
+
+}  // namespace
+
+GeometricState StateMap::state(const std::string& symbol) const {
+  const long n = SymbolNumber(symbol);
+  std::lock_guard lock(mutex_);
+  if (n < 0 || static_cast<std::size_t>(n) >= states_.size())
+    throw InvalidArgument("state symbol '" + symbol + "' was not issued by this state map (expected g0 … g" +
+                          std::to_string(states_.size() - 1) + ")");
+  return states_[static_cast<std::size_t>(n)];
+}
+
+std::optional<std::string> StateMap::Find(const GeometricState& state) const {
+  const std::string key = state.Key();
+  std::lock_guard lock(mutex_);
+  auto it = by_key_.find(key);
+  if (it == by_key_.end()) return std::nullopt;
+  return Symbol(it->second);
+}
+
+bool StateMap::Contains(const std::string& symbol) const {
+  const long n = SymbolNumber(symbol);
+  std::lock_guard lock(mutex_);
+  return n >= 0 && static_cast<std::size_t>(n) < states_.size();
+}
+
+void StateMap::RecordTransition(StateTransition transition) {
+  std::lock_guard lock(mutex_);
+  auto key = std::make_pair(transition.from, transition.to);
+  transitions_.emplace(std::move(key), std::move(transition));
+}
+
+std::optional<StateTransition> StateMap::FindTransition(const std::string& from, const std::string& to) const {
+  std::lock_guard lock(mutex_);
+  auto it = transitions_.find({from, to});
+  if (it == transitions_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::size_t StateMap::size() const {
+  std::lock_guard lock(mutex_);
+  return states_.size();
+}
+
+StateMapStats StateMap::stats() const {
+  std::lock_guard lock(mutex_);
+  return {states_.size(), interned_, transitions_.size()};
+}
+
+}  // namespace kaboum::tamp
