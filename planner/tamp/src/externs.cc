@@ -1,6 +1,8 @@
 #include "kaboum/tamp/externs.h"
 
 #include <initializer_list>
+#include <map>
+#include <mutex>
 #include <set>
 
 #include "kaboum/common/error.h"
@@ -233,6 +235,18 @@ class Library {
   std::shared_ptr<const World> world_;
 };
 
+// One state map per World, alive as long as the World: registries bound to the same World
+// (e.g. one per request, sharing one extern* cache) must agree on what each symbol means.
+std::shared_ptr<StateMap> StateMapOf(const std::shared_ptr<const World>& world) {
+  static std::mutex mutex;
+  static std::map<const World*, std::pair<std::weak_ptr<const World>, std::shared_ptr<StateMap>>> maps;
+  std::lock_guard lock(mutex);
+  for (auto it = maps.begin(); it != maps.end();) it = it->second.first.expired() ? maps.erase(it) : std::next(it);
+  auto& entry = maps[world.get()];
+  if (!entry.second) entry = {world, std::make_shared<StateMap>(*world)};
+  return entry.second;
+}
+
 }  // namespace
 
 const std::vector<std::string>& GenericExternNames() {
@@ -251,7 +265,7 @@ const std::vector<std::string>& GenericExternNames() {
 
 std::shared_ptr<StateMap> RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world) {
   if (!world) throw InvalidArgument("RegisterGenericExterns: world is null");
-  auto states = std::make_shared<StateMap>(*world);
+  auto states = StateMapOf(world);
   RegisterStateExterns(registry, world, states);
   auto lib = std::make_shared<const Library>(std::move(world));
   registry.RegisterPredicate("isReachable", [lib](Args a) { return lib->IsReachable(a); });

@@ -106,6 +106,17 @@ TEST_F(StateExternsTest, StatefulExternsProgressTheGeometry) {
   EXPECT_THROW(Call(registry, "pick", {"g0", "robot9", "o2"}), InvalidArgument);
 }
 
+// Registries on the same World (e.g. one per daemon request, sharing one extern* cache)
+// share its state map, so a cached successor symbol means the same state in each.
+TEST_F(StateExternsTest, RegistriesOnOneWorldShareTheStateMap) {
+  planner::ExternRegistry second(registry.shared_cache());
+  EXPECT_EQ(RegisterGenericExterns(second, world), states);
+  const std::string g = Call(registry, "pick", {"g0", "robot1", "o2"});
+  EXPECT_EQ(Call(second, "assemble", {g, "robot1", "o2", "o4"}), Call(registry, "assemble", {g, "robot1", "o2", "o4"}));
+  planner::ExternRegistry other_world;
+  EXPECT_NE(RegisterGenericExterns(other_world, GeoWorld()), states);
+}
+
 // A placement is the k-th seeded sample of the region (several differ, the same arguments
 // give the same state); move samples a new arm configuration, holding what the arm holds.
 TEST_F(StateExternsTest, PlaceAndMoveSampleNewStates) {

@@ -43,8 +43,11 @@ namespace kaboum::tamp {
 const std::vector<std::string>& GenericExternNames();
 
 /// Binds every generic extern on `registry`, answered by `world` (shared, kept alive),
-/// including the stateful externs of state_map.h on a fresh StateMap, which it returns
-/// (for ReplayStatePlan and the "geometric states" count).
+/// including the stateful externs of state_map.h, which it returns (for ReplayStatePlan and
+/// the "geometric states" count). Every registration on the same World shares one StateMap
+/// that lives as long as the World, so registries sharing an extern* cache agree on the
+/// symbols; a cache persisted by an earlier process holds symbols a new map never issued
+/// (do not persist the stateful externs' entries).
 std::shared_ptr<StateMap> RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world);
 
 }  // namespace kaboum::tamp
