@@ -535,23 +535,35 @@ class Simplifier {
         next.push_back(tr[(k + 1) % 3]);
         prev.emplace_back(tr[(k + 2) % 3], static_cast<std::uint32_t>(prev.size()));
       }
-      std::sort(prev.begin(), prev.end());
+      // Slot whose previous vertex is x (prev values checked distinct), or kNil. Linear
+      // scans for the usual small valences, sorted search above.
+      const bool small = prev.size() <= 24;
+      if (!small) std::sort(prev.begin(), prev.end());
       bool regular = true;
       for (std::size_t i = 1; i < prev.size() && regular; ++i) {
-        regular = prev[i].first != prev[i - 1].first;
+        if (small) {
+          for (std::size_t j = 0; j < i && regular; ++j) regular = prev[i].first != prev[j].first;
+        } else {
+          regular = prev[i].first != prev[i - 1].first;
+        }
       }
+      const auto slot_of = [&](std::uint32_t x) -> std::uint32_t {
+        if (small) {
+          for (const auto& p : prev) {
+            if (p.first == x) return p.second;
+          }
+          return kNil;
+        }
+        const auto it =
+            std::lower_bound(prev.begin(), prev.end(), std::make_pair(x, std::uint32_t{0}));
+        return it != prev.end() && it->first == x ? it->second : kNil;
+      };
       // successor of slot i: the slot whose previous vertex is next[i]; one cycle through
       // every slot, each reached once (so next values are distinct too).
-      std::size_t slot = 0;
+      std::uint32_t slot = 0;
       for (std::size_t step = 0; step < next.size() && regular; ++step) {
-        const auto it = std::lower_bound(prev.begin(), prev.end(),
-                                         std::make_pair(next[slot], std::uint32_t{0}));
-        if (it == prev.end() || it->first != next[slot]) {
-          regular = false;
-          break;
-        }
-        slot = it->second;
-        if (slot == 0 && step + 1 < next.size()) regular = false;
+        slot = slot_of(next[slot]);
+        if (slot == kNil || (slot == 0 && step + 1 < next.size())) regular = false;
       }
       if (regular && slot != 0) regular = false;
       if (!regular) frozen_[v] = 1;
