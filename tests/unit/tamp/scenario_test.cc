@@ -58,8 +58,7 @@ TEST(ScenarioTest, RemoveNWithGeneratedRobotPlansAndValidates) {
 // FORCE SENSING: the plan weighs each container after grasping it and branches on the
 // outcome (4 leaves for 2 containers); spillable ones are carried upright. Every branch
 // replays without collision and validates symbolically.
-TEST(ScenarioTest, ForceSensingPlansContingentTreeAndValidates) {
-  const ScenarioReport r = RunScenario(Dir("force_sensing"));
+void ExpectForceSensingPlan(const ScenarioReport& r) {
   ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.branches, 4u);
   const std::string text = planner::PlanTreeToText(r.result.plan);
@@ -67,6 +66,24 @@ TEST(ScenarioTest, ForceSensingPlansContingentTreeAndValidates) {
   EXPECT_NE(text.find("senseWeight"), std::string::npos) << text;
 }
 
+// FORCE SENSING on the shared-data Panda (preferred when ../shared/data is present: mesh
+// links, top grasp): the contingent plan validates by exact replay on its meshes.
+TEST(ScenarioTest, ForceSensingOnPandaWhenPresent) {
+  KABOUM_REQUIRE_SHARED_DATA("robots/panda");
+  const World world(LoadScene(Dir("force_sensing") / "scene.json"));
+  EXPECT_EQ(world.scene().robots[0].field, "/robots/0/prefer/0");
+  EXPECT_EQ(world.robot(0).name(), "panda");
+  ExpectForceSensingPlan(RunScenario(Dir("force_sensing")));
+}
+
+// FORCE SENSING on the project's generated 7-DoF arm (what a fresh clone runs).
+TEST(ScenarioTest, ForceSensingWithGeneratedArmPlansAndValidates) {
+  ScenarioOptions options;
+  options.scene_text = WithoutPreferredRobots("force_sensing");
+  const World world(ParseScene(options.scene_text, Dir("force_sensing") / "scene.json"));
+  EXPECT_EQ(world.robot(0).name(), "kaboum_arm7");
+  ExpectForceSensingPlan(RunScenario(Dir("force_sensing"), options));
+}
 
 // BARTENDER: four sensing actions give 16 branches; in every branch each empty bottle ends
 // in the dishwasher, which needs a hand-over for bottles on the left (left arm puts a
