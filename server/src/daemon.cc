@@ -5,12 +5,14 @@
 #include <condition_variable>
 #include <deque>
 #include <map>
+#include <set>
 #include <thread>
 
 #include <spdlog/spdlog.h>
 
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
+#include "kaboum/common/hash.h"
 #include "kaboum/protocol/dds.h"
 #include "kaboum/protocol/plan_tree.h"
 #include "kaboum/server/journal.h"
@@ -117,7 +119,14 @@ struct Daemon::Impl {
   DaemonStats counters;
   // scene.put commands waiting for their chunks: (command, deadline).
   std::vector<std::pair<protocol::Command, Clock::time_point>> pending_puts;
+  // Uploaded scenes are preprocessed off the DDS loop (a TAMP World takes seconds): the
+  // preparer thread takes them from prep_queue. prep_mu guards the four members below.
+  std::mutex prep_mu;
+  std::condition_variable prep_cv;
+  std::deque<std::string> prep_queue;
+  std::set<std::string> preparing;                // hashes queued or being preprocessed
   std::map<std::string, std::string> bad_scenes;  // hash -> why its chunks were rejected
+  bool prep_stop = false;
 
   Impl(ServerConfig c, std::unique_ptr<PlannerBackend> b)
       : config((ValidateServerConfig(c), std::move(c))),
@@ -404,9 +413,13 @@ struct Daemon::Impl {
   // Returns true when the put was answered.
   bool TryScenePut(const protocol::Command& c, const json& args, bool final_attempt) {
     const std::string hash = args.value("hash", "");
-    if (auto it = bad_scenes.find(hash); it != bad_scenes.end()) {
-      Reply(c, false, "bad scene: " + it->second);
-      return true;
+    {
+      std::lock_guard lock(prep_mu);
+      if (auto it = bad_scenes.find(hash); it != bad_scenes.end()) {
+        Reply(c, false, "bad scene: " + it->second);
+        return true;
+      }
+      if (preparing.count(hash)) return false;  // still preprocessing: no deadline applies
     }
     if (auto hit = scenes.GetByHash(hash)) {
       Reply(c, true, "scene " + hash + " stored",
@@ -468,12 +481,39 @@ struct Daemon::Impl {
   void HandleChunk(const protocol::SceneChunk& c) {
     try {
       if (auto text = chunks.Add(c, LiveConfig().max_scene_bytes)) {
-        scenes.Put(*text);
+        std::lock_guard lock(prep_mu);
         bad_scenes.erase(c.scene_hash);
+        preparing.insert(c.scene_hash);
+        prep_queue.push_back(std::move(*text));
+        prep_cv.notify_one();
       }
     } catch (const Error& e) {
+      std::lock_guard lock(prep_mu);
       bad_scenes[c.scene_hash] = e.what();
       chunks.Forget(c.scene_hash);
+    }
+  }
+
+  void Preparer() {
+    while (true) {
+      std::string text;
+      {
+        std::unique_lock lock(prep_mu);
+        prep_cv.wait(lock, [&] { return prep_stop || !prep_queue.empty(); });
+        if (prep_stop) return;
+        text = std::move(prep_queue.front());
+        prep_queue.pop_front();
+      }
+      const std::string hash = ContentHasher().Add(text).hex();
+      std::string error;
+      try {
+        scenes.Put(text);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+      std::lock_guard lock(prep_mu);
+      if (!error.empty()) bad_scenes[hash] = error;
+      preparing.erase(hash);
     }
   }
 
@@ -738,6 +778,7 @@ struct Daemon::Impl {
     for (const auto& r : journal.pending()) Accept(r, true);
     std::vector<std::thread> workers;
     for (int i = 0; i < config.workers; ++i) workers.emplace_back([this] { Worker(); });
+    std::thread preparer([this] { Preparer(); });
     ready = true;
     auto next_trim = Clock::now() + 10s;
     spdlog::info("kaboumd: serving on DDS domain {} with {} workers, backend {}",
@@ -781,6 +822,12 @@ struct Daemon::Impl {
     }
     cv.notify_all();
     for (auto& w : workers) w.join();
+    {
+      std::lock_guard lock(prep_mu);
+      prep_stop = true;
+    }
+    prep_cv.notify_all();
+    preparer.join();
   }
 };
 

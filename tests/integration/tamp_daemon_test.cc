@@ -182,6 +182,23 @@ TEST(TampDaemon, BadScenesRejectedWithLoaderMessage) {
   EXPECT_EQ(ok.final_status.state, RequestState::kSucceeded) << ok.final_status.message;
 }
 
+// A TAMP scene uploaded in chunks (`kaboum scene put`) is preprocessed off the daemon's
+// DDS loop and then planned by hash, like an inline one.
+TEST(TampDaemon, UploadedSceneIsPlannedByHash) {
+  System sys(TampSetup(""));
+  Client client(sys.Options());
+  ASSERT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  Submission s = ScenarioSubmission("remove_n", {{"execute", false}});
+  const std::string hash = client.PutScene(s.scene_inline, 60s);
+  s.scene_hash = hash;
+  s.scene_inline.clear();
+  const WatchResult r = client.Watch(client.Submit(s), {}, 60s);
+  ASSERT_EQ(r.final_status.state, RequestState::kSucceeded) << r.final_status.message << sys.Logs();
+  const json stats = PlanStats(r);
+  EXPECT_EQ(stats["scene_source"], "memory");
+  EXPECT_EQ(stats["planner"]["plan_text"], OfflinePlanText("remove_n"));
+}
+
 // Replanning: the simulated driver fails putDown once; the daemon progresses the task
 // through the executed prefix, replans, streams the new plan (epoch 1) and the executor
 // finishes it at the goal with the hidden world's expectations met.
