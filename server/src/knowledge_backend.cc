@@ -10,6 +10,7 @@
 #include "kaboum/protocol/messages.h"
 #include "kaboum/server/tamp_backend.h"
 #include "kaboum/tamp/externs.h"
+#include "kaboum/tamp/state_map.h"
 
 namespace kaboum::server {
 namespace {
@@ -68,6 +69,20 @@ PlanOutcome Bad(std::string_view why, const std::string& message) {
   return out;
 }
 
+// A ToJson() document of an extern* cache without the entries of `procs`. The stateful
+// TAMP externs' answers are symbols of the World's StateMap (state_map.h), which a new
+// process never issued: they must neither be persisted nor loaded.
+std::string WithoutProcedures(const std::string& cache_json, const std::vector<std::string>& procs) {
+  json entries = json::parse(cache_json);
+  if (!entries.is_array()) return cache_json;
+  json kept = json::array();
+  for (auto& e : entries) {
+    const std::string proc = e.is_object() ? e.value("proc", "") : "";
+    if (std::find(procs.begin(), procs.end(), proc) == procs.end()) kept.push_back(std::move(e));
+  }
+  return kept.dump();
+}
+
 }  // namespace
 
 json PlanTreeToProtocol(const planner::PlanTree& plan) {
@@ -80,7 +95,7 @@ KnowledgeBackend::KnowledgeBackend(std::filesystem::path cache_dir) : cache_dir_
   if (!cache_dir_.empty()) std::filesystem::create_directories(cache_dir_);
 }
 
-std::shared_ptr<planner::ExternCache> KnowledgeBackend::CacheFor(const std::string& hash) {
+std::shared_ptr<planner::ExternCache> KnowledgeBackend::CacheFor(const std::string& hash, bool tamp) {
   std::lock_guard lock(mutex_);
   auto& cache = caches_[hash];
   if (!cache) {
@@ -91,8 +106,8 @@ std::shared_ptr<planner::ExternCache> KnowledgeBackend::CacheFor(const std::stri
         std::stringstream ss;
         ss << in.rdbuf();
         try {
-          cache->LoadJson(ss.str());
-        } catch (const Error&) {
+          cache->LoadJson(tamp ? WithoutProcedures(ss.str(), tamp::StateExternNames()) : ss.str());
+        } catch (const std::exception&) {
           cache->Clear();  // a corrupt cache file is only a lost optimisation
         }
       }
@@ -101,14 +116,14 @@ std::shared_ptr<planner::ExternCache> KnowledgeBackend::CacheFor(const std::stri
   return cache;
 }
 
-void KnowledgeBackend::Persist(const std::string& hash, const planner::ExternCache& cache) {
+void KnowledgeBackend::Persist(const std::string& hash, const planner::ExternCache& cache, bool tamp) {
   if (cache_dir_.empty() || hash.empty()) return;
   std::lock_guard lock(mutex_);
   const auto path = cache_dir_ / (hash + ".externs.json");
   const auto tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp);
-    out << cache.ToJson();
+    out << (tamp ? WithoutProcedures(cache.ToJson(), tamp::StateExternNames()) : cache.ToJson());
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
@@ -141,9 +156,9 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   const std::string hash = !job.scene ? ""
                            : job.scene->extern_cache_key.empty() ? job.scene->hash
                                                                  : job.scene->extern_cache_key;
-  auto cache = CacheFor(hash);
-  planner::ExternRegistry externs(cache);
   const std::shared_ptr<const tamp::World> world = job.scene ? job.scene->world : nullptr;
+  auto cache = CacheFor(hash, world != nullptr);
+  planner::ExternRegistry externs(cache);
   tamp::GeometryStats geometry_before;
   if (world) {
     const auto& generic = tamp::GenericExternNames();
@@ -264,7 +279,7 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
       return out;
     }
   }
-  Persist(hash, *cache);
+  Persist(hash, *cache, world != nullptr);
   out.status = PlanOutcome::Status::kSolved;
   out.tree = PlanTreeToProtocol(result.plan);
   out.stats["plan_text"] = planner::PlanTreeToText(result.plan);

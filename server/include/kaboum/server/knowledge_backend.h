@@ -7,7 +7,8 @@
 /// tamp::World, and the outcome carries the request's geometry counters and the motions
 /// of the plan. extern* results are memoised in one planner::ExternCache per scene
 /// (Scene::extern_cache_key), shared by every request on that scene and persisted in the
-/// state folder, so predicate answers survive restarts.
+/// state folder, so predicate answers survive restarts (except the stateful TAMP externs'
+/// of state_map.h, whose symbols belong to one process's StateMap).
 /// Replan() progresses the task through the executed steps (planner::ProgressTask: actions
 /// and observed outcomes, contradicting observations revise the knowledge) and plans from
 /// the knowledge state reached.
@@ -47,8 +48,9 @@ class KnowledgeBackend final : public PlannerBackend {
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<planner::ExternCache>> caches_;
 
-  std::shared_ptr<planner::ExternCache> CacheFor(const std::string& scene_hash);
-  void Persist(const std::string& scene_hash, const planner::ExternCache& cache);
+  // `tamp`: drop the stateful TAMP externs' entries (their symbols live in one process).
+  std::shared_ptr<planner::ExternCache> CacheFor(const std::string& scene_hash, bool tamp);
+  void Persist(const std::string& scene_hash, const planner::ExternCache& cache, bool tamp);
   // Plan (history null) or replan from the state after `history`.
   PlanOutcome Run(const PlanJob& job, const std::vector<ExecutedStep>* history, std::stop_token stop);
 };
