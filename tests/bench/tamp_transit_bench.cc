@@ -49,15 +49,7 @@ const World& SceneWorld() {
 }
 
 TransitProblem Problem(const Eigen::VectorXd& start, const Eigen::VectorXd& goal) {
-  const World& world = SceneWorld();
-  TransitProblem p;
-  p.robot = &world.bounded_robot(0);
-  p.X_WB = world.base_pose(0);
-  p.statics = &world.statics_scene();
-  p.epsilon = world.scene().epsilon;
-  p.q_start = start;
-  p.q_goal = goal;
-  return p;
+  return SceneWorld().MakeTransitProblem(0, start, goal);
 }
 
 void BM_TransitCluttered(benchmark::State& state) {

@@ -181,6 +181,9 @@ TransitChecker::TransitChecker(const TransitProblem& problem) : problem_(problem
   if (!(problem_.epsilon > 0) || !std::isfinite(problem_.epsilon))
     throw InvalidArgument("TransitProblem: epsilon must be a finite number > 0 (m), got " +
                           std::to_string(problem_.epsilon));
+  margin_ = problem_.margin.value_or(problem_.epsilon);
+  if (!(margin_ >= 0) || !std::isfinite(margin_))
+    throw InvalidArgument("TransitProblem: margin must be a finite number >= 0 (m), got " + std::to_string(margin_));
   for (std::size_t k = 0; k < problem_.obstacles.size(); ++k)
     if (!problem_.obstacles[k]) throw InvalidArgument("TransitProblem: obstacles[" + std::to_string(k) + "] is null");
   const g::RobotModel& model = problem_.robot->model();
@@ -216,9 +219,9 @@ bool TransitChecker::SweepFree(const std::vector<Eigen::VectorXd>& path, bool co
     const Eigen::Vector3d center = 0.5 * (c0 + c1);
     const g::ConvexShape shape = piece.shape();
     const bool vs_statics = problem_.statics && (piece.link < 0 || !skip_statics_[piece.link]);
-    if (vs_statics && problem_.statics->Collides(shape, center, radius, problem_.epsilon)) hit = true;
+    if (vs_statics && problem_.statics->Collides(shape, center, radius, margin_)) hit = true;
     for (std::size_t k = 0; k < problem_.obstacles.size() && !hit; ++k)
-      hit = problem_.obstacles[k]->Collides(shape, center, radius, problem_.epsilon);
+      hit = problem_.obstacles[k]->Collides(shape, center, radius, margin_);
     if (hit) break;
   }
   stats_.collision_seconds += Since(t0);
@@ -247,12 +250,12 @@ std::string TransitChecker::DescribeCollision(const Eigen::VectorXd& q) {
     const std::string who = piece.link < 0 ? std::string("the held object") : "link '" + model.links()[piece.link].name + "'";
     int body = -1;
     const bool vs_statics = problem_.statics && (piece.link < 0 || !skip_statics_[piece.link]);
-    if (vs_statics && problem_.statics->Collides(piece.shape(), center, piece.sphere.radius, problem_.epsilon, &body))
-      return who + " is within ε = " + std::to_string(problem_.epsilon) + " m of static '" +
-             problem_.statics->bodies()[body].name + "'";
+    const std::string within = " is within " + std::to_string(margin_) + " m of ";
+    if (vs_statics && problem_.statics->Collides(piece.shape(), center, piece.sphere.radius, margin_, &body))
+      return who + within + "static '" + problem_.statics->bodies()[body].name + "'";
     for (const g::BoundedScene* scene : problem_.obstacles)
-      if (scene->Collides(piece.shape(), center, piece.sphere.radius, problem_.epsilon, &body))
-        return who + " is within ε = " + std::to_string(problem_.epsilon) + " m of '" + scene->bodies()[body].name + "'";
+      if (scene->Collides(piece.shape(), center, piece.sphere.radius, margin_, &body))
+        return who + within + "'" + scene->bodies()[body].name + "'";
   }
   return {};
 }

@@ -35,6 +35,7 @@ TransitProblem World::MakeTransitProblem(int r, const Eigen::VectorXd& q_start, 
     p.held = g::HeldObject{robot(r).tool_link(), &type_body(held->object_type), held->X_TO};
   }
   p.epsilon = scene_.epsilon;
+  p.margin = predicate_margin();
   p.q_start = q_start;
   p.q_goal = q_goal;
   return p;

@@ -6,12 +6,12 @@
 /// Validity is bounded and one-sided, so a returned path is collision-free by
 /// construction, not by discrete sampling:
 /// - a state is valid when the robot's enclosing convex pieces (and what it holds) are
-///   more than ε from every obstacle piece (geometry's bounded predicates, never a false
-///   "free");
+///   more than TransitProblem::margin from every obstacle piece (geometry's bounded
+///   predicates on enclosing models: never a false "free");
 /// - an edge (straight line in q) is valid only when its bounding swept volume
 ///   (geometry::ComputeSweptVolume, paper Eq. 2–4: sub-steps Δq = sqrt(8·(ε/2)/r_max)
-///   per link, each piece grown by its certified chord deviation) is more than ε from
-///   every obstacle piece. It is OMPL's MotionValidator, so the planner, the path
+///   per link, each piece grown by its certified chord deviation) is more than the margin
+///   from every obstacle piece. It is OMPL's MotionValidator, so the planner, the path
 ///   simplifier (shortcuts, vertex reduction, smoothing) and the final check all see the
 ///   same edge predicate; the returned path's edges are re-checked once more at the end.
 ///
@@ -115,8 +115,12 @@ struct TransitProblem {
   std::vector<const geometry::BoundedScene*> obstacles;
   /// What the robot holds (moves rigidly with HeldObject::link); body borrowed.
   std::optional<geometry::HeldObject> held;
-  /// ε (m, > 0): bodies are ε-enlarged, swept volumes sampled per Eq. 2–3 with ε.
+  /// ε (m, > 0): swept volumes are sampled per Eq. 2–3 with ε (chord deviation ≤ ε/2).
   double epsilon = 0.01;
+  /// GJK margin (m, ≥ 0) still counted as collision: the ε-enlargement of the bodies.
+  /// nullopt (default): ε. The World passes its predicate_margin() (0: its models already
+  /// enclose within the ε budget), so transit and the World's predicates agree.
+  std::optional<double> margin;
   Eigen::VectorXd q_start;
   Eigen::VectorXd q_goal;
 };
@@ -126,15 +130,15 @@ struct TransitProblem {
 /// Not thread safe (counters); cheap to construct.
 class TransitChecker {
  public:
-  /// Throws InvalidArgument for a null robot, ε ≤ 0, a null obstacle scene, or a held
-  /// object without a body.
+  /// Throws InvalidArgument for a null robot, ε ≤ 0, a negative margin, a null obstacle
+  /// scene, or a held object without a body.
   explicit TransitChecker(const TransitProblem& problem);
 
-  /// Whether the robot at q is more than ε from every obstacle (bounded: never a false
-  /// true). Precondition: q.size() == num_dofs.
+  /// Whether the robot at q is more than the margin from every obstacle (bounded: never a
+  /// false true). Precondition: q.size() == num_dofs.
   bool StateFree(const Eigen::VectorXd& q);
   /// Whether the bounding swept volume of the straight joint-space edge a → b is more than
-  /// ε from every obstacle. Covers both end states. Throws LimitExceeded for an edge that
+  /// the margin from every obstacle. Covers both end states. Throws LimitExceeded for an edge that
   /// needs more than 100000 sub-steps per link.
   bool EdgeFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
   /// A description of the first collision of the robot at q ("link 'hand_link' within ε
@@ -153,6 +157,7 @@ class TransitChecker {
   TransitProblem problem_;
   std::vector<bool> skip_statics_;  // per link: rigid with the root
   double held_extent_ = 0;          // held object's largest vertex distance from its link
+  double margin_ = 0;
   TransitStats stats_;
 };
 

@@ -181,7 +181,7 @@ class World {
 
   /// A TransitProblem (transit.h) for robot `r` from q_start to q_goal among the statics
   /// and the other robots at home, holding `held`; borrows this World's bodies (valid while
-  /// it lives) and uses the scene's ε.
+  /// it lives) and uses the scene's ε and predicate_margin().
   TransitProblem MakeTransitProblem(int r, const Eigen::VectorXd& q_start, const Eigen::VectorXd& q_goal,
                                     const std::optional<Held>& held = std::nullopt) const;
   /// The scene's transit settings (sampling.transit_*) as TransitOptions; the seed is the
