@@ -1,5 +1,6 @@
 // The stateful generic externs (paper §6) and the replay of their plans. See state_map.h.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -282,6 +283,24 @@ class StateLibrary {
     return false;
   }
 
+  // sampling.transit "sampling": the move plans around the statics, every object not
+  // carried by r at its pose in s, and the other robots as s has them (World::
+  // PlanTransitMotion, transit.h); the direct motion stays when no path is found.
+  Motion PlannedMove(const GeometricState& s, int r, const Eigen::VectorXd& q, const Motion& direct) const {
+    TransitQuery query{.robot = r, .q_start = direct.waypoints.front(), .q_goal = q, .held = direct.held.front()};
+    const int carried = s.HeldBy(r);
+    const std::vector<int> parts = PartsOf(s, carried);
+    for (std::size_t o = 0; o < s.X_WO.size(); ++o) {
+      const int object = static_cast<int>(o);
+      if (object == carried || std::find(parts.begin(), parts.end(), object) != parts.end()) continue;
+      query.objects.push_back({TypeOf(*world_, object), s.X_WO[o]});
+    }
+    for (int other = 0; other < world_->num_robots(); ++other)
+      if (other != r) query.others.push_back({other, s.q[static_cast<std::size_t>(other)], HeldOf(*world_, s, other)});
+    auto planned = world_->PlanTransitMotion(query);
+    return planned ? std::move(planned.value()) : direct;
+  }
+
   planner::ExternValue Move(Args a) const {
     constexpr const char* p = "move";
     GeometricState s = Begin(p, a, 3, "(state, robot, sample)");
@@ -297,6 +316,7 @@ class StateLibrary {
     m.waypoints = {s.q[static_cast<std::size_t>(r)], q};
     m.held = {HeldOf(*world_, s, r)};
     m.support = {false};
+    if (world_->scene().sampling.transit == SamplingSpec::Transit::kSampling) m = PlannedMove(s, r, q, m);
     std::vector<StateStep> steps;
     const bool ok = (m.waypoints[0] - q).norm() > 1e-9 && Run(&s, m, Grip::kCarry, -1, {}, &steps);
     return Finish(Call(p, a), a[0], ok, s, std::move(steps));

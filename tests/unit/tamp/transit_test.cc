@@ -10,6 +10,8 @@
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/exact_baseline.h"
 #include "kaboum/geometry/kinematics.h"
+#include "kaboum/tamp/externs.h"
+#include "kaboum/tamp/state_map.h"
 #include "kaboum/tamp/world.h"
 #include "kaboum/testing/data.h"
 
@@ -297,6 +299,45 @@ TEST_F(TransitTest, HeldObjectIsPartOfTheCheckedSweep) {
   EXPECT_TRUE(held->held.front().has_value());
   EXPECT_FALSE(world_->MotionHitsEnvironment(*held));
   EXPECT_FALSE(world_->ExactMotionHitsEnvironment(*held));
+}
+
+// The state map's move plans around the wall when sampling.transit is "sampling": from a
+// state with the arm on its right (the mirror pose) to samples near home on its left, the
+// recorded motions are free (bounded and exact replay); with "direct" every such move is
+// geometrically impossible ("none": the joint interpolation sweeps through the wall).
+TEST(TransitStateMapTest, MovePlansAroundTheWallOnlyWhenSamplingIsOn) {
+  for (const std::string mode : {"sampling", "direct"}) {
+    nlohmann::json j = SceneJson();
+    j["sampling"]["transit"] = mode;
+    const auto world = std::make_shared<const World>(ParseScene(j.dump(), ScenePath()));
+    planner::ExternRegistry registry;
+    const auto states = RegisterGenericExterns(registry, world);
+    GeometricState right = InitialState(*world);
+    right.q[0] = kGoal;
+    const std::string g = states->Intern(right);
+    int moved = 0;
+    for (const std::string k : {"k1", "k2", "k3", "k4"}) {
+      const std::string to = registry.Call("move", std::vector<std::string>{g, "arm", k}, true).symbol;
+      if (mode == "direct") {
+        EXPECT_EQ(to, "none") << k;
+        continue;
+      }
+      if (to == "none") continue;
+      ++moved;
+      const auto t = states->FindTransition(g, to);
+      ASSERT_TRUE(t.has_value());
+      ASSERT_EQ(t->steps.size(), 1u);
+      const Motion& m = t->steps[0].motion;
+      EXPECT_GT(m.waypoints.size(), 2u) << k;
+      EXPECT_EQ(m.waypoints.front(), kGoal);
+      EXPECT_FALSE(world->MotionHitsEnvironment(m)) << k;
+      EXPECT_FALSE(world->ExactMotionHitsEnvironment(m)) << k;
+      EXPECT_FALSE(world->ExactMotionHitsObject(m, "can", world->scene().objects[0].X_WO)) << k;
+    }
+    if (mode == "sampling") {
+      EXPECT_GE(moved, 1);
+    }
+  }
 }
 
 // Scene option sampling.transit: parsed with its companions; a bad value names the field.

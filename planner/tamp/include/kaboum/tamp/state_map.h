@@ -29,7 +29,7 @@
 /// |---|---|---|
 /// | pick | (g, robot r, object o) | r (holding nothing) picks o at its pose in g: pick motion from r's configuration, ends at home holding o |
 /// | place | (g, robot r, object o, sample k) | r places the held o at the k-th sampled pose of the placement region (seeded by r, o, k), returns home |
-/// | move | (g, robot r, sample k) | r moves (joint interpolation, holding what it holds) to the k-th sampled configuration (home perturbed per joint, seeded by r, k) |
+/// | move | (g, robot r, sample k) | r moves (joint interpolation, holding what it holds; with sampling.transit "sampling" a World::PlanTransitMotion path around the statics, objects and other robots as g has them) to the k-th sampled configuration (home perturbed per joint, seeded by r, k) |
 /// | handover | (g, robot giver, object o, robot taker) | giver presents o at a handover pose (World::PlanHandover), taker approaches and grasps, giver releases and retreats home, taker lifts home |
 /// | assemble | (g, robot r, object c, object p) | r inserts the held c into p at p's pose in g (scene assembly X_PC), releases it, returns home |
 /// | assembleBimanual | (g, robot h, object p, robot r, object c) | h presents the held p at the assembly site, r inserts the held c into it there; h stays at the site holding p |
