@@ -3,6 +3,7 @@
 // and the plan equals the offline tamp::RunScenario plan.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -11,6 +12,7 @@
 #include "kaboum/protocol/plan_tree.h"
 #include "kaboum/tamp/scenario.h"
 #include "kaboum/tamp/scene.h"
+#include "kaboum/tamp/state_map.h"
 #include "kaboum/testing/data.h"
 #include "harness.h"
 
@@ -197,6 +199,33 @@ TEST(TampDaemon, UploadedSceneIsPlannedByHash) {
   const json stats = PlanStats(r);
   EXPECT_EQ(stats["scene_source"], "memory");
   EXPECT_EQ(stats["planner"]["plan_text"], OfflinePlanText("remove_n"));
+}
+
+// A domain with the stateful state-map externs (BIMANUAL ASSEMBLY, geometric symbols)
+// plans in the daemon like offline, and its persisted extern* cache holds none of the
+// stateful externs' answers (their symbols exist only in this daemon's StateMap).
+TEST(TampDaemon, StatefulExternsPlanLikeOfflineAndAreNotPersisted) {
+  const std::string offline = OfflinePlanText("bimanual_assembly_geo");
+  System sys(TampSetup(""));
+  Client client(sys.Options());
+  ASSERT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  const WatchResult r =
+      client.Watch(client.Submit(ScenarioSubmission("bimanual_assembly_geo", {{"execute", false}})), {}, 120s);
+  ASSERT_EQ(r.final_status.state, RequestState::kSucceeded) << r.final_status.message << sys.Logs();
+  EXPECT_EQ(PlanStats(r)["planner"]["plan_text"], offline);
+  const auto& stateful = tamp::StateExternNames();
+  std::size_t files = 0, entries = 0;
+  for (const auto& f : fs::directory_iterator(sys.dir() / "state" / "externs")) {
+    ++files;
+    for (const auto& e : json::parse(ReadFile(f.path().string()))) {
+      ++entries;
+      EXPECT_EQ(std::count(stateful.begin(), stateful.end(), e["proc"].get<std::string>()), 0) << e.dump();
+    }
+  }
+  EXPECT_EQ(files, 1u);
+  // Every extern of this domain is stateful: memoised in memory, none on disk.
+  EXPECT_GT(PlanStats(r)["planner"]["extern_cache_size"].get<std::size_t>(), 0u);
+  EXPECT_EQ(entries, 0u);
 }
 
 // Replanning: the simulated driver fails putDown once; the daemon progresses the task
