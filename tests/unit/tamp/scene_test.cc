@@ -1,6 +1,7 @@
 #include "kaboum/tamp/scene.h"
 
 #include <fstream>
+#include <limits>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -86,6 +87,14 @@ TEST(SceneTest, NonFinitePoseRejected) {
   } catch (const ParseError& e) {
     EXPECT_THAT(e.what(), HasSubstr("expected finite numbers"));
   }
+}
+
+// A NaN written into a pose by a JSON library becomes null (JSON has no NaN): it is
+// rejected naming the exact component.
+TEST(SceneTest, NanPoseComponentNamesField) {
+  json j = Base();
+  j["objects"][1]["pose"]["xyz"][2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(ErrorOf(j), HasSubstr("/objects/1/pose/xyz/2: expected a number, got null"));
 }
 
 // A region with a zero extent is rejected naming the extent.
