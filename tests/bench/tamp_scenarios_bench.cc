@@ -5,7 +5,9 @@
 // in radial rows, where only the front object of a row can be picked); the baseline in
 // the same run is the exact-geometry variant (dense FCL replay instead of bounding swept
 // volumes) of the same scenario. BIMANUAL ASSEMBLY runs with breadth-first search (paper
-// table 3), bounded and exact. KABOUM_BENCH_SMOKE=1 (ctest) runs only small instances.
+// table 3), bounded and exact; its stateful encoding (bimanual_assembly_geo, paper §6) with
+// depth-first, breadth-first and iterative deepening search, bounded and exact.
+// KABOUM_BENCH_SMOKE=1 (ctest) runs only small instances.
 
 #include <benchmark/benchmark.h>
 
@@ -146,6 +148,13 @@ int main(int argc, char** argv) {
       {"bartender_exact", "bartender", true, SearchAlgorithm::kGreedyBestFirst, false},
       {"bimanual_assembly_bfs", "bimanual_assembly", false, SearchAlgorithm::kBreadthFirst, true},
       {"bimanual_assembly_bfs_exact", "bimanual_assembly", true, SearchAlgorithm::kBreadthFirst, false},
+      // The stateful encoding (paper §6, table 3's three search schemes, bounded vs exact).
+      {"bimanual_geo_dfs", "bimanual_assembly_geo", false, SearchAlgorithm::kDepthFirst, false},
+      {"bimanual_geo_bfs", "bimanual_assembly_geo", false, SearchAlgorithm::kBreadthFirst, true},
+      {"bimanual_geo_ids", "bimanual_assembly_geo", false, SearchAlgorithm::kIterativeDeepening, false},
+      {"bimanual_geo_dfs_exact", "bimanual_assembly_geo", true, SearchAlgorithm::kDepthFirst, false},
+      {"bimanual_geo_bfs_exact", "bimanual_assembly_geo", true, SearchAlgorithm::kBreadthFirst, false},
+      {"bimanual_geo_ids_exact", "bimanual_assembly_geo", true, SearchAlgorithm::kIterativeDeepening, false},
   };
   for (const Case& c : cases) {
     if (Smoke() && !c.in_smoke) continue;

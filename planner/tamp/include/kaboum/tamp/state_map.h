@@ -16,9 +16,8 @@
 /// The stateful externs take a state symbol first and return the successor's symbol, or
 /// "none" when the action is geometrically impossible in that state. Each builds the action's
 /// motions with the World's primitives started at the robot's configuration IN THAT STATE
-/// (the first segment is a joint-interpolated transit from there), replaces the held object
-/// by the one the state attaches (same robot motion, the object as it is actually held), and
-/// checks every motion's bounding swept volume (robot and held object, plus any part
+/// (the first segment is a joint-interpolated transit from there) and checks every motion's
+/// bounding swept volume (robot and held object, plus any part
 /// assembled into the held object) against the statics, the other robots at their
 /// configurations in that state (and what they hold), and every object at its pose in that
 /// state. The result depends only on the arguments (symbols never change meaning), so
@@ -37,9 +36,10 @@
 /// Objects an action grasps or releases (its target) are not checked against the motion that
 /// grasps or releases them; the parts already assembled into the parent of an insertion are
 /// its mates: only the robot's links are checked against them (the inserted part is meant
-/// to touch them). Placements keep the object's z axis vertical; a held object is placed as
-/// the tool carries it (the grasp's yaw samples rotate it about its z axis), so objects are
-/// assumed rotationally symmetric about z where a different grasp yaw is chosen.
+/// to touch them). Placements keep the object's z axis vertical. Objects are taken as
+/// rotationally symmetric about their z axis: each motion uses the grasp yaw the World chose
+/// for it and the held object follows the tool; where a motion was planned to put the object
+/// at a pose and the tool reaches it within the IK tolerance, the state records that pose.
 ///
 /// Thread safety: StateMap is safe from several threads (one mutex); the externs are as
 /// safe as the World.
