@@ -40,6 +40,8 @@ void Report(benchmark::State& state, const ScenarioReport& r) {
   state.counters["symbolic_s"] = r.symbolic_seconds;
   state.counters["ik_calls"] = static_cast<double>(g.ik_calls);
   state.counters["ik_s"] = g.ik_seconds;
+  state.counters["pre_ik_calls"] = static_cast<double>(r.preprocessing_ik_calls);
+  state.counters["pre_ik_s"] = r.preprocessing_ik_seconds;
   state.counters["path_calls"] = static_cast<double>(g.path_calls);
   state.counters["path_s"] = g.path_seconds;
   state.counters["sweep_s"] = g.sweep_seconds;

@@ -370,6 +370,11 @@ ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptio
                                            : ParseScene(options.scene_text, scene_path);
   auto world = std::make_shared<const World>(std::move(scene), options.world);
   report.preprocessing_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  {
+    const GeometryStats pre = world->stats();
+    report.preprocessing_ik_calls = pre.ik_calls;
+    report.preprocessing_ik_seconds = pre.ik_seconds;
+  }
   world->ResetStats();
 
   const std::string domain_text = ReadFile(dir / "domain.kab");
@@ -432,6 +437,8 @@ std::string ScenarioReportToJson(const ScenarioReport& r) {
                   {"symbolic_planning_s", r.symbolic_seconds},
                   {"ik_calls", g.ik_calls},
                   {"ik_s", g.ik_seconds},
+                  {"preprocessing_ik_calls", r.preprocessing_ik_calls},
+                  {"preprocessing_ik_s", r.preprocessing_ik_seconds},
                   {"path_planning_calls", g.path_calls},
                   {"path_planning_s", g.path_seconds},
                   {"swept_volume_s", g.sweep_seconds},
@@ -472,6 +479,8 @@ std::string ScenarioReportToText(const ScenarioReport& r) {
   row("Symbolic planning [s]", num(r.symbolic_seconds));
   row("Inverse kinematics [s]", num(g.ik_seconds));
   row("Inverse kinematics calls", std::to_string(g.ik_calls));
+  row("  IK calls in preprocessing", std::to_string(r.preprocessing_ik_calls) + " (" +
+                                          num(r.preprocessing_ik_seconds) + " s)");
   row("Path planning [s]", num(g.path_seconds));
   row("Path planning calls", std::to_string(g.path_calls));
   row("Swept volume generation [s]", num(g.sweep_seconds));

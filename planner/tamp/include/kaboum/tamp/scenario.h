@@ -51,6 +51,10 @@ struct ScenarioReport {
   double preprocessing_seconds = 0; ///< scene loading, robots, bounding bodies
   double planning_seconds = 0;      ///< Plan() wall clock (symbolic + geometric)
   double symbolic_seconds = 0;      ///< planning minus time spent inside externs
+  /// IK done while preprocessing (the check that every location is reachable solves and
+  /// caches its grasps); `geometry` counts planning only.
+  long preprocessing_ik_calls = 0;
+  double preprocessing_ik_seconds = 0;
   std::size_t geometric_states = 0;
   std::size_t actions = 0;
   std::size_t branches = 0;
