@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-memory-bytes", f.max_memory_bytes, "planner state memory per request");
   app.add_option("--default-time-limit", f.default_time_limit_s, "seconds when a request gives none");
   app.add_option("--max-time-limit", f.max_time_limit_s, "upper bound on a request's time limit (s)");
+  app.add_option("--executor-lost-timeout", f.executor_lost_timeout_s,
+                 "seconds an executing request waits for a lost executor before it fails");
   app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
   kaboum::protocol::AddDdsOptions(app, f.dds);
   CLI11_PARSE(app, argc, argv);

@@ -97,7 +97,7 @@ if(KABOUM_BUILD_FUZZERS)
     target_compile_options(kaboum_${stem} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(kaboum_${stem} PRIVATE -fsanitize=fuzzer,address,undefined)
     # Each target links only the module it fuzzes (the fuzz build compiles nothing else).
-    if(stem MATCHES "^(scene_json|request_decode)_fuzz$")
+    if(stem MATCHES "^(scene_json|request_decode|sensing_update)_fuzz$")
       target_link_libraries(kaboum_${stem} PRIVATE kaboum::server)
     elseif(stem STREQUAL "tamp_scene_fuzz")
       target_link_libraries(kaboum_${stem} PRIVATE kaboum::tamp)

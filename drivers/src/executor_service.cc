@@ -40,6 +40,27 @@ json ReadJsonFile(const std::string& path, const char* what) {
   }
 }
 
+// A set of request keys that forgets its oldest beyond a bound, so a long-running
+// executor's bookkeeping stays bounded. Forgetting is safe: DDS never delivers the same
+// sample twice to one reader, and a restarted executor reads its journal instead.
+class BoundedKeySet {
+ public:
+  static constexpr std::size_t kBound = 4096;
+  bool count(const Key& key) const { return keys_.count(key) > 0; }
+  void insert(const Key& key) {
+    if (!keys_.insert(key).second) return;
+    order_.push_back(key);
+    if (order_.size() > kBound) {
+      keys_.erase(order_.front());
+      order_.pop_front();
+    }
+  }
+
+ private:
+  std::set<Key> keys_;
+  std::deque<Key> order_;
+};
+
 struct RequestRun {
   json context;
   std::map<std::pair<std::uint32_t, std::uint32_t>, json> branches;  // (epoch, id) -> branch
@@ -94,11 +115,11 @@ class Service {
   protocol::Writer<SensingUpdate> sensing_;
   protocol::WaitSet waitset_;
   std::map<Key, RequestRun> runs_;
-  std::set<Key> finished_;
+  BoundedKeySet finished_;
   std::deque<Key> queue_;
   ExecutorStats stats_;
   std::string journal_path_;  // <state_dir>/executions.jsonl; empty: no journal
-  std::set<Key> ended_;       // the daemon says these are over (seen before any branch)
+  BoundedKeySet ended_;       // the daemon says these are over (seen before any branch)
   std::map<Key, std::set<std::string>> nodes_;  // step instances published per request
   std::deque<Key> published_;                   // finished requests, oldest first
 
@@ -120,25 +141,10 @@ class Service {
   // failed), not resumed. Requests that never started run normally.
   void RecoverFromJournal() {
     if (journal_path_.empty()) return;
-    std::ifstream in(journal_path_);
-    std::set<Key> started;
-    std::vector<Key> order;
-    std::string line;
-    while (std::getline(in, line)) {
-      try {
-        const json j = json::parse(line);
-        const Key key{j.at("client_id").get<std::string>(), j.at("request_id").get<std::string>()};
-        if (j.value("op", "") == "started") {
-          if (started.insert(key).second) order.push_back(key);
-        } else {
-          finished_.insert(key);
-        }
-      } catch (const json::exception&) {
-        continue;  // a torn last line after a crash
-      }
-    }
-    for (const auto& key : order) {
-      if (finished_.count(key)) continue;
+    ExecutionJournal journal = ReadExecutionJournal(journal_path_);
+    for (const auto& problem : journal.problems) spdlog::warn("kaboum-exec: {}", problem);
+    for (const auto& key : journal.finished) finished_.insert(key);
+    for (const auto& key : journal.interrupted) {
       spdlog::warn("request {}/{}: interrupted by an executor restart; aborting", key.first, key.second);
       Finish(key, false,
              "aborted: kaboum-exec restarted during execution; the robot's state after the "
@@ -381,6 +387,48 @@ class Service {
 };
 
 }  // namespace
+
+ExecutionJournal ReadExecutionJournal(const std::string& path) {
+  ExecutionJournal out;
+  std::ifstream in(path);
+  std::vector<RequestKey> started;
+  std::set<RequestKey> seen_start, seen_end;
+  std::string line, next;
+  bool have = static_cast<bool>(std::getline(in, line));
+  for (std::size_t n = 1; have; ++n, line.swap(next)) {
+    const bool last = !std::getline(in, next);
+    have = !last;
+    const std::string where = path + ":" + std::to_string(n) + ": ";
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::exception& e) {
+      if (!last) out.problems.push_back(where + "not JSON, skipped (" + e.what() + ")");
+      continue;  // the last line may be torn by a crash mid-write
+    }
+    const auto str = [&](const char* k) { return j.is_object() && j.contains(k) && j[k].is_string(); };
+    const bool is_start = str("op") && j["op"] == "started";
+    const bool is_end = j.is_object() && !j.contains("op") && j.contains("ok") && j["ok"].is_boolean();
+    if (!str("client_id") || !str("request_id") || !(is_start || is_end)) {
+      out.problems.push_back(where +
+                             "expected {\"op\": \"started\", \"client_id\": string, "
+                             "\"request_id\": string} or {\"client_id\", \"request_id\", "
+                             "\"ok\": bool, ...}, skipped");
+      continue;
+    }
+    RequestKey key{j["client_id"].get<std::string>(), j["request_id"].get<std::string>()};
+    if (is_end) {
+      seen_end.insert(key);
+      out.finished.push_back(std::move(key));
+    } else if (seen_start.insert(key).second) {
+      started.push_back(std::move(key));
+    }
+  }
+  for (auto& key : started) {
+    if (!seen_end.count(key)) out.interrupted.push_back(std::move(key));
+  }
+  return out;
+}
 
 json LoadHiddenWorld(const std::string& path) { return ReadJsonFile(path, "hidden world"); }
 

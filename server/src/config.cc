@@ -6,15 +6,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
 
 namespace kaboum::server {
 
-void ValidateServerConfig(const ServerConfig& c) {
+void ValidateServerConfig(const ServerConfig& config) {
+  const ServerLimits& c = config.limits;
   auto bad = [](const std::string& field, const std::string& value, const std::string& range) {
     throw InvalidArgument("kaboumd configuration: " + field + " = " + value + ", expected " + range);
   };
-  if (c.workers < 1 || c.workers > 64) bad("workers", std::to_string(c.workers), "1..64");
+  if (config.workers < 1 || config.workers > 64) bad("workers", std::to_string(config.workers), "1..64");
   if (c.queue_capacity < 1 || c.queue_capacity > 100000) {
     bad("queue_capacity", std::to_string(c.queue_capacity), "1..100000");
   }
@@ -34,10 +36,13 @@ void ValidateServerConfig(const ServerConfig& c) {
   if (!(c.max_time_limit_s >= c.default_time_limit_s)) {
     bad("max_time_limit_s", std::to_string(c.max_time_limit_s), ">= default_time_limit_s");
   }
-  if (c.max_memory_scenes < 1 || c.max_memory_scenes > 100000) {
-    bad("max_memory_scenes", std::to_string(c.max_memory_scenes), "1..100000");
+  if (config.max_memory_scenes < 1 || config.max_memory_scenes > 100000) {
+    bad("max_memory_scenes", std::to_string(config.max_memory_scenes), "1..100000");
   }
-  if (c.dds.domain_id > 230) bad("dds_domain", std::to_string(c.dds.domain_id), "0..230");
+  if (!(c.executor_lost_timeout_s > 0.0)) {
+    bad("executor_lost_timeout_s", std::to_string(c.executor_lost_timeout_s), "> 0");
+  }
+  if (config.dds.domain_id > 230) bad("dds_domain", std::to_string(config.dds.domain_id), "0..230");
 }
 
 std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerConfig& b) {
@@ -47,7 +52,12 @@ std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerC
   if (a.cache_dir != b.cache_dir) out.push_back("cache_dir");
   if (a.scene_roots != b.scene_roots) out.push_back("scene_roots");
   if (a.max_memory_scenes != b.max_memory_scenes) out.push_back("max_memory_scenes");
-  if (a.dds.domain_id != b.dds.domain_id || a.dds.xml != b.dds.xml) out.push_back("dds");
+  if (a.dds != b.dds) out.push_back("dds");
+  // Every field outside `limits` must be listed above: a new one that is not would be
+  // silently ignored by Reload.
+  ServerConfig b_with_a_limits = b;
+  b_with_a_limits.limits = a.limits;
+  KABOUM_DEMAND(out.empty() == (b_with_a_limits == a));
   return out;
 }
 
@@ -59,15 +69,16 @@ ServerConfig BuildServerConfig(const ServerFlags& f) {
   if (!f.cache_dir.empty()) c.cache_dir = f.cache_dir;
   if (!f.scene_roots.empty()) c.scene_roots = f.scene_roots;
   if (f.max_memory_scenes > 0) c.max_memory_scenes = f.max_memory_scenes;
-  if (!f.log_level.empty()) c.log_level = f.log_level;
+  if (!f.log_level.empty()) c.limits.log_level = f.log_level;
   if (f.workers > 0) c.workers = f.workers;
-  if (f.queue_capacity > 0) c.queue_capacity = f.queue_capacity;
-  if (f.finished_retention > 0) c.finished_retention = f.finished_retention;
-  if (f.max_payload_bytes > 0) c.max_payload_bytes = f.max_payload_bytes;
-  if (f.max_scene_bytes > 0) c.max_scene_bytes = f.max_scene_bytes;
-  if (f.max_memory_bytes > 0) c.max_memory_bytes = f.max_memory_bytes;
-  if (f.default_time_limit_s > 0) c.default_time_limit_s = f.default_time_limit_s;
-  if (f.max_time_limit_s > 0) c.max_time_limit_s = f.max_time_limit_s;
+  if (f.queue_capacity > 0) c.limits.queue_capacity = f.queue_capacity;
+  if (f.finished_retention > 0) c.limits.finished_retention = f.finished_retention;
+  if (f.max_payload_bytes > 0) c.limits.max_payload_bytes = f.max_payload_bytes;
+  if (f.max_scene_bytes > 0) c.limits.max_scene_bytes = f.max_scene_bytes;
+  if (f.max_memory_bytes > 0) c.limits.max_memory_bytes = f.max_memory_bytes;
+  if (f.default_time_limit_s > 0) c.limits.default_time_limit_s = f.default_time_limit_s;
+  if (f.max_time_limit_s > 0) c.limits.max_time_limit_s = f.max_time_limit_s;
+  if (f.executor_lost_timeout_s > 0) c.limits.executor_lost_timeout_s = f.executor_lost_timeout_s;
   f.dds.ApplyTo(c.dds);
   ValidateServerConfig(c);
   return c;
@@ -95,7 +106,7 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
   if (!j.is_object()) throw InvalidArgument("kaboumd configuration '" + path.string() + "': expected an object");
   static const std::set<std::string> kKeys = {
       "workers", "queue_capacity", "finished_retention", "max_payload_bytes", "max_scene_bytes", "max_memory_bytes", "default_time_limit_s",
-      "max_time_limit_s", "state_dir", "cache_dir", "scene_roots", "max_memory_scenes", "log_level", "dds_domain", "dds_tag", "dds_xml"};
+      "max_time_limit_s", "executor_lost_timeout_s", "state_dir", "cache_dir", "scene_roots", "max_memory_scenes", "log_level", "dds_domain", "dds_tag", "dds_xml"};
   for (const auto& [key, value] : j.items()) {
     if (!kKeys.count(key) && key.rfind('_', 0) != 0) {  // "_comment" etc. are comments
       throw InvalidArgument("kaboumd configuration '" + path.string() + "': unknown key '" + key + "'");
@@ -103,13 +114,15 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
   }
   try {
     c.workers = j.value("workers", c.workers);
-    c.queue_capacity = j.value("queue_capacity", c.queue_capacity);
-    c.finished_retention = j.value("finished_retention", c.finished_retention);
-    c.max_payload_bytes = j.value("max_payload_bytes", c.max_payload_bytes);
-    c.max_scene_bytes = j.value("max_scene_bytes", c.max_scene_bytes);
-    c.max_memory_bytes = j.value("max_memory_bytes", c.max_memory_bytes);
-    c.default_time_limit_s = j.value("default_time_limit_s", c.default_time_limit_s);
-    c.max_time_limit_s = j.value("max_time_limit_s", c.max_time_limit_s);
+    c.limits.queue_capacity = j.value("queue_capacity", c.limits.queue_capacity);
+    c.limits.finished_retention = j.value("finished_retention", c.limits.finished_retention);
+    c.limits.max_payload_bytes = j.value("max_payload_bytes", c.limits.max_payload_bytes);
+    c.limits.max_scene_bytes = j.value("max_scene_bytes", c.limits.max_scene_bytes);
+    c.limits.max_memory_bytes = j.value("max_memory_bytes", c.limits.max_memory_bytes);
+    c.limits.default_time_limit_s = j.value("default_time_limit_s", c.limits.default_time_limit_s);
+    c.limits.max_time_limit_s = j.value("max_time_limit_s", c.limits.max_time_limit_s);
+    c.limits.executor_lost_timeout_s =
+        j.value("executor_lost_timeout_s", c.limits.executor_lost_timeout_s);
     if (j.contains("state_dir")) c.state_dir = j["state_dir"].get<std::string>();
     if (j.contains("cache_dir")) c.cache_dir = j["cache_dir"].get<std::string>();
     if (j.contains("scene_roots")) {
@@ -121,7 +134,7 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
       for (const auto& r : j["scene_roots"]) c.scene_roots.emplace_back(r.get<std::string>());
     }
     c.max_memory_scenes = j.value("max_memory_scenes", c.max_memory_scenes);
-    c.log_level = j.value("log_level", c.log_level);
+    c.limits.log_level = j.value("log_level", c.limits.log_level);
     if (j.contains("dds_domain")) c.dds.domain_id = j["dds_domain"].get<std::uint32_t>();
     if (j.contains("dds_tag")) c.dds.xml = protocol::LoopbackXml(j["dds_tag"].get<std::string>());
     if (j.contains("dds_xml") && !j["dds_xml"].get<std::string>().empty()) {

@@ -17,6 +17,7 @@
 #include "kaboum/protocol/plan_tree.h"
 #include "kaboum/server/journal.h"
 #include "kaboum/server/request_check.h"
+#include "kaboum/server/sensing_check.h"
 #include "kaboum/server/tamp_backend.h"
 
 namespace kaboum::server {
@@ -59,9 +60,11 @@ json DaemonStats::ToJson() const {
           {"interrupted", interrupted},
           {"executor_lost", executor_lost},
           {"forgotten", forgotten},
+          {"ignored", ignored},
           {"config_reloads", config_reloads},
           {"config_reload_failures", config_reload_failures},
           {"last_reload", last_reload},
+          {"executors_alive", executors_alive},
           {"scenes_preprocessed", scenes.preprocessed},
           {"scene_memory_hits", scenes.memory_hits},
           {"scene_disk_hits", scenes.disk_hits},
@@ -87,6 +90,7 @@ struct Daemon::Impl {
     std::string failed_action;
     bool replan = false;  // the next worker run is a replan
     bool executor_lost = false;  // marked while the executor's liveliness is lost
+    Clock::time_point executor_lost_at;  // when it was marked
     json stats = json::object();
   };
 
@@ -113,6 +117,8 @@ struct Daemon::Impl {
   std::map<Key, std::shared_ptr<Entry>> entries;
   std::deque<std::shared_ptr<Entry>> queue;
   std::deque<Key> finished;  // terminal entries, oldest first (finished_retention)
+  std::deque<Key> rejected_keys;  // rejections without an entry, oldest first (same bound)
+  std::deque<Key> replies;  // command reply instances, oldest first (same bound)
   std::size_t executors_alive = 0;
   bool stopping = false;
   std::atomic<bool> ready{false};
@@ -137,7 +143,8 @@ struct Daemon::Impl {
                                          : config.state_dir / "journal.jsonl"),
         participant(config.dds) {
     KABOUM_DEMAND(backend != nullptr);
-    spdlog::set_level(spdlog::level::from_str(config.log_level));
+    spdlog::set_level(spdlog::level::from_str(config.limits.log_level));
+    for (const auto& problem : journal.problems()) spdlog::warn("kaboumd: {}", problem);
     waitset.Attach(requests);
     waitset.Attach(cancels);
     waitset.Attach(sensing);
@@ -194,7 +201,7 @@ struct Daemon::Impl {
   // durable DDS instances (status, result, branches), so a long-running daemon's memory
   // stays bounded. Precondition: mu held.
   void ForgetOldLocked() {
-    while (finished.size() > config.finished_retention) {
+    while (finished.size() > config.limits.finished_retention) {
       const Key key = finished.front();
       finished.pop_front();
       auto it = entries.find(key);
@@ -210,7 +217,9 @@ struct Daemon::Impl {
     }
   }
 
-  // A rejection for a message that has no (or another) entry: only a status is published.
+  // A rejection for a message whose key has no entry: only a status is published. Those
+  // keys are kept (and their status instances unregistered) like finished requests, so a
+  // peer that sends bad messages cannot grow the daemon's durable history.
   void RejectKey(const std::string& client_id, const std::string& request_id,
                  std::string_view why, const std::string& message) {
     protocol::PlanStatus s;
@@ -226,33 +235,52 @@ struct Daemon::Impl {
     std::lock_guard lock(mu);
     ++counters.rejected;
     spdlog::warn("rejected {}/{}: {}: {}", client_id, request_id, why, message);
+    rejected_keys.emplace_back(client_id, request_id);
+    while (rejected_keys.size() > config.limits.finished_retention) {
+      const Key& old = rejected_keys.front();
+      if (!entries.count(old)) {
+        status_writer.Dispose({old.first, old.second, RequestState::kRejected, "", 0.0, "", "", "", 0});
+      }
+      rejected_keys.pop_front();
+    }
+  }
+
+  // A bad message about a request that exists (a duplicate id, a sensing update naming a
+  // node its plan does not have): counted and logged, but no status is published, because
+  // the key's status belongs to the request and a "rejected" there would end it for every
+  // watcher. Precondition: mu held.
+  void IgnoreLocked(const Key& key, std::string_view why, const std::string& message) {
+    ++counters.rejected;
+    ++counters.ignored;
+    spdlog::warn("ignored a message about {}/{}: {}: {}", key.first, key.second, why, message);
   }
 
   // ---- DDS handlers ------------------------------------------------------------------
 
   // The limits of the live configuration (Reload may change them).
-  ServerConfig LiveConfig() const {
+  ServerLimits LiveLimits() const {
     std::lock_guard lock(mu);
-    return config;
+    return config.limits;
   }
 
   void Accept(const protocol::PlanRequest& r, bool resumed) {
     const Key key{r.client_id, r.request_id};
-    const RequestCheck check = CheckPlanRequest(r, LiveConfig());
+    const RequestCheck check = CheckPlanRequest(r, LiveLimits());
     if (!check.ok) {
       RejectKey(r.client_id, r.request_id, check.reason, check.message);
       return;
     }
     std::unique_lock lock(mu);
     if (entries.count(key)) {
-      lock.unlock();
-      RejectKey(r.client_id, r.request_id, reason::kDuplicateRequest,
-                "request id '" + r.request_id + "' of client '" + r.client_id +
-                    "' was already submitted");
+      IgnoreLocked(key, reason::kDuplicateRequest,
+                   "request id '" + r.request_id + "' of client '" + r.client_id +
+                       "' was already submitted; the request with that id goes on");
       return;
     }
-    if (!resumed && queue.size() >= config.queue_capacity) {
-      const std::size_t capacity = config.queue_capacity;
+    // Requests re-queued from the journal were accepted before the restart: never dropped,
+    // so the capacity applies to new submissions only.
+    if (!resumed && queue.size() >= config.limits.queue_capacity) {
+      const std::size_t capacity = config.limits.queue_capacity;
       lock.unlock();
       RejectKey(r.client_id, r.request_id, reason::kQueueFull,
                 "queue holds " + std::to_string(capacity) + " requests (queue_capacity)");
@@ -337,53 +365,27 @@ struct Daemon::Impl {
                    e.epoch);
       return;
     }
-    // Find the branch that contains the node.
-    for (const auto& b : e.branches) {
-      const bool at_sense = !b["sense"].is_null() && b["sense"]["node"] == u.node_id;
-      std::size_t failed_at = b["steps"].size();
-      for (std::size_t i = 0; i < b["steps"].size(); ++i) {
-        if (b["steps"][i]["node"] == u.node_id) failed_at = i;
-      }
-      if (!at_sense && failed_at == b["steps"].size()) continue;
-      auto record = [&](const json& step, const std::string& outcome) {
-        e.history.push_back({step.value("action", ""), step.value("args", std::vector<std::string>{}),
-                             step.value("sensed", ""), outcome});
-      };
-      // Replans from the knowledge state after e.history (design card step 5).
-      auto replan = [&](const std::string& why) {
+    // Replans from the knowledge state after e.history (design card step 5).
+    const SensingDecision d = CheckSensingUpdate(u, e.branches);
+    switch (d.kind) {
+      case SensingDecision::Kind::kNextBranch:
+        e.history.insert(e.history.end(), d.executed.begin(), d.executed.end());
+        SendBranchLocked(e, d.next_branch);
+        return;
+      case SensingDecision::Kind::kReplan:
+        e.history.insert(e.history.end(), d.executed.begin(), d.executed.end());
+        e.failed_action = d.failed_action;
         e.replan = true;
         e.phase = "replanning";
         ++counters.replans;
         queue.push_front(it->second);
         cv.notify_one();
-        spdlog::info("request {}/{}: {}, replanning", u.client_id, u.request_id, why);
-      };
-      if (u.outcome == "true" || u.outcome == "false") {
-        if (!at_sense) break;
-        for (const auto& s : b["steps"]) record(s, "");
-        record(b["sense"], u.outcome);
-        if (!b["sense"]["outcomes"].contains(u.outcome)) {
-          // An observation the plan has no branch for: plan again from what is known now.
-          e.failed_action.clear();
-          replan("unexpected observation " + b["sense"].value("sensed", "") + " = " + u.outcome);
-          return;
-        }
-        SendBranchLocked(e, b["sense"]["outcomes"][u.outcome].get<std::uint32_t>());
+        spdlog::info("request {}/{}: {}, replanning", u.client_id, u.request_id, d.message);
         return;
-      }
-      if (u.outcome == "failed") {
-        for (std::size_t i = 0; i < failed_at && i < b["steps"].size(); ++i) record(b["steps"][i], "");
-        const json& failed = at_sense ? b["sense"] : b["steps"][failed_at];
-        e.failed_action = protocol::StepLabel(failed);
-        replan("step " + e.failed_action + " failed");
+      case SensingDecision::Kind::kBadUpdate:
+        IgnoreLocked(it->first, reason::kUnknownRequest, d.message);
         return;
-      }
-      break;
     }
-    lock.unlock();
-    RejectKey(u.client_id, u.request_id, reason::kUnknownRequest,
-              "sensing update names node '" + u.node_id + "' with outcome '" + u.outcome +
-                  "', which the plan of this request does not have");
   }
 
   void HandleExecStatus(const protocol::ExecutionStatus& s) {
@@ -400,6 +402,7 @@ struct Daemon::Impl {
     }
   }
 
+  // Precondition: mu not held (Reply takes it for the reply retention).
   void Reply(const protocol::Command& c, bool ok, const std::string& message, const json& body = nullptr) {
     protocol::Reply r;
     r.client_id = c.client_id;
@@ -408,6 +411,13 @@ struct Daemon::Impl {
     r.message = message;
     r.body_json = body.is_null() ? "" : body.dump();
     reply_writer.Write(r);
+    // Each command is a new reply instance: keep the last finished_retention of them.
+    std::lock_guard lock(mu);
+    replies.emplace_back(c.client_id, c.command_id);
+    while (replies.size() > config.limits.finished_retention) {
+      reply_writer.Dispose({replies.front().first, replies.front().second, false, "", ""});
+      replies.pop_front();
+    }
   }
 
   // Returns true when the put was answered.
@@ -455,15 +465,21 @@ struct Daemon::Impl {
       Reply(c, ok, ok ? "removed" : "no such scene");
     } else if (c.verb == "list") {
       json body = json::array();
-      std::lock_guard lock(mu);
-      for (const auto& [k, e] : entries) {
-        body.push_back({{"client_id", k.first}, {"request_id", k.second},
-                        {"state", protocol::ToString(e->state)}, {"phase", e->phase}});
+      {
+        std::lock_guard lock(mu);
+        for (const auto& [k, e] : entries) {
+          body.push_back({{"client_id", k.first}, {"request_id", k.second},
+                          {"state", protocol::ToString(e->state)}, {"phase", e->phase}});
+        }
       }
-      Reply(c, true, std::to_string(body.size()) + " requests", body);
+      Reply(c, true, std::to_string(body.size()) + " requests", body);  // takes mu
     } else if (c.verb == "stats") {
-      json body = StatsLocked().ToJson();
-      const ServerConfig live = LiveConfig();
+      json body;
+      {
+        std::lock_guard lock(mu);
+        body = StatsLocked().ToJson();
+      }
+      const ServerLimits live = LiveLimits();
       body["limits"] = {{"queue_capacity", live.queue_capacity},
                         {"finished_retention", live.finished_retention},
                         {"max_payload_bytes", live.max_payload_bytes},
@@ -471,6 +487,7 @@ struct Daemon::Impl {
                         {"max_memory_bytes", live.max_memory_bytes},
                         {"default_time_limit_s", live.default_time_limit_s},
                         {"max_time_limit_s", live.max_time_limit_s},
+                        {"executor_lost_timeout_s", live.executor_lost_timeout_s},
                         {"log_level", live.log_level}};
       Reply(c, true, "daemon counters", body);
     } else {
@@ -480,7 +497,7 @@ struct Daemon::Impl {
 
   void HandleChunk(const protocol::SceneChunk& c) {
     try {
-      if (auto text = chunks.Add(c, LiveConfig().max_scene_bytes)) {
+      if (auto text = chunks.Add(c, LiveLimits().max_scene_bytes)) {
         std::lock_guard lock(prep_mu);
         bad_scenes.erase(c.scene_hash);
         preparing.insert(c.scene_hash);
@@ -520,6 +537,7 @@ struct Daemon::Impl {
   DaemonStats StatsLocked() const {
     DaemonStats s = counters;
     s.scenes = scenes.stats();
+    s.executors_alive = executors_alive;
     return s;
   }
 
@@ -716,12 +734,14 @@ struct Daemon::Impl {
   void WatchExecutor() {
     const std::size_t alive = exec_status.alive_writers();
     std::lock_guard lock(mu);
+    FailLostLocked();
     if (alive == executors_alive) return;
     const bool lost = alive == 0;
     executors_alive = alive;
     for (auto& [k, e] : entries) {
       if (e->state != RequestState::kExecuting || e->executor_lost == lost) continue;
       e->executor_lost = lost;
+      e->executor_lost_at = Clock::now();
       e->phase = lost ? "executor_lost" : "executing";
       if (lost) {
         ++counters.executor_lost;
@@ -732,6 +752,23 @@ struct Daemon::Impl {
       } else {
         PublishLocked(*e);
       }
+    }
+  }
+
+  // Fails the requests that have waited for a lost executor longer than
+  // executor_lost_timeout_s: without an executor they would stay "executing" forever.
+  // Precondition: mu held.
+  void FailLostLocked() {
+    const auto timeout = std::chrono::duration<double>(config.limits.executor_lost_timeout_s);
+    const auto now = Clock::now();
+    for (auto& [k, e] : entries) {
+      if (e->state != RequestState::kExecuting || !e->executor_lost) continue;
+      if (now - e->executor_lost_at < timeout) continue;
+      SetStateLocked(*e, RequestState::kFailed, "failed", std::string(reason::kExecutorLost),
+                     "no kaboum-exec came back within " +
+                         std::to_string(config.limits.executor_lost_timeout_s) +
+                         " s (executor_lost_timeout_s) after the executor was lost; the "
+                         "robot's state is unknown, resubmit to run the task again");
     }
   }
 
@@ -751,15 +788,8 @@ struct Daemon::Impl {
     }
     std::lock_guard lock(mu);
     const auto restart = RestartOnlyChanges(config, next);
-    config.queue_capacity = next.queue_capacity;
-    config.finished_retention = next.finished_retention;
-    config.max_payload_bytes = next.max_payload_bytes;
-    config.max_scene_bytes = next.max_scene_bytes;
-    config.max_memory_bytes = next.max_memory_bytes;
-    config.default_time_limit_s = next.default_time_limit_s;
-    config.max_time_limit_s = next.max_time_limit_s;
-    config.log_level = next.log_level;
-    spdlog::set_level(spdlog::level::from_str(config.log_level));
+    config.limits = next.limits;
+    spdlog::set_level(spdlog::level::from_str(config.limits.log_level));
     ForgetOldLocked();
     r.applied = true;
     r.message = "configuration applied";

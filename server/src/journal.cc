@@ -28,25 +28,42 @@ Journal::Journal(std::filesystem::path path) : path_(std::move(path)) {
   std::map<std::string, protocol::PlanRequest> open;
   {
     std::ifstream in(path_);
-    std::string line;
-    while (std::getline(in, line)) {
+    std::string line, next;
+    bool have = static_cast<bool>(std::getline(in, line));
+    for (std::size_t n = 1; have; ++n, line.swap(next)) {
+      const bool last = !std::getline(in, next);
+      have = !last;
+      const std::string where = path_.string() + ":" + std::to_string(n) + ": ";
       json j;
       try {
         j = json::parse(line);
-        const auto id = std::make_pair(j.at("client_id").get<std::string>(),
-                                       j.at("request_id").get<std::string>());
-        const std::string key = id.first + "\n" + id.second;
-        if (j.at("op") == "accepted") {
-          if (!open.count(key)) order.push_back(key);
-          open[key] = FromJson(j);
-        } else if (j.at("op") == "executing") {
-          executing_.insert(id);
-        } else if (j.at("op") == "finished") {
-          open.erase(key);
-          executing_.erase(id);
-        }
-      } catch (const json::exception&) {
-        continue;  // a torn last line after a crash
+      } catch (const json::exception& e) {
+        // The last line may be torn by a crash mid-write; anything else is damage.
+        if (!last) problems_.push_back(where + "not JSON, skipped (" + e.what() + ")");
+        continue;
+      }
+      const auto str = [&](const char* key) { return j.is_object() && j.contains(key) && j[key].is_string(); };
+      const std::string op = str("op") ? j["op"].get<std::string>() : "";
+      const bool accepted = op == "accepted" && str("domain") && str("problem") && str("scene_hash") &&
+                            str("scene_inline") && str("options_json");
+      if (!str("client_id") || !str("request_id") ||
+          !(accepted || op == "executing" || op == "finished")) {
+        problems_.push_back(where +
+                            "expected a record {\"op\": \"accepted\" (with string domain, problem, "
+                            "scene_hash, scene_inline, options_json) | \"executing\" | \"finished\", "
+                            "\"client_id\": string, \"request_id\": string}, skipped");
+        continue;
+      }
+      const auto id = std::make_pair(j["client_id"].get<std::string>(), j["request_id"].get<std::string>());
+      const std::string key = id.first + "\n" + id.second;
+      if (accepted) {
+        if (!open.count(key)) order.push_back(key);
+        open[key] = FromJson(j);
+      } else if (op == "executing") {
+        executing_.insert(id);
+      } else {
+        open.erase(key);
+        executing_.erase(id);
       }
     }
   }

@@ -4,6 +4,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <spdlog/spdlog.h>
+
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
 #include "kaboum/planner/planner.h"
@@ -107,8 +109,11 @@ std::shared_ptr<planner::ExternCache> KnowledgeBackend::CacheFor(const std::stri
         ss << in.rdbuf();
         try {
           cache->LoadJson(tamp ? WithoutProcedures(ss.str(), tamp::StateExternNames()) : ss.str());
-        } catch (const std::exception&) {
-          cache->Clear();  // a corrupt cache file is only a lost optimisation
+        } catch (const std::exception& e) {
+          // A corrupt cache file is only a lost optimisation, but say which file and why.
+          spdlog::warn("kaboumd: ignoring extern cache '{}': {}",
+                       (cache_dir_ / (hash + ".externs.json")).string(), e.what());
+          cache->Clear();
         }
       }
     }

@@ -20,7 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   using namespace kaboum;
   const auto f = fuzz::SplitFields(data, size, 7);
   const protocol::PlanRequest request{f[0], f[1], f[2], f[3], f[4], f[5], f[6]};
-  server::ServerConfig config;
+  server::ServerLimits config;
   config.max_payload_bytes = 1u << 14;  // small, so the size check is reachable
   config.default_time_limit_s = 0.2;
   config.max_time_limit_s = 0.2;

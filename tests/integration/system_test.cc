@@ -279,14 +279,24 @@ TEST_F(BadInput, SensingUpdateForUnknownRequest) {
   ExpectRejected("ghost", protocol::reason::kUnknownRequest);
 }
 
-// The same (client, request) id twice -> duplicate_request.
+// The same (client, request) id twice: the duplicate is refused (counted as ignored) and
+// the first request's status stays as it was (succeeded), not overwritten by a rejection.
 TEST_F(BadInput, DuplicateRequestId) {
   Submission sub = SubmissionFor(s_, {{"execute", false}});
   sub.request_id = "same";
   client_.Submit(sub);
   ASSERT_EQ(client_.Watch("same", {}, 30s).final_status.state, RequestState::kSucceeded);
   client_.Submit(sub);
-  ExpectRejected("same", protocol::reason::kDuplicateRequest);
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  nlohmann::json stats;
+  do {
+    stats = nlohmann::json::parse(client_.Command("stats", nullptr, 10s).body_json);
+  } while (stats["ignored"] != 1 && std::chrono::steady_clock::now() < deadline);
+  EXPECT_EQ(stats["ignored"], 1) << stats.dump();
+  Client late{sys_.Options()};  // a late watcher sees the key's durable status
+  const auto again = late.Watch("same", {}, 30s, client_.client_id());
+  EXPECT_EQ(again.final_status.state, RequestState::kSucceeded) << again.final_status.reason;
+  EXPECT_TRUE(sys_.DaemonRunning()) << sys_.Logs();
 }
 
 // A request above the daemon's payload limit -> payload_too_large; the daemon still plans.

@@ -1,13 +1,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <random>
 
 #include "kaboum/common/error.h"
+#include "kaboum/drivers/executor_service.h"
 #include "kaboum/drivers/plan_follower.h"
 #include "kaboum/drivers/simulated_driver.h"
 #include "kaboum/drivers/trajectory.h"
 #include "kaboum/protocol/plan_tree.h"
+#include "kaboum/testing/data.h"
 
 namespace kaboum::drivers {
 namespace {
@@ -196,6 +199,30 @@ TEST(PlanFollower, RunsTheStepsOwnMotionParts) {
   EXPECT_EQ(world["robots"]["left"]["joints"], json::array({1.0, -0.3}));
   EXPECT_EQ(world["objects"]["b0"]["location"], "dw");
   EXPECT_EQ(world["regions"]["dishwasher"], json::array({"b0"}));
+}
+
+// The execution journal: started-but-unfinished requests are reported interrupted, finished
+// ones in order; a damaged line (not JSON, or JSON of the wrong shape, e.g. a number as
+// request id) is skipped with file:line and the expected record; a torn last line silently.
+TEST(ExecutionJournal, ReportsDamagedLinesAndSkipsTornLastLine) {
+  testing::TempDir dir("kaboum-exec-journal");
+  const std::string path = (dir.path() / "executions.jsonl").string();
+  std::ofstream(path) << R"({"op": "started", "client_id": "c", "request_id": "r1"})" << "\n"
+                      << R"({"client_id": "c", "request_id": "r1", "ok": true, "world": {}})" << "\n"
+                      << R"({"op": "started", "client_id": "c", "request_id": 7})" << "\n"
+                      << "garbage\n"
+                      << R"({"op": "started", "client_id": "c", "request_id": "r2"})" << "\n"
+                      << R"({"client_id": "c", "requ)";
+  const ExecutionJournal j = ReadExecutionJournal(path);
+  ASSERT_EQ(j.finished.size(), 1u);
+  EXPECT_EQ(j.finished[0].second, "r1");
+  ASSERT_EQ(j.interrupted.size(), 1u);
+  EXPECT_EQ(j.interrupted[0].second, "r2");
+  ASSERT_EQ(j.problems.size(), 2u);
+  EXPECT_NE(j.problems[0].find(path + ":3: expected {\"op\": \"started\""), std::string::npos)
+      << j.problems[0];
+  EXPECT_NE(j.problems[1].find(path + ":4: not JSON"), std::string::npos) << j.problems[1];
+  EXPECT_TRUE(ReadExecutionJournal((dir.path() / "missing.jsonl").string()).finished.empty());
 }
 
 }  // namespace

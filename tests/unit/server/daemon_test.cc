@@ -116,6 +116,36 @@ TEST(Journal, MarksExecutingRequests) {
   EXPECT_TRUE(again.was_executing("c", "r1"));
 }
 
+// A damaged journal line (not JSON, or JSON of the wrong shape) is skipped and described
+// with file, line and the expected record; a torn last line (crash mid-write) is skipped
+// silently; the good records still count.
+TEST(Journal, ReportsDamagedLinesAndSkipsTornLastLine) {
+  testing::TempDir dir("kaboum-journal");
+  const auto path = dir.path() / "journal.jsonl";
+  {
+    Journal j(path);
+    j.Accepted({"c", "r1", "d", "p", "", "", ""});
+  }
+  {
+    std::ofstream out(path, std::ios::app);
+    out << R"({"op": "accepted", "client_id": "c", "request_id": "r2", "domain": 5})" << "\n";
+    out << "not json at all\n";
+    out << R"([1, 2, 3])" << "\n";
+    out << R"({"op":"accepted","client_id":"c","request_id":"r3","domain":"d","problem":"p",)"
+        << R"("scene_hash":"","scene_inline":"","options_json":""})" << "\n";
+    out << R"({"op": "finished", "client_id": "c", "requ)";  // torn
+  }
+  Journal reopened(path);
+  ASSERT_EQ(reopened.pending().size(), 2u);
+  EXPECT_EQ(reopened.pending()[0].request_id, "r1");
+  EXPECT_EQ(reopened.pending()[1].request_id, "r3");
+  ASSERT_EQ(reopened.problems().size(), 3u);
+  EXPECT_NE(reopened.problems()[0].find(path.string() + ":2: expected a record"), std::string::npos)
+      << reopened.problems()[0];
+  EXPECT_NE(reopened.problems()[1].find(":3: not JSON"), std::string::npos) << reopened.problems()[1];
+  EXPECT_NE(reopened.problems()[2].find(":4: expected"), std::string::npos) << reopened.problems()[2];
+}
+
 // BuildServerConfig: file over defaults, flags over the file; the limit keys are parsed
 // and range-checked, naming the field.
 TEST(Config, FlagsOverrideFileAndLimitsAreChecked) {
@@ -128,14 +158,23 @@ TEST(Config, FlagsOverrideFileAndLimitsAreChecked) {
   f.max_scene_bytes = 6000;
   f.dds.domain = 5;
   const ServerConfig c = BuildServerConfig(f);
-  EXPECT_EQ(c.queue_capacity, 7u);
-  EXPECT_EQ(c.max_scene_bytes, 6000u);
-  EXPECT_EQ(c.max_memory_bytes, 2097152u);
-  EXPECT_EQ(c.finished_retention, 9u);
+  EXPECT_EQ(c.limits.queue_capacity, 7u);
+  EXPECT_EQ(c.limits.max_scene_bytes, 6000u);
+  EXPECT_EQ(c.limits.max_memory_bytes, 2097152u);
+  EXPECT_EQ(c.limits.finished_retention, 9u);
   EXPECT_EQ(c.dds.domain_id, 5u);
   ServerConfig d = c;
   d.workers = c.workers + 1;
   EXPECT_EQ(RestartOnlyChanges(c, d), std::vector<std::string>{"workers"});
+  ServerConfig live = c;  // every reloadable field lives in `limits`: no restart needed
+  live.limits.queue_capacity = 1;
+  live.limits.executor_lost_timeout_s = 5.0;
+  live.limits.log_level = "debug";
+  EXPECT_TRUE(RestartOnlyChanges(c, live).empty());
+  std::ofstream(path) << R"({"executor_lost_timeout_s": 0})";
+  EXPECT_THROW(BuildServerConfig(f), InvalidArgument);
+  std::ofstream(path) << R"({"executor_lost_timeout_s": 2.5})";
+  EXPECT_EQ(BuildServerConfig(f).limits.executor_lost_timeout_s, 2.5);
   std::ofstream(path) << R"({"max_memory_bytes": 10})";
   try {
     BuildServerConfig(f);
@@ -220,9 +259,9 @@ class DaemonTest : public ::testing::Test {
   void SetUp() override {
     config_.dds.domain_id = static_cast<std::uint32_t>(1 + ::getpid() % 99);
     config_.dds.xml = protocol::LoopbackXml("unit-server-" + std::to_string(::getpid()), 8);
-    config_.max_payload_bytes = 64 * 1024;
+    config_.limits.max_payload_bytes = 64 * 1024;
     config_.state_dir = state_.path();
-    config_.log_level = "off";
+    config_.limits.log_level = "off";
     StartDaemon();
     participant_ = std::make_unique<protocol::Participant>(config_.dds);
     requests_ = std::make_unique<protocol::Writer<protocol::PlanRequest>>(*participant_);
@@ -269,6 +308,15 @@ class DaemonTest : public ::testing::Test {
     }
     ADD_FAILURE() << "no matching status for " << id;
     return {};
+  }
+  // Polls `pred` (daemon counters) until it holds or 20 s passed.
+  static bool AwaitCounter(const std::function<bool()>& pred) {
+    const auto deadline = std::chrono::steady_clock::now() + 20s;
+    while (!pred()) {
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      std::this_thread::sleep_for(2ms);
+    }
+    return true;
   }
   protocol::PlanStatus AwaitTerminal(const std::string& id) {
     return AwaitStatus(id, [](const auto& s) { return protocol::IsTerminal(s.state); });
@@ -370,14 +418,83 @@ TEST_F(DaemonTest, RejectsSensingForUnknownRequest) {
   EXPECT_EQ(s.reason, protocol::reason::kUnknownRequest);
 }
 
-// Bad input case: a duplicate request id gets reason duplicate_request.
-TEST_F(DaemonTest, RejectsDuplicateRequestId) {
+// A duplicate request id is refused without touching the running request: no "rejected"
+// status on its key (watchers would take it for the request's end), and the original can
+// still be cancelled as usual.
+TEST_F(DaemonTest, DuplicateRequestIdLeavesTheOriginalAlone) {
+  Submit("dup", "block");
+  AwaitStatus("dup", [](const auto& s) { return s.state == RequestState::kPlanning; });
   Submit("dup", "ok");
-  AwaitTerminal("dup");
-  seen_.clear();
-  Submit("dup", "ok");
-  const auto s = AwaitStatus("dup", [](const auto& st) { return st.state == RequestState::kRejected; });
-  EXPECT_EQ(s.reason, protocol::reason::kDuplicateRequest);
+  ASSERT_TRUE(AwaitCounter([&] { return daemon_->stats().ignored == 1; }));
+  cancels_->Write({"client", "dup", "user asked"});
+  const auto s = AwaitTerminal("dup");
+  EXPECT_EQ(s.state, RequestState::kCancelled);
+  for (const auto& seen : seen_["dup"]) EXPECT_NE(seen.state, RequestState::kRejected) << seen.reason;
+  EXPECT_EQ(daemon_->stats().rejected, 1u);
+}
+
+// A sensing update naming a node the plan does not have is refused without touching the
+// executing request, which goes on with the next (good) update.
+TEST_F(DaemonTest, SensingForUnknownNodeLeavesTheRequestAlone) {
+  Submit("r1", "ok", kScene, "{}");
+  AwaitStatus("r1", [](const auto& s) { return s.state == RequestState::kExecuting; });
+  ASSERT_TRUE(branches_->WaitForData(10s));
+  branches_->Take();
+  sensing_->Write({"client", "r1", "nowhere", "exec", "true", 0, ""});
+  ASSERT_TRUE(AwaitCounter([&] { return daemon_->stats().ignored == 1; }));
+  sensing_->Write({"client", "r1", "s", "exec", "true", 0, ""});
+  ASSERT_TRUE(branches_->WaitForData(10s));
+  EXPECT_EQ(branches_->Take().size(), 1u);
+  statuses_->WaitForData(100ms);
+  AwaitStatus("r1", [](const auto& s) { return s.state == RequestState::kExecuting; });
+  for (const auto& seen : seen_["r1"]) EXPECT_FALSE(protocol::IsTerminal(seen.state)) << seen.reason;
+}
+
+// A request whose executor was lost fails with reason executor_lost once
+// executor_lost_timeout_s passed without an executor coming back (it used to stay
+// "executing" forever).
+TEST_F(DaemonTest, ExecutorLostTimesOut) {
+  StopDaemon();
+  config_.limits.executor_lost_timeout_s = 0.3;
+  StartDaemon();
+  auto executor = std::make_unique<protocol::Participant>(config_.dds);
+  auto exec_status = std::make_unique<protocol::Writer<protocol::ExecutionStatus>>(*executor);
+  ASSERT_TRUE(exec_status->WaitForReaders(1, 10s));
+  ASSERT_TRUE(AwaitCounter([&] { return daemon_->stats().executors_alive == 1; }));
+  Submit("r1", "ok", kScene, "{}");
+  AwaitStatus("r1", [](const auto& s) { return s.state == RequestState::kExecuting; });
+  exec_status.reset();
+  executor.reset();  // kaboum-exec crashed and nobody restarts it
+  const auto lost = AwaitStatus("r1", [](const auto& s) { return s.phase == "executor_lost"; });
+  EXPECT_EQ(lost.state, RequestState::kExecuting);
+  const auto s = AwaitTerminal("r1");
+  EXPECT_EQ(s.state, RequestState::kFailed);
+  EXPECT_EQ(s.reason, protocol::reason::kExecutorLost);
+  EXPECT_NE(s.message.find("executor_lost_timeout_s"), std::string::npos) << s.message;
+  EXPECT_EQ(daemon_->stats().executor_lost, 1u);
+}
+
+// Requests re-queued from the journal at start were accepted before: all of them are
+// queued even beyond queue_capacity (none dropped), while a new submission meanwhile is
+// rejected queue_full.
+TEST_F(DaemonTest, JournaledRequestsBypassQueueCapacityNewOnesDoNot) {
+  StopDaemon();
+  {
+    Journal journal(state_.path() / "journal.jsonl");
+    for (const char* id : {"j1", "j2", "j3"}) {
+      journal.Accepted({"client", id, "block", "problem", "", kScene, R"({"execute":false})"});
+    }
+  }
+  config_.limits.queue_capacity = 1;
+  config_.workers = 1;
+  StartDaemon();
+  EXPECT_EQ(daemon_->stats().resumed, 3u);
+  Submit("new", "ok");
+  EXPECT_EQ(AwaitTerminal("new").reason, protocol::reason::kQueueFull);
+  for (const char* id : {"j1", "j2", "j3"}) cancels_->Write({"client", id, "test over"});
+  for (const char* id : {"j1", "j2", "j3"}) {
+    EXPECT_EQ(AwaitTerminal(id).state, RequestState::kCancelled) << id;
+  }
 }
 
 // Bad input case: an oversized payload gets reason payload_too_large; the daemon goes on.
@@ -434,7 +551,7 @@ TEST_F(DaemonTest, ReloadRejectsBadConfigAndAppliesGoodOne) {
   EXPECT_NE(bad.message.find("bad value x"), std::string::npos);
   EXPECT_EQ(daemon_->stats().config_reload_failures, 1u);
   ServerConfig next = config_;
-  next.max_payload_bytes = 2048;
+  next.limits.max_payload_bytes = 2048;
   next.workers = config_.workers + 1;
   const auto good = daemon_->Reload([&] { return next; });
   EXPECT_TRUE(good.applied);
@@ -450,7 +567,7 @@ TEST_F(DaemonTest, ReloadRejectsBadConfigAndAppliesGoodOne) {
 // a forgotten id may be submitted again.
 TEST_F(DaemonTest, ForgetsFinishedRequestsBeyondRetention) {
   StopDaemon();
-  config_.finished_retention = 2;
+  config_.limits.finished_retention = 2;
   StartDaemon();
   for (const char* id : {"a", "b", "c", "d"}) {
     Submit(id, "ok");

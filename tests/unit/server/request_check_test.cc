@@ -14,7 +14,7 @@ protocol::PlanRequest Request(const std::string& options = "") {
 // A well-formed request passes with its options parsed and its time limit capped by the
 // config (or the config's default when it gives none).
 TEST(CheckPlanRequest, AcceptsAndResolvesTheTimeLimit) {
-  ServerConfig config;
+  ServerLimits config;
   config.default_time_limit_s = 7.0;
   config.max_time_limit_s = 20.0;
   const RequestCheck a = CheckPlanRequest(Request(R"({"search":"bfs","time_limit_s":50})"), config);
@@ -29,7 +29,7 @@ TEST(CheckPlanRequest, AcceptsAndResolvesTheTimeLimit) {
 // Missing ids, an oversized payload and bad options are each a !ok result with the
 // protocol reason and a message; nothing throws.
 TEST(CheckPlanRequest, RejectsWithReason) {
-  ServerConfig config;
+  ServerLimits config;
   config.max_payload_bytes = 100;
   protocol::PlanRequest no_id = Request();
   no_id.request_id.clear();
@@ -62,7 +62,7 @@ TEST(CheckPlanRequest, RejectsWithReason) {
 // An inline scene above max_scene_bytes is scene_too_large (before the payload check); the
 // planner memory bound is the request's own capped at the config's, or the config's.
 TEST(CheckPlanRequest, SceneSizeAndMemoryLimits) {
-  ServerConfig config;
+  ServerLimits config;
   config.max_scene_bytes = 2048;
   config.max_memory_bytes = 4u << 20;
   protocol::PlanRequest r = Request();

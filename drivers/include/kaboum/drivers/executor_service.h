@@ -11,6 +11,8 @@
 #include <chrono>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -44,6 +46,25 @@ struct ExecutorOptions {
 ExecutorOptions LoadExecutorOptions(const std::string& path, ExecutorOptions defaults = {});
 /// Reads a hidden-world JSON file. Throws IoError / ParseError.
 nlohmann::json LoadHiddenWorld(const std::string& path);
+
+/// (client id, request id) of one request.
+using RequestKey = std::pair<std::string, std::string>;
+
+/// What kaboum-exec's execution journal (<state_dir>/executions.jsonl) says at start.
+struct ExecutionJournal {
+  /// Requests that finished executing (a line with "ok"), in journal order.
+  std::vector<RequestKey> finished;
+  /// Requests that started executing but never finished (a crash), in journal order.
+  std::vector<RequestKey> interrupted;
+  /// Lines skipped, each as "<path>:<line>: <what was expected>" (for the log).
+  std::vector<std::string> problems;
+};
+
+/// Reads an execution journal: lines {"op": "started", "client_id", "request_id"} and
+/// {"client_id", "request_id", "ok": bool, ...}. A missing file is an empty journal; a torn
+/// last line (crash mid-write) is skipped silently; any other line that is not JSON or not
+/// such a record is skipped and described in `problems`. Never throws for bad content.
+ExecutionJournal ReadExecutionJournal(const std::string& path);
 
 /// Counters of one executor run (for logs and tests).
 struct ExecutorStats {

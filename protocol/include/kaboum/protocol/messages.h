@@ -54,6 +54,8 @@ inline constexpr std::string_view kSceneTooLarge = "scene_too_large";
 inline constexpr std::string_view kMemoryLimit = "memory_limit";
 /// The daemon restarted while the request was executing (the executor stopped the robot).
 inline constexpr std::string_view kInterrupted = "interrupted";
+/// The executor was lost while executing and none came back within executor_lost_timeout_s.
+inline constexpr std::string_view kExecutorLost = "executor_lost";
 inline constexpr std::string_view kTimeLimit = "time_limit";
 inline constexpr std::string_view kExpansionLimit = "expansion_limit";
 inline constexpr std::string_view kCancelled = "cancelled";

@@ -58,6 +58,8 @@ struct DdsConfig {
   /// Cyclone XML configuration (an inline <CycloneDDS> document). Empty: Cyclone's own
   /// configuration ($CYCLONEDDS_URI or its built-in defaults).
   std::string xml;
+
+  bool operator==(const DdsConfig&) const = default;
 };
 
 /// A Cyclone configuration bound to 127.0.0.1, without multicast, discovering peers by

@@ -14,12 +14,14 @@
 
 namespace kaboum::server {
 
-struct ServerConfig {
-  protocol::DdsConfig dds;
-  /// Planning worker threads, 1..64. Default 2.
-  int workers = 2;
-  /// Requests waiting for a worker (queue length), 1..100000; a request beyond it is rejected with
-  /// reason "queue_full". Default 256.
+/// The part of the configuration a running daemon may change (SIGHUP, Daemon::Reload assigns
+/// it whole): the limits applied to requests accepted afterwards, the retention and the log
+/// level. Everything else in ServerConfig takes effect on restart (RestartOnlyChanges).
+struct ServerLimits {
+  /// Requests waiting for a worker (queue length), 1..100000; a new request beyond it is
+  /// rejected with reason "queue_full". Requests re-queued from the journal at start were
+  /// accepted before, so they are never dropped: the limit applies to new submissions only
+  /// (a restarted daemon may briefly hold more). Default 256.
   std::size_t queue_capacity = 256;
   /// Largest domain + problem + inline scene + options of one PlanRequest in bytes, >= 1024;
   /// a larger one is rejected with "payload_too_large". Default 8 MiB.
@@ -34,12 +36,30 @@ struct ServerConfig {
   /// Finished requests whose status, result and branches the daemon keeps (for `list`,
   /// late watchers and duplicate-id checks), 1..1000000; older ones are forgotten (their
   /// DDS instances unregistered) so memory stays bounded on a daemon that runs for months.
+  /// The same bound applies to the statuses of rejected messages and to command replies.
   /// Default 256.
   std::size_t finished_retention = 256;
   /// Planning time limit when a request gives none, seconds (> 0). Default 60.
   double default_time_limit_s = 60.0;
   /// Upper bound on a request's time limit, seconds (>= default). Default 600.
   double max_time_limit_s = 600.0;
+  /// How long an executing request waits for an executor after the executor's liveliness
+  /// was lost (phase "executor_lost"), seconds (> 0); then it fails with reason
+  /// "executor_lost". Default 60.
+  double executor_lost_timeout_s = 60.0;
+  /// spdlog level name (trace, debug, info, warn, error, off), applied to the default
+  /// logger. Default "info".
+  std::string log_level = "info";
+
+  bool operator==(const ServerLimits&) const = default;
+};
+
+struct ServerConfig {
+  protocol::DdsConfig dds;
+  /// Planning worker threads, 1..64. Default 2.
+  int workers = 2;
+  /// What SIGHUP may change (see ServerLimits).
+  ServerLimits limits;
   /// State folder: journal (journal.jsonl) and disk scene cache (scenes/). Empty: memory
   /// only (nothing survives a restart). Default empty; deploy/config sets
   /// /var/lib/kaboum.
@@ -54,16 +74,14 @@ struct ServerConfig {
   /// Preprocessed scenes kept in memory (least recently used dropped first; the disk cache
   /// keeps them), 1..100000. Default 16. Restart-only.
   std::size_t max_memory_scenes = 16;
-  /// spdlog level name (trace, debug, info, warn, error, off), applied to the default
-  /// logger when the Daemon is built. Default "info".
-  std::string log_level = "info";
+
+  bool operator==(const ServerConfig&) const = default;
 };
 
-/// Which fields of a new configuration a running daemon applies (Daemon::Reload): the
-/// limits, queue capacity, time limits and log level. Changes to the others (workers,
-/// state_dir, cache_dir, scene_roots, max_memory_scenes, dds) are reported and take effect
-/// on restart.
-/// Returns the names of the restart-only fields that differ between `a` and `b`.
+/// A running daemon applies a new configuration's `limits` (Daemon::Reload); changes to
+/// everything else (workers, state_dir, cache_dir, scene_roots, max_memory_scenes, dds) are
+/// reported and take effect on restart. Returns the names of those restart-only fields that
+/// differ between `a` and `b` (empty iff `a` and `b` agree outside `limits`).
 std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerConfig& b);
 
 /// Command-line overrides of kaboumd (kaboumd --help); zero / negative / empty = not given.
@@ -82,6 +100,7 @@ struct ServerFlags {
   std::size_t max_memory_bytes = 0;   ///< --max-memory-bytes
   double default_time_limit_s = -1;   ///< --default-time-limit
   double max_time_limit_s = -1;       ///< --max-time-limit
+  double executor_lost_timeout_s = -1;  ///< --executor-lost-timeout
   protocol::DdsFlags dds;             ///< --domain, --dds-tag, --dds-xml
 };
 

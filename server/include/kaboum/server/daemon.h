@@ -47,9 +47,14 @@ struct DaemonStats {
   std::uint64_t interrupted = 0;  ///< executing at the last stop: failed "interrupted" at start
   std::uint64_t executor_lost = 0;  ///< times the executor's liveliness was lost mid-execution
   std::uint64_t forgotten = 0;  ///< finished requests dropped beyond finished_retention
+  /// Bad messages about an existing request (duplicate id, a sensing update for a node its
+  /// plan lacks): counted in `rejected` too, but the request's status is left alone.
+  std::uint64_t ignored = 0;
   std::uint64_t config_reloads = 0;  ///< configurations applied by Reload
   std::uint64_t config_reload_failures = 0;  ///< configurations Reload rejected
   std::string last_reload;  ///< what the last Reload did (or why it rejected the file)
+  /// Gauge, not a counter: executors whose status writer is alive (liveliness) right now.
+  std::uint64_t executors_alive = 0;
   SceneStoreStats scenes;
   nlohmann::json ToJson() const;
 };

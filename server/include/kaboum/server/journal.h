@@ -23,8 +23,9 @@ namespace kaboum::server {
 class Journal {
  public:
   /// Opens (creating) `path`; an empty path makes a journal that records nothing. Reads the
-  /// existing records first (a truncated last line from a crash is ignored) and compacts the
-  /// file to the pending requests. Throws IoError if the file cannot be written.
+  /// existing records first and compacts the file to the pending requests. A truncated last
+  /// line (a crash mid-write) is ignored; any other line that is not JSON or not a record
+  /// is skipped and described in problems(). Throws IoError if the file cannot be written.
   explicit Journal(std::filesystem::path path = {});
 
   /// Records an accepted request.
@@ -36,6 +37,9 @@ class Journal {
                 protocol::RequestState state);
   /// Requests accepted but not finished when the journal was opened (oldest first).
   const std::vector<protocol::PlanRequest>& pending() const { return pending_; }
+  /// Lines skipped when the journal was opened, each as "<path>:<line>: <what was expected>"
+  /// (for the daemon's log).
+  const std::vector<std::string>& problems() const { return problems_; }
   /// The pending requests that were executing when the journal was opened.
   bool was_executing(const std::string& client_id, const std::string& request_id) const {
     return executing_.count({client_id, request_id}) > 0;
@@ -47,6 +51,7 @@ class Journal {
   std::ofstream out_;
   std::vector<protocol::PlanRequest> pending_;
   std::set<std::pair<std::string, std::string>> executing_;
+  std::vector<std::string> problems_;
 
   void Append(const std::string& line);
 };

@@ -23,15 +23,15 @@ struct RequestCheck {
   /// Human-readable explanation for the PlanStatus when !ok.
   std::string message;
   /// The parsed options (meaningful when ok); max_memory_bytes is the effective bound (the
-  /// request's own, capped at config.max_memory_bytes, or config.max_memory_bytes).
+  /// request's own, capped at limits.max_memory_bytes, or limits.max_memory_bytes).
   RequestOptions options;
   /// Planning time limit in seconds: the request's own (capped at
-  /// config.max_time_limit_s) or config.default_time_limit_s.
+  /// limits.max_time_limit_s) or limits.default_time_limit_s.
   double time_limit_s = 0.0;
 };
 
-/// Checks a received PlanRequest against `config`. Never throws for bad input (every
-/// problem is a !ok result); thread safe; linear in the request's size.
-RequestCheck CheckPlanRequest(const protocol::PlanRequest& request, const ServerConfig& config);
+/// Checks a received PlanRequest against the daemon's live `limits`. Never throws for bad
+/// input (every problem is a !ok result); thread safe; linear in the request's size.
+RequestCheck CheckPlanRequest(const protocol::PlanRequest& request, const ServerLimits& limits);
 
 }  // namespace kaboum::server
