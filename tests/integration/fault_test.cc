@@ -8,6 +8,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <thread>
@@ -37,6 +38,18 @@ struct Tally {
   std::string lost_ids;
 };
 
+// The verdict and the executor's last step travel on different topics; under packet loss
+// and load the step's repair can outlast Watch's 2 s grace (seen once in CI), so a
+// succeeded, executed request keeps collecting steps until "__end__" arrives (bounded).
+void AwaitEndStep(Client& client, const std::string& id, const std::string& owner, WatchResult& r) {
+  if (r.timed_out || r.final_status.state != RequestState::kSucceeded || r.steps.empty()) return;
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (!r.steps.count("__end__") && std::chrono::steady_clock::now() < until) {
+    const WatchResult more = client.Watch(id, {}, 500ms, owner);
+    for (const auto& [node, e] : more.steps) r.steps[node] = e;
+  }
+}
+
 // Watches every id (requests of `owner`, empty: of `client`) to its end and counts.
 // `known`: results already watched (a Watch consumes the samples it sees).
 Tally Count(Client& client, const std::vector<std::string>& ids, std::chrono::milliseconds timeout,
@@ -44,6 +57,7 @@ Tally Count(Client& client, const std::vector<std::string>& ids, std::chrono::mi
   Tally t;
   for (const auto& id : ids) {
     WatchResult r = known.count(id) ? known.at(id) : client.Watch(id, {}, timeout, owner);
+    AwaitEndStep(client, id, owner, r);
     if (!r.timed_out && r.final_status.state == RequestState::kSucceeded) {
       ++t.succeeded;
     } else if (!r.timed_out && protocol::IsTerminal(r.final_status.state) &&
