@@ -2,9 +2,11 @@
 
 #include <malloc.h>
 
+#include <cstdio>
 #include <deque>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -59,6 +61,63 @@ class BoundedKeySet {
  private:
   std::set<Key> keys_;
   std::deque<Key> order_;
+};
+
+// "<executor_id>#<16 random hex digits>": the DDS key of this process's status and sensing
+// samples, distinct for every executor process (two executors configured with the same id
+// never write the same instance).
+std::string MakeSource(const std::string& executor_id) {
+  std::random_device rd;
+  const std::uint64_t nonce = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(nonce));
+  return executor_id + "#" + hex;
+}
+
+// The ExecutionStatus instances of one executor: kSlots request slots, each with the step
+// indices its request used. A request takes the next slot (request sequence modulo
+// kSlots) when it first reports; the slot's previous request, the (kSlots)th most recent,
+// is vacated: its step instances are overwritten with samples without a request. So the
+// last kSlots - 1 finished requests stay durable next to the running one, and the number
+// of DDS instances is bounded by kSlots times the longest plan — instances are reused,
+// never unregistered. (Cyclone 0.10.2 keeps an unregistered instance's key map entry
+// forever: eclipse-cyclonedds/cyclonedds#1487, docs/deploy.md, Soak.)
+class StatusSlots {
+ public:
+  static constexpr std::uint32_t kSlots = 65;
+
+  struct Slot {
+    Key key;                                     // the request using the slot
+    std::map<std::string, std::uint32_t> steps;  // node id -> step index (1, 2, ...)
+    bool used = false;
+  };
+
+  // The slot of `key`; a new key takes the next slot and returns the previous occupant in
+  // *vacated (its steps to overwrite), with vacated->used false if the slot was free.
+  std::uint32_t SlotOf(const Key& key, Slot* vacated) {
+    vacated->used = false;
+    if (auto it = index_.find(key); it != index_.end()) return it->second;
+    const std::uint32_t slot = static_cast<std::uint32_t>(next_++ % kSlots);
+    Slot& s = slots_[slot];
+    if (s.used) {
+      index_.erase(s.key);
+      *vacated = std::move(s);
+    }
+    s = Slot{key, {}, true};
+    index_[key] = slot;
+    return slot;
+  }
+  // The step index of node `node` of the request in `slot` (0 for "__end__").
+  std::uint32_t StepOf(std::uint32_t slot, const std::string& node) {
+    if (node == "__end__") return 0;
+    auto& steps = slots_[slot].steps;
+    return steps.emplace(node, static_cast<std::uint32_t>(steps.size() + 1)).first->second;
+  }
+
+ private:
+  std::uint64_t next_ = 0;
+  Slot slots_[kSlots];
+  std::map<Key, std::uint32_t> index_;  // at most kSlots entries
 };
 
 struct RequestRun {
@@ -120,12 +179,10 @@ class Service {
   ExecutorStats stats_;
   std::string journal_path_;  // <state_dir>/executions.jsonl; empty: no journal
   BoundedKeySet ended_;       // the daemon says these are over (seen before any branch)
-  std::map<Key, std::set<std::string>> nodes_;  // step instances published per request
-  std::deque<Key> published_;                   // finished requests, oldest first
-
-  // Keeps the step statuses of this many finished requests durable; older instances are
-  // unregistered so a long-running executor's memory stays bounded.
-  static constexpr std::size_t kStatusRetention = 64;
+  // The step statuses of the last StatusSlots::kSlots - 1 (64) finished requests stay
+  // durable; older ones are overwritten (bounded DDS instances, see StatusSlots).
+  StatusSlots slots_;
+  const std::string source_ = MakeSource(options_.executor_id);
 
   void AppendJournal(const json& line) {
     if (journal_path_.empty()) return;
@@ -196,6 +253,26 @@ class Service {
     }
   }
 
+  // Writes `s` (request, node and payload set) on its request's slot and step instance;
+  // a request's first status vacates the slot's previous request.
+  void WriteStatus(ExecutionStatus& s) {
+    StatusSlots::Slot vacated;
+    s.source = source_;
+    s.slot = slots_.SlotOf({s.client_id, s.request_id}, &vacated);
+    s.step = slots_.StepOf(s.slot, s.node_id);
+    if (vacated.used) {
+      ExecutionStatus empty;
+      empty.source = source_;
+      empty.slot = s.slot;
+      empty.stamp_ns = protocol::SteadyNowNs();
+      for (std::uint32_t step = 0; step <= vacated.steps.size(); ++step) {
+        empty.step = step;
+        exec_status_.Write(empty);
+      }
+    }
+    exec_status_.Write(s);
+  }
+
   void Publish(const Key& key, const StepReport& r) {
     ExecutionStatus s;
     s.client_id = key.first;
@@ -206,27 +283,7 @@ class Service {
     s.progress = r.progress;
     s.message = r.message;
     s.stamp_ns = protocol::SteadyNowNs();
-    exec_status_.Write(s);
-    nodes_[key].insert(r.node_id);
-  }
-
-  // Unregisters the step statuses of the oldest finished requests beyond kStatusRetention.
-  void ForgetOld(const Key& finished) {
-    published_.push_back(finished);
-    while (published_.size() > kStatusRetention) {
-      const Key old = published_.front();
-      published_.pop_front();
-      ExecutionStatus s;
-      s.client_id = old.first;
-      s.request_id = old.second;
-      for (const auto& node : nodes_[old]) {
-        s.node_id = node;
-        exec_status_.Dispose(s);
-      }
-      s.node_id = "__end__";
-      exec_status_.Dispose(s);
-      nodes_.erase(old);
-    }
+    WriteStatus(s);
   }
 
   void Finish(const Key& key, bool ok, const std::string& message, const json& world) {
@@ -240,11 +297,10 @@ class Service {
     s.message = message;
     s.world_json = world.dump();
     s.stamp_ns = protocol::SteadyNowNs();
-    exec_status_.Write(s);
+    WriteStatus(s);
     if (ok) ++stats_.requests_succeeded;
     AppendJournal({{"client_id", key.first}, {"request_id", key.second}, {"ok", ok},
                    {"message", message}, {"world", world}});
-    ForgetOld(key);
     spdlog::info("request {}/{}: execution {} ({})", key.first, key.second,
                  ok ? "succeeded" : "failed", message);
   }
@@ -292,6 +348,7 @@ class Service {
     u.request_id = key.second;
     u.node_id = node;
     u.executor_id = options_.executor_id;
+    u.source = source_;
     u.outcome = outcome;
     u.epoch = epoch;
     u.knowledge_json = knowledge;

@@ -131,22 +131,23 @@ PlanBranch Codec<PlanBranch>::FromWire(const Wire& w) {
           w.epoch,        F(w.branch_json), F(w.context_json)};
 }
 kaboum_wire_SensingUpdate Codec<SensingUpdate>::ToWire(const SensingUpdate& m) {
-  return {S(m.client_id), S(m.request_id), S(m.node_id),       S(m.executor_id),
-          S(m.outcome),   m.epoch,         S(m.knowledge_json)};
+  return {S(m.source),  S(m.client_id), S(m.request_id), S(m.node_id),
+          S(m.executor_id), S(m.outcome), m.epoch,        S(m.knowledge_json)};
 }
 SensingUpdate Codec<SensingUpdate>::FromWire(const Wire& w) {
   return {F(w.client_id), F(w.request_id), F(w.node_id),       F(w.executor_id),
-          F(w.outcome),   w.epoch,         F(w.knowledge_json)};
+          F(w.outcome),   w.epoch,         F(w.knowledge_json), F(w.source)};
 }
 kaboum_wire_ExecutionStatus Codec<ExecutionStatus>::ToWire(const ExecutionStatus& m) {
-  return {S(m.client_id), S(m.request_id), S(m.node_id),    S(m.action),
-          static_cast<int32_t>(m.state),   m.progress,      S(m.message),
-          S(m.world_json), m.stamp_ns};
+  return {S(m.source),    m.slot,          m.step,          S(m.client_id),
+          S(m.request_id), S(m.node_id),   S(m.action),     static_cast<int32_t>(m.state),
+          m.progress,     S(m.message),    S(m.world_json), m.stamp_ns};
 }
 ExecutionStatus Codec<ExecutionStatus>::FromWire(const Wire& w) {
   return {F(w.client_id), F(w.request_id), F(w.node_id),    F(w.action),
           static_cast<StepState>(w.state), w.progress,      F(w.message),
-          F(w.world_json), w.stamp_ns};
+          F(w.world_json), w.stamp_ns,     F(w.source),     w.slot,
+          w.step};
 }
 kaboum_wire_Cancel Codec<Cancel>::ToWire(const Cancel& m) {
   return {S(m.client_id), S(m.request_id), S(m.reason)};

@@ -7,8 +7,10 @@
 
 #include <atomic>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "kaboum/client/client.h"
 #include "kaboum/common/check.h"
@@ -349,6 +351,65 @@ TEST(Liveliness, ExecutorStopsWhenDaemonDisappears) {
   }
   EXPECT_NE(message.find("daemon lost"), std::string::npos) << message << "\n" << sys.Logs();
   EXPECT_TRUE(sys.executor()->Running());
+}
+
+// The executor's step statuses stay on a bounded set of DDS instances (issue 8, soak): after
+// more requests than its retention, a late joiner sees the end status of each of the last 64
+// requests, nothing of the requests before the last 65, and at most retention + 1 slots.
+TEST(Retention, ExecutorStatusInstancesAreBoundedAndKeepTheLast64Requests) {
+  const DemoScenario s = Scenario("remove_5");
+  System sys(s.hidden);
+  Client client(sys.Options());
+  ASSERT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  Submission sub = SubmissionFor(s);
+  sub.problem =
+      "problem removeOne for removeN\n objects: obj3 : object\n init: add(Kf, "
+      "!isRemoved(obj3))\n goal: forallK(?o : object) K(isRemoved(?o))\nend\n";
+  constexpr std::size_t kRequests = 72, kRetention = 64;
+  std::vector<std::string> ids;
+  for (std::size_t i = 0; i < kRequests; ++i) {
+    ids.push_back(client.Submit(sub));
+    const WatchResult r = client.Watch(ids.back(), {}, 30s);
+    ASSERT_EQ(r.final_status.state, RequestState::kSucceeded)
+        << i << ": " << r.final_status.message << "\n" << sys.Logs();
+    ASSERT_TRUE(r.steps.count("__end__")) << i;
+  }
+  const std::set<std::string> kept(ids.end() - kRetention, ids.end());
+  // kRetention + 1 slots: the last 64 finished requests and a running one (here the 65th
+  // most recent, finished) are kept; everything older was overwritten.
+  const std::set<std::string> dropped(ids.begin(), ids.end() - kRetention - 1);
+
+  protocol::Participant late(sys.Dds());
+  protocol::Reader<protocol::ExecutionStatus> steps(late);
+  std::set<std::string> ended, seen_dropped;
+  std::set<std::tuple<std::string, std::uint32_t, std::uint32_t>> instances;
+  std::set<std::uint32_t> slots;
+  std::map<std::string, std::set<std::string>> nodes;  // request -> nodes seen
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (ended.size() < kept.size() && std::chrono::steady_clock::now() < deadline) {
+    for (const auto& e : steps.Take(256)) {
+      instances.insert({e.source, e.slot, e.step});
+      slots.insert(e.slot);
+      if (dropped.count(e.request_id)) seen_dropped.insert(e.request_id);
+      if (!e.request_id.empty()) nodes[e.request_id].insert(e.node_id);
+      if (kept.count(e.request_id) && e.node_id == "__end__") {
+        EXPECT_EQ(e.step, 0u);
+        EXPECT_EQ(e.state, protocol::StepState::kSucceeded) << e.message;
+        ended.insert(e.request_id);
+      }
+    }
+    steps.WaitForData(100ms);
+  }
+  EXPECT_EQ(ended, kept) << sys.Logs();
+  EXPECT_TRUE(seen_dropped.empty()) << *seen_dropped.begin();
+  std::size_t longest = 0;
+  for (const auto& [id, n] : nodes) longest = std::max(longest, n.size());
+  EXPECT_LE(slots.size(), kRetention + 1);
+  EXPECT_LE(instances.size(), (kRetention + 1) * longest);
+  for (const auto& [source, slot, step] : instances) {
+    EXPECT_EQ(source.rfind("exec#", 0), 0u) << source;
+    EXPECT_LE(slot, kRetention);
+  }
 }
 
 }  // namespace

@@ -9,6 +9,8 @@
 #   tests/soak/soak.sh [BUILD_DIR] [N] [WARMUP]      (defaults: build 1000 100)
 #   SOAK_SUBMIT_FLAGS=--no-execute tests/soak/soak.sh ...   (plan only; executor idle)
 #   SOAK_DAEMON_FLAGS="--finished-retention 16" tests/soak/soak.sh ...   (extra kaboumd flags)
+#   SOAK_HEAP=1 tests/soak/soak.sh ...   (also the live heap: glibc's in-use bytes, read by
+#                                         attaching gdb to call malloc_stats(); needs ptrace)
 #
 # Each request plans REMOVE 5 and executes it on the simulated robot (time scale 0).
 set -uo pipefail
@@ -44,6 +46,16 @@ rss() { awk '/^VmRSS/ {print $2}' "/proc/$1/status"; }
 threads() { awk '/^Threads/ {print $2}' "/proc/$1/status"; }
 fds() { ls "/proc/$1/fd" | wc -l; }
 sample() { echo "$(rss $daemon) $(fds $daemon) $(threads $daemon) $(rss $exec_pid) $(fds $exec_pid) $(threads $exec_pid)"; }
+# Live heap in kB: malloc_stats() prints to the process's stderr (its log); the last
+# "Total (incl. mmap)" block's "in use bytes" is the heap in use.
+heap() {
+  gdb -p "$1" -batch -ex 'call (void)malloc_stats()' >/dev/null 2>&1 || { echo "?"; return; }
+  awk '/^Total/ {t = 1} t && /in use bytes/ {v = $5; t = 0} END {print int(v / 1024)}' "$2"
+}
+heaps() {
+  [ "${SOAK_HEAP:-0}" = 1 ] || return 0
+  echo "  live heap after $1 requests: kaboumd $(heap $daemon "$work/kaboumd.log") kB, kaboum-exec $(heap $exec_pid "$work/kaboum-exec.log") kB"
+}
 
 submit() {
   "$build/client/kaboum" submit "$data/domains/remove_n.kab" "$data/demo/remove_5.kab" \
@@ -63,6 +75,7 @@ for (( i = 1; i <= n; i++ )); do
   if (( i % step == 0 || i == warmup )); then
     now=$(date +%s.%N)
     printf "%8d %12s %6s %8s %12s %6s %8s %8.3f\n" "$i" $(sample) "$(echo "($now - $start) / $i" | bc -l)"
+    heaps "$i"
   fi
 done
 final="$(sample)"

@@ -109,6 +109,7 @@ struct PlanBranch {
 };
 
 /// Executor -> daemon: a sensing outcome ("true"/"false") or a failed step ("failed").
+/// The DDS key is `source` alone (one instance per executor process; kaboum_wire.idl).
 struct SensingUpdate {
   std::string client_id;
   std::string request_id;
@@ -117,9 +118,13 @@ struct SensingUpdate {
   std::string outcome;
   std::uint32_t epoch = 0;
   std::string knowledge_json;
+  std::string source;  ///< DDS key: the executor process ("<executor_id>#<random hex>")
 };
 
-/// Executor -> everyone (durable, last value per step).
+/// Executor -> everyone (durable, last value per step). The DDS key is (source, slot,
+/// step), a bounded set per executor process (kaboum_wire.idl); match samples by client_id,
+/// request_id and node_id. A sample with an empty request_id vacates a slot's step (its
+/// request left the executor's retention).
 struct ExecutionStatus {
   std::string client_id;
   std::string request_id;
@@ -130,6 +135,9 @@ struct ExecutionStatus {
   std::string message;
   std::string world_json;
   std::int64_t stamp_ns = 0;
+  std::string source;       ///< DDS key: the executor process ("<executor_id>#<random hex>")
+  std::uint32_t slot = 0;   ///< DDS key: the request's slot, 0..retention
+  std::uint32_t step = 0;   ///< DDS key: 0 for "__end__", else the step's report order (1, 2, ...)
 };
 
 /// Client -> daemon.
