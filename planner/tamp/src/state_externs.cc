@@ -117,7 +117,7 @@ void MoveObject(GeometricState* s, int object, const Pose& X) {
   const Pose delta = X * s->X_WO[static_cast<std::size_t>(object)].inverse();
   for (int o = 0; o < static_cast<int>(s->X_WO.size()); ++o)
     if (o != object && s->InAssembly(o, object)) s->X_WO[static_cast<std::size_t>(o)] = delta * s->X_WO[static_cast<std::size_t>(o)];
-  s->X_WO[static_cast<std::size_t>(object)] = X;  // exactly (the World's cache keys print poses)
+  s->X_WO[static_cast<std::size_t>(object)] = X;  // exactly (the World's cache keys are built from it)
 }
 
 enum class Grip { kFree, kCarry, kGrasp, kRelease };

@@ -1,21 +1,9 @@
 #include "kaboum/tamp/state_map.h"
 
-#include <cmath>
-
 #include "kaboum/common/error.h"
 
 namespace kaboum::tamp {
 namespace {
-
-constexpr double kJointQuantum = 1e-5;     // rad (or m for prismatic joints)
-constexpr double kPositionQuantum = 1e-6;  // m
-constexpr double kRotationQuantum = 1e-6;  // rotation matrix entries
-
-// llround maps -1e-12 and 1e-12 to the same 0, so tiny sign noise does not split a state.
-void AppendQuantised(std::string* key, double value, double quantum) {
-  *key += std::to_string(std::llround(value / quantum));
-  *key += ',';
-}
 
 std::string Symbol(std::size_t n) {
   std::string s(1, 'g');
@@ -38,27 +26,14 @@ bool GeometricState::InAssembly(int object, int root) const {
   return false;
 }
 
-std::string GeometricState::Key() const {
-  std::string key;
-  for (const auto& qr : q) {
-    for (int i = 0; i < qr.size(); ++i) AppendQuantised(&key, qr[i], kJointQuantum);
-    key += ';';
-  }
+QuantisedKey GeometricState::Key() const {
+  QuantisedKey key;
+  for (const auto& qr : q) key.Add(qr);
   for (std::size_t o = 0; o < X_WO.size(); ++o) {
-    for (int i = 0; i < 3; ++i) AppendQuantised(&key, X_WO[o].translation()[i], kPositionQuantum);
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) AppendQuantised(&key, X_WO[o].linear()(i, j), kRotationQuantum);
-    if (held[o]) {
-      key += 'h';
-      key += std::to_string(held[o]->robot);
-      key += ':';
-      for (int i = 0; i < 3; ++i) AppendQuantised(&key, held[o]->X_TO.translation()[i], kPositionQuantum);
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) AppendQuantised(&key, held[o]->X_TO.linear()(i, j), kRotationQuantum);
-    }
-    key += 'p';
-    key += std::to_string(parent[o]);
-    key += ';';
+    key.Add(X_WO[o]);
+    if (held[o]) key.AddInt(held[o]->robot).Add(held[o]->X_TO);
+    else key.AddInt(-1);
+    key.AddInt(parent[o]);
   }
   return key;
 }
@@ -87,7 +62,7 @@ std::string StateMap::Intern(const GeometricState& state) {
       throw InvalidArgument("StateMap::Intern: robot " + std::to_string(r) + " has " +
                             std::to_string(world_->robot(static_cast<int>(r)).num_dofs()) + " joints, the state gives " +
                             std::to_string(state.q[r].size()));
-  const std::string key = state.Key();
+  const QuantisedKey key = state.Key();
   std::lock_guard lock(mutex_);
   ++interned_;
   auto [it, fresh] = by_key_.emplace(key, states_.size());
@@ -121,7 +96,7 @@ GeometricState StateMap::state(const std::string& symbol) const {
 }
 
 std::optional<std::string> StateMap::Find(const GeometricState& state) const {
-  const std::string key = state.Key();
+  const QuantisedKey key = state.Key();
   std::lock_guard lock(mutex_);
   auto it = by_key_.find(key);
   if (it == by_key_.end()) return std::nullopt;

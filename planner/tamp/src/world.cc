@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <functional>
 #include <tuple>
 
@@ -101,6 +100,9 @@ bool SameHeld(const std::optional<Held>& a, const std::optional<Held>& b) {
   return a->object_type == b->object_type && a->X_TO.isApprox(b->X_TO, 1e-12);
 }
 
+// What a predicate key appends to its motion's key.
+enum PredicateTag : std::int64_t { kObjectTag = 1, kLinksTag, kEnvironmentTag, kStaticsTag, kRobotTag };
+
 void Append(g::SweptVolume& to, const g::SweptPiece& piece) {
   to.pieces.push_back(piece);
   to.bounds.Extend(piece.box);
@@ -118,26 +120,12 @@ g::TriangleMesh ShapeMesh(const Shape& s) {
   return {};
 }
 
-std::string ConfigurationKey(const Eigen::VectorXd& q) {
-  std::string k;
-  char buf[32];
-  for (int i = 0; i < q.size(); ++i) {
-    std::snprintf(buf, sizeof(buf), "%.6f,", q[i]);
-    k += buf;
+void AddHeld(QuantisedKey& key, const std::optional<Held>& held) {
+  if (!held) {
+    key.AddInt(0);
+    return;
   }
-  return k;
-}
-
-std::string PoseKey(const Pose& X) {
-  std::string k;
-  char buf[40];
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 4; ++j) {
-      std::snprintf(buf, sizeof(buf), "%.6f,", X.matrix()(i, j));
-      k += buf;
-    }
-  }
-  return k;
+  key.AddInt(1).Add(held->object_type).Add(held->X_TO);
 }
 
 World::~World() = default;
@@ -321,7 +309,8 @@ std::optional<Eigen::VectorXd> World::SolveIkWorld(int r, const Pose& X_WT, cons
 
 std::optional<World::GraspSolution> World::SolveGrasp(int r, const std::string& type,
                                                       const Pose& X_WO) const {
-  const std::string key = std::to_string(r) + "|" + type + "|" + PoseKey(X_WO);
+  QuantisedKey key;
+  key.AddInt(r).Add(type).Add(X_WO);
   {
     std::lock_guard lock(mutex_);
     if (auto it = grasp_cache_.find(key); it != grasp_cache_.end()) {
@@ -331,7 +320,9 @@ std::optional<World::GraspSolution> World::SolveGrasp(int r, const std::string& 
   }
   const auto t0 = Clock::now();
   long calls = 0;
-  const unsigned seed = scene_.sampling.seed ^ static_cast<unsigned>(std::hash<std::string>{}(key));
+  // The restarts' seed is a function of the key, so the cached answer does not depend on
+  // which of the (within 1e-9 equal) queries came first; the IK targets are X_WO's.
+  const unsigned seed = scene_.sampling.seed ^ static_cast<unsigned>(key.Hash());
   std::optional<GraspSolution> found;
   for (const auto& grasp : scene_.robots[r].grasps) {
     if (grasp.object_type != type || found) continue;
@@ -553,15 +544,15 @@ std::vector<Eigen::VectorXd> World::DenseSamples(const Motion& m, std::size_t i)
   return out;
 }
 
-std::string World::MotionKey(const Motion& m) {
-  std::string key = std::to_string(m.robot) + "|";
+QuantisedKey World::MotionKey(const Motion& m) {
+  QuantisedKey key;
+  key.AddInt(m.robot).AddInt(static_cast<std::int64_t>(m.waypoints.size()));
   for (std::size_t i = 0; i < m.waypoints.size(); ++i) {
-    key += ConfigurationKey(m.waypoints[i]);
+    key.Add(m.waypoints[i]);
     if (i < m.held.size()) {
-      key += m.held[i] ? "H" + m.held[i]->object_type + PoseKey(m.held[i]->X_TO) : "F";
-      key += m.support[i] ? "s" : "";
+      AddHeld(key, m.held[i]);
+      key.AddInt(i < m.support.size() && m.support[i] ? 1 : 0);
     }
-    key += ";";
   }
   return key;
 }
@@ -573,7 +564,7 @@ void World::CountCheck(bool hit, Clock::time_point t0) const {
   stats_.collision_seconds += Since(t0);
 }
 
-bool World::CachedPredicate(const std::string& key, const std::function<bool()>& compute) const {
+bool World::CachedPredicate(const QuantisedKey& key, const std::function<bool()>& compute) const {
   {
     std::lock_guard lock(mutex_);
     if (auto it = predicate_cache_.find(key); it != predicate_cache_.end()) {
@@ -591,8 +582,10 @@ bool World::MotionHitsObject(const Motion& m, const std::string& type_name, cons
                              bool held_too) const {
   // The motion key is built once per query (it is long: every waypoint) and shared by the
   // predicate and the swept-volume caches.
-  const std::string motion_key = MotionKey(m);
-  return CachedPredicate(motion_key + (held_too ? "#obj:" : "#links:") + type_name + PoseKey(X_WO), [&] {
+  const QuantisedKey motion_key = MotionKey(m);
+  QuantisedKey key = motion_key;
+  key.AddInt(held_too ? kObjectTag : kLinksTag).Add(type_name).Add(X_WO);
+  return CachedPredicate(key, [&] {
     if (!options_.exact_predicates)
       return SweepHitsObject(*SweepWithKey(m, motion_key), type_name, X_WO, held_too);
     const auto t0 = Clock::now();
@@ -603,8 +596,10 @@ bool World::MotionHitsObject(const Motion& m, const std::string& type_name, cons
 }
 
 bool World::MotionHitsEnvironment(const Motion& m) const {
-  const std::string motion_key = MotionKey(m);
-  return CachedPredicate(motion_key + "#env", [&] {
+  const QuantisedKey motion_key = MotionKey(m);
+  QuantisedKey key = motion_key;
+  key.AddInt(kEnvironmentTag);
+  return CachedPredicate(key, [&] {
     if (!options_.exact_predicates) return SweepHitsEnvironment(m, *SweepWithKey(m, motion_key));
     const auto t0 = Clock::now();
     const bool hit = ExactMotionHitsEnvironment(m);
@@ -614,8 +609,10 @@ bool World::MotionHitsEnvironment(const Motion& m) const {
 }
 
 bool World::MotionHitsStatics(const Motion& m) const {
-  const std::string motion_key = MotionKey(m);
-  return CachedPredicate(motion_key + "#statics", [&] {
+  const QuantisedKey motion_key = MotionKey(m);
+  QuantisedKey key = motion_key;
+  key.AddInt(kStaticsTag);
+  return CachedPredicate(key, [&] {
     // The sweep is generated (and timed as sweep generation) before the check's clock.
     const auto sweep = options_.exact_predicates ? nullptr : SweepWithKey(m, motion_key);
     const auto t0 = Clock::now();
@@ -634,7 +631,7 @@ bool World::MotionHitsStatics(const Motion& m) const {
 
 std::shared_ptr<const SweptVolume> World::Sweep(const Motion& m) const { return SweepWithKey(m, MotionKey(m)); }
 
-std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const std::string& key) const {
+std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const QuantisedKey& key) const {
   {
     std::lock_guard lock(mutex_);
     if (auto it = sweep_cache_.find(key); it != sweep_cache_.end()) {
@@ -755,9 +752,10 @@ bool World::ExactHitsEnvironment(const Motion& m, bool other_robots) const {
 bool World::MotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd& q_other,
                               const std::optional<Held>& held_other) const {
   KABOUM_DEMAND(other >= 0 && other < num_robots() && other != m.robot);
-  const std::string motion_key = MotionKey(m);
-  std::string key = motion_key + "#robot:" + std::to_string(other) + ":" + ConfigurationKey(q_other);
-  if (held_other) key += "H" + held_other->object_type + PoseKey(held_other->X_TO);
+  const QuantisedKey motion_key = MotionKey(m);
+  QuantisedKey key = motion_key;
+  key.AddInt(kRobotTag).AddInt(other).Add(q_other);
+  AddHeld(key, held_other);
   return CachedPredicate(key, [&] {
     const auto t0 = Clock::now();
     const RobotData& od = *robots_[other];

@@ -1,8 +1,6 @@
 // The World's transit motions: PlanTransit (transit.h) on the World's bounded bodies, for
 // the motion builders (sampling.transit "sampling") and for the §6 state map's `move`.
 #include <chrono>
-#include <cstdio>
-#include <functional>
 
 #include "kaboum/common/error.h"
 #include "kaboum/tamp/world.h"
@@ -10,14 +8,6 @@
 namespace kaboum::tamp {
 
 namespace g = kaboum::geometry;
-
-namespace {
-
-std::string HeldKey(const std::optional<Held>& held) {
-  return held ? "H" + held->object_type + PoseKey(held->X_TO) : "F";
-}
-
-}  // namespace
 
 TransitProblem World::MakeTransitProblem(int r, const Eigen::VectorXd& q_start, const Eigen::VectorXd& q_goal,
                                          const std::optional<Held>& held) const {
@@ -59,13 +49,15 @@ Expected<Motion, TransitFailure> World::PlanTransitMotion(const TransitQuery& qu
                                                           const TransitOptions& options) const {
   const int r = query.robot;
   TransitProblem problem = MakeTransitProblem(r, query.q_start, query.q_goal, query.held);
-  std::string key = std::to_string(r) + "|" + ConfigurationKey(query.q_start) + ">" + ConfigurationKey(query.q_goal) +
-                    HeldKey(query.held) + "|objects:";
+  QuantisedKey key;
+  key.AddInt(r).Add(query.q_start).Add(query.q_goal);
+  AddHeld(key, query.held);
+  key.AddInt(static_cast<std::int64_t>(query.objects.size()));
   for (const PlacedObject& o : query.objects) {
     if (!types_.count(o.type)) throw InvalidArgument("PlanTransitMotion: unknown object type \"" + o.type + "\"");
-    key += o.type + PoseKey(o.X_WO) + ";";
+    key.Add(o.type).Add(o.X_WO);
   }
-  key += "|others:";
+  key.AddInt(static_cast<std::int64_t>(query.others.size()));
   for (const RobotAt& o : query.others) {
     if (o.robot < 0 || o.robot >= num_robots() || o.robot == r)
       throw InvalidArgument("PlanTransitMotion: other robot " + std::to_string(o.robot) +
@@ -74,12 +66,11 @@ Expected<Motion, TransitFailure> World::PlanTransitMotion(const TransitQuery& qu
       throw InvalidArgument("PlanTransitMotion: other robot " + std::to_string(o.robot) + " configuration has " +
                             std::to_string(o.q.size()) + " values, expected " +
                             std::to_string(robot(o.robot).num_dofs()));
-    key += std::to_string(o.robot) + ":" + ConfigurationKey(o.q) + HeldKey(o.held) + ";";
+    key.AddInt(o.robot).Add(o.q);
+    AddHeld(key, o.held);
   }
-  char buf[96];
-  std::snprintf(buf, sizeof(buf), "|opt:%d,%.6g,%d,%u,%d,%.6g", static_cast<int>(options.planner), options.time_limit,
-                options.max_states, options.seed, options.simplify ? 1 : 0, options.range);
-  key += buf;
+  key.AddInt(static_cast<int>(options.planner)).Add(options.time_limit).AddInt(options.max_states);
+  key.AddInt(options.seed).AddInt(options.simplify ? 1 : 0).Add(options.range);
   {
     std::lock_guard lock(mutex_);
     if (auto it = transit_cache_.find(key); it != transit_cache_.end()) {
@@ -125,7 +116,7 @@ Expected<Motion, TransitFailure> World::PlanTransitMotion(const TransitQuery& qu
 
   // Seeded from the query, so the answer does not depend on the order of calls.
   TransitOptions seeded = options;
-  seeded.seed = options.seed ^ static_cast<unsigned>(std::hash<std::string>{}(key));
+  seeded.seed = options.seed ^ static_cast<unsigned>(key.Hash());
   const auto planned = PlanTransit(problem, seeded);
   std::shared_ptr<const Expected<Motion, TransitFailure>> result;
   if (planned) {

@@ -27,7 +27,7 @@ TEST(StateMapTest, SymbolsAreUniqueAndRoundTrip) {
   GeometricState moved = g0;
   moved.X_WO[1].translation().x() += 0.05;
   GeometricState moved_again = g0;
-  moved_again.X_WO[1].translation().x() += 0.05 + 1e-9;  // below the key's quantum
+  moved_again.X_WO[1].translation().x() += 0.05 + 1e-11;  // below the key's quantum (1e-9)
   GeometricState held = g0;
   held.held[1] = Attachment{0, Pose::Identity()};
   GeometricState assembled = g0;

@@ -7,9 +7,9 @@
 /// object's pose in the tool frame) and which object is assembled into which. A StateMap
 /// gives each distinct state one symbol: "g0" is the scene's initial state (robots at home,
 /// objects at their scene poses), later states get "g1", "g2", ... in the order they are
-/// first interned. Two states are the same when their canonical keys are equal: joint values
-/// rounded to 1e-5 rad, positions to 1e-6 m, rotation matrix entries to 1e-6, plus the
-/// attachment and assembly relations. The order is deterministic for a given sequence of
+/// first interned. Two states are the same when their canonical keys (QuantisedKey,
+/// quantised_key.h: joint values, positions and rotation entries as integers at 1e-9 rad /
+/// m, -0 = +0) are equal, plus the attachment and assembly relations. The order is deterministic for a given sequence of
 /// Intern() calls, hence for a given (single-threaded, deterministic) search; it is not
 /// the paper's lexicographic order, which needs every state up front.
 ///
@@ -50,10 +50,12 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "kaboum/planner/externs.h"
 #include "kaboum/planner/planner.h"
+#include "kaboum/tamp/quantised_key.h"
 #include "kaboum/tamp/scenario.h"
 #include "kaboum/tamp/world.h"
 
@@ -77,8 +79,8 @@ struct GeometricState {
   int HeldBy(int robot) const;
   /// Whether `object` is `root` or (transitively) assembled into it.
   bool InAssembly(int object, int root) const;
-  /// The canonical key (see the file comment).
-  std::string Key() const;
+  /// The canonical key (see the file comment). Robot count and joint counts are part of it.
+  QuantisedKey Key() const;
 };
 
 /// The scene's initial state: robots at home, objects at their scene poses, nothing held.
@@ -142,7 +144,7 @@ class StateMap {
   const World* world_;
   mutable std::mutex mutex_;
   std::vector<GeometricState> states_;             // by symbol number
-  std::map<std::string, std::size_t> by_key_;      // canonical key -> symbol number
+  std::unordered_map<QuantisedKey, std::size_t, QuantisedKeyHash> by_key_;  // canonical key -> symbol number
   std::map<std::pair<std::string, std::string>, StateTransition> transitions_;
   std::size_t interned_ = 0;
 };

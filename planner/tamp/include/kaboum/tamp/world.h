@@ -9,7 +9,10 @@
 /// volumes (geometry's ComputeSweptVolume, paper Eq. 2–4), and bounded collision / inclusion
 /// predicates (geometry's GJK and broad phase). The exact variant and the dense replay use
 /// geometry's FCL baseline (exact_baseline.h) on the original triangles. Every IK answer,
-/// motion, swept volume and predicate result is cached by its arguments, with hit counters.
+/// motion, swept volume and predicate result is cached by its arguments, with hit counters:
+/// the keys are QuantisedKeys (quantised_key.h, 1e-9 rad / m), each RNG seed (IK restarts,
+/// transit samplers) is derived from the key's hash, and all geometry is computed from the
+/// query's real values.
 ///
 /// Transit segments (home ↔ above a grasp or place) are joint interpolation, or with the
 /// scene's sampling.transit "sampling" PlanTransit paths (transit.h) around the statics
@@ -28,12 +31,14 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "kaboum/geometry/exact_baseline.h"
 #include "kaboum/geometry/predicates.h"
 #include "kaboum/geometry/robot_model.h"
 #include "kaboum/geometry/swept_volume.h"
+#include "kaboum/tamp/quantised_key.h"
 #include "kaboum/tamp/scene.h"
 #include "kaboum/tamp/transit.h"
 
@@ -321,11 +326,13 @@ class World {
   // robots at home when the direct segment hits them (direct again if none is found).
   void AppendTransit(Motion& m, const Eigen::VectorXd& to, const std::optional<Held>& held) const;
   bool ExactHitsEnvironment(const Motion& m, bool other_robots) const;
-  std::shared_ptr<const SweptVolume> SweepWithKey(const Motion& m, const std::string& key) const;
-  bool CachedPredicate(const std::string& key, const std::function<bool()>& compute) const;
+  std::shared_ptr<const SweptVolume> SweepWithKey(const Motion& m, const QuantisedKey& key) const;
+  bool CachedPredicate(const QuantisedKey& key, const std::function<bool()>& compute) const;
   void CountCheck(bool hit, std::chrono::steady_clock::time_point t0) const;
 
-  static std::string MotionKey(const Motion& m);
+  // The robot, then per waypoint its configuration and the held object and support flag of
+  // the segment after it (self-delimiting: predicate keys append to it).
+  static QuantisedKey MotionKey(const Motion& m);
 
   Scene scene_;
   WorldOptions options_;
@@ -336,15 +343,16 @@ class World {
   std::vector<std::unique_ptr<geometry::ExactMesh>> static_meshes_;
   mutable std::mutex mutex_;
   mutable GeometryStats stats_;
-  mutable std::map<std::string, std::optional<GraspSolution>> grasp_cache_;
-  mutable std::map<std::string, std::shared_ptr<const SweptVolume>> sweep_cache_;
-  mutable std::map<std::string, bool> predicate_cache_;
-  mutable std::map<std::string, std::shared_ptr<const Expected<Motion, TransitFailure>>> transit_cache_;
+  // Keyed by QuantisedKey (quantised_key.h): equal keys are the same geometry within 1e-9.
+  template <class V>
+  using KeyMap = std::unordered_map<QuantisedKey, V, QuantisedKeyHash>;
+  mutable KeyMap<std::optional<GraspSolution>> grasp_cache_;
+  mutable KeyMap<std::shared_ptr<const SweptVolume>> sweep_cache_;
+  mutable KeyMap<bool> predicate_cache_;
+  mutable KeyMap<std::shared_ptr<const Expected<Motion, TransitFailure>>> transit_cache_;
 };
 
-/// A cache key for a pose (rounded to 1e-6 m / 1e-6 rad components).
-std::string PoseKey(const Pose& X);
-/// A cache key for a configuration (rounded to 1e-6 rad or m per joint).
-std::string ConfigurationKey(const Eigen::VectorXd& q);
+/// Appends what a robot holds (nothing, or the object type and X_TO) to a cache key.
+void AddHeld(QuantisedKey& key, const std::optional<Held>& held);
 
 }  // namespace kaboum::tamp
