@@ -2,7 +2,8 @@
 // externs: every run loads a scenario folder (domain, problem, scene), plans with the
 // knowledge-level planner and reports the paper's columns as counters (seconds unless
 // named *_calls / counts). REMOVE n is generated for n = 2..20 in two layouts (random and
-// in radial rows, where only the front object of a row can be picked); the baseline in
+// in radial rows, where only the front object of a row can be picked), and with a shelf
+// whose posts make the picks' transits sampling-based; the baseline in
 // the same run is the exact-geometry variant (dense FCL replay instead of bounding swept
 // volumes) of the same scenario. BIMANUAL ASSEMBLY runs with breadth-first search (paper
 // table 3), bounded and exact; its stateful encoding (bimanual_assembly_geo, paper §6) with
@@ -53,6 +54,7 @@ void Report(benchmark::State& state, const ScenarioReport& r) {
   state.counters["predicates_s"] = g.sweep_seconds + g.collision_seconds;
   state.counters["positive_pct"] =
       g.collision_checks ? 100.0 * g.positive_checks / g.collision_checks : 0.0;
+  state.counters["transit_plans"] = static_cast<double>(g.transit_plans);
   state.counters["geometric_states"] = static_cast<double>(r.geometric_states);
   state.counters["actions"] = static_cast<double>(r.actions);
   state.counters["branches"] = static_cast<double>(r.branches);
@@ -104,6 +106,16 @@ void BM_RemoveN(benchmark::State& state) {
   RunOnce(state, "remove_n", options);
 }
 
+// REMOVE with a shelf (tamp_instances.h): two posts block the direct transits, so four of
+// the five pick motions come from sampling transit (OMPL RRTConnect, bounded edges).
+void BM_RemoveShelf(benchmark::State& state) {
+  ScenarioOptions options;
+  const kaboum::testing::TampInstance instance = kaboum::testing::RemoveShelfInstance(true);
+  options.scene_text = instance.scene_text;
+  options.problem_text = instance.problem_text;
+  RunOnce(state, "remove_n", options);
+}
+
 void RemoveArgs(benchmark::internal::Benchmark* b) {
   const std::vector<int> ns = Smoke() ? std::vector<int>{2} : std::vector<int>{2, 3, 4, 5, 10, 15, 20};
   for (int line : {0, 1})
@@ -130,6 +142,7 @@ int main(int argc, char** argv) {
       ->ArgNames({"n", "line", "exact"})
       ->Iterations(1)
       ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_RemoveShelf", BM_RemoveShelf)->Iterations(1)->Unit(benchmark::kMillisecond);
   auto* stacked = benchmark::RegisterBenchmark("BM_StackedN", BM_StackedN);
   for (int n : Smoke() ? std::vector<int>{2} : std::vector<int>{2, 4, 6, 8}) stacked->Args({n, 0});
   if (!Smoke())

@@ -55,6 +55,46 @@ TEST(ScenarioTest, RemoveNWithGeneratedRobotPlansAndValidates) {
 }
 
 
+// REMOVE with a shelf needs sampling transit: with sampling.transit "sampling" every can
+// is removed and every branch replays densely against the original meshes (FCL) without
+// collision; the pick motions of the four cans beside the posts are OMPL paths (each one's
+// direct motion hits a post, the planned one misses it exactly and has more waypoints);
+// with "direct" the same task has no plan.
+TEST(ScenarioTest, RemoveShelfNeedsSamplingTransit) {
+  const testing::TampInstance sampling = testing::RemoveShelfInstance(true);
+  ScenarioOptions options;
+  options.scene_text = sampling.scene_text;
+  options.problem_text = sampling.problem_text;
+  const ScenarioReport r = RunScenario(Dir("remove_n"), options);
+  ASSERT_TRUE(PlannedAndValidated(r));
+  EXPECT_EQ(r.actions, 5u);
+  EXPECT_GT(r.geometry.transit_plans, 0);
+
+  const std::filesystem::path at = Dir("remove_n") / "scene.json";
+  const World sampled(ParseScene(sampling.scene_text, at));
+  const testing::TampInstance direct_instance = testing::RemoveShelfInstance(false);
+  const World direct(ParseScene(direct_instance.scene_text, at));
+  int from_sampler = 0;
+  for (const planner::PlanNode& node : r.result.plan.nodes) {
+    if (node.kind != planner::PlanNode::Kind::kAction) continue;
+    const ObjectSpec* o = sampled.scene().FindObject(node.arguments.at(0));
+    ASSERT_NE(o, nullptr) << node.arguments.at(0);
+    const auto planned = sampled.PickMotion(0, o->type, o->X_WO);
+    const auto straight = direct.PickMotion(0, o->type, o->X_WO);
+    ASSERT_TRUE(planned && straight) << o->name;
+    EXPECT_FALSE(sampled.ExactMotionHitsStatics(*planned)) << o->name;
+    if (!direct.ExactMotionHitsStatics(*straight)) continue;
+    ++from_sampler;
+    EXPECT_GT(planned->waypoints.size(), straight->waypoints.size()) << o->name;
+  }
+  EXPECT_EQ(from_sampler, 4);
+
+  options.scene_text = direct_instance.scene_text;
+  options.validate = false;
+  EXPECT_FALSE(RunScenario(Dir("remove_n"), options).solved());
+}
+
+
 // FORCE SENSING: the plan weighs each container after grasping it and branches on the
 // outcome (4 leaves for 2 containers); spillable ones are carried upright. Every branch
 // replays without collision and validates symbolically.

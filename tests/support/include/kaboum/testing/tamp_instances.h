@@ -35,6 +35,30 @@ inline nlohmann::json ScenarioSceneJson(const std::string& name) {
   return nlohmann::json::parse(in);
 }
 
+/// The remove_n scene with cans can0.. at `xy` (on the table; `face_base`: each can's x
+/// axis points away from the base, so the side grasp approaches radially; else along
+/// world x) and the matching problem.
+inline TampInstance RemoveCans(nlohmann::json scene, const std::vector<std::pair<double, double>>& xy,
+                               bool face_base) {
+  scene["objects"] = nlohmann::json::array();
+  std::ostringstream objects, init;
+  for (std::size_t i = 0; i < xy.size(); ++i) {
+    const std::string name = "can" + std::to_string(i);
+    const auto [x, y] = xy[i];
+    scene["objects"].push_back({{"name", name},
+                                {"type", "can"},
+                                {"pose", {{"xyz", {x, y, 0.07}}, {"rpy", {0, 0, face_base ? std::atan2(y, x) : 0.0}}}}});
+    objects << (i ? ", " : "") << name;
+    init << (i ? ", " : "") << "add(Kf, !isRemoved(" << name << "))";
+  }
+  TampInstance out;
+  out.scene_text = scene.dump();
+  out.problem_text = "problem removeGenerated for removeN\n  objects: " + objects.str() +
+                     " : object\n  init: " + init.str() +
+                     "\n  goal: forallK(?o : object) K(isRemoved(?o))\nend\n";
+  return out;
+}
+
 /// REMOVE n: n cans facing the arm (their x axis points away from the base, so the side
 /// grasp approaches radially), all at 0.52–0.84 m from the base (inside the reach of the
 /// generated arm and the UR5, 0.5–0.85 m) and on the table. `line` false: seeded random
@@ -64,22 +88,28 @@ inline TampInstance RemoveInstance(int n, bool line) {
       if (ok) xy.push_back(p);
     }
   }
-  scene["objects"] = nlohmann::json::array();
-  std::ostringstream objects, init;
-  for (int i = 0; i < n; ++i) {
-    const std::string name = "can" + std::to_string(i);
-    const auto [x, y] = xy[static_cast<std::size_t>(i)];
-    scene["objects"].push_back(
-        {{"name", name}, {"type", "can"}, {"pose", {{"xyz", {x, y, 0.07}}, {"rpy", {0, 0, std::atan2(y, x)}}}}});
-    objects << (i ? ", " : "") << name;
-    init << (i ? ", " : "") << "add(Kf, !isRemoved(" << name << "))";
-  }
-  TampInstance out;
-  out.scene_text = scene.dump();
-  out.problem_text = "problem removeGenerated for removeN\n  objects: " + objects.str() +
-                     " : object\n  init: " + init.str() +
-                     "\n  goal: forallK(?o : object) K(isRemoved(?o))\nend\n";
-  return out;
+  return RemoveCans(std::move(scene), xy, /*face_base=*/true);
+}
+
+/// REMOVE with a shelf (the variant that needs sampling transit): the remove_n scene with
+/// the project's generated arm only (no "prefer"), two shelf posts standing on the table
+/// between the arm's home pose (tool at (0.66, 0, 0.51) m) and the cans on either side,
+/// and five cans: can0 in front (0.65, 0), can1 / can2 at (0.55, ±0.3), can3 / can4
+/// behind them at (0.72, ±0.3), grasped along world x. The direct joint interpolation
+/// from home to above the pre-grasp of can1..can4 (and back from the lift) sweeps through
+/// a post; `sampling` true sets sampling.transit "sampling" (OMPL paths around the posts),
+/// false keeps "direct" (then only can0 can be picked).
+inline TampInstance RemoveShelfInstance(bool sampling) {
+  nlohmann::json scene = ScenarioSceneJson("remove_n");
+  scene["description"] = "REMOVE with a shelf: two posts between the arm's home and the cans; transit needs sampling";
+  for (auto& robot : scene["robots"]) robot.erase("prefer");
+  scene["sampling"]["transit"] = sampling ? "sampling" : "direct";
+  for (const double y : {0.15, -0.15})
+    scene["static"].push_back({{"name", y > 0 ? "post_left" : "post_right"},
+                               {"shape", {{"box", {0.04, 0.04, 0.7}}}},
+                               {"pose", {{"xyz", {0.6, y, 0.35}}}}});
+  return RemoveCans(std::move(scene), {{0.65, 0.0}, {0.55, 0.3}, {0.55, -0.3}, {0.72, 0.3}, {0.72, -0.3}},
+                    /*face_base=*/false);
 }
 
 /// STACKED n: three stacks (left, centre, right) of n slots each, 5 cm apart on the table,
