@@ -1,5 +1,6 @@
 // kaboum-exec: the executor process (see drivers/include/kaboum/drivers/executor_service.h).
 // Signals: SIGTERM/SIGINT stop the robot safely and exit.
+#include <malloc.h>
 #include <systemd/sd-daemon.h>
 
 #include <csignal>
@@ -20,6 +21,13 @@ extern "C" void OnSignal(int) { g_stop = true; }
 }  // namespace
 
 int main(int argc, char** argv) {
+  // One malloc arena for all threads, set before Cyclone DDS starts its threads: with
+  // glibc's default (an arena per thread, up to 8 per core) the DDS receive threads'
+  // per-request churn (discovery of each client that comes and goes) spread over several
+  // arenas, and the executor's resident memory crept up ~2.5 kB per request while its live
+  // heap stayed flat (docs/deploy.md, Soak). The executor allocates little; contention is
+  // not a concern.
+  ::mallopt(M_ARENA_MAX, 1);
   CLI::App app{"kaboum-exec: follows KABouM plan trees on the robot drivers"};
   std::string config, hidden, level = "info", state_dir;
   kaboum::protocol::DdsFlags dds;
