@@ -81,15 +81,35 @@ class Decomposer {
     for (std::uint32_t t = 0; t < all.size(); ++t) all[t] = t;
     Split(root_, all, 0);
     stats->pieces_before_merge = pieces_.size();
-    if (options_.merge) Merge();
+    if (options_.merge) Merge(eps2_, /*touching_only=*/true);
+    return TakeAlive();
+  }
+
+  // Step (4): greedy merging of any two reduced hulls while the merged hull stays within
+  // `budget` of B's solid (the merged hull is kept as it is: no budget is left to reduce it).
+  std::vector<Piece> MergeReduced(const ConvexSet& hulls, double budget) {
+    pieces_.clear();
+    for (const auto& hull : hulls) {
+      Piece piece;
+      piece.hull = hull;
+      piece.points = hull.vertices;
+      internal::Bounds(hull.vertices, &piece.box.lo, &piece.box.hi);
+      pieces_.push_back(std::move(piece));
+    }
+    Merge(budget, /*touching_only=*/false);
+    return TakeAlive();
+  }
+
+ private:
+  std::vector<Piece> TakeAlive() {
     std::vector<Piece> out;
     for (auto& p : pieces_) {
       if (p.alive) out.push_back(std::move(p));
     }
+    pieces_.clear();
     return out;
   }
 
- private:
   ConvexPolytope Hull(std::vector<Eigen::Vector3d>& points) const {
     try {
       return ComputeConvexHull(points);
@@ -115,13 +135,15 @@ class Decomposer {
   // surface w is an integer, well away from ½). With `stop_above`, returns as soon as one
   // sample exceeds it (enough to reject a merge).
   double HullError(const ConvexPolytope& hull, Eigen::Vector3d* where = nullptr,
-                   double stop_above = std::numeric_limits<double>::infinity()) const {
+                   double stop_above = std::numeric_limits<double>::infinity(),
+                   double ignore_below = -1.0) const {
+    if (ignore_below < 0.0) ignore_below = eps2_;
     const TriangleMesh surface = ConvexToMesh(hull);
     const auto samples = SampleSurface(surface, options_.samples_per_piece, 7);
     double worst = 0.0;
     for (const auto& s : samples) {
       const double d = query_.Distance(s);
-      if (d <= eps2_ || d <= worst) continue;
+      if (d <= ignore_below || d <= worst) continue;
       if (winding_.Evaluate(s) >= 0.5) continue;
       worst = d;
       if (where != nullptr) *where = s;
@@ -207,9 +229,10 @@ class Decomposer {
     return v / 6.0;
   }
 
-  // Greedy: merge the adjacent pair with the smallest added hull volume whose merged hull
-  // is within eps2; cached pair results are recomputed only for the merged piece.
-  void Merge() {
+  // Greedy: merge the pair (with `touching_only`, of pieces whose boxes touch) with the
+  // smallest added hull volume whose merged hull is within `budget`; cached pair results
+  // are recomputed only for the merged piece.
+  void Merge(double budget, bool touching_only) {
     struct Candidate {
       std::size_t i, j;
       double cost;
@@ -220,11 +243,11 @@ class Decomposer {
     const double tol = 1e-9 * diag_;
     auto evaluate = [&](std::size_t i, std::size_t j) {
       Candidate c{i, j, 0.0, false, true};
-      if (!Touch(pieces_[i].box, pieces_[j].box, tol)) return c;
+      if (touching_only && !Touch(pieces_[i].box, pieces_[j].box, tol)) return c;
       std::vector<Eigen::Vector3d> pts = pieces_[i].points;
       pts.insert(pts.end(), pieces_[j].points.begin(), pieces_[j].points.end());
       const ConvexPolytope hull = Hull(pts);
-      if (HullError(hull, nullptr, eps2_) > eps2_) return c;
+      if (HullError(hull, nullptr, budget, budget) > budget) return c;
       c.ok = true;
       c.cost = Volume(hull) - Volume(pieces_[i].hull) - Volume(pieces_[j].hull);
       return c;
@@ -328,12 +351,21 @@ ConvexSet ComputeBoundingConvexDecomposition(const TriangleMesh& mesh,
   stats->bounding_mesh_triangles = bounding.num_triangles();
   Decomposer decomposer(bounding, options, eps2);
   std::vector<Piece> pieces = decomposer.Run(stats);
-  ConvexSet out;
+  ConvexSet reduced;
   for (auto& piece : pieces) {
     if (piece.over_budget) ++stats->pieces_over_budget;
-    out.push_back(ReduceHull(piece.hull, eps3));
-    stats->total_vertices += out.back().num_vertices();
+    reduced.push_back(ReduceHull(piece.hull, eps3));
   }
+  stats->pieces_before_final_merge = reduced.size();
+  ConvexSet out;
+  if (options.merge && options.final_merge && reduced.size() > 1) {
+    for (auto& piece : decomposer.MergeReduced(reduced, eps2 + eps3)) {
+      out.push_back(std::move(piece.hull));
+    }
+  } else {
+    out = std::move(reduced);
+  }
+  for (const auto& hull : out) stats->total_vertices += hull.num_vertices();
   stats->pieces = out.size();
   stats->seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

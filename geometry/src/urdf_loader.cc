@@ -307,7 +307,8 @@ ConvexSet Decompose(const TriangleMesh& part, double epsilon, const PreprocessCa
   parameters.precision(17);
   parameters << "urdf-link decompose eps=" << options.epsilon << " shares=" << options.simplify_share
              << "/" << options.concavity_share << " depth=" << options.max_depth
-             << " samples=" << options.samples_per_piece << " merge=" << options.merge;
+             << " samples=" << options.samples_per_piece << " merge=" << options.merge
+             << " final_merge=" << options.final_merge;
   const CacheKey key = MakeCacheKey(repaired, parameters.str());
   if (cache) {
     if (std::optional<ConvexSet> hit = cache->LoadConvexSet(key)) {

@@ -1,8 +1,12 @@
 // Whole-robot bounding convex decomposition (issue 3, acceptance 3 and 4): UR5 and Panda
 // visual meshes at ε = 0.03 m (UR5 also at 0.01 m), reporting pieces, vertices and time; baseline in the same
-// run: the bounding mesh simplification alone (step 1 of the pipeline). Without the
+// run: the bounding mesh simplification alone (step 1 of the pipeline). Sensitivity: the
+// UR5 ε = 0.01 piece counts under small changes of the bounding mesh. Without the
 // shared data (or with KABOUM_BENCH_SMOKE) a generated torus stands in.
+#include <algorithm>
+#include <cstdint>
 #include <cstdlib>
+#include <random>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -37,11 +41,13 @@ std::vector<TriangleMesh> Robot(const std::string& folder, std::size_t* triangle
   return links;
 }
 
-void Decompose(benchmark::State& state, const std::string& folder, double epsilon) {
+void Decompose(benchmark::State& state, const std::string& folder, double epsilon,
+               bool final_merge = true) {
   std::size_t triangles = 0;
   const auto links = Robot(folder, &triangles);
   DecompositionOptions options;
   options.epsilon = epsilon;
+  options.final_merge = final_merge;
   std::size_t pieces = 0;
   std::size_t vertices = 0;
   for (auto _ : state) {
@@ -74,14 +80,92 @@ void Simplify(benchmark::State& state, const std::string& folder) {
   state.counters["bounding_mesh_vertices"] = static_cast<double>(vertices);
 }
 
+// The same link with its vertices and triangles in a seeded random order (each triangle's
+// corners rotated too, orientation kept): the same surface, a different input order for
+// the simplification's tie-breaking and therefore a slightly different bounding mesh B.
+TriangleMesh Shuffled(const TriangleMesh& mesh, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::vector<std::uint32_t> perm(mesh.vertices.size());
+  for (std::uint32_t v = 0; v < perm.size(); ++v) perm[v] = v;
+  std::shuffle(perm.begin(), perm.end(), rng);
+  TriangleMesh out;
+  out.vertices.resize(mesh.vertices.size());
+  for (std::size_t v = 0; v < perm.size(); ++v) out.vertices[perm[v]] = mesh.vertices[v];
+  out.triangles = mesh.triangles;
+  std::shuffle(out.triangles.begin(), out.triangles.end(), rng);
+  for (auto& t : out.triangles) {
+    t = {perm[t[0]], perm[t[1]], perm[t[2]]};
+    std::rotate(t.begin(), t.begin() + rng() % 3, t.end());
+  }
+  return out;
+}
+
+// Sensitivity of the piece count to small changes of B: ε₁ share 0.28 / 0.30 / 0.32 of ε,
+// and three shuffled input orders at 0.30. Counters: the pieces of each variant, their
+// min, max and spread (max − min), and the total vertices of each.
+void Sensitivity(benchmark::State& state, const std::string& folder, double epsilon) {
+  std::size_t triangles = 0;
+  const auto links = Robot(folder, &triangles);
+  struct Variant {
+    std::string name;
+    double share;
+    std::uint32_t seed;  // 0: input order
+  };
+  const std::vector<Variant> variants = {{"share_0_28", 0.28, 0},   {"share_0_30", 0.30, 0},
+                                         {"share_0_32", 0.32, 0},   {"shuffle_1", 0.30, 1},
+                                         {"shuffle_2", 0.30, 2},    {"shuffle_3", 0.30, 3}};
+  std::vector<std::vector<TriangleMesh>> inputs(4);
+  inputs[0] = links;
+  for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+    for (const auto& link : links) inputs[seed].push_back(Shuffled(link, seed));
+  }
+  std::vector<std::size_t> pieces(variants.size());
+  std::vector<std::size_t> vertices(variants.size());
+  for (auto _ : state) {
+    for (std::size_t k = 0; k < variants.size(); ++k) {
+      DecompositionOptions options;
+      options.epsilon = epsilon;
+      options.simplify_share = variants[k].share;
+      pieces[k] = 0;
+      vertices[k] = 0;
+      for (const auto& link : inputs[variants[k].seed]) {
+        const ConvexSet set = ComputeBoundingConvexDecomposition(link, options);
+        pieces[k] += set.size();
+        for (const auto& p : set) vertices[k] += p.num_vertices();
+      }
+    }
+  }
+  for (std::size_t k = 0; k < variants.size(); ++k) {
+    state.counters["pieces_" + variants[k].name] = static_cast<double>(pieces[k]);
+    state.counters["vertices_" + variants[k].name] = static_cast<double>(vertices[k]);
+  }
+  const auto [lo, hi] = std::minmax_element(pieces.begin(), pieces.end());
+  state.counters["pieces_min"] = static_cast<double>(*lo);
+  state.counters["pieces_max"] = static_cast<double>(*hi);
+  state.counters["pieces_spread"] = static_cast<double>(*hi - *lo);
+}
+
 BENCHMARK_CAPTURE(Decompose, ur5, std::string("robots/ur5/meshes/ur5/visual"), 0.03)
     ->Unit(benchmark::kSecond)->Iterations(1);
 // ε = 0.01 m: the robot model geom2 loads by default (target: whole UR5 ≤ 5 s).
 BENCHMARK_CAPTURE(Decompose, ur5_eps_0_01, std::string("robots/ur5/meshes/ur5/visual"), 0.01)
     ->Unit(benchmark::kSecond)->Iterations(1);
+// Same-run baseline: the session-3 pipeline (no merge of the reduced pieces).
+BENCHMARK_CAPTURE(Decompose, ur5_eps_0_01_no_final_merge,
+                  std::string("robots/ur5/meshes/ur5/visual"), 0.01, false)
+    ->Unit(benchmark::kSecond)->Iterations(1);
+// ε = 0.005 m: what a World with scene ε = 0.01 decomposes every link at (LinkModelEpsilon),
+// the first (uncached) daemon start.
+BENCHMARK_CAPTURE(Decompose, ur5_eps_0_005, std::string("robots/ur5/meshes/ur5/visual"), 0.005)
+    ->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(Decompose, ur5_eps_0_005_no_final_merge,
+                  std::string("robots/ur5/meshes/ur5/visual"), 0.005, false)
+    ->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK_CAPTURE(Simplify, ur5_baseline, std::string("robots/ur5/meshes/ur5/visual"))
     ->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK_CAPTURE(Decompose, panda, std::string("robots/panda/meshes/visual"), 0.03)
+    ->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(Sensitivity, ur5_eps_0_01, std::string("robots/ur5/meshes/ur5/visual"), 0.01)
     ->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <random>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -18,9 +19,10 @@ namespace kaboum::geometry {
 namespace {
 
 void ExpectDecomposition(const TriangleMesh& mesh, double eps, std::size_t max_pieces,
-                         DecompositionStats* stats_out = nullptr) {
+                         DecompositionStats* stats_out = nullptr, bool final_merge = true) {
   DecompositionOptions options;
   options.epsilon = eps;
+  options.final_merge = final_merge;
   DecompositionStats stats;
   const ConvexSet pieces = ComputeBoundingConvexDecomposition(mesh, options, &stats);
   ASSERT_FALSE(pieces.empty());
@@ -48,6 +50,25 @@ TEST(DecompositionTest, SeededBlobsAreEnclosed) {
     SCOPED_TRACE(seed);
     ExpectDecomposition(MakeBlob(3, 0.3, seed), 0.25, 60);
   }
+}
+
+TEST(DecompositionTest, FinalMergeOnlyRemovesPiecesAndStaysWithinEpsilon) {
+  // Step 5 starts from exactly the reduced pieces of the pipeline without it, never adds
+  // pieces, and its output still encloses every vertex within Hausdorff ε (torus, blobs).
+  const std::vector<TriangleMesh> meshes = {MakeTorus(1.0, 0.3, 48, 16), MakeBlob(3, 0.3, 4),
+                                            MakeBlob(3, 0.3, 5)};
+  std::size_t merged_away = 0;
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    SCOPED_TRACE(k);
+    DecompositionStats without;
+    DecompositionStats with;
+    ExpectDecomposition(meshes[k], 0.1, 60, &without, false);
+    ExpectDecomposition(meshes[k], 0.1, 60, &with, true);
+    EXPECT_EQ(with.pieces_before_final_merge, without.pieces);
+    EXPECT_LE(with.pieces, without.pieces);
+    merged_away += without.pieces - with.pieces;
+  }
+  EXPECT_GT(merged_away, 0u);
 }
 
 TEST(DecompositionTest, ThickBoxInteriorIsCovered) {

@@ -8,11 +8,13 @@
 /// into boxes until each box's piece hull is within ε₂ = concavity_share·ε of B's solid,
 /// then greedy merging of adjacent pieces while the merged hull stays within ε₂;
 /// (3) reduction of each hull with the bounding mesh algorithm (ε₃ = the rest of ε) and
-/// re-hulling. The hull of a box's piece is built from the vertices of B's triangles
+/// re-hulling; (4) greedy merging of adjacent reduced hulls while the merged hull stays
+/// within ε₂ + ε₃ of B's solid (sampled; merged hulls are not reduced again). The hull of a box's piece is built from the vertices of B's triangles
 /// clipped to the box plus the box corners inside B: for a closed B the solid B ∩ box lies
 /// in that hull (a compact set lies in the hull of its boundary, applied to the solid, its
 /// box faces and box edges), so the union of pieces encloses B ⊇ input. Errors add up:
-/// every piece point is within ε₁ + ε₂ + ε₃ = ε of the input (ε₂ is checked by sampling).
+/// every piece point is within ε₁ + ε₂ + ε₃ = ε of the input (ε₂, and ε₂ + ε₃ for step 4,
+/// are checked by sampling).
 
 #include <cstddef>
 
@@ -38,6 +40,10 @@ struct DecompositionOptions {
   std::size_t samples_per_piece = 300;
   /// Merge adjacent pieces while the merged hull stays within ε₂. Default true.
   bool merge = true;
+  /// (with merge) After the reduction, merge adjacent reduced hulls again while the merged
+  /// hull stays within ε₂ + ε₃ of the bounding mesh's solid (sampled like ε₂); merged hulls
+  /// are not reduced again. Default true.
+  bool final_merge = true;
 };
 
 /// Counts of one decomposition.
@@ -47,6 +53,7 @@ struct DecompositionStats {
   std::size_t bounding_mesh_vertices = 0;   ///< after step (1)
   std::size_t bounding_mesh_triangles = 0;
   std::size_t pieces_before_merge = 0;
+  std::size_t pieces_before_final_merge = 0;  ///< after the reduction (step 3)
   std::size_t pieces = 0;
   std::size_t total_vertices = 0;           ///< sum over pieces after reduction
   std::size_t pieces_over_budget = 0;       ///< kept at max_depth although > ε₂
