@@ -130,7 +130,8 @@ class Decomposer {
 
   // Largest distance (sampled) from the hull's surface to the bounding mesh's solid;
   // `where` receives the worst sample. Samples within eps2 of the surface need no
-  // inside test; far samples are classified with the hierarchical winding number (this is
+  // inside test; far samples are classified by FastWindingNumber::Inside (exact ray counts
+  // on a closed B, else the hierarchical winding number; this is
   // a sampled precision estimate, not part of the enclosure argument, and far from the
   // surface w is an integer, well away from ½). With `stop_above`, returns as soon as one
   // sample exceeds it (enough to reject a merge).
@@ -142,9 +143,9 @@ class Decomposer {
     const auto samples = SampleSurface(surface, options_.samples_per_piece, 7);
     double worst = 0.0;
     for (const auto& s : samples) {
+      if (query_.WithinDistance(s, std::max(ignore_below, worst))) continue;
       const double d = query_.Distance(s);
-      if (d <= ignore_below || d <= worst) continue;
-      if (winding_.Evaluate(s) >= 0.5) continue;
+      if (winding_.Inside(s)) continue;
       worst = d;
       if (where != nullptr) *where = s;
       if (worst > stop_above) break;

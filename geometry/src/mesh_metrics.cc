@@ -125,6 +125,34 @@ double MeshDistanceQuery::Distance(const Eigen::Vector3d& point) const {
   return std::sqrt(best);
 }
 
+bool MeshDistanceQuery::WithinDistance(const Eigen::Vector3d& point, double bound) const {
+  if (nodes_.empty() || !(bound >= 0.0)) return false;
+  // Box distances are lower bounds up to rounding; the slack keeps every box that could
+  // hold a triangle with sqrt(d²) <= bound (Distance returns sqrt of the smallest d²).
+  const double prune2 = bound * bound * (1.0 + 1e-9);
+  std::uint32_t stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes_[stack[--top]];
+    if (BoxDistanceSquared(point, node.lo, node.hi) > prune2) continue;
+    if (node.count > 0) {
+      for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+        const auto& t = mesh_.triangles[order_[k]];
+        const Eigen::Vector3d q = ClosestPointOnTriangle(point, mesh_.vertices[t[0]],
+                                                         mesh_.vertices[t[1]], mesh_.vertices[t[2]]);
+        if (std::sqrt((q - point).squaredNorm()) <= bound) return true;
+      }
+      continue;
+    }
+    const bool left_first = BoxDistanceSquared(point, nodes_[node.left].lo, nodes_[node.left].hi) <
+                            BoxDistanceSquared(point, nodes_[node.right].lo, nodes_[node.right].hi);
+    stack[top++] = left_first ? node.right : node.left;
+    stack[top++] = left_first ? node.left : node.right;
+  }
+  return false;
+}
+
 std::vector<Eigen::Vector3d> SampleSurface(const TriangleMesh& mesh, std::size_t count,
                                            std::uint32_t seed) {
   std::vector<Eigen::Vector3d> points = mesh.vertices;

@@ -456,6 +456,23 @@ double FastWindingNumber::Evaluate(const Eigen::Vector3d& point, std::uint32_t s
   return total / (4.0 * M_PI);
 }
 
+bool FastWindingNumber::Inside(const Eigen::Vector3d& point) const {
+  if (closed_) {
+    static const Eigen::Vector3d kDirections[4] = {
+        Eigen::Vector3d(0.5773, 0.6107, 0.5420).normalized(),
+        Eigen::Vector3d(-0.7071, 0.3162, 0.6325).normalized(),
+        Eigen::Vector3d(0.2673, -0.8018, 0.5345).normalized(),
+        Eigen::Vector3d(-0.4082, -0.4082, -0.8165).normalized()};
+    for (const Eigen::Vector3d& dir : kDirections) {
+      int crossings = 0;  // = w(point): every back-to-front crossing lowers w by one
+      if (RayCrossings(point, dir, std::numeric_limits<std::uint32_t>::max(), &crossings)) {
+        return crossings >= 1;
+      }
+    }
+  }
+  return Evaluate(point) >= 0.5;
+}
+
 std::vector<double> FastWindingNumber::BackSideWindingNumbers() const {
   std::vector<double> back(mesh_.triangles.size(), std::numeric_limits<double>::infinity());
   const auto side = [&](std::uint32_t t, const Eigen::Vector3d& n) {

@@ -1,5 +1,6 @@
 #include "kaboum/geometry/convex_decomposition.h"
 
+#include <cmath>
 #include <filesystem>
 #include <random>
 #include <vector>
@@ -69,6 +70,23 @@ TEST(DecompositionTest, FinalMergeOnlyRemovesPiecesAndStaysWithinEpsilon) {
     merged_away += without.pieces - with.pieces;
   }
   EXPECT_GT(merged_away, 0u);
+}
+
+TEST(MeshDistanceQueryTest, WithinDistanceDecidesLikeDistance) {
+  // Property: WithinDistance(p, r) == (Distance(p) <= r) at seeded random points and radii
+  // around a lumpy blob, including r equal to the distance itself and r = 0.
+  const MeshDistanceQuery query(MakeBlob(3, 0.3, 12));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.6, 1.6);
+  std::uniform_real_distribution<double> r(0.0, 0.5);
+  for (int k = 0; k < 500; ++k) {
+    const Eigen::Vector3d p(u(rng), u(rng), u(rng));
+    const double d = query.Distance(p);
+    for (double bound : {r(rng), d, std::nextafter(d, 0.0), 0.0}) {
+      EXPECT_EQ(query.WithinDistance(p, bound), d <= bound) << p.transpose() << " " << bound;
+    }
+  }
+  EXPECT_FALSE(MeshDistanceQuery(TriangleMesh{}).WithinDistance(Eigen::Vector3d::Zero(), 1.0));
 }
 
 TEST(DecompositionTest, ThickBoxInteriorIsCovered) {

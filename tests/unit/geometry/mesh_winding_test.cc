@@ -213,6 +213,29 @@ TEST(FastWindingNumberTest, TinyAndDegenerateClosedMeshes) {
   for (double b : only_degenerate.BackSideWindingNumbers()) EXPECT_TRUE(std::isinf(b));
 }
 
+TEST(FastWindingNumberTest, InsideMatchesBruteForceAtSeededPoints) {
+  // Property (oracle: brute-force solid angles): Inside(p) == (w(p) >= ½) at seeded random
+  // points around closed meshes (ray counts: two overlapping blobs, an axis-aligned box,
+  // points on the box's grid planes included) and an open one (approximation, checked
+  // where the exact w is not within 0.1 of ½).
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> u(-1.4, 1.4);
+  TriangleMesh overlapping = MakeBlob(3, 0.3, 8);
+  AppendMesh(overlapping, MakeBlob(2, 0.3, 9), Eigen::Vector3d(0.6, 0.1, 0));
+  TriangleMesh open = MakeBlob(3, 0.3, 10);
+  open.triangles.resize(open.triangles.size() - 40);
+  for (const TriangleMesh& mesh : {overlapping, MakeBox(Eigen::Vector3d(0.5, 0.5, 0.5), 2), open}) {
+    const FastWindingNumber fast(mesh);
+    for (int k = 0; k < 400; ++k) {
+      Eigen::Vector3d p(u(rng), u(rng), u(rng));
+      if (k % 4 == 0) p.x() = 0.0;  // on a symmetry plane of the box's grid
+      const double exact = WindingNumber(mesh, p);
+      if (!fast.closed() && std::abs(exact - 0.5) <= 0.1) continue;
+      EXPECT_EQ(fast.Inside(p), exact >= 0.5) << p.transpose() << " w = " << exact;
+    }
+  }
+}
+
 TEST(FastWindingNumberTest, RejectsBadInput) {
   // beta < 1 and out-of-range indices are caller errors.
   EXPECT_THROW(FastWindingNumber(MakeIcosphere(1.0, 1), 0.5), InvalidArgument);

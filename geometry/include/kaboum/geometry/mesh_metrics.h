@@ -24,6 +24,10 @@ class MeshDistanceQuery {
   explicit MeshDistanceQuery(TriangleMesh mesh);
   /// Distance from `point` to the surface (metres). Infinity for an empty mesh.
   double Distance(const Eigen::Vector3d& point) const;
+  /// Whether Distance(point) <= bound, decided exactly as that comparison would, but
+  /// usually much cheaper: boxes farther than bound are skipped and the search stops at the
+  /// first triangle within bound. False for an empty mesh.
+  bool WithinDistance(const Eigen::Vector3d& point, double bound) const;
   const TriangleMesh& mesh() const { return mesh_; }
 
  private:

@@ -38,6 +38,12 @@ class FastWindingNumber {
   double Evaluate(const Eigen::Vector3d& point,
                   std::uint32_t skip = std::numeric_limits<std::uint32_t>::max()) const;
 
+  /// Whether w(point) >= ½ (inside the mesh's solid). On a 2-cycle exact — signed crossings
+  /// of a ray from the point, in up to four fixed directions — unless every ray grazes an
+  /// edge or the point lies on (within 1e-9·diagonal of) a triangle; then, and on other
+  /// meshes, Evaluate(point) >= ½. O(log n) typical.
+  bool Inside(const Eigen::Vector3d& point) const;
+
   /// Per triangle: the winding number just behind its centroid (on the side its normal
   /// points away from), w_back(t) = w_{mesh − t}(centroid) + ½. 1 for every triangle of a
   /// closed, embedded, outward mesh; ≤ 0 behind inverted flaps; in (0, 1) for open sheets.
