@@ -346,14 +346,19 @@ double QuadricMinimum(const Problem& p) {
   return std::isfinite(value) ? std::max(value, 0.0) : 0.0;
 }
 
-// 20 bytes keep the heap cache friendly. `stamp` mixes both endpoint versions; a stale
-// entry that slips through only costs one extra evaluation (costs and the link condition
-// are recomputed on pop), it can never break enclosure. `slot` names a cached optimum
-// (re-queued entries) or is kNil.
+// Queue entries are 16 bytes (session 3: 20). `stamp` mixes both endpoint versions; a
+// stale entry that slips through only costs one extra evaluation (costs and the link
+// condition are recomputed on pop), it can never break enclosure. A re-queued entry (its
+// exact cost as key) has kCachedBit set in `b`, and its `stamp` names its cached optimum,
+// which holds the real stamp.
+constexpr std::uint32_t kCachedBit = 0x80000000u;
+
 struct Entry {
   float key;
-  std::uint32_t a, b, stamp, slot;
-  bool operator<(const Entry& o) const { return key > o.key; }  // min-heap via std heap
+  std::uint32_t stamp;
+  std::uint32_t a, b;
+  std::uint32_t B() const { return b & ~kCachedBit; }
+  bool Cached() const { return (b & kCachedBit) != 0; }
 };
 
 // The optimum of a re-queued edge, valid while neither endpoint's star changes.
@@ -361,6 +366,7 @@ struct CachedOptimum {
   Eigen::Vector3d v;
   double cost;
   std::uint32_t geom_a, geom_b;
+  std::uint32_t stamp;  // the entry's stamp (the queue entry's field names this slot)
 };
 
 double ThreadCpuSeconds() {
@@ -369,11 +375,80 @@ double ThreadCpuSeconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
+// Everything an evaluation reads about one triangle, in one cache line: its vertices,
+// whether it is alive, and its current unit normal and offset (recomputed when a vertex
+// moves).
+struct alignas(64) Tri {
+  std::array<std::uint32_t, 3> v;
+  std::uint32_t alive = 1;
+  Plane plane;
+};
+static_assert(sizeof(Tri) == 64);
+
+// Everything about one vertex, in two cache lines.
+struct alignas(64) Vert {
+  Eigen::Vector3d pos;  // relative to the bounding-box centre
+  Quadric q;            // sum of its original planes (and of contracted vertices')
+  // Its corners (3·triangle + position) are corners_[first, first + count): contiguous,
+  // so a star is read without chasing pointers; dead triangles are pruned when read.
+  std::uint32_t first = 0;
+  std::uint32_t count = 0;
+  std::uint32_t valence = 0;   // live triangles
+  std::uint32_t version = 0;   // bumped when the quadric changes (queue stamps)
+  std::uint32_t geom = 0;      // changes whenever its star changes (cached optima)
+  char alive = 0;
+  char frozen = 0;  // boundary / non-manifold / unsupported: never moved
+};
+static_assert(sizeof(Vert) == 128);
+
+// Binary min-heap by key (std heap algorithms, the same operations in the same order as
+// session 3's queue, so equal keys break the same way and the output is unchanged).
+// Branchy code wins here: the heap is far larger than L2, and predicted branches let the
+// CPU fetch the next level while the compare is pending; branch-free child selection (and
+// a 4-ary heap with one cache line per sibling group) made each level a dependent load
+// and was 10-25 % slower in CPU time although callgrind counted fewer mispredictions.
+class EntryHeap {
+ public:
+  bool empty() const { return v_.empty(); }
+  const Entry& top() const { return v_.front(); }
+  // The smallest entry after the top (the cheaper of its children), or nullptr.
+  const Entry* second() const {
+    if (v_.size() < 2) return nullptr;
+    if (v_.size() < 3) return &v_[1];
+    return v_[2].key < v_[1].key ? &v_[2] : &v_[1];
+  }
+  void reserve(std::size_t n) { v_.reserve(n); }
+  // Appends without restoring the heap order (call Heapify before the first pop).
+  void push_unordered(const Entry& e) { v_.push_back(e); }
+  void Heapify() { std::make_heap(v_.begin(), v_.end(), Later{}); }
+  void push(const Entry& e) {
+    v_.push_back(e);
+    std::push_heap(v_.begin(), v_.end(), Later{});
+  }
+  void pop() {
+    std::pop_heap(v_.begin(), v_.end(), Later{});
+    v_.pop_back();
+  }
+  // Replaces the top by `e`.
+  void replace_top(const Entry& e) {
+    std::pop_heap(v_.begin(), v_.end(), Later{});
+    v_.back() = e;
+    std::push_heap(v_.begin(), v_.end(), Later{});
+  }
+
+ private:
+  struct Later {
+    bool operator()(const Entry& x, const Entry& y) const { return x.key > y.key; }
+  };
+  std::vector<Entry> v_;
+};
+
 class Simplifier {
  public:
   Simplifier(const TriangleMesh& mesh, const BoundingMeshOptions& options)
       : options_(options) {
     const std::size_t n = mesh.vertices.size();
+    KABOUM_DEMAND(n < kCachedBit);  // queue entries keep a flag in the top bit of b
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(kInf);
     Eigen::Vector3d hi = -lo;
     for (const auto& v : mesh.vertices) {
@@ -383,38 +458,41 @@ class Simplifier {
     centre_ = 0.5 * (lo + hi);
     diag_ = (hi - lo).norm();
     tau_ = 1e-11 * diag_;
-    pos_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) pos_[i] = mesh.vertices[i] - centre_;
-    tri_ = mesh.triangles;
+    // Input numbering. A Morton-curve renumbering of vertices and triangles was measured
+    // (docs/geometry.md, session 4): callgrind's L2 misses fell, CPU time did not move.
+    verts_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) verts_[i].pos = mesh.vertices[i] - centre_;
+    tris_.resize(mesh.triangles.size());
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) tris_[t].v = mesh.triangles[t];
     if (options.direction == BoundingDirection::kInward) {
-      for (auto& t : tri_) std::swap(t[1], t[2]);
+      for (auto& t : tris_) std::swap(t.v[1], t.v[2]);
     }
-    tri_alive_.assign(tri_.size(), 1);
-    plane_.resize(tri_.size());
-    quad_.assign(n, Quadric{});
-    vfirst_.assign(n, kNil);
-    cnext_.assign(tri_.size() * 3, kNil);
-    valence_.assign(n, 0);
-    alive_.assign(n, 0);
-    version_.assign(n, 0);
     mark_.assign(n, 0);
-    geom_.assign(n, 0);
-    // Corner lists in reverse order, so each vertex lists its triangles in input order.
-    for (std::size_t tt = tri_.size(); tt-- > 0;) {
-      const auto t = static_cast<std::uint32_t>(tt);
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t v = tri_[t][k];
-        cnext_[3 * t + k] = vfirst_[v];
-        vfirst_[v] = 3 * t + k;
-        alive_[v] = 1;
-        ++valence_[v];
+    // Corner blocks (compressed rows), each vertex's triangles in index order. Every
+    // contraction appends the new vertex's block (CompactCorners bounds the pool).
+    for (const Tri& t : tris_) {
+      for (const std::uint32_t v : t.v) ++verts_[v].valence;
+    }
+    std::uint32_t offset = 0;
+    for (Vert& v : verts_) {
+      v.first = offset;
+      offset += v.valence;
+      v.alive = v.valence > 0;
+    }
+    corners_.resize(offset);
+    live_corners_ = offset;
+    corners_.reserve(2 * static_cast<std::size_t>(offset) + 64);
+    for (std::uint32_t t = 0; t < tris_.size(); ++t) {
+      for (std::uint32_t k = 0; k < 3; ++k) {
+        Vert& v = verts_[tris_[t].v[k]];
+        corners_[v.first + v.count++] = 3 * t + k;
       }
     }
-    for (std::uint32_t t = 0; t < tri_.size(); ++t) {
+    for (std::uint32_t t = 0; t < tris_.size(); ++t) {
       UpdatePlane(t);
-      const Plane& pl = plane_[t];
+      const Plane& pl = tris_[t].plane;
       if (std::isfinite(pl.d)) {
-        for (int k = 0; k < 3; ++k) quad_[tri_[t][k]].AddPlane(pl.n, pl.d);
+        for (int k = 0; k < 3; ++k) verts_[tris_[t].v[k]].q.AddPlane(pl.n, pl.d);
       }
     }
     FreezeIrregular();
@@ -430,63 +508,88 @@ class Simplifier {
   // the enclosure argument (it only covers points of {w >= 1/2} and their limits): keep them
   // where they are. Positions are still the input's (relative to centre_).
   void FreezeUnsupported(BoundingMeshStats* stats) {
-    TriangleMesh input{pos_, tri_};
+    TriangleMesh input;
+    input.vertices.reserve(verts_.size());
+    for (const Vert& v : verts_) input.vertices.push_back(v.pos);
+    input.triangles.reserve(tris_.size());
+    for (const Tri& t : tris_) input.triangles.push_back(t.v);
     const FastWindingNumber winding(std::move(input));
     const std::vector<double> back = winding.BackSideWindingNumbers();
     for (std::size_t t = 0; t < back.size(); ++t) {
       if (back[t] >= options_.unsupported_threshold) continue;
       ++stats->unsupported_triangles;
-      for (auto v : tri_[t]) frozen_[v] = 1;
+      for (auto v : tris_[t].v) verts_[v].frozen = 1;
     }
   }
 
   TriangleMesh Run(BoundingMeshStats* stats) {
     std::size_t live_vertices = 0;
-    for (std::size_t v = 0; v < alive_.size(); ++v) {
-      if (alive_[v]) {
+    for (std::size_t v = 0; v < verts_.size(); ++v) {
+      if (verts_[v].alive) {
         ++live_vertices;
-        if (frozen_[v]) ++stats->frozen_vertices;
+        if (verts_[v].frozen) ++stats->frozen_vertices;
       }
     }
     stats->input_vertices = live_vertices;
-    stats->input_triangles = tri_.size();
+    stats->input_triangles = tris_.size();
     InitialQueue();
     const double eps2 = eps2_;
     while (!heap_.empty()) {
       if (options_.target_vertices > 0 && live_vertices <= options_.target_vertices) break;
-      std::pop_heap(heap_.begin(), heap_.end());
-      const Entry e = heap_.back();
-      heap_.pop_back();
+      const Entry e = heap_.top();
+      const std::uint32_t a = e.a;
+      const std::uint32_t b = e.B();
+      // The next entry is most likely the top's cheaper child: fetch its vertex records
+      // now and its corner blocks after this evaluation (the loop waits on memory, not
+      // on arithmetic; docs/geometry.md, session 4).
+      const Entry* predicted = heap_.second();
+      const std::uint32_t next_a = predicted != nullptr ? predicted->a : a;
+      const std::uint32_t next_b = predicted != nullptr ? predicted->B() : b;
+      PrefetchVertex(next_a);
+      PrefetchVertex(next_b);
+      std::uint32_t stamp = e.stamp;
       bool cached = false;
-      if (e.slot != kNil) {
-        const CachedOptimum& k = cache_[e.slot];
-        cached = k.geom_a == geom_[e.a] && k.geom_b == geom_[e.b];
-        free_slots_.push_back(e.slot);
+      CachedOptimum optimum{};
+      if (e.Cached()) {
+        optimum = cache_[e.stamp];
+        stamp = optimum.stamp;
+        cached = optimum.geom_a == verts_[a].geom && optimum.geom_b == verts_[b].geom;
+        free_slots_.push_back(e.stamp);
       }
-      if (!alive_[e.a] || !alive_[e.b] || Stamp(e.a, e.b) != e.stamp) continue;
+      if (!verts_[a].alive || !verts_[b].alive || Stamp(a, b) != stamp) {
+        heap_.pop();
+        continue;
+      }
       if (e.key >= eps2) break;  // lower bounds (or exact costs of re-queued entries)
       ContractionPoint c;
       if (cached) {
         // Re-queued with its exact cost and neither star changed since: same optimum.
-        const CachedOptimum& k = cache_[e.slot];
         c.feasible = true;
-        c.v = k.v;
-        c.cost = k.cost;
-        GatherStar(e.a, &star_a_);
-        GatherStar(e.b, &star_b_);
+        c.v = optimum.v;
+        c.cost = optimum.cost;
+        GatherStar(a, &star_a_);
+        GatherStar(b, &star_b_);
       } else {
         // Exact cost with the current stars (they may have changed since the push).
         ++stats->evaluations;
-        c = Evaluate(e.a, e.b);
-        if (!c.feasible || c.cost >= eps2) continue;  // re-queued when a or b moves
+        c = Evaluate(a, b);
+        PrefetchCorners(next_a);
+        PrefetchCorners(next_b);
+        if (!c.feasible || c.cost >= eps2) {  // re-queued when a or b moves
+          heap_.pop();
+          continue;
+        }
         // Compare as stored (float) so an entry re-queued with its exact key is accepted
         // the next time it comes up: no ping-pong between nearly equal costs.
-        if (!heap_.empty() && static_cast<float>(c.cost) > heap_.front().key) {
-          Push(Entry{static_cast<float>(c.cost), e.a, e.b, e.stamp, CacheOptimum(e.a, e.b, c)});
+        const Entry* next = heap_.second();
+        if (next != nullptr && static_cast<float>(c.cost) > next->key) {
+          heap_.replace_top(Entry{static_cast<float>(c.cost), CacheOptimum(a, b, stamp, c), a,
+                                  b | kCachedBit});
           continue;
         }
       }
-      if (Contract(e.a, e.b, c.v)) {
+      heap_.pop();
+      if (Contract(a, b, c.v)) {
         ++stats->contractions;
         --live_vertices;
         stats->max_cost = std::max(stats->max_cost, c.cost);
@@ -499,10 +602,12 @@ class Simplifier {
 
  private:
   void UpdatePlane(std::uint32_t t) {
-    const Eigen::Vector3d& p0 = pos_[tri_[t][0]];
-    const Eigen::Vector3d n = (pos_[tri_[t][1]] - p0).cross(pos_[tri_[t][2]] - p0);
+    const Eigen::Vector3d& p0 = verts_[tris_[t].v[0]].pos;
+    const Eigen::Vector3d& p1 = verts_[tris_[t].v[1]].pos;
+    const Eigen::Vector3d& p2 = verts_[tris_[t].v[2]].pos;
+    const Eigen::Vector3d n = (p1 - p0).cross(p2 - p0);
     const double len = n.norm();
-    Plane& pl = plane_[t];
+    Plane& pl = tris_[t].plane;
     if (!(len > 1e-300)) {
       pl.n.setZero();
       pl.d = kInf;  // degenerate: no constraint (the certified side test rejects it)
@@ -517,20 +622,21 @@ class Simplifier {
   // regular iff its triangles form one closed fan, every edge to a neighbour used once in
   // each direction.
   void FreezeIrregular() {
-    frozen_.assign(pos_.size(), 0);
-    for (const auto& t : tri_) {
+    for (const Tri& tri : tris_) {
+      const auto& t = tri.v;
       if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
-        for (auto v : t) frozen_[v] = 1;
+        for (auto v : t) verts_[v].frozen = 1;
       }
     }
     std::vector<std::pair<std::uint32_t, std::uint32_t>> prev;  // (previous vertex, slot)
     std::vector<std::uint32_t> next;
-    for (std::uint32_t v = 0; v < pos_.size(); ++v) {
-      if (vfirst_[v] == kNil || frozen_[v]) continue;
+    for (std::uint32_t v = 0; v < verts_.size(); ++v) {
+      if (verts_[v].count == 0 || verts_[v].frozen) continue;
       prev.clear();
       next.clear();
-      for (std::uint32_t c = vfirst_[v]; c != kNil; c = cnext_[c]) {
-        const auto& tr = tri_[c / 3];
+      for (std::uint32_t i = 0; i < verts_[v].count; ++i) {
+        const std::uint32_t c = corners_[verts_[v].first + i];
+        const auto& tr = tris_[c / 3].v;
         const int k = static_cast<int>(c % 3);
         next.push_back(tr[(k + 1) % 3]);
         prev.emplace_back(tr[(k + 2) % 3], static_cast<std::uint32_t>(prev.size()));
@@ -566,27 +672,59 @@ class Simplifier {
         if (slot == kNil || (slot == 0 && step + 1 < next.size())) regular = false;
       }
       if (regular && slot != 0) regular = false;
-      if (!regular) frozen_[v] = 1;
+      if (!regular) verts_[v].frozen = 1;
     }
   }
 
   // Live corners around v (3·triangle + position), pruning dead ones from its list.
   void GatherStar(std::uint32_t v, std::vector<std::uint32_t>* out) {
-    out->clear();
-    std::uint32_t* link = &vfirst_[v];
-    while (*link != kNil) {
-      const std::uint32_t c = *link;
-      if (!tri_alive_[c / 3]) {
-        *link = cnext_[c];
-        continue;
-      }
-      out->push_back(c);
-      link = &cnext_[c];
+    Vert& vert = verts_[v];
+    std::uint32_t* block = corners_.data() + vert.first;
+    const std::uint32_t count = vert.count;
+    out->resize(count);
+    std::uint32_t* dst = out->data();
+    std::uint32_t live = 0;
+    for (std::uint32_t i = 0; i < count; ++i) {
+      const std::uint32_t c = block[i];
+      dst[live] = c;
+      block[live] = c;  // compacts the block in place
+      live += tris_[c / 3].alive;
     }
+    vert.count = live;
+    out->resize(live);
+  }
+
+  // Rewrites every live vertex's block into a fresh pool (amortised O(1) per appended
+  // corner: called when the pool holds 4x the corners of the live triangles, so repeated
+  // contractions into one high-valence vertex cannot make it grow quadratically).
+  void CompactCorners() {
+    std::vector<std::uint32_t> pool;
+    pool.reserve(2 * live_corners_ + 64);
+    for (Vert& v : verts_) {
+      const auto first = static_cast<std::uint32_t>(pool.size());
+      for (std::uint32_t i = 0; i < v.count; ++i) {
+        const std::uint32_t c = corners_[v.first + i];
+        if (tris_[c / 3].alive) pool.push_back(c);
+      }
+      v.first = first;
+      v.count = static_cast<std::uint32_t>(pool.size() - first);
+    }
+    corners_ = std::move(pool);
+  }
+
+  void PrefetchVertex(std::uint32_t v) const {
+    const char* p = reinterpret_cast<const char*>(&verts_[v]);
+    __builtin_prefetch(p);
+    __builtin_prefetch(p + 64);
+  }
+
+  void PrefetchCorners(std::uint32_t v) const {
+    const Vert& vert = verts_[v];
+    __builtin_prefetch(corners_.data() + vert.first);
   }
 
   bool HasVertex(std::uint32_t corner, std::uint32_t x) const {
-    const auto& tr = tri_[corner / 3];
+    const auto& tr = tris_[corner / 3].v;
     const std::uint32_t k = corner % 3;
     return tr[k == 2 ? 0 : k + 1] == x || tr[k == 0 ? 2 : k - 1] == x;
   }
@@ -596,54 +734,51 @@ class Simplifier {
   void AppendPlanes(const std::vector<std::uint32_t>& star, std::uint32_t skip) {
     for (const std::uint32_t c : star) {
       if (skip != kNil && HasVertex(c, skip)) continue;
-      const Plane& pl = plane_[c / 3];
+      const Plane& pl = tris_[c / 3].plane;
       if (std::isfinite(pl.d)) planes_.push_back(pl);
     }
   }
 
   std::uint32_t Stamp(std::uint32_t a, std::uint32_t b) const {
-    return version_[a] * 0x9E3779B1u + version_[b];
+    return verts_[a].version * 0x9E3779B1u + verts_[b].version;
   }
 
-  void Push(const Entry& e) {
-    heap_.push_back(e);
-    std::push_heap(heap_.begin(), heap_.end());
-  }
 
   // Lower-bound key of edge (a, b).
   Entry BoundEntry(std::uint32_t a, std::uint32_t b) {
-    const Problem p = MakeProblem(quad_[a], quad_[b], 0.5 * (pos_[a] + pos_[b]));
+    const Problem p = MakeProblem(verts_[a].q, verts_[b].q, 0.5 * (verts_[a].pos + verts_[b].pos));
     ++pushes_;
-    return Entry{static_cast<float>(QuadricMinimum(p)), a, b, Stamp(a, b), kNil};
+    return Entry{static_cast<float>(QuadricMinimum(p)), Stamp(a, b), a, b};
   }
 
   // Initial queue: every edge between two movable vertices once (from the triangle where
   // a < b along it), keyed by its bound.
   void InitialQueue() {
-    heap_.reserve(tri_.size() * 3 / 2);
-    for (std::uint32_t t = 0; t < tri_.size(); ++t) {
+    heap_.reserve(tris_.size() * 3 / 2);
+    for (std::uint32_t t = 0; t < tris_.size(); ++t) {
       for (int k = 0; k < 3; ++k) {
-        const std::uint32_t a = tri_[t][k];
-        const std::uint32_t b = tri_[t][(k + 1) % 3];
-        if (a >= b || frozen_[a] || frozen_[b]) continue;
+        const std::uint32_t a = tris_[t].v[k];
+        const std::uint32_t b = tris_[t].v[(k + 1) % 3];
+        if (a >= b || verts_[a].frozen || verts_[b].frozen) continue;
         const Entry e = BoundEntry(a, b);
-        if (e.key < eps2_) heap_.push_back(e);
+        if (e.key < eps2_) heap_.push_unordered(e);
       }
     }
-    std::make_heap(heap_.begin(), heap_.end());
+    heap_.Heapify();
   }
 
   // Re-keys every edge around a after a moved (a's star is in star_a_).
   void PushEdgesAround(std::uint32_t a) {
     for (const std::uint32_t c : star_a_) {
-      const std::uint32_t b = tri_[c / 3][(c % 3 + 1) % 3];
-      if (frozen_[b]) continue;
+      const std::uint32_t b = tris_[c / 3].v[(c % 3 + 1) % 3];
+      if (verts_[b].frozen) continue;
       const Entry e = BoundEntry(a, b);
-      if (e.key < eps2_) Push(e);  // an edge whose bound reaches ε² is never contracted
+      if (e.key < eps2_) heap_.push(e);  // an edge whose bound reaches ε² is never contracted
     }
   }
 
-  std::uint32_t CacheOptimum(std::uint32_t a, std::uint32_t b, const ContractionPoint& c) {
+  std::uint32_t CacheOptimum(std::uint32_t a, std::uint32_t b, std::uint32_t stamp,
+                             const ContractionPoint& c) {
     std::uint32_t slot;
     if (!free_slots_.empty()) {
       slot = free_slots_.back();
@@ -652,7 +787,7 @@ class Simplifier {
       slot = static_cast<std::uint32_t>(cache_.size());
       cache_.emplace_back();
     }
-    cache_[slot] = CachedOptimum{c.v, c.cost, geom_[a], geom_[b]};
+    cache_[slot] = CachedOptimum{c.v, c.cost, verts_[a].geom, verts_[b].geom, stamp};
     return slot;
   }
 
@@ -663,7 +798,7 @@ class Simplifier {
     planes_.clear();
     AppendPlanes(star_a_, kNil);
     AppendPlanes(star_b_, a);
-    const Problem p = MakeProblem(quad_[a], quad_[b], 0.5 * (pos_[a] + pos_[b]));
+    const Problem p = MakeProblem(verts_[a].q, verts_[b].q, 0.5 * (verts_[a].pos + verts_[b].pos));
     ContractionPoint c = Optimise(p, planes_.data(), static_cast<int>(planes_.size()), tau_);
     if (c.enumerated) ++fallbacks_;
     return c;
@@ -671,10 +806,10 @@ class Simplifier {
 
   // Shewchuk's orient3d error bound: is v provably on the outer side of triangle t?
   bool ProvablyOutside(std::uint32_t t, const Eigen::Vector3d& v) const {
-    const auto& tr = tri_[t];
-    const Eigen::Vector3d e1 = pos_[tr[1]] - pos_[tr[0]];
-    const Eigen::Vector3d e2 = pos_[tr[2]] - pos_[tr[0]];
-    const Eigen::Vector3d e3 = v - pos_[tr[0]];
+    const auto& tr = tris_[t].v;
+    const Eigen::Vector3d e1 = verts_[tr[1]].pos - verts_[tr[0]].pos;
+    const Eigen::Vector3d e2 = verts_[tr[2]].pos - verts_[tr[0]].pos;
+    const Eigen::Vector3d e3 = v - verts_[tr[0]].pos;
     const double det = e1.cross(e2).dot(e3);
     const Eigen::Vector3d a1 = e1.cwiseAbs();
     const Eigen::Vector3d a2 = e2.cwiseAbs();
@@ -689,13 +824,13 @@ class Simplifier {
   // Moving corner c's vertex to v keeps its triangle non-degenerate and turns its normal
   // by at most max_normal_turn.
   bool KeepsOrientation(std::uint32_t c, const Eigen::Vector3d& v) const {
-    const auto& tr = tri_[c / 3];
+    const auto& tr = tris_[c / 3].v;
     const std::uint32_t k = c % 3;
-    const Eigen::Vector3d& p1 = pos_[tr[k == 2 ? 0 : k + 1]];
-    const Eigen::Vector3d& p2 = pos_[tr[k == 0 ? 2 : k - 1]];
+    const Eigen::Vector3d& p1 = verts_[tr[k == 2 ? 0 : k + 1]].pos;
+    const Eigen::Vector3d& p2 = verts_[tr[k == 0 ? 2 : k - 1]].pos;
     const Eigen::Vector3d new_n = (p1 - v).cross(p2 - v);
     const double nn = new_n.norm();
-    return nn > 1e-20 * diag_ * diag_ && new_n.dot(plane_[c / 3].n) >= cos_turn_ * nn;
+    return nn > 1e-20 * diag_ * diag_ && new_n.dot(tris_[c / 3].plane.n) >= cos_turn_ * nn;
   }
 
   // Contracts b into a at v if the link condition, the certified side test and the
@@ -708,14 +843,14 @@ class Simplifier {
       stamp_ = 1;
     }
     for (const std::uint32_t c : star_a_) {
-      for (const auto x : tri_[c / 3]) mark_[x] = stamp_;
+      for (const auto x : tris_[c / 3].v) mark_[x] = stamp_;
     }
     int shared = 0;
     std::uint32_t opposite[2] = {kNil, kNil};
     std::uint32_t dead[2] = {kNil, kNil};
     int common = 0;
     for (const std::uint32_t c : star_b_) {
-      const auto& tr = tri_[c / 3];
+      const auto& tr = tris_[c / 3].v;
       const std::uint32_t k = c % 3;
       const std::uint32_t x1 = tr[k == 2 ? 0 : k + 1];
       const std::uint32_t x2 = tr[k == 0 ? 2 : k - 1];
@@ -734,7 +869,7 @@ class Simplifier {
       }
     }
     if (shared != 2 || common != 2 || opposite[0] == opposite[1]) return false;
-    if (valence_[opposite[0]] <= 3 || valence_[opposite[1]] <= 3) return false;
+    if (verts_[opposite[0]].valence <= 3 || verts_[opposite[1]].valence <= 3) return false;
     // Certified side test: v' must be on the outer side of every star triangle in exact
     // arithmetic, not only of the rounded unit planes the optimiser used (slivers have
     // badly rounded normals). This is what the enclosure proof needs: every tetrahedron
@@ -754,26 +889,35 @@ class Simplifier {
     }
     // Apply: b merges into a at v.
     ++tick_;
-    tri_alive_[dead[0]] = 0;
-    tri_alive_[dead[1]] = 0;
-    --valence_[opposite[0]];
-    --valence_[opposite[1]];
-    valence_[a] = valence_[a] + valence_[b] - 4;
-    for (const std::uint32_t c : star_b_) {
-      if (!tri_alive_[c / 3]) continue;
-      tri_[c / 3][c % 3] = a;
-      cnext_[c] = vfirst_[a];
-      vfirst_[a] = c;
+    tris_[dead[0]].alive = 0;
+    tris_[dead[1]].alive = 0;
+    live_corners_ -= 6;
+    --verts_[opposite[0]].valence;
+    --verts_[opposite[1]].valence;
+    verts_[a].valence = verts_[a].valence + verts_[b].valence - 4;
+    // a's new block, appended to the pool: b's live corners (now a's), last first, then a's.
+    const auto first = static_cast<std::uint32_t>(corners_.size());
+    for (auto it = star_b_.rbegin(); it != star_b_.rend(); ++it) {
+      const std::uint32_t c = *it;
+      if (!tris_[c / 3].alive) continue;
+      tris_[c / 3].v[c % 3] = a;
+      corners_.push_back(c);
     }
-    vfirst_[b] = kNil;
-    alive_[b] = 0;
-    pos_[a] = v;
-    quad_[a] += quad_[b];
-    ++version_[a];
-    GatherStar(a, &star_a_);
+    for (const std::uint32_t c : star_a_) {
+      if (tris_[c / 3].alive) corners_.push_back(c);
+    }
+    star_a_.assign(corners_.begin() + first, corners_.end());
+    verts_[a].first = first;
+    verts_[a].count = static_cast<std::uint32_t>(corners_.size() - first);
+    verts_[b].count = 0;
+    if (corners_.size() > 4 * live_corners_ + 1024) CompactCorners();
+    verts_[b].alive = 0;
+    verts_[a].pos = v;
+    verts_[a].q += verts_[b].q;
+    ++verts_[a].version;
     for (const std::uint32_t c : star_a_) {
       UpdatePlane(c / 3);
-      for (const auto x : tri_[c / 3]) geom_[x] = tick_;  // their stars changed
+      for (const auto x : tris_[c / 3].v) verts_[x].geom = tick_;  // their stars changed
     }
     // Only a's quadric changed, so only edges around a get new keys; other edges whose
     // star changed keep their keys as priorities and get their exact cost when popped.
@@ -783,15 +927,15 @@ class Simplifier {
 
   TriangleMesh Extract(BoundingMeshStats* stats) {
     TriangleMesh out;
-    std::vector<std::uint32_t> index(pos_.size(), kNil);
-    for (std::uint32_t t = 0; t < tri_.size(); ++t) {
-      if (!tri_alive_[t]) continue;
+    std::vector<std::uint32_t> index(verts_.size(), kNil);
+    for (std::uint32_t t = 0; t < tris_.size(); ++t) {
+      if (!tris_[t].alive) continue;
       std::array<std::uint32_t, 3> tr;
       for (int k = 0; k < 3; ++k) {
-        const std::uint32_t v = tri_[t][k];
+        const std::uint32_t v = tris_[t].v[k];
         if (index[v] == kNil) {
           index[v] = static_cast<std::uint32_t>(out.vertices.size());
-          out.vertices.push_back(pos_[v] + centre_);
+          out.vertices.push_back(verts_[v].pos + centre_);
         }
         tr[k] = index[v];
       }
@@ -809,21 +953,16 @@ class Simplifier {
   double tau_ = 0;
   double cos_turn_ = 0;
   double eps2_ = 0;
-  std::vector<Eigen::Vector3d> pos_;
-  std::vector<std::array<std::uint32_t, 3>> tri_;
-  std::vector<Plane> plane_;  // per triangle: current unit normal and offset
-  std::vector<char> tri_alive_;
-  std::vector<Quadric> quad_;
-  std::vector<std::uint32_t> vfirst_, cnext_;  // vertex → corner linked lists
-  std::vector<std::uint32_t> valence_;         // live triangles per vertex
-  std::vector<char> alive_, frozen_;
-  std::vector<std::uint32_t> version_, mark_;
-  std::vector<std::uint32_t> geom_;  // per vertex: changes whenever its star changes
+  std::vector<Vert> verts_;
+  std::vector<Tri> tris_;
+  std::vector<std::uint32_t> mark_;
+  std::vector<std::uint32_t> corners_;  // pool of per-vertex corner blocks (Vert::first)
+  std::size_t live_corners_ = 0;        // 3 x live triangles
   std::uint32_t stamp_ = 0;
   std::uint32_t tick_ = 0;  // contractions so far (< vertex count: never wraps)
   std::vector<std::uint32_t> star_a_, star_b_;  // scratch: corners around a and b
   std::vector<Plane> planes_;                   // scratch: constraint planes
-  std::vector<Entry> heap_;
+  EntryHeap heap_;
   std::vector<CachedOptimum> cache_;
   std::vector<std::uint32_t> free_slots_;
   std::size_t fallbacks_ = 0;
