@@ -2,11 +2,9 @@
 
 #include <malloc.h>
 
-#include <cstdio>
 #include <deque>
 #include <fstream>
 #include <map>
-#include <random>
 #include <set>
 #include <sstream>
 
@@ -62,17 +60,6 @@ class BoundedKeySet {
   std::set<Key> keys_;
   std::deque<Key> order_;
 };
-
-// "<executor_id>#<16 random hex digits>": the DDS key of this process's status and sensing
-// samples, distinct for every executor process (two executors configured with the same id
-// never write the same instance).
-std::string MakeSource(const std::string& executor_id) {
-  std::random_device rd;
-  const std::uint64_t nonce = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(nonce));
-  return executor_id + "#" + hex;
-}
 
 // The ExecutionStatus instances of one executor: kSlots request slots, each with the step
 // indices its request used. A request takes the next slot (request sequence modulo
@@ -182,7 +169,7 @@ class Service {
   // The step statuses of the last StatusSlots::kSlots - 1 (64) finished requests stay
   // durable; older ones are overwritten (bounded DDS instances, see StatusSlots).
   StatusSlots slots_;
-  const std::string source_ = MakeSource(options_.executor_id);
+  const std::string source_ = protocol::ProcessSource(options_.executor_id);
 
   void AppendJournal(const json& line) {
     if (journal_path_.empty()) return;
@@ -214,6 +201,7 @@ class Service {
   // Takes every available branch and status sample into runs_.
   void Poll() {
     for (auto& b : branches_.Take(256)) {
+      if (b.request_id.empty()) continue;  // a vacated daemon slot
       const Key key{b.client_id, b.request_id};
       if (finished_.count(key)) continue;
       json branch;

@@ -1,7 +1,9 @@
 #include "kaboum/protocol/dds.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
+#include <random>
 #include <thread>
 
 #include "kaboum/common/error.h"
@@ -64,6 +66,14 @@ std::string_view ToString(StepState state) {
   return "unknown";
 }
 
+std::string ProcessSource(const std::string& name) {
+  std::random_device rd;
+  const std::uint64_t nonce = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(nonce));
+  return name + "#" + hex;
+}
+
 std::int64_t SteadyNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -107,28 +117,30 @@ PlanRequest Codec<PlanRequest>::FromWire(const Wire& w) {
           F(w.scene_hash), F(w.scene_inline), F(w.options_json)};
 }
 kaboum_wire_PlanStatus Codec<PlanStatus>::ToWire(const PlanStatus& m) {
-  return {S(m.client_id), S(m.request_id), static_cast<int32_t>(m.state), S(m.phase),
-          m.progress,     S(m.reason),     S(m.message),                  S(m.stats_json),
-          m.stamp_ns};
+  return {S(m.source),    m.slot,          S(m.client_id), S(m.request_id),
+          static_cast<int32_t>(m.state),   S(m.phase),     m.progress,
+          S(m.reason),    S(m.message),    S(m.stats_json), m.stamp_ns};
 }
 PlanStatus Codec<PlanStatus>::FromWire(const Wire& w) {
   return {F(w.client_id), F(w.request_id), static_cast<RequestState>(w.state), F(w.phase),
           w.progress,     F(w.reason),     F(w.message),                       F(w.stats_json),
-          w.stamp_ns};
+          w.stamp_ns,     F(w.source),     w.slot};
 }
 kaboum_wire_PlanResult Codec<PlanResult>::ToWire(const PlanResult& m) {
-  return {S(m.client_id), S(m.request_id), m.found, S(m.plan_json), S(m.stats_json)};
+  return {S(m.source),   m.slot,          S(m.client_id), S(m.request_id),
+          m.found,       S(m.plan_json),  S(m.stats_json)};
 }
 PlanResult Codec<PlanResult>::FromWire(const Wire& w) {
-  return {F(w.client_id), F(w.request_id), w.found, F(w.plan_json), F(w.stats_json)};
+  return {F(w.client_id), F(w.request_id), w.found, F(w.plan_json), F(w.stats_json),
+          F(w.source),    w.slot};
 }
 kaboum_wire_PlanBranch Codec<PlanBranch>::ToWire(const PlanBranch& m) {
-  return {S(m.client_id), S(m.request_id),  m.branch_id,
-          m.epoch,        S(m.branch_json), S(m.context_json)};
+  return {S(m.source),    m.slot,          S(m.client_id),   S(m.request_id),
+          m.branch_id,    m.epoch,         S(m.branch_json), S(m.context_json)};
 }
 PlanBranch Codec<PlanBranch>::FromWire(const Wire& w) {
-  return {F(w.client_id), F(w.request_id),  w.branch_id,
-          w.epoch,        F(w.branch_json), F(w.context_json)};
+  return {F(w.client_id), F(w.request_id),  w.branch_id,    w.epoch,
+          F(w.branch_json), F(w.context_json), F(w.source), w.slot};
 }
 kaboum_wire_SensingUpdate Codec<SensingUpdate>::ToWire(const SensingUpdate& m) {
   return {S(m.source),  S(m.client_id), S(m.request_id), S(m.node_id),
@@ -168,10 +180,12 @@ Command Codec<Command>::FromWire(const Wire& w) {
   return {F(w.client_id), F(w.command_id), F(w.verb), F(w.args_json)};
 }
 kaboum_wire_Reply Codec<Reply>::ToWire(const Reply& m) {
-  return {S(m.client_id), S(m.command_id), m.ok, S(m.message), S(m.body_json)};
+  return {S(m.source), m.slot, S(m.client_id), S(m.command_id), m.ok, S(m.message),
+          S(m.body_json)};
 }
 Reply Codec<Reply>::FromWire(const Wire& w) {
-  return {F(w.client_id), F(w.command_id), w.ok, F(w.message), F(w.body_json)};
+  return {F(w.client_id), F(w.command_id), w.ok, F(w.message), F(w.body_json), F(w.source),
+          w.slot};
 }
 
 dds_qos_t* MakeQos(QosProfile profile) {

@@ -92,6 +92,27 @@ struct Daemon::Impl {
     bool executor_lost = false;  // marked while the executor's liveliness is lost
     Clock::time_point executor_lost_at;  // when it was marked
     json stats = json::object();
+    std::uint32_t slot = 0;          // DDS key of its status, result and branches
+    std::size_t max_branches = 0;    // most branches of any epoch (instances to vacate)
+  };
+
+  // DDS key slots of the daemon's messages: the lowest free one is taken, released ones are
+  // reused, so the instances the daemon creates are bounded by the retained requests
+  // (replies) at any time — Cyclone DDS 0.10.2 never frees an unregistered instance
+  // (docs/deploy.md, Soak). Precondition for both: mu held.
+  class SlotPool {
+   public:
+    std::uint32_t Take() {
+      if (free_.empty()) return next_++;
+      const std::uint32_t slot = *free_.begin();
+      free_.erase(free_.begin());
+      return slot;
+    }
+    void Release(std::uint32_t slot) { free_.insert(slot); }
+
+   private:
+    std::uint32_t next_ = 0;
+    std::set<std::uint32_t> free_;
   };
 
   ServerConfig config;
@@ -111,14 +132,17 @@ struct Daemon::Impl {
   protocol::Writer<protocol::PlanBranch> branch_writer{participant};
   protocol::Writer<protocol::Reply> reply_writer{participant};
   protocol::WaitSet waitset{participant};
+  const std::string source = protocol::ProcessSource("kaboumd");
 
   mutable std::mutex mu;
   std::condition_variable cv;
   std::map<Key, std::shared_ptr<Entry>> entries;
   std::deque<std::shared_ptr<Entry>> queue;
   std::deque<Key> finished;  // terminal entries, oldest first (finished_retention)
-  std::deque<Key> rejected_keys;  // rejections without an entry, oldest first (same bound)
-  std::deque<Key> replies;  // command reply instances, oldest first (same bound)
+  SlotPool request_slots;  // status / result / branch instances (entries and rejections)
+  SlotPool reply_slots;
+  std::deque<std::uint32_t> rejected_slots;  // rejections without an entry, oldest first (same bound)
+  std::deque<std::uint32_t> replies;  // command reply slots, oldest first (same bound)
   std::size_t executors_alive = 0;
   bool stopping = false;
   std::atomic<bool> ready{false};
@@ -168,7 +192,32 @@ struct Daemon::Impl {
     s.message = message;
     s.stats_json = e.stats.dump();
     s.stamp_ns = protocol::SteadyNowNs();
+    s.source = source;
+    s.slot = e.slot;
     status_writer.Write(s);
+  }
+
+  // Overwrites the status, result and `branches` branch instances of `slot` with samples
+  // without a request (readers match by request id, so the old request is gone for late
+  // joiners) and frees the slot. Precondition: mu held.
+  void VacateLocked(std::uint32_t slot, std::size_t branches) {
+    protocol::PlanBranch b;
+    b.source = source;
+    b.slot = slot;
+    for (std::uint32_t id = 0; id < branches; ++id) {
+      b.branch_id = id;
+      branch_writer.Write(b);
+    }
+    protocol::PlanResult r;
+    r.source = source;
+    r.slot = slot;
+    result_writer.Write(r);
+    protocol::PlanStatus s;
+    s.source = source;
+    s.slot = slot;
+    s.stamp_ns = protocol::SteadyNowNs();
+    status_writer.Write(s);
+    request_slots.Release(slot);
   }
 
   // Moves an entry to `state`; terminal states are final (later transitions are ignored).
@@ -197,9 +246,9 @@ struct Daemon::Impl {
     }
   }
 
-  // Drops the oldest finished requests beyond finished_retention: their entries and their
-  // durable DDS instances (status, result, branches), so a long-running daemon's memory
-  // stays bounded. Precondition: mu held.
+  // Drops the oldest finished requests beyond finished_retention: their entries, and their
+  // durable DDS instances (status, result, branches) are vacated for the next request, so
+  // a long-running daemon's memory stays bounded. Precondition: mu held.
   void ForgetOldLocked() {
     while (finished.size() > config.limits.finished_retention) {
       const Key key = finished.front();
@@ -207,21 +256,18 @@ struct Daemon::Impl {
       auto it = entries.find(key);
       if (it == entries.end()) continue;
       const Entry& e = *it->second;
-      for (std::uint32_t b = 0; b < e.branches.size(); ++b) {
-        branch_writer.Dispose({key.first, key.second, b, e.epoch, "", ""});
-      }
-      result_writer.Dispose({key.first, key.second, false, "", ""});
-      status_writer.Dispose({key.first, key.second, e.state, "", 0.0, "", "", "", 0});
+      VacateLocked(e.slot, e.max_branches);
       entries.erase(it);
       ++counters.forgotten;
     }
   }
 
-  // A rejection for a message whose key has no entry: only a status is published. Those
-  // keys are kept (and their status instances unregistered) like finished requests, so a
+  // A rejection for a message whose key has no entry: only a status is published, on a
+  // slot of its own. Those are kept (and their slots vacated) like finished requests, so a
   // peer that sends bad messages cannot grow the daemon's durable history.
   void RejectKey(const std::string& client_id, const std::string& request_id,
                  std::string_view why, const std::string& message) {
+    std::lock_guard lock(mu);
     protocol::PlanStatus s;
     s.client_id = client_id;
     s.request_id = request_id;
@@ -231,17 +277,15 @@ struct Daemon::Impl {
     s.reason = std::string(why);
     s.message = message;
     s.stamp_ns = protocol::SteadyNowNs();
+    s.source = source;
+    s.slot = request_slots.Take();
     status_writer.Write(s);
-    std::lock_guard lock(mu);
     ++counters.rejected;
     spdlog::warn("rejected {}/{}: {}: {}", client_id, request_id, why, message);
-    rejected_keys.emplace_back(client_id, request_id);
-    while (rejected_keys.size() > config.limits.finished_retention) {
-      const Key& old = rejected_keys.front();
-      if (!entries.count(old)) {
-        status_writer.Dispose({old.first, old.second, RequestState::kRejected, "", 0.0, "", "", "", 0});
-      }
-      rejected_keys.pop_front();
+    rejected_slots.push_back(s.slot);
+    while (rejected_slots.size() > config.limits.finished_retention) {
+      VacateLocked(rejected_slots.front(), 0);
+      rejected_slots.pop_front();
     }
   }
 
@@ -287,6 +331,7 @@ struct Daemon::Impl {
       return;
     }
     auto e = std::make_shared<Entry>();
+    e->slot = request_slots.Take();
     e->request = r;
     e->options = check.options;
     e->time_limit_s = check.time_limit_s;
@@ -340,6 +385,8 @@ struct Daemon::Impl {
     b.request_id = e.request.request_id;
     b.branch_id = id;
     b.epoch = e.epoch;
+    b.source = source;
+    b.slot = e.slot;
     b.branch_json = e.branches[id].dump();
     if (id == 0 && e.scene) b.context_json = e.scene->execution.dump();
     if (id == 0 && !e.scene) b.context_json = json::object().dump();
@@ -410,12 +457,19 @@ struct Daemon::Impl {
     r.ok = ok;
     r.message = message;
     r.body_json = body.is_null() ? "" : body.dump();
-    reply_writer.Write(r);
-    // Each command is a new reply instance: keep the last finished_retention of them.
+    // Each reply takes a slot: the last finished_retention of them stay durable, older
+    // slots are vacated and reused.
     std::lock_guard lock(mu);
-    replies.emplace_back(c.client_id, c.command_id);
+    r.source = source;
+    r.slot = reply_slots.Take();
+    reply_writer.Write(r);
+    replies.push_back(r.slot);
     while (replies.size() > config.limits.finished_retention) {
-      reply_writer.Dispose({replies.front().first, replies.front().second, false, "", ""});
+      protocol::Reply vacant;
+      vacant.source = source;
+      vacant.slot = replies.front();
+      reply_writer.Write(vacant);
+      reply_slots.Release(replies.front());
       replies.pop_front();
     }
   }
@@ -697,6 +751,7 @@ struct Daemon::Impl {
       e.stats["epoch"] = e.epoch;
     }
     e.branches = protocol::SplitIntoBranches(out.tree);
+    e.max_branches = std::max(e.max_branches, e.branches.size());
     AttachMotions(e.branches, out.motions);
     protocol::PlanResult result;
     result.client_id = e.request.client_id;
@@ -704,6 +759,8 @@ struct Daemon::Impl {
     result.found = true;
     result.plan_json = out.tree.dump();
     result.stats_json = e.stats.dump();
+    result.source = source;
+    result.slot = e.slot;
     result_writer.Write(result);
     if (!e.options.execute) {
       SetStateLocked(e, RequestState::kSucceeded, "done", "", "plan found");

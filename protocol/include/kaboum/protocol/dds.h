@@ -22,6 +22,11 @@
 
 namespace kaboum::protocol {
 
+/// "<name>#<16 random hex digits>" (std::random_device): the `source` key of a process's
+/// status samples (messages.h), distinct for every process, so two processes configured
+/// with the same name never write the same DDS instance. Call once per process and keep it.
+std::string ProcessSource(const std::string& name);
+
 /// One DDS domain participant. Creates the Cyclone domain from config.xml if the process
 /// has not done so yet (several Participants of one process share it).
 class Participant {

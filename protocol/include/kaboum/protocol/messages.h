@@ -76,7 +76,10 @@ struct PlanRequest {
   std::string options_json;  ///< see server RequestOptions; "" = defaults
 };
 
-/// Daemon -> clients (durable, last value per request).
+/// Daemon -> clients (durable, last value per request). The DDS key of the daemon's
+/// messages (PlanStatus, PlanResult, PlanBranch, Reply) is (source, slot[, branch_id]), a
+/// bounded set per daemon process (kaboum_wire.idl); match samples by client_id and
+/// request_id (command_id). A sample with an empty request_id vacates a slot.
 struct PlanStatus {
   std::string client_id;
   std::string request_id;
@@ -87,6 +90,8 @@ struct PlanStatus {
   std::string message;
   std::string stats_json;
   std::int64_t stamp_ns = 0;
+  std::string source;      ///< DDS key: the daemon process ("kaboumd#<random hex>")
+  std::uint32_t slot = 0;  ///< DDS key: the request's slot
 };
 
 /// Daemon -> clients: the full plan tree (plan_tree.h JSON) once planning finished.
@@ -96,6 +101,8 @@ struct PlanResult {
   bool found = false;
   std::string plan_json;
   std::string stats_json;
+  std::string source;      ///< DDS key: the daemon process
+  std::uint32_t slot = 0;  ///< DDS key: the slot
 };
 
 /// Daemon -> executor: one branch (plan_tree.h, `Branch`) of a request's plan.
@@ -106,6 +113,8 @@ struct PlanBranch {
   std::uint32_t epoch = 0;
   std::string branch_json;
   std::string context_json;
+  std::string source;      ///< DDS key: the daemon process
+  std::uint32_t slot = 0;  ///< DDS key: the slot
 };
 
 /// Executor -> daemon: a sensing outcome ("true"/"false") or a failed step ("failed").
@@ -173,6 +182,8 @@ struct Reply {
   bool ok = false;
   std::string message;
   std::string body_json;
+  std::string source;      ///< DDS key: the daemon process
+  std::uint32_t slot = 0;  ///< DDS key: the slot
 };
 
 /// Nanoseconds of std::chrono::steady_clock (comparable between processes of one machine).
