@@ -228,8 +228,10 @@ void FastWindingNumber::BuildRayTree() {
     }
     std::uint64_t code = 0;
     for (int k = 0; k < 3; ++k) {
-      const auto q = static_cast<std::uint64_t>((centroids_[t][k] - centre_box.lo[k]) * scale[k]);
-      code |= SpreadBits(std::min<std::uint64_t>(q, 2097151)) << k;
+      // Clamped before the conversion (a NaN or out-of-range double must not reach it).
+      const double x = (centroids_[t][k] - centre_box.lo[k]) * scale[k];
+      const std::uint64_t q = x > 0.0 ? (x < 2097151.0 ? static_cast<std::uint64_t>(x) : 2097151) : 0;
+      code |= SpreadBits(q) << k;
     }
     order.emplace_back(code, t);
   }
