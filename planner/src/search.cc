@@ -226,6 +226,7 @@ class Searcher {
       int action;
       bool expandable;
       std::vector<int> helpful;
+      int depth;
     };
     std::vector<int> helpful;
     while (true) {
@@ -258,6 +259,12 @@ class Searcher {
       std::vector<Item> items;
       std::unordered_map<std::size_t, std::vector<int>> seen;
       int found = -1;
+      // A state that branches on a sensed outcome (progress unless worse: branching only
+      // adds knowledge) is taken only when no non-branching state of its layer is strictly
+      // better: a deterministic action done before a branch appears once in the plan tree,
+      // after it once per outcome. Among the layer's branches, the one whose hardest
+      // outcome has the largest h: work done near the root is copied into fewer branches.
+      int branching = -1, branching_worst = 0;
       // This step's states are freed when it ends: so is their share of the memory limit.
       struct Release {
         std::uint64_t* memory;
@@ -265,9 +272,10 @@ class Searcher {
         ~Release() { *memory -= bytes; }
       } step_bytes{&memory_};
       // Breadth-first over helpful actions for a strictly better state.
-      items.push_back({s, -1, -1, true, helpful});
+      items.push_back({s, -1, -1, true, helpful, 0});
       seen[s.Hash()].push_back(0);
       for (std::size_t q = 0; q < items.size() && found < 0; ++q) {
+        if (branching >= 0 && items[q].depth >= items[static_cast<std::size_t>(branching)].depth) break;
         if (!items[q].expandable) continue;
         CheckLimits();
         ++stats_.expansions;
@@ -297,12 +305,50 @@ class Searcher {
           const bool pending = !goal && PendingBranch(y, nullptr);
           bucket.push_back(static_cast<int>(items.size()));
           items.push_back({std::move(y), static_cast<int>(q), a, !pending && hy < RelaxedHeuristic::kInfinity,
-                           std::move(yh)});
+                           std::move(yh), items[q].depth + 1});
           memory_ += items.back().state.bytes();
           step_bytes.bytes += items.back().state.bytes();
           // A state that branches on a sensed outcome counts as progress unless it is
           // worse: branching only adds knowledge.
-          if (goal || hy < h0 || (pending && hy <= h0)) {
+          if (goal || (hy < h0 && !pending)) {
+            found = static_cast<int>(items.size()) - 1;
+            break;
+          }
+          if (pending && hy <= h0) {
+            Move outcomes;
+            PendingBranch(items.back().state, &outcomes);
+            int worst = 0;
+            for (const KState& c : outcomes.children) {
+              ++stats_.evaluations;
+              worst = std::max(worst, IsGoal(c) ? 0 : heur.Evaluate(c, nullptr));
+            }
+            if (branching < 0 || worst > branching_worst) {
+              branching = static_cast<int>(items.size()) - 1;
+              branching_worst = worst;
+            }
+          }
+        }
+      }
+      if (found < 0 && branching >= 0) {
+        // Only a branch makes progress over the helpful actions (the relaxation may point
+        // at an action blocked by a precondition it ignores, e.g. a place that is not
+        // free): before branching, any applicable action of s that is strictly better
+        // without branching is taken instead.
+        found = branching;
+        for (std::size_t a = 0; a < model_.actions().size(); ++a) {
+          const GroundAction& act = model_.actions()[a];
+          if (std::find(helpful.begin(), helpful.end(), static_cast<int>(a)) != helpful.end() ||
+              !eval_.Applicable(act, s))
+            continue;
+          KState y = eval_.Apply(act, s);
+          if (y.inconsistent || PendingBranch(y, nullptr)) continue;
+          ++stats_.generated;
+          const bool goal = IsGoal(y);
+          if (!goal) ++stats_.evaluations;
+          if (goal || heur.Evaluate(y, nullptr) < h0) {
+            memory_ += y.bytes();
+            step_bytes.bytes += y.bytes();
+            items.push_back({std::move(y), 0, static_cast<int>(a), false, {}, 1});
             found = static_cast<int>(items.size()) - 1;
             break;
           }

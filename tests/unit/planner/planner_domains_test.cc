@@ -184,3 +184,39 @@ TEST(PlannerDomains, StackedGreedyMatchesBreadthFirstLength) {
 
 }  // namespace
 }  // namespace kaboum::planner
+
+namespace kaboum::planner {
+namespace {
+
+TEST(PlannerDomains, GreedyContingentTreeAsSmallAsBreadthFirstOnBartender) {
+  // The four-bottle BARTENDER of scenarios/bartender with table externs (no slot blocks
+  // another): greedy best-first's tree (16 branches) is as small as breadth-first's. It
+  // puts a held bottle down before sensing the next one (an action before a branch is one
+  // node, after it one per outcome) even where the relaxed plan's helpful put-down targets
+  // an occupied slot, and senses the left bottles (four actions each: hand-over) first.
+  const auto dir = kaboum::testing::SourceDir() / "scenarios" / "bartender";
+  const Task task = LoadTask((dir / "domain.kab").string(), (dir / "problem.kab").string());
+  ExternRegistry externs;
+  const auto dishwasher = [](const std::string& l) { return l.rfind("dw", 0) == 0; };
+  externs.RegisterPredicate("isReachable", [&](std::span<const std::string> a) {
+    const std::string& l = a[0];
+    if (l == "loc4" || l == "loc5") return true;
+    if (l == "loc0" || l == "loc1") return a[1] == "robotleft";
+    return a[1] == "robotright";
+  });
+  externs.RegisterPredicate("graspMotionCollides", [](std::span<const std::string>) { return false; });
+  externs.RegisterPredicate("placeMotionCollides", [](std::span<const std::string>) { return false; });
+  externs.RegisterPredicate("includes",
+                            [&](std::span<const std::string> a) { return a[0] == "dishwasher" && dishwasher(a[1]); });
+  SearchOptions bfs;
+  bfs.algorithm = SearchAlgorithm::kBreadthFirst;
+  const PlanResult b = PlanAndValidate(task, externs, bfs);
+  const PlanResult g = PlanAndValidate(task, externs);
+  ASSERT_EQ(b.status, PlanStatus::kSolved);
+  ASSERT_EQ(g.status, PlanStatus::kSolved);
+  EXPECT_EQ(g.plan.num_leaves(), 16u);
+  EXPECT_EQ(g.plan.num_actions(), b.plan.num_actions()) << PlanTreeToText(g.plan);
+}
+
+}  // namespace
+}  // namespace kaboum::planner

@@ -15,7 +15,12 @@
 ///    increasing bound on actions per branch; minimal depth.
 ///  - kGreedyBestFirst: FF's enforced hill-climbing with helpful actions on the
 ///    relaxed-plan heuristic, recursing into every outcome of a branch; a path that comes
-///    back to a state of its own branch is cut out. Where hill-climbing gets stuck, complete
+///    back to a state of its own branch is cut out. For compact contingent trees a
+///    strictly better state without a branch beats a branch found at the same depth (an
+///    action before a branch is one plan node, after it one per outcome), and when the
+///    helpful actions only lead to branches every applicable action is tried for such a
+///    state first; among branches, the one whose hardest outcome has the largest h goes
+///    first (its work then sits near the root, copied into fewer branches). Where hill-climbing gets stuck, complete
 ///    best-first AND/OR search ordered by g + 2h (helpful successors first) from that
 ///    state; if that finds nothing, the same search from the initial state (complete).
 ///  - kAStar: best-first AND/OR search on g + astar_weight * h.
