@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <map>
+#include <set>
 #include <thread>
 #include <unistd.h>
 
@@ -577,6 +579,47 @@ TEST_F(DaemonTest, ForgetsFinishedRequestsBeyondRetention) {
   seen_.clear();
   Submit("a", "ok");
   EXPECT_EQ(AwaitTerminal("a").state, RequestState::kSucceeded);
+}
+
+// Forgotten requests leave no durable status or result behind and their slots are reused:
+// a late joiner sees the statuses of the retained requests only, on at most retention + 1
+// slots (the DDS instances stay bounded; Cyclone 0.10.2 never frees unregistered ones).
+TEST_F(DaemonTest, ForgottenRequestsSlotsAreVacatedAndReused) {
+  StopDaemon();
+  config_.limits.finished_retention = 2;
+  StartDaemon();
+  const std::vector<std::string> ids = {"a", "b", "c", "d", "e", "f"};
+  for (const auto& id : ids) {
+    Submit(id, "ok");
+    EXPECT_EQ(AwaitTerminal(id).state, RequestState::kSucceeded);
+  }
+  // The last finished request vacates the oldest retained one right after its own status,
+  // so read until each slot's latest status and result name only retained requests.
+  protocol::Participant late(config_.dds);
+  protocol::Reader<protocol::PlanStatus> statuses(late);
+  protocol::Reader<protocol::PlanResult> results(late);
+  std::map<std::uint32_t, std::string> status_of, result_of;  // slot -> latest request id
+  const auto named = [](const std::map<std::uint32_t, std::string>& latest) {
+    std::set<std::string> out;
+    for (const auto& [slot, id] : latest) {
+      if (!id.empty()) out.insert(id);
+    }
+    return out;
+  };
+  const std::set<std::string> retained = {"e", "f"};
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while ((named(status_of) != retained || named(result_of) != retained) &&
+         std::chrono::steady_clock::now() < deadline) {
+    for (const auto& st : statuses.Take(256)) status_of[st.slot] = st.request_id;
+    for (const auto& r : results.Take(64)) result_of[r.slot] = r.request_id;
+    statuses.WaitForData(50ms);
+  }
+  EXPECT_EQ(named(status_of), retained);
+  EXPECT_EQ(named(result_of), retained);
+  std::set<std::uint32_t> slots;
+  for (const auto& [slot, id] : status_of) slots.insert(slot);
+  for (const auto& [slot, id] : result_of) slots.insert(slot);
+  EXPECT_LE(slots.size(), 3u);
 }
 
 }  // namespace
