@@ -284,12 +284,18 @@ class StateLibrary {
   }
 
   // sampling.transit "sampling": the move plans around the statics, every object not
-  // carried by r at its pose in s, and the other robots as s has them (World::
+  // carried by r at its pose in s, and the other robots as s has them, sweeping the held
+  // object and the parts assembled into it (World::
   // PlanTransitMotion, transit.h); the direct motion stays when no path is found.
   Motion PlannedMove(const GeometricState& s, int r, const Eigen::VectorXd& q, const Motion& direct) const {
     TransitQuery query{.robot = r, .q_start = direct.waypoints.front(), .q_goal = q, .held = direct.held.front()};
     const int carried = s.HeldBy(r);
     const std::vector<int> parts = PartsOf(s, carried);
+    // The parts assembled into the held object ride with it (as FirstHit checks them).
+    for (const int part : parts) {
+      const Pose X_OP = s.X_WO[static_cast<std::size_t>(carried)].inverse() * s.X_WO[static_cast<std::size_t>(part)];
+      query.carried.push_back(Held{TypeOf(*world_, part), query.held->X_TO * X_OP});
+    }
     for (std::size_t o = 0; o < s.X_WO.size(); ++o) {
       const int object = static_cast<int>(o);
       if (object == carried || std::find(parts.begin(), parts.end(), object) != parts.end()) continue;

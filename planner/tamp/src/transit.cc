@@ -57,6 +57,14 @@ Eigen::VectorXd ToQ(const ob::State* state, int n) {
   return Eigen::Map<const Eigen::VectorXd>(v, n);
 }
 
+// The largest distance of a held body's vertices from its link frame's origin (m).
+double HeldExtent(const g::HeldObject& h) {
+  double extent = 0;
+  for (const g::ConvexPolytope& p : h.body->pieces)
+    for (const Eigen::Vector3d& v : p.vertices) extent = std::max(extent, (h.X_LO * v).norm());
+  return extent;
+}
+
 // A uniform sampler with its own seeded generator (instead of OMPL's process-global seed),
 // counting the states it draws (the max_states budget).
 class SeededSampler final : public ob::RealVectorStateSampler {
@@ -187,13 +195,16 @@ TransitChecker::TransitChecker(const TransitProblem& problem) : problem_(problem
   for (std::size_t k = 0; k < problem_.obstacles.size(); ++k)
     if (!problem_.obstacles[k]) throw InvalidArgument("TransitProblem: obstacles[" + std::to_string(k) + "] is null");
   const g::RobotModel& model = problem_.robot->model();
-  if (problem_.held) {
-    if (!problem_.held->body) throw InvalidArgument("TransitProblem: the held object has no body");
-    if (problem_.held->link < 0 || problem_.held->link >= static_cast<int>(model.num_links()))
-      throw InvalidArgument("TransitProblem: held object link " + std::to_string(problem_.held->link) +
-                            " is not a link of robot " + model.name());
-    for (const g::ConvexPolytope& p : problem_.held->body->pieces)
-      for (const Eigen::Vector3d& v : p.vertices) held_extent_ = std::max(held_extent_, (problem_.held->X_LO * v).norm());
+  if (problem_.held) held_.push_back(*problem_.held);
+  held_.insert(held_.end(), problem_.carried.begin(), problem_.carried.end());
+  if (!problem_.held && !held_.empty()) throw InvalidArgument("TransitProblem: carried parts without a held object");
+  for (const g::HeldObject& h : held_) {
+    if (!h.body) throw InvalidArgument("TransitProblem: a held object or carried part has no body");
+    if (h.link < 0 || h.link >= static_cast<int>(model.num_links()))
+      throw InvalidArgument("TransitProblem: held object link " + std::to_string(h.link) + " is not a link of robot " +
+                            model.name());
+    const double extent = HeldExtent(h);
+    held_extent_.push_back(extent);
   }
   for (std::size_t l = 0; l < model.num_links(); ++l)
     skip_statics_.push_back(model.dofs_moving(static_cast<int>(l)).empty());
@@ -203,9 +214,7 @@ bool TransitChecker::SweepFree(const std::vector<Eigen::VectorXd>& path, bool co
   auto t0 = Clock::now();
   g::SweptVolumeOptions sweep_options;
   sweep_options.epsilon = problem_.epsilon;
-  std::vector<g::HeldObject> held;
-  if (problem_.held) held.push_back(*problem_.held);
-  const g::SweptVolume sweep = g::ComputeSweptVolume(*problem_.robot, problem_.X_WB, path, sweep_options, held);
+  const g::SweptVolume sweep = g::ComputeSweptVolume(*problem_.robot, problem_.X_WB, path, sweep_options, held_);
   if (count_as_edge) {
     stats_.sweep_seconds += Since(t0);
     stats_.swept_pieces += static_cast<long>(sweep.size());
@@ -239,11 +248,9 @@ bool TransitChecker::StateFree(const Eigen::VectorXd& q) { return SweepFree({q},
 bool TransitChecker::EdgeFree(const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return SweepFree({a, b}, true); }
 
 std::string TransitChecker::DescribeCollision(const Eigen::VectorXd& q) {
-  std::vector<g::HeldObject> held;
-  if (problem_.held) held.push_back(*problem_.held);
   g::SweptVolumeOptions sweep_options;
   sweep_options.epsilon = problem_.epsilon;
-  const g::SweptVolume sweep = g::ComputeSweptVolume(*problem_.robot, problem_.X_WB, {q}, sweep_options, held);
+  const g::SweptVolume sweep = g::ComputeSweptVolume(*problem_.robot, problem_.X_WB, {q}, sweep_options, held_);
   const g::RobotModel& model = problem_.robot->model();
   for (const g::SweptPiece& piece : sweep.pieces) {
     const Eigen::Vector3d center = piece.X_W0 * piece.sphere.center;
@@ -273,7 +280,7 @@ int TransitChecker::EdgeSubsteps(const Eigen::VectorXd& a, const Eigen::VectorXd
   };
   for (int l = 0; l < static_cast<int>(model.num_links()); ++l)
     if (!problem_.robot->link_body(l).pieces.empty()) count(l, model.link_reach(l));
-  if (problem_.held) count(problem_.held->link, model.link_reach(problem_.held->link) + held_extent_);
+  for (std::size_t k = 0; k < held_.size(); ++k) count(held_[k].link, model.link_reach(held_[k].link) + held_extent_[k]);
   return most;
 }
 

@@ -52,6 +52,15 @@ Expected<Motion, TransitFailure> World::PlanTransitMotion(const TransitQuery& qu
   QuantisedKey key;
   key.AddInt(r).Add(query.q_start).Add(query.q_goal);
   AddHeld(key, query.held);
+  if (!query.carried.empty() && !query.held)
+    throw InvalidArgument("PlanTransitMotion: carried parts need a held object");
+  key.AddInt(static_cast<std::int64_t>(query.carried.size()));
+  for (const Held& part : query.carried) {
+    if (!types_.count(part.object_type))
+      throw InvalidArgument("PlanTransitMotion: unknown object type \"" + part.object_type + "\"");
+    AddHeld(key, part);
+    problem.carried.push_back({robot(r).tool_link(), &type_body(part.object_type), part.X_TO});
+  }
   key.AddInt(static_cast<std::int64_t>(query.objects.size()));
   for (const PlacedObject& o : query.objects) {
     if (!types_.count(o.type)) throw InvalidArgument("PlanTransitMotion: unknown object type \"" + o.type + "\"");

@@ -301,6 +301,37 @@ TEST_F(TransitTest, HeldObjectIsPartOfTheCheckedSweep) {
   EXPECT_FALSE(world_->ExactMotionHitsEnvironment(*held));
 }
 
+// Parts assembled into the held object are swept too: a part that rides with the can and
+// stands in the table at the goal makes the query fail naming the held object (the can
+// alone has a path), and a part nested in the can gives a path on which the part, swept
+// in place of the can, is free (bounded and exact). A part without a held can is refused.
+TEST_F(TransitTest, CarriedPartsAreSweptWithTheHeldObject) {
+  const Held can{"can", Pose(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()))};
+  TransitQuery query{.robot = 0, .q_start = kStart, .q_goal = kGoal, .held = can};
+  ASSERT_TRUE(world_->PlanTransitMotion(query).has_value());
+  const Pose X_WT = world_->ToolPose(0, kGoal);
+  Pose X_WP = Pose::Identity();
+  X_WP.translation() << X_WT.translation().x(), X_WT.translation().y(), 0.0;  // in the table
+  query.carried = {Held{"can", X_WT.inverse() * X_WP}};
+  const auto blocked = world_->PlanTransitMotion(query);
+  ASSERT_FALSE(blocked.has_value());
+  EXPECT_TRUE(blocked.error().kind == TransitFailure::Kind::kInvalidGoal ||
+              blocked.error().kind == TransitFailure::Kind::kInvalidStart);
+  EXPECT_NE(blocked.error().reason.find("held object"), std::string::npos) << blocked.error().reason;
+
+  const Held nested{"can", can.X_TO * Pose(Eigen::Translation3d(0, 0, 0.01))};
+  query.carried = {nested};
+  const auto planned = world_->PlanTransitMotion(query);
+  ASSERT_TRUE(planned.has_value()) << planned.error().reason;
+  Motion part = *planned;
+  for (auto& h : part.held) h = nested;
+  EXPECT_FALSE(world_->MotionHitsEnvironment(part));
+  EXPECT_FALSE(world_->ExactMotionHitsEnvironment(part));
+
+  query.held.reset();
+  EXPECT_THROW(world_->PlanTransitMotion(query), InvalidArgument);
+}
+
 // The state map's move plans around the wall when sampling.transit is "sampling": from a
 // state with the arm on its right (the mirror pose) to samples near home on its left, the
 // recorded motions are free (bounded and exact replay); with "direct" every such move is

@@ -115,6 +115,9 @@ struct TransitProblem {
   std::vector<const geometry::BoundedScene*> obstacles;
   /// What the robot holds (moves rigidly with HeldObject::link); body borrowed.
   std::optional<geometry::HeldObject> held;
+  /// Further bodies rigid with a link, swept and checked like `held` (the parts assembled
+  /// into the held object, each with its pose in the link frame); bodies borrowed.
+  std::vector<geometry::HeldObject> carried;
   /// ε (m, > 0): swept volumes are sampled per Eq. 2–3 with ε (chord deviation ≤ ε/2).
   double epsilon = 0.01;
   /// GJK margin (m, ≥ 0) still counted as collision: the ε-enlargement of the bodies.
@@ -155,8 +158,9 @@ class TransitChecker {
   bool SweepFree(const std::vector<Eigen::VectorXd>& path, bool count_as_edge);
 
   TransitProblem problem_;
-  std::vector<bool> skip_statics_;  // per link: rigid with the root
-  double held_extent_ = 0;          // held object's largest vertex distance from its link
+  std::vector<bool> skip_statics_;           // per link: rigid with the root
+  std::vector<geometry::HeldObject> held_;   // the held object, then the carried parts
+  std::vector<double> held_extent_;          // per held_: largest vertex distance from its link
   double margin_ = 0;
   TransitStats stats_;
 };

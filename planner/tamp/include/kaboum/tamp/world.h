@@ -119,6 +119,9 @@ struct TransitQuery {
   Eigen::VectorXd q_start;
   Eigen::VectorXd q_goal;
   std::optional<Held> held;            ///< what the robot carries
+  /// Parts assembled into the held object (each with its pose in the tool frame), swept
+  /// and checked like it; needs `held`.
+  std::vector<Held> carried;
   std::vector<PlacedObject> objects;   ///< obstacles besides the statics
   std::vector<RobotAt> others;         ///< other robots; a robot not listed stands at home
 };
@@ -195,11 +198,11 @@ class World {
   /// A collision-free transit motion for the §6 `move` action: robot query.robot from
   /// q_start to q_goal among the statics, query.objects and the other robots at their
   /// listed configurations (unlisted ones at home), holding query.held. The direct joint
-  /// interpolation when its bounding swept volume is free, else PlanTransit (options: the
+  /// interpolation when its bounding swept volume (carried parts included) is free, else PlanTransit (options: the
   /// scene's, seeded from the scene seed and the query, so the answer does not depend on
   /// call order). The motion's segments all carry query.held, none is a support segment.
   /// Cached by every argument. Throws InvalidArgument for a bad robot index, an unknown
-  /// object type, or configurations of the wrong size.
+  /// object type, carried parts without a held object, or configurations of the wrong size.
   Expected<Motion, TransitFailure> PlanTransitMotion(const TransitQuery& query) const;
   Expected<Motion, TransitFailure> PlanTransitMotion(const TransitQuery& query, const TransitOptions& options) const;
   /// The tool pose X_WT of robot `r` at q (world frame).
