@@ -3,6 +3,8 @@
 // SIGHUP re-reads the configuration (file + the same flags), validates it and applies the
 // live part (limits, queue, time limits, retention, log level); a bad file is rejected with a
 // log line and the running configuration stays.
+#include <malloc.h>
+
 #include <csignal>
 #include <iostream>
 #include <thread>
@@ -22,6 +24,12 @@ extern "C" void OnHup(int) { g_hup = true; }
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Two malloc arenas for all threads, set before any thread starts: with glibc's default
+  // (an arena per thread) the DDS threads' per-request churn and the workers fragmented
+  // several arenas and resident memory crept up (+5.0% / +6.1% over 700 soak requests with
+  // a flat live heap; +2.8% with two arenas, docs/deploy.md, Soak). Two, not one, so two
+  // planning workers do not serialise on one arena lock.
+  ::mallopt(M_ARENA_MAX, 2);
   CLI::App app{"kaboumd: the KABouM planning daemon"};
   kaboum::server::ServerFlags f;
   app.add_option("-c,--config", f.config_path, "JSON configuration (deploy/config/kaboumd.json)");
