@@ -151,9 +151,22 @@ void Client::Cancel(const std::string& request_id, const std::string& reason,
 
 WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& cb,
                           std::chrono::milliseconds timeout, const std::string& client_id) {
-  const std::string owner = client_id.empty() ? this->client_id() : client_id;
+  WatchOptions options;
+  options.timeout = timeout;
+  options.client_id = client_id;
+  return Watch(request_id, cb, options);
+}
+
+WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& cb,
+                          const WatchOptions& options) {
+  if (options.grace_after_verdict.count() < 0) {
+    throw InvalidArgument("Watch: grace_after_verdict is " +
+                          std::to_string(options.grace_after_verdict.count()) +
+                          " ms, expected >= 0");
+  }
+  const std::string owner = options.client_id.empty() ? this->client_id() : options.client_id;
   WatchResult out;
-  const auto deadline = Clock::now() + timeout;
+  const auto deadline = Clock::now() + options.timeout;
   bool terminal = false;
   bool executed = false;
   Clock::time_point grace_end = Clock::time_point::max();
@@ -211,8 +224,8 @@ WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& c
           out.final_status.state == protocol::RequestState::kSucceeded && !out.result;
       const bool want_end = executed && !out.steps.count("__end__");
       if (!want_result && !want_end) break;
-      if (grace_end == Clock::time_point::max()) grace_end = Clock::now() + 2s;
-      if (Clock::now() > grace_end) break;
+      if (grace_end == Clock::time_point::max()) grace_end = Clock::now() + options.grace_after_verdict;
+      if (Clock::now() >= grace_end) break;
     }
     if (Clock::now() > deadline) {
       out.timed_out = true;

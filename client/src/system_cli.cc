@@ -30,12 +30,20 @@ std::string Bar(double p, int width = 24) {
 struct Common {
   protocol::DdsFlags dds;
   double timeout_s = 300.0;
+  double grace_s = 2.0;
   bool json = false;
 
   void Add(CLI::App* cmd) {
     protocol::AddDdsOptions(*cmd, dds, /*with_xml=*/false);
     cmd->add_option("--timeout", timeout_s, "seconds to wait (default 300)");
     cmd->add_flag("--json", json, "machine-readable JSON output");
+  }
+  // For the commands that follow a request (WatchOptions::grace_after_verdict).
+  void AddGrace(CLI::App* cmd) {
+    cmd->add_option("--grace", grace_s,
+                    "seconds to keep waiting after the verdict for the plan result and the "
+                    "executor's last step (default 2)")
+        ->check(CLI::NonNegativeNumber);
   }
   ClientOptions Options() const {
     ClientOptions o;
@@ -58,7 +66,11 @@ int WatchAndReport(Client& client, const std::string& request, const std::string
                    const Common& common) {
   ProgressPrinter printer(std::cout, !common.json && ::isatty(STDOUT_FILENO) != 0);
   WatchCallbacks cb = common.json ? WatchCallbacks{} : printer.callbacks();
-  const auto result = client.Watch(request, cb, common.timeout(), owner);
+  WatchOptions options;
+  options.timeout = common.timeout();
+  options.grace_after_verdict = std::chrono::milliseconds(static_cast<long>(common.grace_s * 1000));
+  options.client_id = owner;
+  const auto result = client.Watch(request, cb, options);
   if (common.json) {
     std::cout << WatchResultToJson(result).dump(2) << "\n";
   } else {
@@ -231,6 +243,7 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     cmd->add_flag("--no-execute", a->no_execute, "plan only, do not send to the executor");
     cmd->add_flag("--no-validate", a->no_validate, "skip plan validation");
     a->common.Add(cmd);
+    a->common.AddGrace(cmd);
     cmd->callback([a, exit_code] {
       Submission s;
       const auto domain = ReadInput(a->domain, exit_code);
@@ -271,6 +284,7 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     auto a = std::make_shared<Args>();
     cmd->add_option("ID", a->id, "CLIENT/REQUEST")->required();
     a->common.Add(cmd);
+    a->common.AddGrace(cmd);
     cmd->callback([a, exit_code] {
       auto [owner, request] = SplitId(a->id);
       if (owner.empty()) throw InvalidArgument("watch: ID '" + a->id + "' must be CLIENT/REQUEST");

@@ -39,16 +39,9 @@ struct Tally {
 };
 
 // The verdict and the executor's last step travel on different topics; under packet loss
-// and load the step's repair can outlast Watch's 2 s grace (seen once in CI), so a
-// succeeded, executed request keeps collecting steps until "__end__" arrives (bounded).
-void AwaitEndStep(Client& client, const std::string& id, const std::string& owner, WatchResult& r) {
-  if (r.timed_out || r.final_status.state != RequestState::kSucceeded || r.steps.empty()) return;
-  const auto until = std::chrono::steady_clock::now() + 30s;
-  while (!r.steps.count("__end__") && std::chrono::steady_clock::now() < until) {
-    const WatchResult more = client.Watch(id, {}, 500ms, owner);
-    for (const auto& [node, e] : more.steps) r.steps[node] = e;
-  }
-}
+// and load the step's repair can outlast Watch's default 2 s grace (seen once in CI), so
+// the tally waits up to 30 s after a verdict for "__end__" (Watch returns as soon as it is in).
+constexpr auto kEndStepGrace = 30s;
 
 // Watches every id (requests of `owner`, empty: of `client`) to its end and counts.
 // `known`: results already watched (a Watch consumes the samples it sees).
@@ -56,8 +49,11 @@ Tally Count(Client& client, const std::vector<std::string>& ids, std::chrono::mi
             const std::string& owner = "", const std::map<std::string, WatchResult>& known = {}) {
   Tally t;
   for (const auto& id : ids) {
-    WatchResult r = known.count(id) ? known.at(id) : client.Watch(id, {}, timeout, owner);
-    AwaitEndStep(client, id, owner, r);
+    WatchOptions options;
+    options.timeout = timeout;
+    options.grace_after_verdict = kEndStepGrace;
+    options.client_id = owner;
+    WatchResult r = known.count(id) ? known.at(id) : client.Watch(id, {}, options);
     if (!r.timed_out && r.final_status.state == RequestState::kSucceeded) {
       ++t.succeeded;
     } else if (!r.timed_out && protocol::IsTerminal(r.final_status.state) &&

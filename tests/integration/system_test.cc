@@ -14,6 +14,7 @@
 
 #include "kaboum/client/client.h"
 #include "kaboum/common/check.h"
+#include "kaboum/common/error.h"
 #include "kaboum/protocol/dds.h"
 #include "kaboum/protocol/plan_tree.h"
 #include "kaboum/testing/data.h"
@@ -101,6 +102,27 @@ TEST(EndToEnd, Bartender) { RunEndToEnd("bartender", 2); }
 TEST(EndToEnd, ForceSensing) { RunEndToEnd("force_sensing", 2); }
 // REMOVE n = 5 end to end: one branch, every object in storage.
 TEST(EndToEnd, RemoveFive) { RunEndToEnd("remove_5", 1); }
+
+// Watch's grace after the verdict is an option: with one long enough, the executed
+// request's last step (another topic than the verdict) is in the result; a negative grace
+// is refused.
+TEST(Watch, GraceAfterVerdictIsAnOption) {
+  const DemoScenario s = Scenario("remove_5");
+  System sys(s.hidden);
+  Client client(sys.Options());
+  ASSERT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  const std::string id = client.Submit(SubmissionFor(s));
+  WatchOptions options;
+  options.grace_after_verdict = -1ms;
+  EXPECT_THROW(client.Watch(id, {}, options), InvalidArgument);
+  options.timeout = 90s;
+  options.grace_after_verdict = 60s;
+  const WatchResult r = client.Watch(id, {}, options);
+  ASSERT_FALSE(r.timed_out) << sys.Logs();
+  ASSERT_EQ(r.final_status.state, RequestState::kSucceeded) << r.final_status.message;
+  ASSERT_TRUE(r.steps.count("__end__")) << sys.Logs();
+  EXPECT_EQ(r.steps.at("__end__").state, protocol::StepState::kSucceeded);
+}
 
 // The same scene submitted twice is preprocessed once (counter); a restarted daemon loads
 // it from the disk cache instead of preprocessing it again.

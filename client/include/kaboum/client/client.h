@@ -47,6 +47,20 @@ struct WatchCallbacks {
   std::function<void(const protocol::ExecutionStatus&)> on_step;
 };
 
+/// How Watch follows a request.
+struct WatchOptions {
+  /// Give up (WatchResult::timed_out) after this long. Default 300 s.
+  std::chrono::milliseconds timeout{300000};
+  /// After the terminal verdict, how long to keep waiting for the samples that travel on
+  /// other topics (DDS orders samples only within one topic): the PlanResult of a succeeded
+  /// request and, if it executed, the executor's "__end__" step. Watch returns as soon as
+  /// both are in, so a longer grace only costs time when one is late (packet loss, a loaded
+  /// machine); a zero grace returns at the verdict. Default 2 s. Must not be negative.
+  std::chrono::milliseconds grace_after_verdict{2000};
+  /// The request's owner; empty (default): this client.
+  std::string client_id;
+};
+
 /// Everything seen about one request.
 struct WatchResult {
   bool timed_out = false;
@@ -89,6 +103,10 @@ class Client {
   /// final step arrived) or `timeout`. `client_id` empty: this client's request.
   WatchResult Watch(const std::string& request_id, const WatchCallbacks& callbacks,
                     std::chrono::milliseconds timeout, const std::string& client_id = "");
+  /// The same with every setting in `options` (see WatchOptions). Throws InvalidArgument
+  /// for a negative grace_after_verdict.
+  WatchResult Watch(const std::string& request_id, const WatchCallbacks& callbacks,
+                    const WatchOptions& options);
 
  private:
   struct Impl;
