@@ -43,6 +43,9 @@ RobotModel::RobotModel(std::string name, std::vector<Link> links, std::vector<Jo
                       "' and joint '" + joint.name + "' (expected a tree)");
     parent_joint_[joint.child_link] = j;
     child_joints[joint.parent_link].push_back(j);
+    if (std::isnan(joint.max_velocity) || joint.max_velocity <= 0)
+      Fail(name_, "joint '" + joint.name + "' has velocity limit " + std::to_string(joint.max_velocity) +
+                      " (expected > 0 rad/s or m/s, +inf for none)");
     if (!(joint.lower <= joint.upper))
       Fail(name_, "joint '" + joint.name + "' has lower limit " + std::to_string(joint.lower) +
                       " > upper limit " + std::to_string(joint.upper) + " (expected lower <= upper)");
@@ -101,8 +104,10 @@ RobotModel::RobotModel(std::string name, std::vector<Link> links, std::vector<Jo
   }
   lower_.resize(num_dofs());
   upper_.resize(num_dofs());
+  velocity_.resize(num_dofs());
   for (int d = 0; d < num_dofs(); ++d) {
     const Joint& joint = joints_[dof_joint_[d]];
+    velocity_[d] = joint.max_velocity;
     const bool unbounded = joint.type == JointType::kContinuous;
     lower_[d] = unbounded ? -std::numeric_limits<double>::infinity() : joint.lower;
     upper_[d] = unbounded ? std::numeric_limits<double>::infinity() : joint.upper;

@@ -508,6 +508,9 @@ RobotModel ParseUrdf(const std::string& xml, const fs::path& source, const UrdfL
       joint.lower = uj->limits->lower;
       joint.upper = uj->limits->upper;
     }
+    // velocity 0 (urdfdom's default) means unspecified; a negative one is a sign slip.
+    if (uj->limits && std::isfinite(uj->limits->velocity) && uj->limits->velocity != 0.0)
+      joint.max_velocity = std::abs(uj->limits->velocity);
     if (uj->mimic) {
       joint.mimic = JointMimic{joint_index.at(uj->mimic->joint_name), uj->mimic->multiplier,
                                uj->mimic->offset};

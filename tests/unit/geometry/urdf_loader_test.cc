@@ -282,6 +282,30 @@ TEST(UrdfLoaderTest, MimicPrismaticAndContinuousJoints) {
   EXPECT_NEAR(X[model.FindLink("d")].translation().x(), -(2 * 0.03 + 0.01), 1e-12);
 }
 
+// <limit velocity> becomes the joint's velocity limit (rad/s, m/s); velocity 0 (urdfdom's
+// "unspecified") and a joint without <limit> have none (+inf).
+TEST(UrdfLoaderTest, VelocityLimitsFromUrdf) {
+  const std::string xml =
+      "<robot name=\"v\"><link name=\"a\"/><link name=\"b\"/><link name=\"c\"/><link name=\"d\"/>\n"
+      "<joint name=\"j1\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 0 1\"/>"
+      "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1.75\"/></joint>\n"
+      "<joint name=\"j2\" type=\"prismatic\"><parent link=\"b\"/><child link=\"c\"/><axis xyz=\"1 0 0\"/>"
+      "<limit lower=\"0\" upper=\"0.5\" effort=\"1\" velocity=\"0\"/></joint>\n"
+      "<joint name=\"j3\" type=\"continuous\"><parent link=\"c\"/><child link=\"d\"/><axis xyz=\"0 0 1\"/></joint>\n"
+      "</robot>";
+  const RobotModel model = ParseUrdf(xml, "v.urdf");
+  ASSERT_EQ(model.velocity_limits().size(), 3);
+  EXPECT_EQ(model.velocity_limits()[0], 1.75);
+  EXPECT_TRUE(std::isinf(model.velocity_limits()[1]));
+  EXPECT_TRUE(std::isinf(model.velocity_limits()[2]));
+  EXPECT_EQ(model.joints()[static_cast<std::size_t>(model.FindJoint("j1"))].max_velocity, 1.75);
+  // A hand-built model must not claim a non-positive limit.
+  std::vector<Joint> joints = model.joints();
+  joints[0].max_velocity = 0.0;
+  EXPECT_THAT([&] { RobotModel("bad", model.links(), joints); },
+              ::testing::ThrowsMessage<InvalidArgument>(AllOf(HasSubstr("j1"), HasSubstr("velocity limit"))));
+}
+
 // The real UR5 and Panda URDFs load with meshes from ../shared/data.
 TEST(UrdfLoaderTest, LoadsSharedUr5AndPanda) {
   KABOUM_REQUIRE_SHARED_DATA("robots/ur5");
@@ -290,6 +314,10 @@ TEST(UrdfLoaderTest, LoadsSharedUr5AndPanda) {
       testing::SharedData("robots/ur5/urdf/ur5_robot.local.urdf"), "tool0");
   EXPECT_EQ(ur5.num_dofs(), 6);
   EXPECT_EQ(ur5.convex_error(), kDefaultLinkEpsilon);
+  // The UR5's <limit velocity>: 3.15 rad/s for the three large joints, 3.2 for the wrist.
+  Eigen::VectorXd ur5_velocity(6);
+  ur5_velocity << 3.15, 3.15, 3.15, 3.2, 3.2, 3.2;
+  EXPECT_EQ(ur5.velocity_limits(), ur5_velocity);
   const RobotModel panda = testing_internal::LoadTestRobot(
       testing::SharedData("robots/panda/urdf/panda.local.urdf"), "panda_hand");
   EXPECT_EQ(panda.convex_error(), kDefaultLinkEpsilon);

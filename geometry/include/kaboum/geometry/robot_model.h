@@ -47,6 +47,9 @@ struct Joint {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();    ///< unit, joint frame
   double lower = -std::numeric_limits<double>::infinity();  ///< rad or m; -inf if none
   double upper = std::numeric_limits<double>::infinity();   ///< rad or m; +inf if none
+  /// Largest speed, rad/s or m/s (URDF <limit velocity>); +inf when the URDF gives none
+  /// (no <limit>, or velocity 0, which URDF writers use for "unspecified").
+  double max_velocity = std::numeric_limits<double>::infinity();
   std::optional<JointMimic> mimic;
 };
 
@@ -101,6 +104,9 @@ class RobotModel {
   /// Lower / upper limits of q (±inf for continuous joints).
   const Eigen::VectorXd& lower_limits() const { return lower_; }
   const Eigen::VectorXd& upper_limits() const { return upper_; }
+  /// Velocity limits of q (rad/s or m/s, Joint::max_velocity of each active joint; +inf
+  /// where the URDF gives none).
+  const Eigen::VectorXd& velocity_limits() const { return velocity_; }
   /// Limits clamped to [-π, π] where infinite: the box random samples are drawn from.
   Eigen::VectorXd SamplingLower() const;
   Eigen::VectorXd SamplingUpper() const;
@@ -137,7 +143,7 @@ class RobotModel {
   std::vector<int> parent_joint_;
   std::vector<int> joint_dof_;
   std::vector<int> dof_joint_;
-  Eigen::VectorXd lower_, upper_;
+  Eigen::VectorXd lower_, upper_, velocity_;
   std::vector<std::vector<int>> dofs_moving_;
   std::vector<double> link_reach_;
   std::vector<std::pair<int, int>> allowed_pairs_;
