@@ -1,5 +1,10 @@
 #include "kaboum/drivers/plan_follower.h"
 
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
 #include "kaboum/common/error.h"
 #include "kaboum/protocol/plan_tree.h"
 
@@ -7,6 +12,10 @@ namespace kaboum::drivers {
 namespace {
 
 using nlohmann::json;
+
+// How far (rad or m, per joint) a robot may be from a part's "from" (JSON round trips of
+// the same doubles are exact; this absorbs a driver's last control step).
+constexpr double kStartTolerance = 1e-6;
 
 // Replaces "$k" (1-based argument index) in `text` by the step's k-th argument.
 std::string Substitute(const std::string& text, const json& args) {
@@ -86,6 +95,30 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
       const auto state = driver_.ReadState();
       auto it = state.joints.find(robot);
       if (it == state.joints.end()) return fail("driver has no robot '" + robot + "'");
+      if (tmpl.contains("from")) {
+        // A certified motion is only valid from where it was checked to start.
+        std::vector<double> from;
+        try {
+          from = tmpl["from"].get<std::vector<double>>();
+        } catch (const json::exception& e) {
+          return fail("part 'from' of '" + action + "' is not a joint vector: " + e.what());
+        }
+        double gap = from.size() == it->second.size() ? 0.0 : std::numeric_limits<double>::infinity();
+        for (std::size_t j = 0; j < from.size() && j < it->second.size(); ++j)
+          gap = std::max(gap, std::abs(from[j] - it->second[j]));
+        if (!(gap <= kStartTolerance)) {
+          return fail("part " + std::to_string(i) + " of '" + action + "' starts " + std::to_string(gap) +
+                      " rad/m away from where " + robot + " is (tolerance " + std::to_string(kStartTolerance) +
+                      "): the certified motion does not start here");
+        }
+      }
+      if (tmpl.contains("at") && !target.empty()) {
+        try {
+          driver_.DefineLocation(target, tmpl["at"].get<std::array<double, 3>>());
+        } catch (const json::exception& e) {
+          return fail("part 'at' of '" + action + "' is not [x, y, z]: " + e.what());
+        }
+      }
       waypoints.push_back(it->second);
       if (path) {
         try {

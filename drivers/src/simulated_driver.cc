@@ -158,6 +158,11 @@ JointLimits SimulatedDriver::Limits(const std::string& robot) const {
   return it->second.limits;
 }
 
+void SimulatedDriver::DefineLocation(const std::string& name, const std::array<double, 3>& position) {
+  std::lock_guard lock(mutex_);
+  locations_[name] = position;
+}
+
 std::optional<std::vector<double>> SimulatedDriver::ConfigAt(const std::string& robot,
                                                              const std::string& location) const {
   std::lock_guard lock(mutex_);
@@ -237,7 +242,15 @@ DriverResult SimulatedDriver::Gripper(const std::string& robot_name, bool close,
       return DriverResult::Fail(robot_name + " already holds " + robot.holding);
     }
     if (!o->second.held_by.empty()) {
-      return DriverResult::Fail(object + " is held by " + o->second.held_by);
+      // A handover: the other robot lets go where this one grips.
+      auto giver = robots_.find(o->second.held_by);
+      if (giver == robots_.end() || giver->second.at != robot.at || robot.at.empty()) {
+        return DriverResult::Fail(object + " is held by " + o->second.held_by);
+      }
+      giver->second.holding.clear();
+      robot.holding = object;
+      o->second.held_by = robot_name;
+      return DriverResult::Ok();
     }
     if (o->second.location != robot.at) {
       return DriverResult::Fail(robot_name + " is at '" + robot.at + "' but " + object +

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
@@ -164,7 +165,10 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   const std::shared_ptr<const tamp::World> world = job.scene ? job.scene->world : nullptr;
   auto cache = CacheFor(hash, world != nullptr);
   planner::ExternRegistry externs(cache);
-  tamp::GeometryStats geometry_before;
+  // This request's geometry counters (the World is shared by concurrent requests).
+  tamp::GeometryStats geometry;
+  std::optional<tamp::World::StatsScope> geometry_scope;
+  std::shared_ptr<tamp::StateMap> states;
   if (world) {
     const auto& generic = tamp::GenericExternNames();
     for (const auto& decl : domain->externs) {
@@ -173,8 +177,8 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
                                           "' is not a generic TAMP extern (kaboum/tamp/externs.h)");
       }
     }
-    tamp::RegisterGenericExterns(externs, world);
-    geometry_before = world->stats();
+    states = tamp::RegisterGenericExterns(externs, world);
+    geometry_scope.emplace(*world, &geometry);
   }
   for (const auto& decl : domain->externs) {
     if (world) break;
@@ -239,6 +243,7 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   } catch (const Error& e) {
     return Bad(reason::kBadScene, std::string("planning failed on the scene's externs: ") + e.what());
   }
+  geometry_scope.reset();
   const auto& st = result.statistics;
   std::uint64_t hits = 0, executions = 0;
   for (const auto& [name, s] : st.externs) {
@@ -252,7 +257,7 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
                {"extern_cache_hits", hits},
                {"extern_executions", executions},  // calls the cache did not answer
                {"extern_cache_size", cache->size()}};
-  if (world) out.stats["geometry"] = GeometryStatsToJson(GeometryStatsDelta(world->stats(), geometry_before));
+  if (world) out.stats["geometry"] = GeometryStatsToJson(geometry);
   if (history) out.stats["replanned_from_steps"] = history->size();
   switch (result.status) {
     case planner::PlanStatus::kSolved: break;
@@ -272,8 +277,15 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
       out.message = "planner limit reached: " + result.limit;
       return out;
   }
+  // A stateful domain's motions are its state map's transitions: the validation traces
+  // the state symbol at every node (run once more for them when validation is off).
+  const std::string state_function = world ? tamp::StateSymbolFunction(task) : std::string();
+  planner::ValidateOptions validate_options;
+  if (!state_function.empty()) validate_options.trace_terms = {state_function};
+  std::vector<planner::NodeTrace> trace;
   if (job.options.validate) {
-    const auto v = planner::ValidatePlan(task, result.plan, externs);
+    auto v = planner::ValidatePlan(task, result.plan, externs, validate_options);
+    trace = std::move(v.trace);
     out.stats["validated"] = v.valid;
     out.stats["validation_worlds"] = v.worlds_checked;
     out.stats["validation_exhaustive"] = v.exhaustive;
@@ -288,7 +300,12 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   out.status = PlanOutcome::Status::kSolved;
   out.tree = PlanTreeToProtocol(result.plan);
   out.stats["plan_text"] = planner::PlanTreeToText(result.plan);
-  if (world) out.motions = MotionsForPlan(*world, out.tree, prefix);
+  if (world && state_function.empty()) {
+    out.motions = MotionsForPlan(*world, out.tree, prefix);
+  } else if (world && !history) {
+    if (!job.options.validate) trace = planner::ValidatePlan(task, result.plan, externs, validate_options).trace;
+    out.motions = StateMotionsForPlan(*world, *states, out.tree, trace);
+  }
   return out;
 }
 

@@ -6,14 +6,18 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 
 #include "kaboum/client/client.h"
 #include "kaboum/planner/planner.h"
+#include "kaboum/protocol/dds.h"
 #include "kaboum/protocol/plan_tree.h"
 #include "kaboum/tamp/scenario.h"
 #include "kaboum/tamp/scene.h"
 #include "kaboum/tamp/state_map.h"
 #include "kaboum/testing/data.h"
+#include "kaboum/testing/tamp_instances.h"
 #include "harness.h"
 
 namespace kaboum::client {
@@ -137,6 +141,141 @@ TEST(TampDaemon, BartenderFinalWorldMatchesHiddenWorld) {
       << world.dump(2);
   // Every motion step moved the robot along its waypoints: each bottle left its start.
   EXPECT_NE(world["objects"]["bottle3"]["location"], "loc3") << world.dump(2);
+}
+
+// Runs `dir` (with `problem` instead of its problem.kab when given) in a daemon with an
+// executor and checks the streamed branches: every step that moves an arm (an action
+// bound to a motion in scene.json, or every action of a stateful domain) carries parts;
+// each part's "from" is where that robot's previous part ended (home first), so the
+// executed motion is one continuous certified path per robot; the request succeeds and
+// every robot ends at its last waypoint. Returns the steps' actions in execution order.
+std::vector<std::string> CheckContinuousMotions(const std::string& dir, const std::string& problem = "",
+                                                const std::string& hidden = "", const json& options = json::object()) {
+  testing::TempDir tmp("kaboum-tamp-motions");
+  const fs::path hidden_path = hidden.empty() ? tmp.path() / "hidden.json" : fs::path(hidden);
+  if (hidden.empty()) std::ofstream(hidden_path) << "{}";
+  System sys(TampSetup(hidden_path.string()));
+  Client client(sys.Options());
+  protocol::Participant observer(sys.Dds());
+  protocol::Reader<protocol::PlanBranch> branch_reader(observer);  // what the executor receives
+  EXPECT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  Submission submission = ScenarioSubmission(dir, options);
+  if (!problem.empty()) submission.problem = problem;
+  const std::string id = client.Submit(submission);
+  WatchOptions watch;
+  watch.timeout = 180s;
+  watch.grace_after_verdict = 30s;
+  const WatchResult r = client.Watch(id, {}, watch);
+  EXPECT_FALSE(r.timed_out) << sys.Logs();
+  EXPECT_EQ(r.final_status.state, RequestState::kSucceeded)
+      << r.final_status.reason << ": " << r.final_status.message << "\n" << sys.Logs();
+  if (!r.steps.count("__end__")) {
+    ADD_FAILURE() << "no __end__ step\n" << sys.Logs();
+    return {};
+  }
+  EXPECT_EQ(r.steps.at("__end__").state, protocol::StepState::kSucceeded) << r.steps.at("__end__").message;
+
+  // Every executed step's branch (they were all streamed before the executor's __end__).
+  std::vector<protocol::PlanBranch> branches;
+  std::set<std::string> missing;
+  for (const auto& [node, e] : r.steps)
+    if (node != "__end__") missing.insert(node);
+  const auto until = std::chrono::steady_clock::now() + 20s;
+  while (!missing.empty() && std::chrono::steady_clock::now() < until) {
+    for (auto& b : branch_reader.Take()) {
+      if (b.request_id != id) continue;
+      const json branch = json::parse(b.branch_json);
+      for (const auto& step : branch["steps"]) missing.erase(step.value("node", ""));
+      if (branch.contains("sense") && branch["sense"].is_object()) missing.erase(branch["sense"].value("node", ""));
+      branches.push_back(std::move(b));
+    }
+    branch_reader.WaitForData(100ms);
+  }
+  EXPECT_TRUE(missing.empty()) << "steps without their branch: " << ::testing::PrintToString(missing);
+  if (branches.empty()) return {};
+
+  const json scene = json::parse(ReadFile((ScenariosDir() / dir / "scene.json").string()));
+  const json bindings = scene.value("actions", json::object());
+  const bool stateful = bindings.empty();
+  std::map<std::string, std::vector<double>> at;  // per robot: where its last part ended
+  std::sort(branches.begin(), branches.end(), [](const auto& x, const auto& y) { return x.branch_id < y.branch_id; });
+  const json context = json::parse(branches.front().context_json);
+  EXPECT_EQ(branches.front().branch_id, 0u);
+  for (const auto& [robot, spec] : context["world"]["robots"].items()) at[robot] = spec["joints"].get<std::vector<double>>();
+  EXPECT_FALSE(at.empty()) << branches.front().context_json.substr(0, 300);
+  std::vector<std::string> actions;
+  auto check_step = [&](const json& step) {
+    const std::string action = step.value("action", "");
+    const std::string label = protocol::StepLabel(step);
+    actions.push_back(label);
+    const bool moves = stateful ? action != "observe"
+                                : bindings.contains(action) && bindings[action].value("motion", "none") != "none";
+    if (!moves) return;
+    ASSERT_TRUE(step.contains("parts")) << label << " moves an arm but carries no motion";
+    ASSERT_FALSE(step["parts"].empty()) << label;
+    for (const auto& part : step["parts"]) {
+      if (!part.contains("path")) continue;  // a grip only
+      const std::string robot = part["robot"];
+      ASSERT_TRUE(at.count(robot)) << robot;
+      const auto from = part["from"].get<std::vector<double>>();
+      ASSERT_EQ(from.size(), at[robot].size()) << label;
+      for (std::size_t j = 0; j < from.size(); ++j)
+        EXPECT_NEAR(from[j], at[robot][j], 1e-12) << label << ": " << robot << " joint " << j;
+      ASSERT_FALSE(part["path"].empty()) << label;
+      at[robot] = part["path"].back().get<std::vector<double>>();
+    }
+  };
+  for (const auto& b : branches) {
+    const json branch = json::parse(b.branch_json);
+    for (const auto& step : branch["steps"]) check_step(step);
+    if (branch.contains("sense") && branch["sense"].is_object()) check_step(branch["sense"]);
+  }
+  // The executed trajectories reached every robot's last certified waypoint.
+  const json world = json::parse(r.steps.at("__end__").world_json);
+  for (const auto& [robot, q] : at) {
+    const auto joints = world["robots"][robot]["joints"].get<std::vector<double>>();
+    EXPECT_EQ(joints.size(), q.size()) << robot;
+    for (std::size_t j = 0; j < q.size() && j < joints.size(); ++j)
+      EXPECT_NEAR(joints[j], q[j], 1e-9) << robot << " joint " << j;
+  }
+  return actions;
+}
+
+// BARTENDER over DDS: every pick and place carries its certified motion, consecutive
+// motions of each arm join (the bottles handed from the left arm to the right go through a
+// shared location), and the executed world is the hidden world's.
+TEST(TampDaemon, BartenderEveryStepHasAContinuousCertifiedMotion) {
+  const auto actions =
+      CheckContinuousMotions("bartender", "", (testing::SourceDir() / "data/demo/bartender_tamp.hidden.json").string());
+  EXPECT_GT(actions.size(), 4u);
+}
+
+// BIMANUAL ASSEMBLY over DDS: picks, the single-arm and the bimanual assemblies carry
+// their motions (the holder presents, the other arm inserts, the holder returns) and each
+// arm's motions join.
+TEST(TampDaemon, BimanualAssemblyEveryStepHasAContinuousCertifiedMotion) {
+  const auto actions = CheckContinuousMotions("bimanual_assembly", "", "", {{"search", "bfs"}});
+  const auto has = [&](const std::string& prefix) {
+    return std::any_of(actions.begin(), actions.end(), [&](const std::string& a) { return a.rfind(prefix, 0) == 0; });
+  };
+  EXPECT_TRUE(has("assemblePipeBearing")) << ::testing::PrintToString(actions);
+  EXPECT_TRUE(has("assembleBearingTree") || has("assemblePipeTree")) << ::testing::PrintToString(actions);
+}
+
+// A handover over DDS (the goal only a handover reaches): the giver presents, the taker
+// approaches and takes the bearing, the giver retreats, the taker lifts: every motion
+// joins the previous one of its arm.
+TEST(TampDaemon, HandoverHasContinuousCertifiedMotions) {
+  const auto actions = CheckContinuousMotions("bimanual_assembly", testing::BimanualHandoverProblem(), "", {{"search", "bfs"}});
+  EXPECT_NE(std::find(actions.begin(), actions.end(), "handoverBearing(robot1,o2,robot2)"), actions.end())
+      << ::testing::PrintToString(actions);
+}
+
+// The stateful BIMANUAL ASSEMBLY (state map) over DDS: every action's motions are the
+// transitions the state map recorded, each starting where the state puts its arm.
+TEST(TampDaemon, StatefulPlanEveryStepHasAContinuousCertifiedMotion) {
+  const auto actions = CheckContinuousMotions("bimanual_assembly_geo", "", "", {{"search", "bfs"}});
+  EXPECT_GE(actions.size(), 6u) << ::testing::PrintToString(actions);
 }
 
 // Bad TAMP scenes are rejected with the scene loader's own message (file:line:col and JSON

@@ -447,6 +447,8 @@ std::string StateFunction(const planner::Task& task) {
 
 bool UsesStateExterns(const planner::Task& task) { return task.domain && !StateFunction(task).empty(); }
 
+std::string StateSymbolFunction(const planner::Task& task) { return task.domain ? StateFunction(task) : std::string(); }
+
 ReplayResult ReplayStatePlan(const World& world, const StateMap& states, const planner::Task& task,
                              const planner::PlanTree& plan, const planner::ExternRegistry& registry) {
   ReplayResult result;

@@ -283,6 +283,33 @@ std::vector<Pose> World::LinkPoses(int r, const Eigen::VectorXd& q) const {
   return poses;
 }
 
+namespace {
+// The calling thread's StatsScope: the World it counts and where.
+thread_local const World* t_scope_world = nullptr;
+thread_local GeometryStats* t_scope_sink = nullptr;
+}  // namespace
+
+World::StatsScope::StatsScope(const World& world, GeometryStats* sink)
+    : previous_world_(t_scope_world), previous_sink_(t_scope_sink) {
+  t_scope_world = &world;
+  t_scope_sink = sink;
+}
+
+World::StatsScope::~StatsScope() {
+  t_scope_world = previous_world_;
+  t_scope_sink = previous_sink_;
+}
+
+void World::Count(long GeometryStats::*field, long value) const {
+  stats_.*field += value;
+  if (t_scope_world == this && t_scope_sink) t_scope_sink->*field += value;
+}
+
+void World::Count(double GeometryStats::*field, double value) const {
+  stats_.*field += value;
+  if (t_scope_world == this && t_scope_sink) t_scope_sink->*field += value;
+}
+
 GeometryStats World::stats() const {
   std::lock_guard lock(mutex_);
   return stats_;
@@ -314,7 +341,7 @@ std::optional<World::GraspSolution> World::SolveGrasp(int r, const std::string& 
   {
     std::lock_guard lock(mutex_);
     if (auto it = grasp_cache_.find(key); it != grasp_cache_.end()) {
-      ++stats_.grasp_cache_hits;
+      Count(&GeometryStats::grasp_cache_hits, 1);
       return it->second;
     }
   }
@@ -348,8 +375,8 @@ std::optional<World::GraspSolution> World::SolveGrasp(int r, const std::string& 
     }
   }
   std::lock_guard lock(mutex_);
-  stats_.ik_calls += calls;
-  stats_.ik_seconds += Since(t0);
+  Count(&GeometryStats::ik_calls, calls);
+  Count(&GeometryStats::ik_seconds, Since(t0));
   grasp_cache_[key] = found;
   return found;
 }
@@ -435,8 +462,8 @@ Motion World::Presenting(int r, const std::string& type, const GraspSolution& gr
 
 void World::CountPath(Clock::time_point t0) const {
   std::lock_guard lock(mutex_);
-  ++stats_.path_calls;
-  stats_.path_seconds += Since(t0);
+  Count(&GeometryStats::path_calls, 1);
+  Count(&GeometryStats::path_seconds, Since(t0));
 }
 
 std::optional<Motion> World::PresentMotion(int r, const std::string& type, const Pose& X_WO) const {
@@ -526,9 +553,9 @@ std::optional<Motion> World::TransferMotion(int r, const std::string& type, cons
     result = m;
   }
   std::lock_guard lock(mutex_);
-  stats_.ik_calls += calls;
-  ++stats_.path_calls;
-  stats_.path_seconds += Since(t0);
+  Count(&GeometryStats::ik_calls, calls);
+  Count(&GeometryStats::path_calls, 1);
+  Count(&GeometryStats::path_seconds, Since(t0));
   return result;
 }
 
@@ -559,16 +586,16 @@ QuantisedKey World::MotionKey(const Motion& m) {
 
 void World::CountCheck(bool hit, Clock::time_point t0) const {
   std::lock_guard lock(mutex_);
-  ++stats_.collision_checks;
-  if (hit) ++stats_.positive_checks;
-  stats_.collision_seconds += Since(t0);
+  Count(&GeometryStats::collision_checks, 1);
+  if (hit) Count(&GeometryStats::positive_checks, 1);
+  Count(&GeometryStats::collision_seconds, Since(t0));
 }
 
 bool World::CachedPredicate(const QuantisedKey& key, const std::function<bool()>& compute) const {
   {
     std::lock_guard lock(mutex_);
     if (auto it = predicate_cache_.find(key); it != predicate_cache_.end()) {
-      ++stats_.predicate_cache_hits;
+      Count(&GeometryStats::predicate_cache_hits, 1);
       return it->second;
     }
   }
@@ -635,7 +662,7 @@ std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const Qu
   {
     std::lock_guard lock(mutex_);
     if (auto it = sweep_cache_.find(key); it != sweep_cache_.end()) {
-      ++stats_.sweep_cache_hits;
+      Count(&GeometryStats::sweep_cache_hits, 1);
       return it->second;
     }
   }
@@ -673,8 +700,8 @@ std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const Qu
     begin = end;
   }
   std::lock_guard lock(mutex_);
-  stats_.sweep_seconds += Since(t0);
-  stats_.convex_bodies += static_cast<long>(sweep->all.size());
+  Count(&GeometryStats::sweep_seconds, Since(t0));
+  Count(&GeometryStats::convex_bodies, static_cast<long>(sweep->all.size()));
   sweep_cache_[key] = sweep;
   return sweep;
 }

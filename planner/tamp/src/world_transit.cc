@@ -83,7 +83,7 @@ Expected<Motion, TransitFailure> World::PlanTransitMotion(const TransitQuery& qu
   {
     std::lock_guard lock(mutex_);
     if (auto it = transit_cache_.find(key); it != transit_cache_.end()) {
-      ++stats_.transit_cache_hits;
+      Count(&GeometryStats::transit_cache_hits, 1);
       return *it->second;
     }
   }
@@ -139,7 +139,7 @@ Expected<Motion, TransitFailure> World::PlanTransitMotion(const TransitQuery& qu
     result = std::make_shared<const Expected<Motion, TransitFailure>>(MakeUnexpected(planned.error()));
   }
   std::lock_guard lock(mutex_);
-  ++stats_.transit_plans;
+  Count(&GeometryStats::transit_plans, 1);
   transit_cache_[key] = result;
   return *result;
 }

@@ -201,6 +201,47 @@ TEST(PlanFollower, RunsTheStepsOwnMotionParts) {
   EXPECT_EQ(world["regions"]["dishwasher"], json::array({"b0"}));
 }
 
+// Parts with "from" run only from where they were certified to start; "at" defines a new
+// location (a handover pose) before moving there; a robot gripping an object another robot
+// holds at the same location takes it over (a handover), the giver's hand is then empty.
+TEST(PlanFollower, CertifiedPartsCheckTheirStartDefineLocationsAndHandOver) {
+  json world = World();
+  world["robots"]["right"] = {{"joints", {0, 0}}, {"max_velocity", {1, 1}}, {"max_acceleration", {2, 2}}};
+  SimulatedDriver sim(world, Hidden(), {0.0, 100.0});
+  sim.Start();
+  PlanFollower follower(sim, Templates());
+  auto run = [&](const json& parts) {
+    json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "moveIt"}, {"args", {"b0"}}}}}, {"sense", nullptr}};
+    branch["steps"][0]["parts"] = parts;
+    return follower.RunBranch(branch, [](const StepReport&) {}, nullptr);
+  };
+  // Starts 0.1 rad away from the robot: refused, nothing moved.
+  auto out = run(json::parse(R"J([{"robot": "left", "from": [0.1, 0], "path": [[0.5, 0.2]], "move_to": "loc0"}])J"));
+  EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
+  EXPECT_NE(out.message.find("does not start here"), std::string::npos) << out.message;
+  EXPECT_EQ(sim.WorldJson()["robots"]["left"]["joints"], json::array({0.0, 0.0}));
+  // left picks b0 and presents it at a new location; right comes there and takes it over.
+  out = run(json::parse(R"J([
+    {"robot": "left", "from": [0, 0], "path": [[0.5, 0.2]], "move_to": "loc0", "grip": "close", "object": "b0"},
+    {"robot": "left", "from": [0.5, 0.2], "path": [[0.3, 0.3]], "move_to": "b0@handover", "at": [0.2, 0.5, 1.0]},
+    {"robot": "right", "from": [0, 0], "path": [[-0.3, 0.3]], "move_to": "b0@handover"},
+    {"robot": "right", "grip": "close", "object": "b0"},
+    {"robot": "left", "from": [0.3, 0.3], "path": [[0, 0]]},
+    {"robot": "right", "from": [-0.3, 0.3], "path": [[-0.1, 0.1]], "move_to": "dw", "grip": "open", "object": "b0"}])J"));
+  ASSERT_EQ(out.kind, BranchOutcome::Kind::kGoal) << out.message;
+  const json w = sim.WorldJson();
+  EXPECT_EQ(w["objects"]["b0"]["location"], "dw");
+  EXPECT_EQ(w["robots"]["left"]["holding"], "");
+  EXPECT_EQ(w["robots"]["right"]["joints"], json::array({-0.1, 0.1}));
+  // Taking over from a robot at another location is refused.
+  out = run(json::parse(R"J([
+    {"robot": "left", "path": [[1.0, -0.3]], "move_to": "dw", "grip": "close", "object": "b0"},
+    {"robot": "right", "path": [[0, 0]], "move_to": "loc0"},
+    {"robot": "right", "grip": "close", "object": "b0"}])J"));
+  EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
+  EXPECT_NE(out.message.find("held by left"), std::string::npos) << out.message;
+}
+
 // The execution journal: started-but-unfinished requests are reported interrupted, finished
 // ones in order; a damaged line (not JSON, or JSON of the wrong shape, e.g. a number as
 // request id) is skipped with file:line and the expected record; a torn last line silently.

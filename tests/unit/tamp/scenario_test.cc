@@ -187,17 +187,7 @@ TEST(ScenarioTest, BimanualAssemblyPlansWithBfsAndValidates) {
 TEST(ScenarioTest, BimanualHandoverPlansAndReplays) {
   ScenarioOptions options;
   options.search.algorithm = planner::SearchAlgorithm::kBreadthFirst;
-  options.problem_text = R"(problem handover for bimanualAssembly
-  objects: o1, o2, o3, o4 : object
-           robot1, robot2 : robot
-  init: add(Kf, isHandEmpty(robot1)), add(Kf, isHandEmpty(robot2)),
-        add(Kf, isAPipe(o1)), add(Kf, isABearing(o2)), add(Kf, isABearing(o3)), add(Kf, isATree(o4)),
-        add(Kf, !isGrasped(o1)), add(Kf, !isGrasped(o2)), add(Kf, !isGrasped(o3)), add(Kf, !isGrasped(o4)),
-        add(Kf, !isContained(o1)), add(Kf, !isContained(o2)), add(Kf, !isContained(o3)),
-        add(Kf, !isContained(o4))
-  goal: K(isRobotGrasps(robot2, o2))
-end
-)";
+  options.problem_text = testing::BimanualHandoverProblem();
   const ScenarioReport r = RunScenario(Dir("bimanual_assembly"), options);
   ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.actions, 2u);

@@ -76,6 +76,10 @@ class Driver {
                                                       const std::string& /*location*/) const {
     return std::nullopt;
   }
+  /// Names a location at `position` (metres, world frame) for later `target`s (a daemon
+  /// part's release or handover pose, plan_follower.h "at"); redefining a name moves it.
+  /// Default: ignored (a real cell tracks no symbolic locations).
+  virtual void DefineLocation(const std::string& /*name*/, const std::array<double, 3>& /*position*/) {}
   /// Joint limits of `robot` (for trajectory planning). Throws InvalidArgument if unknown.
   virtual JointLimits Limits(const std::string& robot) const = 0;
 };

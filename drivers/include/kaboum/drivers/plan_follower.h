@@ -12,6 +12,13 @@
 /// Order inside a part: move_to (quintic trajectory from the current joints to the robot's
 /// configuration at that location, or the step's "motion"/"path" if the daemon sent one),
 /// then grip, then sense. A step without a template is symbolic only and succeeds at once.
+///
+/// A step's own "parts" (a TAMP scene's certified motion, server/tamp_backend.h) replace
+/// the templates' motion parts: each moves along its "path" (joint waypoints after the
+/// current configuration) to "move_to"; with "from" the step fails unless the robot is
+/// within 1e-6 (rad or m, per joint) of it (the motion was checked from there only); with
+/// "at" [x, y, z] the follower first defines "move_to" at that position in the driver
+/// (Driver::DefineLocation: release, handover and assembly poses the context lacks).
 
 #include <string>
 

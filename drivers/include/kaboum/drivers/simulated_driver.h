@@ -2,6 +2,8 @@
 /// @file
 /// A simulated robot cell: tracks joint states and object positions (a grasped object moves
 /// with the hand), and answers sensing from a hidden world the planner does not know.
+/// Gripping an object another robot holds is a handover when both robots are at the same
+/// location (the giver's hand is empty after it); anywhere else it fails.
 ///
 /// World JSON (the "world" section of a scene, sent by the daemon in the root PlanBranch):
 ///   {"robots": {"left": {"joints": [0,..], "max_velocity": [..], "max_acceleration": [..],
@@ -51,6 +53,7 @@ class SimulatedDriver final : public Driver {
   DriverResult Gripper(const std::string& robot, bool close, const std::string& object) override;
   SenseResult Sense(const std::string& literal) override;
   JointLimits Limits(const std::string& robot) const override;
+  void DefineLocation(const std::string& name, const std::array<double, 3>& position) override;
 
   /// The joint configuration of `robot` at symbolic location `location`, if the world
   /// defines one.

@@ -17,9 +17,11 @@
 /// parent of the URDF's folder) stay inside the roots too; `dir` must not escape the root.
 ///
 /// The plan's motions: after planning, MotionsForPlan replays the plan tree through the
-/// World (pick, grasp, place, transfer motions, as tamp::ReplayPlan chooses them) and
-/// gives every motion step its driver parts (robot, joint waypoints, gripper command),
-/// which the executor time-parameterises (drivers/plan_follower.h "parts").
+/// World (pick, grasp, place, transfer, return, assemble, bimanual assembly and handover
+/// motions, as tamp::ReplayPlan chooses them; StateMotionsForPlan for a stateful domain:
+/// the motions its state map recorded) and gives every step that moves an arm its driver
+/// parts (robot, the certified joint waypoints, gripper command), which the executor
+/// time-parameterises (drivers/plan_follower.h "parts").
 ///
 /// Thread safety: free functions; the World is immutable and safe to share (world.h).
 
@@ -31,6 +33,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "kaboum/planner/validate.h"
+#include "kaboum/tamp/state_map.h"
 #include "kaboum/tamp/world.h"
 
 namespace kaboum::server {
@@ -66,11 +70,8 @@ TampScene LoadTampScene(const nlohmann::json& document,
                         const std::vector<std::filesystem::path>& scene_roots);
 
 /// The geometry counters as JSON (the paper's table columns, tamp::GeometryStats names).
+/// KnowledgeBackend reports one request's (tamp::World::StatsScope), not the World's.
 nlohmann::json GeometryStatsToJson(const tamp::GeometryStats& stats);
-/// after − before, field by field (the counters of one request on a shared World).
-tamp::GeometryStats GeometryStatsDelta(const tamp::GeometryStats& after,
-                                       const tamp::GeometryStats& before);
-
 /// One executed step of a plan prefix (for motions after a replan): action and arguments.
 struct ExecutedAction {
   std::string action;
@@ -78,13 +79,33 @@ struct ExecutedAction {
 };
 
 /// Driver parts of every motion step of `tree` (protocol plan tree), keyed by node id:
-/// [{"robot", "path": [[q...]...], "move_to", "grip", "object"}, ...]. The replay starts
-/// from the scene's initial state advanced through `prefix` (already executed). Steps
-/// whose action has no motion binding get none (symbolic); after a binding this replay
-/// does not model (return, assemble, bimanual assembly, handover) the rest of that branch
-/// gets none either. Never throws for an unreplayable plan (it just stops giving parts).
+/// [{"robot", "from": [q...], "path": [[q...]...], "move_to", "at", "grip", "object"}, ...].
+/// Each part is one stretch of a certified motion (the waypoints the externs checked with
+/// swept volumes): `from` is the configuration it starts at (the previous part's last
+/// waypoint of that robot; the follower refuses to run it from anywhere else), `path` the
+/// waypoints after it; it ends at location `move_to` (`at` [x, y, z] m, world frame, when
+/// the name is not in the execution context: a release, handover or assembly pose) and
+/// then grips or lets go of `object`. A part without a path only grips (the object where
+/// the robot already is). A handover step has the giver's present, the taker's take (it
+/// grips the object the giver holds) and the giver's retreat; a bimanual assembly has the
+/// holder's present, the inserter's place and the holder's present reversed (so every
+/// robot is home between steps, as the World's motions assume). The replay starts from
+/// the scene's initial state advanced through `prefix` (already executed). Steps whose
+/// action has no motion binding get none (symbolic); once a motion cannot be rebuilt the
+/// rest of that branch gets none. Never throws for an unreplayable plan (it just stops
+/// giving parts).
 nlohmann::json MotionsForPlan(const tamp::World& world, const nlohmann::json& tree,
                               std::span<const ExecutedAction> prefix = {});
+
+/// The same for a plan of a stateful domain (tamp/state_map.h): `trace` is
+/// planner::ValidatePlan's trace of the state-symbol function
+/// (tamp::StateSymbolFunction) indexed like the plan's nodes, whose ids in `tree` are
+/// "n<index>" (server::PlanTreeToProtocol); each action node that changes the symbol gets
+/// the parts of the transition `states` recorded for it (every motion starts where the
+/// state puts its robot, so consecutive parts of a robot join). For the initial plan only
+/// (a replanned plan starts from a state the simulated driver's view does not follow).
+nlohmann::json StateMotionsForPlan(const tamp::World& world, const tamp::StateMap& states,
+                                   const nlohmann::json& tree, const std::vector<planner::NodeTrace>& trace);
 
 /// Adds the parts of `motions` (MotionsForPlan) to the steps of `branches`
 /// (protocol::SplitIntoBranches) as step["parts"].

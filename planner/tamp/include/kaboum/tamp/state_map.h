@@ -171,6 +171,9 @@ void RegisterStateExterns(planner::ExternRegistry& registry, std::shared_ptr<con
 
 /// Whether the task's domain uses a stateful extern (then ReplayStatePlan replays it).
 bool UsesStateExterns(const planner::Task& task);
+/// The domain's state-symbol function: the 0-ary function whose value type is the first
+/// argument type of a stateful extern the domain declares; empty if none.
+std::string StateSymbolFunction(const planner::Task& task);
 
 /// Replays every branch of a plan of a stateful domain: ValidatePlan (with `registry`)
 /// traces the state symbol function (the 0-ary function whose value type is the first

@@ -299,8 +299,27 @@ class World {
   /// "inside").
   bool Includes(const RegionSpec& region, const std::string& type, const Pose& X_WO) const;
 
-  /// Counters since construction or ResetStats().
+  /// Counters since construction or ResetStats(), of every thread.
   GeometryStats stats() const;
+
+  /// Counts the geometry the calling thread asks of `world` into `*sink` as well (added to
+  /// it, field by field) while the scope lives: one request's counters on a World that
+  /// concurrent requests share (stats() keeps the totals). Answers the World's caches give
+  /// count as hits in the scope of the thread that asked. Scopes on one thread nest (the
+  /// innermost counts); the World computes on the calling thread only, so nothing is
+  /// missed. `sink` is written only by this thread; read it after the scope ends. Not
+  /// copyable; destroy on the thread that made it.
+  class StatsScope {
+   public:
+    StatsScope(const World& world, GeometryStats* sink);
+    ~StatsScope();
+    StatsScope(const StatsScope&) = delete;
+    StatsScope& operator=(const StatsScope&) = delete;
+
+   private:
+    const World* previous_world_;
+    GeometryStats* previous_sink_;
+  };
   /// Distinct geometric states (grasp / placement configurations) computed so far.
   std::size_t num_geometric_states() const;
   void ResetStats() const;
@@ -332,6 +351,10 @@ class World {
   std::shared_ptr<const SweptVolume> SweepWithKey(const Motion& m, const QuantisedKey& key) const;
   bool CachedPredicate(const QuantisedKey& key, const std::function<bool()>& compute) const;
   void CountCheck(bool hit, std::chrono::steady_clock::time_point t0) const;
+  // stats_.*field += value, and into the calling thread's StatsScope sink on this World.
+  // Call with mutex_ held.
+  void Count(long GeometryStats::*field, long value) const;
+  void Count(double GeometryStats::*field, double value) const;
 
   // The robot, then per waypoint its configuration and the held object and support flag of
   // the segment after it (self-delimiting: predicate keys append to it).

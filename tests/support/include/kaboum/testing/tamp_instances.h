@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// Generated instances of the TAMP scenarios (REMOVE n, STACKED n) for tests and the
+/// Generated instances of the TAMP scenarios (REMOVE n, STACKED n; a BIMANUAL ASSEMBLY
+/// handover problem) for tests and the
 /// paper-table benchmark: the committed scenario's scene.json with its objects (and, for
 /// STACKED, its slots) replaced, and a matching problem text. Data only; the scenarios
 /// still run through the generic externs. Header-only (nlohmann-json).
@@ -160,6 +161,22 @@ inline TampInstance StackedInstance(int n) {
   out.scene_text = scene.dump();
   out.problem_text = problem.str();
   return out;
+}
+
+/// A BIMANUAL ASSEMBLY problem (scenarios/bimanual_assembly domain) whose goal only a
+/// handover reaches: robot2 holding bearing o2, which only robot1 can pick.
+inline std::string BimanualHandoverProblem() {
+  return R"(problem handover for bimanualAssembly
+  objects: o1, o2, o3, o4 : object
+           robot1, robot2 : robot
+  init: add(Kf, isHandEmpty(robot1)), add(Kf, isHandEmpty(robot2)),
+        add(Kf, isAPipe(o1)), add(Kf, isABearing(o2)), add(Kf, isABearing(o3)), add(Kf, isATree(o4)),
+        add(Kf, !isGrasped(o1)), add(Kf, !isGrasped(o2)), add(Kf, !isGrasped(o3)), add(Kf, !isGrasped(o4)),
+        add(Kf, !isContained(o1)), add(Kf, !isContained(o2)), add(Kf, !isContained(o3)),
+        add(Kf, !isContained(o4))
+  goal: K(isRobotGrasps(robot2, o2))
+end
+)";
 }
 
 }  // namespace kaboum::testing
