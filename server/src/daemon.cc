@@ -663,6 +663,7 @@ struct Daemon::Impl {
       job.scene = e.scene;
     }
     std::stop_token token;
+    Clock::time_point start;
     {
       std::lock_guard lock(mu);
       if (e.cancel_requested) {
@@ -670,12 +671,14 @@ struct Daemon::Impl {
         return;
       }
       job.options.time_limit_s = e.time_limit_s;
-      e.deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                      std::chrono::duration<double>(e.time_limit_s));
+      // The deadline and the reported planning time share one start, so a request stopped
+      // by the deadline always reports stopped_after_s >= its time limit.
+      start = Clock::now();
+      e.deadline = start + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(e.time_limit_s));
       SetStateLocked(e, RequestState::kPlanning, replan ? "replanning" : "planning");
       token = e.stop.get_token();
     }
-    const auto start = Clock::now();
     std::vector<ExecutedStep> history;
     std::string failed_action;
     {
