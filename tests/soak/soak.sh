@@ -74,14 +74,14 @@ for (( i = 1; i <= n; i++ )); do
   if (( i == warmup )); then base="$(sample)"; fi
   if (( i % step == 0 || i == warmup )); then
     now=$(date +%s.%N)
-    printf "%8d %12s %6s %8s %12s %6s %8s %8.3f\n" "$i" $(sample) "$(echo "($now - $start) / $i" | bc -l)"
+    printf "%8d %12s %6s %8s %12s %6s %8s %8.3f\n" "$i" $(sample) "$(awk -v a="$now" -v b="$start" -v n="$i" 'BEGIN { print (a - b) / n }')"
     heaps "$i"
   fi
 done
 final="$(sample)"
 read -r b_rss b_fds b_thr e_rss e_fds e_thr <<<"$base"
 read -r b_rss2 b_fds2 b_thr2 e_rss2 e_fds2 e_thr2 <<<"$final"
-growth() { echo "scale=2; 100 * ($2 - $1) / $1" | bc -l; }
+growth() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", 100 * (b - a) / a }'; }
 echo "after warm-up ($warmup) -> $n requests:"
 echo "  kaboumd:     RSS ${b_rss} -> ${b_rss2} kB ($(growth $b_rss $b_rss2)%), fds ${b_fds} -> ${b_fds2}, threads ${b_thr} -> ${b_thr2}"
 echo "  kaboum-exec: RSS ${e_rss} -> ${e_rss2} kB ($(growth $e_rss $e_rss2)%), fds ${e_fds} -> ${e_fds2}, threads ${e_thr} -> ${e_thr2}"
