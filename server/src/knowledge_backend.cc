@@ -207,6 +207,7 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
     }
   }
   std::vector<ExecutedAction> prefix;
+  std::vector<std::string> prefix_states;  // a stateful replan: the symbols the prefix went through
   if (history) {
     std::vector<planner::ExecutedStep> steps;
     for (const auto& h : *history) {
@@ -217,6 +218,7 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
       if (!h.outcome.empty()) steps.push_back(planner::ExecutedStep::Observation(h.observation, h.outcome));
     }
     try {
+      if (world && !tamp::StateSymbolFunction(task).empty()) prefix_states = tamp::StateSymbolsAlong(task, steps, externs);
       task = planner::ProgressTask(task, steps, externs).task;
     } catch (const Error& e) {
       PlanOutcome failed;
@@ -302,9 +304,9 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   out.stats["plan_text"] = planner::PlanTreeToText(result.plan);
   if (world && state_function.empty()) {
     out.motions = MotionsForPlan(*world, out.tree, prefix);
-  } else if (world && !history) {
+  } else if (world) {
     if (!job.options.validate) trace = planner::ValidatePlan(task, result.plan, externs, validate_options).trace;
-    out.motions = StateMotionsForPlan(*world, *states, out.tree, trace);
+    out.motions = StateMotionsForPlan(*world, *states, out.tree, trace, prefix_states);
   }
   return out;
 }

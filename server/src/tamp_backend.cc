@@ -440,9 +440,12 @@ class StateReplay {
     if (s.broken || index >= trace_.size() || !trace_[index].visited || trace_[index].before.empty() ||
         trace_[index].after.empty())
       return nullptr;
-    const std::string& from = trace_[index].before.front();
-    const std::string& to = trace_[index].after.front();
-    if (from == to) return nullptr;
+    return Transition(s, trace_[index].before.front(), trace_[index].after.front());
+  }
+
+  // The parts of the transition from symbol `from` to `to`, or null (no change, or broken).
+  json Transition(ReplayState& s, const std::string& from, const std::string& to) const {
+    if (s.broken || from == to) return nullptr;
     const auto transition = states_.FindTransition(from, to);
     if (!transition || !states_.Contains(to)) {
       s.broken = true;
@@ -617,10 +620,12 @@ json MotionsForPlan(const tamp::World& world, const json& tree, std::span<const 
 }
 
 json StateMotionsForPlan(const tamp::World& world, const tamp::StateMap& states, const json& tree,
-                         const std::vector<planner::NodeTrace>& trace) {
+                         const std::vector<planner::NodeTrace>& trace, std::span<const std::string> prefix_states) {
   const StateReplay replay(world, states, trace);
+  ReplayState state = replay.Initial();
+  for (std::size_t i = 1; i < prefix_states.size(); ++i) replay.Transition(state, prefix_states[i - 1], prefix_states[i]);
   json out = json::object();
-  WalkStates(replay, tree, replay.Initial(), out, 0);
+  WalkStates(replay, tree, std::move(state), out, 0);
   return out;
 }
 

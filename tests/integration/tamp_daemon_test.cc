@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <tuple>
 
 #include "kaboum/client/client.h"
 #include "kaboum/planner/planner.h"
@@ -143,14 +144,24 @@ TEST(TampDaemon, BartenderFinalWorldMatchesHiddenWorld) {
   EXPECT_NE(world["objects"]["bottle3"]["location"], "loc3") << world.dump(2);
 }
 
+// What CheckContinuousMotions saw: the executed steps' labels in execution order (those of
+// a replanned epoch prefixed "e<epoch>:"), the final status stats and the executed world.
+struct ExecutedMotions {
+  std::vector<std::string> actions;
+  json stats = json::object();
+  json world = json::object();
+};
+
 // Runs `dir` (with `problem` instead of its problem.kab when given) in a daemon with an
-// executor and checks the streamed branches: every step that moves an arm (an action
-// bound to a motion in scene.json, or every action of a stateful domain) carries parts;
-// each part's "from" is where that robot's previous part ended (home first), so the
-// executed motion is one continuous certified path per robot; the request succeeds and
-// every robot ends at its last waypoint. Returns the steps' actions in execution order.
-std::vector<std::string> CheckContinuousMotions(const std::string& dir, const std::string& problem = "",
-                                                const std::string& hidden = "", const json& options = json::object()) {
+// executor and checks the streamed branches of every epoch (a replan streams a new plan):
+// every executed step that moves an arm (an action bound to a motion in scene.json, or
+// every action of a stateful domain) carries parts; each part's "from" is where that
+// robot's previous executed part ended (home first), so the executed motion is one
+// continuous certified path per robot across replans; the request succeeds and every robot
+// ends at its last waypoint. A step that failed (the hidden world's "fail_once": refused
+// before it moves) and the steps after it in its branch did not run and are skipped.
+ExecutedMotions CheckContinuousMotions(const std::string& dir, const std::string& problem = "",
+                                       const std::string& hidden = "", const json& options = json::object()) {
   testing::TempDir tmp("kaboum-tamp-motions");
   const fs::path hidden_path = hidden.empty() ? tmp.path() / "hidden.json" : fs::path(hidden);
   if (hidden.empty()) std::ofstream(hidden_path) << "{}";
@@ -169,11 +180,14 @@ std::vector<std::string> CheckContinuousMotions(const std::string& dir, const st
   EXPECT_FALSE(r.timed_out) << sys.Logs();
   EXPECT_EQ(r.final_status.state, RequestState::kSucceeded)
       << r.final_status.reason << ": " << r.final_status.message << "\n" << sys.Logs();
+  ExecutedMotions out;
+  if (!r.final_status.stats_json.empty()) out.stats = json::parse(r.final_status.stats_json);
   if (!r.steps.count("__end__")) {
     ADD_FAILURE() << "no __end__ step\n" << sys.Logs();
-    return {};
+    return out;
   }
   EXPECT_EQ(r.steps.at("__end__").state, protocol::StepState::kSucceeded) << r.steps.at("__end__").message;
+  out.world = json::parse(r.steps.at("__end__").world_json);
 
   // Every executed step's branch (they were all streamed before the executor's __end__).
   std::vector<protocol::PlanBranch> branches;
@@ -192,26 +206,31 @@ std::vector<std::string> CheckContinuousMotions(const std::string& dir, const st
     branch_reader.WaitForData(100ms);
   }
   EXPECT_TRUE(missing.empty()) << "steps without their branch: " << ::testing::PrintToString(missing);
-  if (branches.empty()) return {};
+  if (branches.empty()) return out;
 
   const json scene = json::parse(ReadFile((ScenariosDir() / dir / "scene.json").string()));
   const json bindings = scene.value("actions", json::object());
   const bool stateful = bindings.empty();
   std::map<std::string, std::vector<double>> at;  // per robot: where its last part ended
-  std::sort(branches.begin(), branches.end(), [](const auto& x, const auto& y) { return x.branch_id < y.branch_id; });
+  std::sort(branches.begin(), branches.end(),
+            [](const auto& x, const auto& y) { return std::tie(x.epoch, x.branch_id) < std::tie(y.epoch, y.branch_id); });
   const json context = json::parse(branches.front().context_json);
   EXPECT_EQ(branches.front().branch_id, 0u);
+  EXPECT_EQ(branches.front().epoch, 0u);
   for (const auto& [robot, spec] : context["world"]["robots"].items()) at[robot] = spec["joints"].get<std::vector<double>>();
   EXPECT_FALSE(at.empty()) << branches.front().context_json.substr(0, 300);
-  std::vector<std::string> actions;
-  auto check_step = [&](const json& step) {
+  auto executed = [&](const json& step) {
+    auto it = r.steps.find(step.value("node", ""));
+    return it != r.steps.end() && it->second.state == protocol::StepState::kSucceeded;
+  };
+  auto check_step = [&](const json& step, std::uint32_t epoch) {
     const std::string action = step.value("action", "");
     const std::string label = protocol::StepLabel(step);
-    actions.push_back(label);
+    out.actions.push_back(epoch ? "e" + std::to_string(epoch) + ":" + label : label);
     const bool moves = stateful ? action != "observe"
                                 : bindings.contains(action) && bindings[action].value("motion", "none") != "none";
     if (!moves) return;
-    ASSERT_TRUE(step.contains("parts")) << label << " moves an arm but carries no motion";
+    ASSERT_TRUE(step.contains("parts")) << label << " (epoch " << epoch << ") moves an arm but carries no motion";
     ASSERT_FALSE(step["parts"].empty()) << label;
     for (const auto& part : step["parts"]) {
       if (!part.contains("path")) continue;  // a grip only
@@ -220,25 +239,26 @@ std::vector<std::string> CheckContinuousMotions(const std::string& dir, const st
       const auto from = part["from"].get<std::vector<double>>();
       ASSERT_EQ(from.size(), at[robot].size()) << label;
       for (std::size_t j = 0; j < from.size(); ++j)
-        EXPECT_NEAR(from[j], at[robot][j], 1e-12) << label << ": " << robot << " joint " << j;
+        EXPECT_NEAR(from[j], at[robot][j], 1e-12) << label << " (epoch " << epoch << "): " << robot << " joint " << j;
       ASSERT_FALSE(part["path"].empty()) << label;
       at[robot] = part["path"].back().get<std::vector<double>>();
     }
   };
   for (const auto& b : branches) {
     const json branch = json::parse(b.branch_json);
-    for (const auto& step : branch["steps"]) check_step(step);
-    if (branch.contains("sense") && branch["sense"].is_object()) check_step(branch["sense"]);
+    for (const auto& step : branch["steps"])
+      if (executed(step)) check_step(step, b.epoch);
+    if (branch.contains("sense") && branch["sense"].is_object() && executed(branch["sense"]))
+      check_step(branch["sense"], b.epoch);
   }
   // The executed trajectories reached every robot's last certified waypoint.
-  const json world = json::parse(r.steps.at("__end__").world_json);
   for (const auto& [robot, q] : at) {
-    const auto joints = world["robots"][robot]["joints"].get<std::vector<double>>();
+    const auto joints = out.world["robots"][robot]["joints"].get<std::vector<double>>();
     EXPECT_EQ(joints.size(), q.size()) << robot;
     for (std::size_t j = 0; j < q.size() && j < joints.size(); ++j)
       EXPECT_NEAR(joints[j], q[j], 1e-9) << robot << " joint " << j;
   }
-  return actions;
+  return out;
 }
 
 // BARTENDER over DDS: every pick and place carries its certified motion, consecutive
@@ -246,7 +266,8 @@ std::vector<std::string> CheckContinuousMotions(const std::string& dir, const st
 // shared location), and the executed world is the hidden world's.
 TEST(TampDaemon, BartenderEveryStepHasAContinuousCertifiedMotion) {
   const auto actions =
-      CheckContinuousMotions("bartender", "", (testing::SourceDir() / "data/demo/bartender_tamp.hidden.json").string());
+      CheckContinuousMotions("bartender", "", (testing::SourceDir() / "data/demo/bartender_tamp.hidden.json").string())
+          .actions;
   EXPECT_GT(actions.size(), 4u);
 }
 
@@ -254,7 +275,7 @@ TEST(TampDaemon, BartenderEveryStepHasAContinuousCertifiedMotion) {
 // their motions (the holder presents, the other arm inserts, the holder returns) and each
 // arm's motions join.
 TEST(TampDaemon, BimanualAssemblyEveryStepHasAContinuousCertifiedMotion) {
-  const auto actions = CheckContinuousMotions("bimanual_assembly", "", "", {{"search", "bfs"}});
+  const auto actions = CheckContinuousMotions("bimanual_assembly", "", "", {{"search", "bfs"}}).actions;
   const auto has = [&](const std::string& prefix) {
     return std::any_of(actions.begin(), actions.end(), [&](const std::string& a) { return a.rfind(prefix, 0) == 0; });
   };
@@ -266,7 +287,8 @@ TEST(TampDaemon, BimanualAssemblyEveryStepHasAContinuousCertifiedMotion) {
 // approaches and takes the bearing, the giver retreats, the taker lifts: every motion
 // joins the previous one of its arm.
 TEST(TampDaemon, HandoverHasContinuousCertifiedMotions) {
-  const auto actions = CheckContinuousMotions("bimanual_assembly", testing::BimanualHandoverProblem(), "", {{"search", "bfs"}});
+  const auto actions =
+      CheckContinuousMotions("bimanual_assembly", testing::BimanualHandoverProblem(), "", {{"search", "bfs"}}).actions;
   EXPECT_NE(std::find(actions.begin(), actions.end(), "handoverBearing(robot1,o2,robot2)"), actions.end())
       << ::testing::PrintToString(actions);
 }
@@ -274,8 +296,27 @@ TEST(TampDaemon, HandoverHasContinuousCertifiedMotions) {
 // The stateful BIMANUAL ASSEMBLY (state map) over DDS: every action's motions are the
 // transitions the state map recorded, each starting where the state puts its arm.
 TEST(TampDaemon, StatefulPlanEveryStepHasAContinuousCertifiedMotion) {
-  const auto actions = CheckContinuousMotions("bimanual_assembly_geo", "", "", {{"search", "bfs"}});
+  const auto actions = CheckContinuousMotions("bimanual_assembly_geo", "", "", {{"search", "bfs"}}).actions;
   EXPECT_GE(actions.size(), 6u) << ::testing::PrintToString(actions);
+}
+
+// A replan of the stateful BIMANUAL ASSEMBLY over DDS: the simulated driver refuses the
+// last step (the pipe, holding a bearing, into the tree) once, while robot1 still holds the
+// pipe at the assembly site; the daemon replans from the state the executed prefix reached
+// and every step of the new plan carries the state map's motions, the first starting where
+// robot1 really is (at the site, not home), and the request reaches the goal.
+TEST(TampDaemon, StatefulReplanEveryStepHasAContinuousCertifiedMotion) {
+  testing::TempDir dir("kaboum-tamp-stateful-replan");
+  const std::string failing = "assemblePipeTree(robot1,o1,o4)";
+  const fs::path hidden = dir.path() / "hidden.json";
+  std::ofstream(hidden) << json{{"fail_once", {failing}}}.dump();
+  const ExecutedMotions run = CheckContinuousMotions("bimanual_assembly_geo", "", hidden.string(), {{"search", "bfs"}});
+  EXPECT_EQ(run.stats["epoch"], 1) << run.stats.dump(2);
+  EXPECT_EQ(run.stats["planner"]["replanned_from_steps"], 5) << run.stats.dump(2);
+  // The failed step did not run; the replanned epoch ran it (with its motion, checked above).
+  EXPECT_EQ(std::count(run.actions.begin(), run.actions.end(), failing), 0) << ::testing::PrintToString(run.actions);
+  EXPECT_EQ(std::count(run.actions.begin(), run.actions.end(), "e1:" + failing), 1)
+      << ::testing::PrintToString(run.actions);
 }
 
 // Bad TAMP scenes are rejected with the scene loader's own message (file:line:col and JSON

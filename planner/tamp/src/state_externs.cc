@@ -449,6 +449,45 @@ bool UsesStateExterns(const planner::Task& task) { return task.domain && !StateF
 
 std::string StateSymbolFunction(const planner::Task& task) { return task.domain ? StateFunction(task) : std::string(); }
 
+std::string InitialStateSymbol(const planner::Task& task) {
+  const std::string function = StateSymbolFunction(task);
+  if (function.empty()) return {};
+  const auto& functions = task.domain->functions;
+  const auto f = std::find_if(functions.begin(), functions.end(), [&](const auto& d) { return d.name == function; });
+  const int index = static_cast<int>(f - functions.begin());
+  auto is_function = [&](const planner::Term& t) {
+    return t.kind == planner::Term::Kind::kFunction && t.index == index && t.args.empty();
+  };
+  for (const planner::Effect& e : task.problem.init) {
+    if (e.kind != planner::Effect::Kind::kAdd || e.database != planner::Database::kKf || !e.positive ||
+        e.atom.kind != planner::Atom::Kind::kEquals || e.atom.args.size() != 2)
+      continue;
+    for (int side = 0; side < 2; ++side) {
+      const planner::Term& value = e.atom.args[static_cast<std::size_t>(1 - side)];
+      if (is_function(e.atom.args[static_cast<std::size_t>(side)]) && value.kind == planner::Term::Kind::kObject &&
+          value.index >= 0 && static_cast<std::size_t>(value.index) < task.num_objects())
+        return task.object(static_cast<std::size_t>(value.index)).name;
+    }
+  }
+  return {};
+}
+
+std::vector<std::string> StateSymbolsAlong(const planner::Task& task, std::span<const planner::ExecutedStep> steps,
+                                           const planner::ExternRegistry& registry) {
+  if (StateSymbolFunction(task).empty()) {
+    throw InvalidArgument("StateSymbolsAlong: domain '" + (task.domain ? task.domain->name : std::string()) +
+                          "' has no state-symbol function (it uses no stateful extern)");
+  }
+  std::vector<std::string> out = {InitialStateSymbol(task)};
+  planner::Task at = task;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    // One step at a time: the symbol is only readable from a progressed task's knowledge.
+    at = planner::ProgressTask(at, steps.subspan(i, 1), registry).task;
+    out.push_back(InitialStateSymbol(at));
+  }
+  return out;
+}
+
 ReplayResult ReplayStatePlan(const World& world, const StateMap& states, const planner::Task& task,
                              const planner::PlanTree& plan, const planner::ExternRegistry& registry) {
   ReplayResult result;

@@ -172,6 +172,34 @@ TEST(StateMapTest, StatefulBimanualAssemblyPlansWithEverySearchAndReplays) {
   }
 }
 
+// The symbols an executed prefix went through (how a replan finds the transitions the
+// executor already ran) are the stateful externs' own answers, step by step, and the last
+// is the progressed task's; a prefix that does not progress the task and a domain without
+// a state-symbol function are refused.
+TEST_F(StateExternsTest, StateSymbolsAlongAPrefixAreTheExternsAnswers) {
+  const std::string g1 = Call(registry, "pick", {"g0", "robot1", "o2"});
+  const std::string g2 = Call(registry, "pick", {g1, "robot2", "o3"});
+  const std::string g3 = Call(registry, "assemble", {g2, "robot1", "o2", "o4"});
+  const auto dir = GeoDir();
+  const planner::Task task = planner::LoadTask((dir / "domain.kab").string(), (dir / "problem.kab").string());
+  EXPECT_EQ(InitialStateSymbol(task), "g0");
+  const std::vector<planner::ExecutedStep> steps = {
+      planner::ExecutedStep::Action("pickUp", {"robot1", "o2"}),
+      planner::ExecutedStep::Action("pickUp", {"robot2", "o3"}),
+      planner::ExecutedStep::Action("assembleBearingTree", {"robot1", "o2", "o4"})};
+  EXPECT_EQ(StateSymbolsAlong(task, steps, registry), (std::vector<std::string>{"g0", g1, g2, g3}));
+  EXPECT_EQ(StateSymbolsAlong(task, {}, registry), std::vector<std::string>{"g0"});
+  EXPECT_EQ(InitialStateSymbol(planner::ProgressTask(task, steps, registry).task), g3);
+  const std::vector<planner::ExecutedStep> inapplicable = {
+      planner::ExecutedStep::Action("assemblePipeTree", {"robot1", "o1", "o4"})};
+  EXPECT_THROW(StateSymbolsAlong(task, inapplicable, registry), InvalidArgument);
+  const auto bartender = testing::SourceDir() / "scenarios" / "bartender";
+  const planner::Task plain =
+      planner::LoadTask((bartender / "domain.kab").string(), (bartender / "problem.kab").string());
+  EXPECT_EQ(InitialStateSymbol(plain), "");
+  EXPECT_THROW(StateSymbolsAlong(plain, {}, registry), InvalidArgument);
+}
+
 // The replay rejects a plan whose state symbols have no recorded motions (a plan from
 // another state map) and a plan whose action is not applicable.
 TEST(StateMapTest, ReplayRejectsPlansItCannotFollow) {

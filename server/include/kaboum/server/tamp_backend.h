@@ -102,10 +102,14 @@ nlohmann::json MotionsForPlan(const tamp::World& world, const nlohmann::json& tr
 /// (tamp::StateSymbolFunction) indexed like the plan's nodes, whose ids in `tree` are
 /// "n<index>" (server::PlanTreeToProtocol); each action node that changes the symbol gets
 /// the parts of the transition `states` recorded for it (every motion starts where the
-/// state puts its robot, so consecutive parts of a robot join). For the initial plan only
-/// (a replanned plan starts from a state the simulated driver's view does not follow).
+/// state puts its robot, so consecutive parts of a robot join). A replanned plan gives
+/// `prefix_states`, the symbols the executed prefix went through (tamp::StateSymbolsAlong):
+/// their transitions are replayed first (their parts already ran) so that the driver's
+/// view (where each object lies, who holds it, each robot's last location) is the one the
+/// executor is in when the new plan starts.
 nlohmann::json StateMotionsForPlan(const tamp::World& world, const tamp::StateMap& states,
-                                   const nlohmann::json& tree, const std::vector<planner::NodeTrace>& trace);
+                                   const nlohmann::json& tree, const std::vector<planner::NodeTrace>& trace,
+                                   std::span<const std::string> prefix_states = {});
 
 /// Adds the parts of `motions` (MotionsForPlan) to the steps of `branches`
 /// (protocol::SplitIntoBranches) as step["parts"].

@@ -49,6 +49,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -174,6 +175,18 @@ bool UsesStateExterns(const planner::Task& task);
 /// The domain's state-symbol function: the 0-ary function whose value type is the first
 /// argument type of a stateful extern the domain declares; empty if none.
 std::string StateSymbolFunction(const planner::Task& task);
+/// The value of the state-symbol function in `task`'s initial knowledge ("g0" for a
+/// scenario's problem, the symbol ProgressTask kept for a progressed task); empty if the
+/// domain has none or the value is not known.
+std::string InitialStateSymbol(const planner::Task& task);
+/// The state symbols an executed prefix went through: element 0 is InitialStateSymbol(task),
+/// element i + 1 the symbol after steps[i] (unchanged by an observation). This is how a
+/// replan finds the transitions the executor already ran (their motions, in the StateMap).
+/// Throws InvalidArgument if the domain has no state-symbol function, and whatever
+/// planner::ProgressTask throws for a step that does not progress the task. Cost: one
+/// ProgressTask (one grounding) per step.
+std::vector<std::string> StateSymbolsAlong(const planner::Task& task, std::span<const planner::ExecutedStep> steps,
+                                           const planner::ExternRegistry& registry);
 
 /// Replays every branch of a plan of a stateful domain: ValidatePlan (with `registry`)
 /// traces the state symbol function (the 0-ary function whose value type is the first
