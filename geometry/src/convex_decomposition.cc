@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <queue>
 #include <string>
 #include <vector>
 
@@ -231,64 +232,69 @@ class Decomposer {
   }
 
   // Greedy: merge the pair (with `touching_only`, of pieces whose boxes touch) with the
-  // smallest added hull volume whose merged hull is within `budget`; cached pair results
-  // are recomputed only for the merged piece.
+  // smallest added hull volume whose merged hull is within `budget`. The sampled error is
+  // what costs (~2/3 of a pair's evaluation), and only the cheapest pair whose error is
+  // within budget is ever merged, so pairs wait in a heap ordered by cost and their error
+  // is sampled only when they reach the top: a pair over budget is dropped (its pieces
+  // have not changed since it was queued, so neither has its error), a pair within it is
+  // the one the exhaustive greedy would pick. Pairs of a piece that changed are stale
+  // (version counters) and the merged piece is queued again against every other piece.
   void Merge(double budget, bool touching_only) {
     struct Candidate {
-      std::size_t i, j;
       double cost;
-      bool ok;
-      bool fresh;
+      std::size_t i, j;  // i < j
+      std::uint64_t version_i, version_j;
+      // Min-heap on (cost, i, j): ties go to the lowest pair, like the first minimum in
+      // index order.
+      bool operator<(const Candidate& o) const {
+        if (cost != o.cost) return cost > o.cost;
+        return i != o.i ? i > o.i : j > o.j;
+      }
     };
-    std::vector<Candidate> candidates;
+    std::vector<std::uint64_t> version(pieces_.size(), 0);
+    std::priority_queue<Candidate> heap;
     const double tol = 1e-9 * diag_;
-    auto evaluate = [&](std::size_t i, std::size_t j) {
-      Candidate c{i, j, 0.0, false, true};
-      if (touching_only && !Touch(pieces_[i].box, pieces_[j].box, tol)) return c;
+    auto merged_points = [&](std::size_t i, std::size_t j) {
       std::vector<Eigen::Vector3d> pts = pieces_[i].points;
       pts.insert(pts.end(), pieces_[j].points.begin(), pieces_[j].points.end());
+      return pts;
+    };
+    auto queue = [&](std::size_t i, std::size_t j) {
+      if (touching_only && !Touch(pieces_[i].box, pieces_[j].box, tol)) return;
+      std::vector<Eigen::Vector3d> pts = merged_points(i, j);
       const ConvexPolytope hull = Hull(pts);
-      if (HullError(hull, nullptr, budget, budget) > budget) return c;
-      c.ok = true;
-      c.cost = Volume(hull) - Volume(pieces_[i].hull) - Volume(pieces_[j].hull);
-      return c;
+      heap.push({Volume(hull) - Volume(pieces_[i].hull) - Volume(pieces_[j].hull), i, j,
+                 version[i], version[j]});
     };
     for (std::size_t i = 0; i < pieces_.size(); ++i) {
-      for (std::size_t j = i + 1; j < pieces_.size(); ++j) {
-        const Candidate c = evaluate(i, j);
-        if (c.ok) candidates.push_back(c);
-      }
+      for (std::size_t j = i + 1; j < pieces_.size(); ++j) queue(i, j);
     }
-    while (true) {
-      const Candidate* best = nullptr;
-      for (const auto& c : candidates) {
-        if (!c.ok || !pieces_[c.i].alive || !pieces_[c.j].alive) continue;
-        if (best == nullptr || c.cost < best->cost) best = &c;
+    while (!heap.empty()) {
+      const Candidate c = heap.top();
+      heap.pop();
+      const std::size_t i = c.i;
+      const std::size_t j = c.j;
+      if (!pieces_[i].alive || !pieces_[j].alive || version[i] != c.version_i ||
+          version[j] != c.version_j) {
+        continue;
       }
-      if (best == nullptr) break;
-      const std::size_t i = best->i;
-      const std::size_t j = best->j;
+      std::vector<Eigen::Vector3d> pts = merged_points(i, j);
+      ConvexPolytope hull = Hull(pts);
+      if (HullError(hull, nullptr, budget, budget) > budget) continue;
       Piece& a = pieces_[i];
       Piece& b = pieces_[j];
-      a.points.insert(a.points.end(), b.points.begin(), b.points.end());
       a.box.lo = a.box.lo.cwiseMin(b.box.lo);
       a.box.hi = a.box.hi.cwiseMax(b.box.hi);
-      a.hull = Hull(a.points);
+      a.hull = std::move(hull);
       // Keep only hull vertices as the piece's points (the hull is what matters now).
       a.points = a.hull.vertices;
       a.over_budget = a.over_budget || b.over_budget;
       b.alive = false;
-      std::vector<Candidate> next;
-      for (const auto& c : candidates) {
-        if (c.i == i || c.j == i || c.i == j || c.j == j) continue;
-        if (pieces_[c.i].alive && pieces_[c.j].alive) next.push_back(c);
-      }
+      ++version[i];
       for (std::size_t k = 0; k < pieces_.size(); ++k) {
         if (k == i || !pieces_[k].alive) continue;
-        const Candidate c = evaluate(std::min(i, k), std::max(i, k));
-        if (c.ok) next.push_back(c);
+        queue(std::min(i, k), std::max(i, k));
       }
-      candidates.swap(next);
     }
   }
 
