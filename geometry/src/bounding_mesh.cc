@@ -5,11 +5,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <ctime>
 #include <limits>
+#include <new>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <sys/mman.h>
 
 #include "contraction_qp.h"
 #include "kaboum/common/check.h"
@@ -45,6 +49,45 @@ struct CachedOptimum {
   std::uint32_t geom_a, geom_b;
   std::uint32_t stamp;  // the entry's stamp (the queue entry's field names this slot)
 };
+
+// Allocator for the large per-call arrays (vertex and triangle records, corner pool, edge
+// lists): blocks of 1 MiB and more are 2 MiB aligned and advised onto transparent huge
+// pages. Fresh 4 KiB pages cost ~10 us each to fault in on this VM (igea's 34 MB of
+// records: ~90 ms of the ~0.55 CPU-s call); huge pages: ~2 ms. Advice only: where THP is
+// off, the kernel falls back to small pages.
+template <typename T>
+struct LargeAllocator {
+  using value_type = T;
+  static constexpr std::size_t kHuge = std::size_t{2} << 20;
+  LargeAllocator() = default;
+  template <typename U>
+  LargeAllocator(const LargeAllocator<U>& /*other*/) {}  // NOLINT(google-explicit-constructor)
+  T* allocate(std::size_t n) {
+    const std::size_t bytes = n * sizeof(T);
+    if (bytes < kHuge / 2) return std::allocator<T>{}.allocate(n);
+    const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+    void* p = std::aligned_alloc(kHuge, rounded);
+    if (p == nullptr) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    madvise(p, rounded, MADV_HUGEPAGE);
+#endif
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, std::size_t n) {
+    if (n * sizeof(T) < kHuge / 2) {
+      std::allocator<T>{}.deallocate(p, n);
+    } else {
+      std::free(p);
+    }
+  }
+  template <typename U>
+  bool operator==(const LargeAllocator<U>& /*other*/) const {
+    return true;
+  }
+};
+
+template <typename T>
+using LargeVector = std::vector<T, LargeAllocator<T>>;
 
 double ThreadCpuSeconds() {
   timespec t{};
@@ -95,6 +138,12 @@ class EntryHeap {
     return v_[2].key < v_[1].key ? &v_[2] : &v_[1];
   }
   void reserve(std::size_t n) { v_.reserve(n); }
+  // Empties the queue, passing every entry left in it to `f` first.
+  template <typename F>
+  void clear(F&& f) {
+    for (const Entry& e : v_) f(e);
+    v_.clear();
+  }
   // Appends without restoring the heap order (call Heapify before the first pop).
   void push_unordered(const Entry& e) { v_.push_back(e); }
   void Heapify() { std::make_heap(v_.begin(), v_.end(), Later{}); }
@@ -134,12 +183,13 @@ class Simplifier {
     centre_ = 0.5 * (lo + hi);
     diag_ = (hi - lo).norm();
     tau_ = 1e-11 * diag_;
-    // Input numbering. A Morton-curve renumbering of vertices and triangles was measured
-    // (docs/geometry.md, session 4): callgrind's L2 misses fell, CPU time did not move.
-    verts_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) verts_[i].pos = mesh.vertices[i] - centre_;
-    tris_.resize(mesh.triangles.size());
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) tris_[t].v = mesh.triangles[t];
+    // Internal numbering: used vertices along the Morton curve of their positions, then
+    // triangles by their smallest vertex, so that a block of consecutive vertex indices is
+    // a compact patch whose records, triangles and corners are contiguous (the queue is
+    // run per block, see Run).
+    Renumber(mesh, lo, hi);
+    // A vertex target needs the global order (the cheapest contractions anywhere first).
+    if (options.target_vertices > 0) block_bits_ = 32;
     if (options.direction == BoundingDirection::kInward) {
       for (auto& t : tris_) std::swap(t.v[1], t.v[2]);
     }
@@ -183,18 +233,19 @@ class Simplifier {
   // Vertices of triangles whose back side is outside the input solid are not protected by
   // the enclosure argument (it only covers points of {w >= 1/2} and their limits): keep them
   // where they are. Positions are still the input's (relative to centre_).
-  void FreezeUnsupported(BoundingMeshStats* stats) {
+  // The classification runs on the input numbering (the same tree and rays as before the
+  // renumbering, so the same unsupported set); outward only, so triangles are not flipped.
+  void FreezeUnsupported(const TriangleMesh& mesh, BoundingMeshStats* stats) {
     TriangleMesh input;
-    input.vertices.reserve(verts_.size());
-    for (const Vert& v : verts_) input.vertices.push_back(v.pos);
-    input.triangles.reserve(tris_.size());
-    for (const Tri& t : tris_) input.triangles.push_back(t.v);
+    input.vertices.reserve(mesh.vertices.size());
+    for (const Eigen::Vector3d& v : mesh.vertices) input.vertices.push_back(v - centre_);
+    input.triangles = mesh.triangles;
     const FastWindingNumber winding(std::move(input));
     const std::vector<double> back = winding.BackSideWindingNumbers();
     for (std::size_t t = 0; t < back.size(); ++t) {
       if (back[t] >= options_.unsupported_threshold) continue;
       ++stats->unsupported_triangles;
-      for (auto v : tris_[t].v) verts_[v].frozen = 1;
+      for (auto v : mesh.triangles[t]) verts_[rank_[v]].frozen = 1;
     }
   }
 
@@ -208,16 +259,118 @@ class Simplifier {
     }
     stats->input_vertices = live_vertices;
     stats->input_triangles = tris_.size();
-    InitialQueue();
+    // The greedy queue runs per block of consecutive (Morton-ordered) vertex indices,
+    // bottom-up: level-0 blocks hold 2^kBlockBits vertices, each level merges 2^kFanBits
+    // blocks of the level below, the last level is the whole mesh. An edge is queued in the
+    // smallest block holding both endpoints, when that block is run; within a block the
+    // loop is the session-4 loop (lower-bound keys, exact cost on pop). A block's records,
+    // corner blocks and queue fit in L2, so the loop waits far less on memory. Every edge
+    // still ends contracted or refused (cost >= eps^2, infeasible, topology) as before;
+    // the order is greedy within each block instead of over the whole mesh
+    // (docs/geometry.md, session 5).
+    InitialEdges();
+    for (int level = 0; level < static_cast<int>(pending_.size()); ++level) {
+      if (!RunLevel(level, &live_vertices, stats)) break;
+    }
+    stats->exhaustive_searches = fallbacks_;
+    stats->queue_pushes = pushes_;
+    return Extract(stats);
+  }
+
+ private:
+  // Level-0 blocks of 256 vertices, 8 blocks per block of the next level (igea: 256 / 1,024
+  // / 4,096 vertices gave 204k / 192k / 181k contractions per CPU-s, one global queue
+  // 115k; 0.1 % / 0 % / 0 % more output vertices than the global queue; 64 vertices: +1.1 %).
+  static constexpr int kBlockBits = 8;
+  static constexpr int kFanBits = 3;
+
+  static std::uint64_t Pack(std::uint32_t a, std::uint32_t b) {
+    return (static_cast<std::uint64_t>(a) << 32) | b;
+  }
+
+  // Bits shifted off a vertex index to get its block at `level` (>= 32: one block).
+  int ShiftOf(int level) const { return block_bits_ + kFanBits * level; }
+
+  std::uint32_t BlockOf(std::uint32_t v, int level) const {
+    const int shift = ShiftOf(level);
+    return shift >= 32 ? 0 : v >> shift;
+  }
+
+  // Level of the smallest block holding both a and b.
+  int LevelOf(std::uint32_t a, std::uint32_t b) const {
+    const std::uint32_t x = a ^ b;
+    const int width = x == 0 ? 0 : 32 - __builtin_clz(x);
+    return width <= block_bits_ ? 0 : (width - block_bits_ + kFanBits - 1) / kFanBits;
+  }
+
+  // Every edge between two movable vertices once (from the triangle where a < b along it),
+  // filed under the level of the smallest block holding it.
+  void InitialEdges() {
+    const std::uint32_t n = static_cast<std::uint32_t>(verts_.size());
+    pending_.assign(n > 1 ? LevelOf(0, n - 1) + 1 : 1, {});
+    pending_[0].reserve(tris_.size() * 3 / 2);
+    for (std::uint32_t t = 0; t < tris_.size(); ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t a = tris_[t].v[k];
+        const std::uint32_t b = tris_[t].v[(k + 1) % 3];
+        if (a >= b || verts_[a].frozen || verts_[b].frozen) continue;
+        pending_[LevelOf(a, b)].push_back(Pack(a, b));
+      }
+    }
+  }
+
+  // Runs the queue of every block of `level` in index order; false once target_vertices
+  // is reached.
+  bool RunLevel(int level, std::size_t* live_vertices, BoundingMeshStats* stats) {
+    LargeVector<std::uint64_t> edges = std::move(pending_[level]);
+    pending_[level] = {};
+    if (edges.empty()) return true;
+    level_ = level;
+    // Counting sort by block (both endpoints are in the same block at this level).
+    const std::uint32_t blocks = BlockOf(static_cast<std::uint32_t>(verts_.size() - 1), level) + 1;
+    std::vector<std::uint32_t> start(blocks + 1, 0);
+    for (const std::uint64_t e : edges) ++start[BlockOf(static_cast<std::uint32_t>(e >> 32), level) + 1];
+    for (std::uint32_t i = 0; i < blocks; ++i) start[i + 1] += start[i];
+    LargeVector<std::uint64_t> sorted(edges.size());
+    {
+      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+      for (const std::uint64_t e : edges) sorted[fill[BlockOf(static_cast<std::uint32_t>(e >> 32), level)]++] = e;
+    }
+    for (std::uint32_t blk = 0; blk < blocks; ++blk) {
+      if (start[blk] == start[blk + 1]) continue;
+      auto first = sorted.begin() + start[blk];
+      auto last = sorted.begin() + start[blk + 1];
+      if (level > 0) {  // edges deferred more than once, or from both ends
+        std::sort(first, last);
+        last = std::unique(first, last);
+      }
+      for (auto it = first; it != last; ++it) {
+        const auto a = static_cast<std::uint32_t>(*it >> 32);
+        const auto b = static_cast<std::uint32_t>(*it);
+        if (!verts_[a].alive || !verts_[b].alive) continue;
+        const Entry e = BoundEntry(a, b);
+        if (e.key < eps2_) heap_.push_unordered(e);
+      }
+      heap_.Heapify();
+      const bool go_on = RunQueue(live_vertices, stats);
+      heap_.clear([this](const Entry& e) {
+        if (e.Cached()) free_slots_.push_back(e.stamp);
+      });
+      if (!go_on) return false;
+    }
+    return true;
+  }
+
+  // The greedy loop on the current block's queue; false once target_vertices is reached.
+  bool RunQueue(std::size_t* live_vertices, BoundingMeshStats* stats) {
     const double eps2 = eps2_;
     while (!heap_.empty()) {
-      if (options_.target_vertices > 0 && live_vertices <= options_.target_vertices) break;
+      if (options_.target_vertices > 0 && *live_vertices <= options_.target_vertices) return false;
       const Entry e = heap_.top();
       const std::uint32_t a = e.a;
       const std::uint32_t b = e.B();
       // The next entry is most likely the top's cheaper child: fetch its vertex records
-      // now and its corner blocks after this evaluation (the loop waits on memory, not
-      // on arithmetic; docs/geometry.md, session 4).
+      // now and its corner blocks after this evaluation (docs/geometry.md, session 4).
       const Entry* predicted = heap_.second();
       const std::uint32_t next_a = predicted != nullptr ? predicted->a : a;
       const std::uint32_t next_b = predicted != nullptr ? predicted->B() : b;
@@ -236,7 +389,10 @@ class Simplifier {
         heap_.pop();
         continue;
       }
-      if (e.key >= eps2) break;  // lower bounds (or exact costs of re-queued entries)
+      if (e.key >= eps2) {  // lower bounds (or exact costs of re-queued entries)
+        if (e.Cached()) free_slots_.pop_back();  // clear() frees it
+        break;
+      }
       ContractionPoint c;
       if (cached) {
         // Re-queued with its exact cost and neither star changed since: same optimum.
@@ -267,16 +423,56 @@ class Simplifier {
       heap_.pop();
       if (Contract(a, b, c.v)) {
         ++stats->contractions;
-        --live_vertices;
+        --*live_vertices;
         stats->max_cost = std::max(stats->max_cost, c.cost);
       }
     }
-    stats->exhaustive_searches = fallbacks_;
-    stats->queue_pushes = pushes_;
-    return Extract(stats);
+    return true;
   }
 
- private:
+  // Morton-curve numbering of the used vertices (ties by input index; unused vertices
+  // last) and triangles in order of their smallest vertex (stable).
+  void Renumber(const TriangleMesh& mesh, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    const std::size_t n = mesh.vertices.size();
+    LargeVector<std::uint32_t> used(n, 0);
+    for (const auto& t : mesh.triangles) {
+      for (const auto v : t) used[v] = 1;
+    }
+    const Eigen::Vector3d extent = hi - lo;
+    LargeVector<std::uint64_t> keys;
+    keys.reserve(n);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      if (!used[i]) continue;
+      std::uint64_t code = 0;
+      for (int axis = 0; axis < 3; ++axis) {
+        const double f = extent[axis] > 0 ? (mesh.vertices[i][axis] - lo[axis]) / extent[axis] : 0.0;
+        const auto q = static_cast<std::uint32_t>(std::clamp(f, 0.0, 1.0) * 1023.0);
+        for (int bit = 0; bit < 10; ++bit) code |= static_cast<std::uint64_t>((q >> bit) & 1u) << (3 * bit + axis);
+      }
+      keys.push_back((code << 32) | i);
+    }
+    std::sort(keys.begin(), keys.end());
+    rank_.assign(n, kNil);
+    std::uint32_t next = 0;
+    for (const std::uint64_t k : keys) rank_[static_cast<std::uint32_t>(k)] = next++;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      if (rank_[i] == kNil) rank_[i] = next++;
+    }
+    verts_.resize(n);
+    for (std::uint32_t i = 0; i < n; ++i) verts_[rank_[i]].pos = mesh.vertices[i] - centre_;
+    // Counting sort of the triangles by their smallest new vertex index.
+    LargeVector<std::uint32_t> start(n + 1, 0);
+    for (const auto& t : mesh.triangles) {
+      ++start[std::min({rank_[t[0]], rank_[t[1]], rank_[t[2]]}) + 1];
+    }
+    for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+    tris_.resize(mesh.triangles.size());
+    for (const auto& t : mesh.triangles) {
+      const std::array<std::uint32_t, 3> r = {rank_[t[0]], rank_[t[1]], rank_[t[2]]};
+      tris_[start[std::min({r[0], r[1], r[2]})]++].v = r;
+    }
+  }
+
   void UpdatePlane(std::uint32_t t) {
     const Eigen::Vector3d& p0 = verts_[tris_[t].v[0]].pos;
     const Eigen::Vector3d& p1 = verts_[tris_[t].v[1]].pos;
@@ -374,7 +570,7 @@ class Simplifier {
   // corner: called when the pool holds 4x the corners of the live triangles, so repeated
   // contractions into one high-valence vertex cannot make it grow quadratically).
   void CompactCorners() {
-    std::vector<std::uint32_t> pool;
+    LargeVector<std::uint32_t> pool;
     pool.reserve(2 * live_corners_ + 64);
     for (Vert& v : verts_) {
       const auto first = static_cast<std::uint32_t>(pool.size());
@@ -426,27 +622,17 @@ class Simplifier {
     return Entry{static_cast<float>(QuadricMinimum(p)), Stamp(a, b), a, b};
   }
 
-  // Initial queue: every edge between two movable vertices once (from the triangle where
-  // a < b along it), keyed by its bound.
-  void InitialQueue() {
-    heap_.reserve(tris_.size() * 3 / 2);
-    for (std::uint32_t t = 0; t < tris_.size(); ++t) {
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t a = tris_[t].v[k];
-        const std::uint32_t b = tris_[t].v[(k + 1) % 3];
-        if (a >= b || verts_[a].frozen || verts_[b].frozen) continue;
-        const Entry e = BoundEntry(a, b);
-        if (e.key < eps2_) heap_.push_unordered(e);
-      }
-    }
-    heap_.Heapify();
-  }
-
-  // Re-keys every edge around a after a moved (a's star is in star_a_).
+  // Re-keys every edge around a after a moved (a's star is in star_a_): in the current
+  // block's queue, or filed for the level of the smallest block holding it.
   void PushEdgesAround(std::uint32_t a) {
+    const std::uint32_t block = BlockOf(a, level_);
     for (const std::uint32_t c : star_a_) {
       const std::uint32_t b = tris_[c / 3].v[(c % 3 + 1) % 3];
       if (verts_[b].frozen) continue;
+      if (BlockOf(b, level_) != block) {
+        pending_[LevelOf(a, b)].push_back(Pack(a, b));
+        continue;
+      }
       const Entry e = BoundEntry(a, b);
       if (e.key < eps2_) heap_.push(e);  // an edge whose bound reaches ε² is never contracted
     }
@@ -628,16 +814,20 @@ class Simplifier {
   double tau_ = 0;
   double cos_turn_ = 0;
   double eps2_ = 0;
-  std::vector<Vert> verts_;
-  std::vector<Tri> tris_;
-  std::vector<std::uint32_t> mark_;
-  std::vector<std::uint32_t> corners_;  // pool of per-vertex corner blocks (Vert::first)
+  LargeVector<Vert> verts_;
+  LargeVector<Tri> tris_;
+  LargeVector<std::uint32_t> mark_;
+  LargeVector<std::uint32_t> corners_;  // pool of per-vertex corner blocks (Vert::first)
   std::size_t live_corners_ = 0;        // 3 x live triangles
   std::uint32_t stamp_ = 0;
   std::uint32_t tick_ = 0;                      // contractions so far (< vertex count: never wraps)
   std::vector<std::uint32_t> star_a_, star_b_;  // scratch: corners around a and b
   std::vector<Plane> planes_;                   // scratch: constraint planes
   EntryHeap heap_;
+  LargeVector<std::uint32_t> rank_;                  // input vertex -> internal index
+  std::vector<LargeVector<std::uint64_t>> pending_;  // per level: edges (a << 32 | b) to queue
+  int level_ = 0;                                    // level being run
+  int block_bits_ = kBlockBits;                      // 32 and more: one global queue
   std::vector<CachedOptimum> cache_;
   std::vector<std::uint32_t> free_slots_;
   std::size_t fallbacks_ = 0;
@@ -705,7 +895,7 @@ TriangleMesh ComputeBoundingMesh(const TriangleMesh& mesh, const BoundingMeshOpt
   if (options.freeze_unsupported && options.direction == BoundingDirection::kOutward) {
     const auto classify_start = std::chrono::steady_clock::now();
     const double classify_cpu_start = ThreadCpuSeconds();
-    simplifier.FreezeUnsupported(stats);
+    simplifier.FreezeUnsupported(mesh, stats);
     classify_cpu = ThreadCpuSeconds() - classify_cpu_start;
     stats->classify_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - classify_start).count();
