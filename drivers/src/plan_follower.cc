@@ -159,6 +159,17 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
       auto res = driver_.Gripper(robot, grip == "close", field("object"));
       if (!res.ok) return fail(res.message);
     }
+    if (const std::string parent = field("assemble_into"); !parent.empty()) {
+      if (field("grip") != "open") return fail("part of '" + action + "' assembles into " + parent + " but does not open the gripper");
+      std::array<double, 3> offset{};
+      try {
+        offset = tmpl.at("assembled_offset").get<std::array<double, 3>>();
+      } catch (const json::exception& e) {
+        return fail("part 'assembled_offset' of '" + action + "' is not [x, y, z]: " + e.what());
+      }
+      auto res = driver_.Assemble(field("object"), parent, offset);
+      if (!res.ok) return fail(res.message);
+    }
   }
   if (sensing) {
     if (literal.empty()) literal = step.value("sensed", "");

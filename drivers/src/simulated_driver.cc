@@ -213,6 +213,7 @@ DriverResult SimulatedDriver::ExecuteTrajectory(const std::string& robot_name,
       if (!held.empty()) {
         const double s = trajectory.Phase(t);
         for (int k = 0; k < 3; ++k) objects_[held].position[k] = from[k] + (to[k] - from[k]) * s;
+        MoveAssembledParts(held, nullptr);
       }
     }
     if (progress) progress(total > 0.0 ? t / total : 1.0);
@@ -226,7 +227,11 @@ DriverResult SimulatedDriver::ExecuteTrajectory(const std::string& robot_name,
   std::lock_guard lock(mutex_);
   Robot& robot = robots_[robot_name];
   if (!target.empty()) robot.at = target;
-  if (!held.empty()) objects_[held].location.clear();
+  if (!held.empty()) {
+    static const std::string kNowhere;
+    objects_[held].location.clear();
+    MoveAssembledParts(held, &kNowhere);
+  }
   return DriverResult::Ok();
 }
 
@@ -252,6 +257,9 @@ DriverResult SimulatedDriver::Gripper(const std::string& robot_name, bool close,
       o->second.held_by = robot_name;
       return DriverResult::Ok();
     }
+    if (!o->second.assembled_into.empty()) {
+      return DriverResult::Fail(object + " is assembled into " + o->second.assembled_into);
+    }
     if (o->second.location != robot.at) {
       return DriverResult::Fail(robot_name + " is at '" + robot.at + "' but " + object +
                                 " is at '" + o->second.location + "'");
@@ -267,7 +275,46 @@ DriverResult SimulatedDriver::Gripper(const std::string& robot_name, bool close,
   o->second.held_by.clear();
   o->second.location = robot.at;
   if (auto l = locations_.find(robot.at); l != locations_.end()) o->second.position = l->second;
+  MoveAssembledParts(object, nullptr);
   return DriverResult::Ok();
+}
+
+DriverResult SimulatedDriver::Assemble(const std::string& object, const std::string& parent,
+                                       const std::array<double, 3>& p_PO_W) {
+  std::lock_guard lock(mutex_);
+  auto o = objects_.find(object);
+  if (o == objects_.end()) return DriverResult::Fail("cannot assemble unknown object '" + object + "'");
+  if (!objects_.count(parent)) {
+    return DriverResult::Fail("cannot assemble " + object + " into unknown object '" + parent + "'");
+  }
+  if (!o->second.held_by.empty()) {
+    return DriverResult::Fail("cannot assemble " + object + ": " + o->second.held_by + " holds it");
+  }
+  if (!o->second.assembled_into.empty()) {
+    return DriverResult::Fail(object + " is already assembled into " + o->second.assembled_into);
+  }
+  // The parent must not be the object or one of its parts (a cycle would never move).
+  for (std::string p = parent; !p.empty(); p = objects_.at(p).assembled_into) {
+    if (p == object) return DriverResult::Fail("cannot assemble " + object + " into its own part " + parent);
+  }
+  for (double v : p_PO_W) {
+    if (!std::isfinite(v)) return DriverResult::Fail("assembly offset of " + object + " is not finite");
+  }
+  o->second.assembled_into = parent;
+  o->second.offset = p_PO_W;
+  MoveAssembledParts(parent, nullptr);
+  return DriverResult::Ok();
+}
+
+void SimulatedDriver::MoveAssembledParts(const std::string& name, const std::string* location) {
+  // Depth-first from `name`; Assemble() refuses cycles, so this ends (depth <= #objects).
+  const std::array<double, 3> at = objects_.at(name).position;
+  for (auto& [other, o] : objects_) {
+    if (o.assembled_into != name) continue;
+    for (int k = 0; k < 3; ++k) o.position[k] = at[k] + o.offset[k];
+    if (location) o.location = *location;
+    MoveAssembledParts(other, location);
+  }
 }
 
 SenseResult SimulatedDriver::Sense(const std::string& literal) {
@@ -301,7 +348,7 @@ json SimulatedDriver::WorldJson() const {
   json out = {{"objects", json::object()}, {"robots", json::object()}, {"regions", json::object()}};
   for (const auto& [name, o] : objects_) {
     out["objects"][name] = {{"position", o.position}, {"location", o.location},
-                            {"held_by", o.held_by}};
+                            {"held_by", o.held_by}, {"assembled_into", o.assembled_into}};
   }
   for (const auto& [name, r] : robots_) {
     out["robots"][name] = {{"joints", r.joints}, {"at", r.at}, {"holding", r.holding}};

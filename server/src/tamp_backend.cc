@@ -197,6 +197,19 @@ void WriteMotion(json& parts, ReplayState& state, const tamp::World& world, cons
   }
 }
 
+// Marks the part that lets `object` go as its insertion into `parent`, `offset` (world
+// frame) from the parent's position: the simulated driver moves it with the parent from
+// then on (drivers/plan_follower.h "assemble_into").
+void MarkAssembled(json& parts, const std::string& object, const std::string& parent, const Eigen::Vector3d& offset) {
+  for (auto it = parts.rbegin(); it != parts.rend(); ++it) {
+    if (it->value("grip", "") == "open" && it->value("object", "") == object) {
+      (*it)["assemble_into"] = parent;
+      (*it)["assembled_offset"] = Xyz(offset);
+      return;
+    }
+  }
+}
+
 tamp::Motion Reversed(tamp::Motion m) {
   std::reverse(m.waypoints.begin(), m.waypoints.end());
   std::reverse(m.held.begin(), m.held.end());
@@ -342,6 +355,7 @@ class MotionReplay {
       if (!m) return false;
       const tamp::Pose X_to = pit->second.X_WO * a->X_PC;
       WriteMotion(parts, s, world_, *m, object, {object + "@" + *parent_name, X_to.translation()}, Home(r), false);
+      MarkAssembled(parts, object, *parent_name, X_to.translation() - pit->second.X_WO.translation());
       o.X_WO = X_to;
       o.attached_to = *parent_name;
       o.X_PO = a->X_PC;
@@ -365,6 +379,7 @@ class MotionReplay {
       const tamp::Pose X_child = bm->X_site * a->X_PC;
       WriteMotion(parts, s, world_, bm->insert, object, {object + "@" + *parent_name, X_child.translation()}, Home(r2),
                   false);
+      MarkAssembled(parts, object, *parent_name, X_child.translation() - bm->X_site.translation());
       WriteMotion(parts, s, world_, Reversed(bm->present), *parent_name, {}, Home(r1), false);
       parent.X_WO = bm->X_site;
       MoveAttached(s, *parent_name);
@@ -472,9 +487,17 @@ class StateReplay {
         s.broken = true;
         return nullptr;
       }
+      const tamp::GeometricState& next = i + 1 < transition->steps.size() ? transition->steps[i + 1].during : after;
+      if (object >= 0) {
+        const auto o = static_cast<std::size_t>(object);
+        const int parent = next.parent[o];
+        if (parent >= 0 && step.during.parent[o] != parent) {
+          const auto p = static_cast<std::size_t>(parent);
+          MarkAssembled(parts, name, objects[p].name, next.X_WO[o].translation() - next.X_WO[p].translation());
+        }
+      }
       // A grip between motions (a handover: the taker grips after its approach, the giver
       // has let go when it retreats).
-      const tamp::GeometricState& next = i + 1 < transition->steps.size() ? transition->steps[i + 1].during : after;
       if (step.target >= 0 && next.held[static_cast<std::size_t>(step.target)] &&
           next.held[static_cast<std::size_t>(step.target)]->robot == m.robot) {
         ObjState& o = s.objects.at(objects[static_cast<std::size_t>(step.target)].name);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <tuple>
 
 #include "kaboum/client/client.h"
@@ -16,6 +17,7 @@
 #include "kaboum/protocol/plan_tree.h"
 #include "kaboum/tamp/scenario.h"
 #include "kaboum/tamp/scene.h"
+#include "kaboum/tamp/externs.h"
 #include "kaboum/tamp/state_map.h"
 #include "kaboum/testing/data.h"
 #include "kaboum/testing/tamp_instances.h"
@@ -271,11 +273,37 @@ TEST(TampDaemon, BartenderEveryStepHasAContinuousCertifiedMotion) {
   EXPECT_GT(actions.size(), 4u);
 }
 
+// Every part the executed world has assembled into another sits at the scene's assembly
+// offset from it (`assemblies[].X_PC`, world frame: the scenes' parts stay upright and
+// their offsets are along z), and at least `expected` parts are assembled.
+void ExpectAssembledAtTheirSceneOffsets(const std::string& dir, const json& world, std::size_t expected) {
+  const json scene = json::parse(ReadFile((ScenariosDir() / dir / "scene.json").string()));
+  std::map<std::string, std::string> type;
+  for (const auto& o : scene["objects"]) type[o["name"]] = o["type"];
+  std::size_t assembled = 0;
+  for (const auto& [name, o] : world["objects"].items()) {
+    const std::string parent = o.value("assembled_into", "");
+    if (parent.empty()) continue;
+    ++assembled;
+    const auto a = std::find_if(scene["assemblies"].begin(), scene["assemblies"].end(), [&](const json& x) {
+      return x["parent_type"] == type[parent] && x["child_type"] == type[name];
+    });
+    ASSERT_NE(a, scene["assemblies"].end()) << name << " in " << parent;
+    const auto p = o["position"].get<std::vector<double>>();
+    const auto q = world["objects"][parent]["position"].get<std::vector<double>>();
+    const auto offset = (*a)["X_PC"]["xyz"].get<std::vector<double>>();
+    for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(p[k] - q[k], offset[k], 1e-6) << name << " in " << parent << " axis " << k;
+  }
+  EXPECT_GE(assembled, expected) << world.dump(2);
+}
+
 // BIMANUAL ASSEMBLY over DDS: picks, the single-arm and the bimanual assemblies carry
 // their motions (the holder presents, the other arm inserts, the holder returns) and each
-// arm's motions join.
+// arm's motions join; the bearing inserted into the pipe is carried with it onto the tree.
 TEST(TampDaemon, BimanualAssemblyEveryStepHasAContinuousCertifiedMotion) {
-  const auto actions = CheckContinuousMotions("bimanual_assembly", "", "", {{"search", "bfs"}}).actions;
+  const ExecutedMotions run = CheckContinuousMotions("bimanual_assembly", "", "", {{"search", "bfs"}});
+  const auto& actions = run.actions;
+  ExpectAssembledAtTheirSceneOffsets("bimanual_assembly", run.world, 3);
   const auto has = [&](const std::string& prefix) {
     return std::any_of(actions.begin(), actions.end(), [&](const std::string& a) { return a.rfind(prefix, 0) == 0; });
   };
@@ -293,11 +321,49 @@ TEST(TampDaemon, HandoverHasContinuousCertifiedMotions) {
       << ::testing::PrintToString(actions);
 }
 
+// Checks the executed world of a stateful `dir` against the geometric state its executed
+// actions reach offline (a World and state map of this process, the task progressed through
+// the actions' labels, "e<k>:" prefixes dropped): every object at its certified position,
+// parts assembled into a carried part included.
+void ExpectFinalPosesOfTheStateMap(const std::string& dir, const ExecutedMotions& run) {
+  const fs::path d = ScenariosDir() / dir;
+  const auto world = std::make_shared<const tamp::World>(tamp::LoadScene(d / "scene.json"));
+  planner::ExternRegistry registry;
+  const auto states = tamp::RegisterGenericExterns(registry, world);
+  const planner::Task task = planner::LoadTask((d / "domain.kab").string(), (d / "problem.kab").string());
+  std::vector<planner::ExecutedStep> steps;
+  for (std::string label : run.actions) {
+    if (label[0] == 'e') label = label.substr(label.find(':') + 1);
+    const auto open = label.find('(');
+    std::vector<std::string> args;
+    std::stringstream list(label.substr(open + 1, label.size() - open - 2));
+    for (std::string a; std::getline(list, a, ',');) args.push_back(a);
+    steps.push_back(planner::ExecutedStep::Action(label.substr(0, open), args));
+  }
+  const std::string symbol = tamp::InitialStateSymbol(planner::ProgressTask(task, steps, registry).task);
+  ASSERT_TRUE(states->Contains(symbol)) << symbol;
+  const tamp::GeometricState end = states->state(symbol);
+  const auto& objects = world->scene().objects;
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const auto p = run.world["objects"][objects[i].name]["position"].get<std::vector<double>>();
+    ASSERT_EQ(p.size(), 3u);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(p[static_cast<std::size_t>(k)], end.X_WO[i].translation()[k], 1e-9) << objects[i].name << " axis " << k;
+    if (end.parent[i] >= 0) {
+      EXPECT_EQ(run.world["objects"][objects[i].name]["assembled_into"], objects[static_cast<std::size_t>(end.parent[i])].name);
+    }
+  }
+}
+
 // The stateful BIMANUAL ASSEMBLY (state map) over DDS: every action's motions are the
-// transitions the state map recorded, each starting where the state puts its arm.
+// transitions the state map recorded, each starting where the state puts its arm; the
+// executed world has every part where the state map put it — the bearing inserted into the
+// pipe was carried with it onto the tree.
 TEST(TampDaemon, StatefulPlanEveryStepHasAContinuousCertifiedMotion) {
-  const auto actions = CheckContinuousMotions("bimanual_assembly_geo", "", "", {{"search", "bfs"}}).actions;
-  EXPECT_GE(actions.size(), 6u) << ::testing::PrintToString(actions);
+  const ExecutedMotions run = CheckContinuousMotions("bimanual_assembly_geo", "", "", {{"search", "bfs"}});
+  EXPECT_GE(run.actions.size(), 6u) << ::testing::PrintToString(run.actions);
+  ExpectFinalPosesOfTheStateMap("bimanual_assembly_geo", run);
+  ExpectAssembledAtTheirSceneOffsets("bimanual_assembly_geo", run.world, 3);
 }
 
 // A replan of the stateful BIMANUAL ASSEMBLY over DDS: the simulated driver refuses the
@@ -317,6 +383,7 @@ TEST(TampDaemon, StatefulReplanEveryStepHasAContinuousCertifiedMotion) {
   EXPECT_EQ(std::count(run.actions.begin(), run.actions.end(), failing), 0) << ::testing::PrintToString(run.actions);
   EXPECT_EQ(std::count(run.actions.begin(), run.actions.end(), "e1:" + failing), 1)
       << ::testing::PrintToString(run.actions);
+  ExpectFinalPosesOfTheStateMap("bimanual_assembly_geo", run);
 }
 
 // Bad TAMP scenes are rejected with the scene loader's own message (file:line:col and JSON

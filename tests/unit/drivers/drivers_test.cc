@@ -242,6 +242,73 @@ TEST(PlanFollower, CertifiedPartsCheckTheirStartDefineLocationsAndHandOver) {
   EXPECT_NE(out.message.find("held by left"), std::string::npos) << out.message;
 }
 
+// A part released with "assemble_into" moves with its parent from then on: a bearing put
+// into a pipe, the pipe put onto a tree part, then the tree carried to the dishwasher — the
+// final world has each part at its parent's position plus its assembly offset (nested), in
+// the region; an assembled part cannot be gripped, and bad assemblies (unknown parent, a
+// cycle, no gripper opening, a malformed offset) fail the step without changing the world.
+TEST(PlanFollower, AssembledPartsMoveWithTheirParent) {
+  json world = World();
+  world["locations"]["t0"] = {0.3, -0.4, 0.7};
+  world["locations"]["p0"] = {0.6, -0.2, 0.7};
+  world["locations"]["s0"] = {0.1, 0.3, 0.9};
+  world["objects"] = {{"tree", "t0"}, {"pipe", "p0"}, {"bearing", "s0"}};
+  SimulatedDriver sim(world, Hidden(), {0.0, 100.0});
+  sim.Start();
+  PlanFollower follower(sim, Templates());
+  auto run = [&](const json& parts) {
+    json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "moveIt"}, {"args", json::array()}}}}, {"sense", nullptr}};
+    branch["steps"][0]["parts"] = parts;
+    return follower.RunBranch(branch, [](const StepReport&) {}, nullptr);
+  };
+  // The bearing into the pipe (0.04 above its origin), the pipe onto the tree (0.1 above).
+  auto out = run(json::parse(R"J([
+    {"robot": "left", "path": [[0.1, 0.1]], "move_to": "s0", "grip": "close", "object": "bearing"},
+    {"robot": "left", "path": [[0.2, 0.1]], "move_to": "bearing@pipe", "at": [0.6, -0.2, 0.74], "grip": "open",
+     "object": "bearing", "assemble_into": "pipe", "assembled_offset": [0, 0, 0.04]},
+    {"robot": "left", "path": [[0.3, 0.1]], "move_to": "p0", "grip": "close", "object": "pipe"},
+    {"robot": "left", "path": [[0.4, 0.1]], "move_to": "pipe@tree", "at": [0.3, -0.4, 0.8], "grip": "open",
+     "object": "pipe", "assemble_into": "tree", "assembled_offset": [0, 0, 0.1]}])J"));
+  ASSERT_EQ(out.kind, BranchOutcome::Kind::kGoal) << out.message;
+  auto position = [&](const std::string& o) { return sim.WorldJson()["objects"][o]["position"].get<std::vector<double>>(); };
+  auto expect_at = [&](const std::string& o, std::vector<double> p) {
+    const auto q = position(o);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(q[static_cast<std::size_t>(k)], p[static_cast<std::size_t>(k)], 1e-12) << o << " " << k;
+  };
+  expect_at("pipe", {0.3, -0.4, 0.8});
+  expect_at("bearing", {0.3, -0.4, 0.84});  // carried with the pipe
+  EXPECT_EQ(sim.WorldJson()["objects"]["bearing"]["assembled_into"], "pipe");
+  // Parts cannot be gripped; a cycle, an unknown parent, a malformed offset and
+  // assemble_into without opening the gripper are refused.
+  out = run(json::parse(R"J([{"robot": "left", "path": [[0.5, 0.1]], "move_to": "pipe@tree", "grip": "close", "object": "pipe"}])J"));
+  EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
+  EXPECT_NE(out.message.find("pipe is assembled into tree"), std::string::npos) << out.message;
+  EXPECT_FALSE(sim.Assemble("tree", "bearing", {0, 0, 0}).ok);  // the tree's own part
+  EXPECT_FALSE(sim.Assemble("tree", "nothing", {0, 0, 0}).ok);
+  EXPECT_FALSE(sim.Assemble("bearing", "tree", {0, 0, 0}).ok);  // already assembled
+  EXPECT_FALSE(sim.Assemble("tree", "pipe", {0, std::nan(""), 0}).ok);
+  out = run(json::parse(R"J([{"robot": "left", "path": [[0.5, 0.2]], "move_to": "t0", "assemble_into": "pipe", "assembled_offset": [0, 0, 0]}])J"));
+  EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
+  EXPECT_NE(out.message.find("does not open the gripper"), std::string::npos) << out.message;
+  // The tree, carrying the pipe and the bearing, to the dishwasher.
+  out = run(json::parse(R"J([
+    {"robot": "left", "path": [[0.6, 0.1]], "move_to": "t0", "grip": "close", "object": "tree"},
+    {"robot": "left", "path": [[1.0, -0.3]], "move_to": "dw", "grip": "open", "object": "tree"}])J"));
+  ASSERT_EQ(out.kind, BranchOutcome::Kind::kGoal) << out.message;
+  expect_at("tree", {0.0, 1.0, 0.8});
+  expect_at("pipe", {0.0, 1.0, 0.9});
+  expect_at("bearing", {0.0, 1.0, 0.94});
+  const json w = sim.WorldJson();
+  EXPECT_EQ(w["regions"]["dishwasher"], json::parse(R"(["bearing", "pipe", "tree"])")) << w.dump();
+  EXPECT_EQ(w["objects"]["pipe"]["assembled_into"], "tree");
+  EXPECT_EQ(w["objects"]["tree"]["assembled_into"], "");
+  out = run(json::parse(R"J([{"robot": "left", "path": [[1.0, -0.2]], "move_to": "dw", "grip": "close", "object": "tree"},
+    {"robot": "left", "path": [[1.0, -0.1]], "move_to": "dw", "grip": "open", "object": "tree", "assemble_into": "pipe",
+     "assembled_offset": [0, 0]}])J"));
+  EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
+  EXPECT_NE(out.message.find("assembled_offset"), std::string::npos) << out.message;
+}
+
 // The execution journal: started-but-unfinished requests are reported interrupted, finished
 // ones in order; a damaged line (not JSON, or JSON of the wrong shape, e.g. a number as
 // request id) is skipped with file:line and the expected record; a torn last line silently.

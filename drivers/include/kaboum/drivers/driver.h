@@ -80,6 +80,14 @@ class Driver {
   /// part's release or handover pose, plan_follower.h "at"); redefining a name moves it.
   /// Default: ignored (a real cell tracks no symbolic locations).
   virtual void DefineLocation(const std::string& /*name*/, const std::array<double, 3>& /*position*/) {}
+  /// Records that `object`, just released, is assembled into `parent` with its position at
+  /// `p_PO_W` from the parent's (metres, world frame): a simulator moves it with `parent`
+  /// from then on, transitively (a real cell's parts move by themselves). Default: accepted
+  /// and ignored.
+  virtual DriverResult Assemble(const std::string& /*object*/, const std::string& /*parent*/,
+                                const std::array<double, 3>& /*p_PO_W*/) {
+    return DriverResult::Ok();
+  }
   /// Joint limits of `robot` (for trajectory planning). Throws InvalidArgument if unknown.
   virtual JointLimits Limits(const std::string& robot) const = 0;
 };

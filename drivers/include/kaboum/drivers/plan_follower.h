@@ -18,7 +18,10 @@
 /// current configuration) to "move_to"; with "from" the step fails unless the robot is
 /// within 1e-6 (rad or m, per joint) of it (the motion was checked from there only); with
 /// "at" [x, y, z] the follower first defines "move_to" at that position in the driver
-/// (Driver::DefineLocation: release, handover and assembly poses the context lacks).
+/// (Driver::DefineLocation: release, handover and assembly poses the context lacks); a
+/// part that opens the gripper with "assemble_into": parent and "assembled_offset"
+/// [x, y, z] (the released object's position minus the parent's, world frame) then calls
+/// Driver::Assemble (the simulated driver moves assembled parts with their parent).
 
 #include <string>
 

@@ -3,7 +3,11 @@
 /// A simulated robot cell: tracks joint states and object positions (a grasped object moves
 /// with the hand), and answers sensing from a hidden world the planner does not know.
 /// Gripping an object another robot holds is a handover when both robots are at the same
-/// location (the giver's hand is empty after it); anywhere else it fails.
+/// location (the giver's hand is empty after it); anywhere else it fails. An object
+/// assembled into another (Assemble) keeps its offset from that parent in the world frame
+/// whenever the parent moves (held, released, or carried inside a held part, to any depth);
+/// it cannot be gripped. Positions only: the simulation tracks no orientations, so the
+/// offset does not turn with the parent (exact for the scenarios' upright, coaxial parts).
 ///
 /// World JSON (the "world" section of a scene, sent by the daemon in the root PlanBranch):
 ///   {"robots": {"left": {"joints": [0,..], "max_velocity": [..], "max_acceleration": [..],
@@ -54,13 +58,18 @@ class SimulatedDriver final : public Driver {
   SenseResult Sense(const std::string& literal) override;
   JointLimits Limits(const std::string& robot) const override;
   void DefineLocation(const std::string& name, const std::array<double, 3>& position) override;
+  /// Fails (no change) for an unknown object or parent, an object held or already
+  /// assembled, the object itself or one of its own parts as the parent, or a non-finite
+  /// offset.
+  DriverResult Assemble(const std::string& object, const std::string& parent,
+                        const std::array<double, 3>& p_PO_W) override;
 
   /// The joint configuration of `robot` at symbolic location `location`, if the world
   /// defines one.
   std::optional<std::vector<double>> ConfigAt(const std::string& robot,
                                               const std::string& location) const override;
   /// The world as JSON: {"objects": {name: {"position": [..], "location": "..",
-  /// "held_by": ".."}}, "robots": {name: {"joints": [..], "at": ".."}},
+  /// "held_by": "..", "assembled_into": ".."}}, "robots": {name: {"joints": [..], "at": ".."}},
   /// "regions": {name: [objects whose position is inside, held or not]}}.
   nlohmann::json WorldJson() const;
   /// Steps marked to fail (always) in the hidden world.
@@ -78,6 +87,8 @@ class SimulatedDriver final : public Driver {
     std::array<double, 3> position{};
     std::string location;
     std::string held_by;
+    std::string assembled_into;      // "" = none
+    std::array<double, 3> offset{};  // position - the parent's, world frame
   };
   struct Region {
     std::array<double, 3> min{}, max{};
@@ -97,6 +108,9 @@ class SimulatedDriver final : public Driver {
   bool started_ = false;
 
   Robot& RobotOrThrow(const std::string& name);
+  // Puts every part assembled into `name` (transitively) at its offset from its parent;
+  // `location` (if not null) becomes their location. Caller holds mutex_.
+  void MoveAssembledParts(const std::string& name, const std::string* location);
 };
 
 }  // namespace kaboum::drivers
