@@ -1,10 +1,11 @@
 #include "kaboum/geometry/convex_decomposition.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <queue>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -154,11 +155,24 @@ class Decomposer {
     return worst;
   }
 
+  // A box corner is shared by up to 8 boxes (a cut copies its coordinate into both halves,
+  // so shared corners are equal bit for bit) and the exact winding number costs
+  // O(triangles of B): each corner is classified once.
+  bool CornerInside(const Eigen::Vector3d& corner) {
+    const std::array<double, 3> key = {corner.x(), corner.y(), corner.z()};
+    const auto found = corner_inside_.find(key);
+    if (found != corner_inside_.end()) return found->second;
+    const bool inside = InsideMesh(mesh_, corner);
+    corner_inside_.emplace(key, inside);
+    return inside;
+  }
+
   void Split(const Box& box, const std::vector<std::uint32_t>& tris, int depth) {
     if (tris.empty()) {
       // No surface in this box: it is entirely inside or outside the solid. Inside boxes
-      // must be covered too (thick bodies).
-      if (!InsideMesh(mesh_, 0.5 * (box.lo + box.hi))) return;
+      // must be covered too (thick bodies). Any corner is on the same side as the centre
+      // (no triangle touches the box), and corners are cached.
+      if (!CornerInside(box.lo)) return;
     }
     Piece piece;
     piece.box = box;
@@ -170,7 +184,7 @@ class Decomposer {
     for (int k = 0; k < 8; ++k) {
       const Eigen::Vector3d corner(k & 1 ? box.hi.x() : box.lo.x(), k & 2 ? box.hi.y() : box.lo.y(),
                                    k & 4 ? box.hi.z() : box.lo.z());
-      if (InsideMesh(mesh_, corner)) piece.points.push_back(corner);
+      if (CornerInside(corner)) piece.points.push_back(corner);
     }
     if (piece.points.empty()) return;
     piece.hull = Hull(piece.points);
@@ -239,11 +253,13 @@ class Decomposer {
   // have not changed since it was queued, so neither has its error), a pair within it is
   // the one the exhaustive greedy would pick. Pairs of a piece that changed are stale
   // (version counters) and the merged piece is queued again against every other piece.
+  // A queued pair keeps its hull (the merge needs it; a hull is ~1/4 of a merge check).
   void Merge(double budget, bool touching_only) {
     struct Candidate {
       double cost;
       std::size_t i, j;  // i < j
       std::uint64_t version_i, version_j;
+      ConvexPolytope hull;  // of the two pieces' points, kept for the merge
       // Min-heap on (cost, i, j): ties go to the lowest pair, like the first minimum in
       // index order.
       bool operator<(const Candidate& o) const {
@@ -252,7 +268,14 @@ class Decomposer {
       }
     };
     std::vector<std::uint64_t> version(pieces_.size(), 0);
-    std::priority_queue<Candidate> heap;
+    // A binary heap in a vector (std::push_heap/pop_heap with Candidate::operator<), so
+    // stale pairs, which hold their hulls, can be dropped when they pile up.
+    std::vector<Candidate> heap;
+    std::size_t compact_above = 1024;
+    auto stale = [&](const Candidate& c) {
+      return !pieces_[c.i].alive || !pieces_[c.j].alive || version[c.i] != c.version_i ||
+             version[c.j] != c.version_j;
+    };
     const double tol = 1e-9 * diag_;
     auto merged_points = [&](std::size_t i, std::size_t j) {
       std::vector<Eigen::Vector3d> pts = pieces_[i].points;
@@ -262,24 +285,22 @@ class Decomposer {
     auto queue = [&](std::size_t i, std::size_t j) {
       if (touching_only && !Touch(pieces_[i].box, pieces_[j].box, tol)) return;
       std::vector<Eigen::Vector3d> pts = merged_points(i, j);
-      const ConvexPolytope hull = Hull(pts);
-      heap.push({Volume(hull) - Volume(pieces_[i].hull) - Volume(pieces_[j].hull), i, j,
-                 version[i], version[j]});
+      ConvexPolytope hull = Hull(pts);
+      const double cost = Volume(hull) - Volume(pieces_[i].hull) - Volume(pieces_[j].hull);
+      heap.push_back({cost, i, j, version[i], version[j], std::move(hull)});
+      std::push_heap(heap.begin(), heap.end());
     };
     for (std::size_t i = 0; i < pieces_.size(); ++i) {
       for (std::size_t j = i + 1; j < pieces_.size(); ++j) queue(i, j);
     }
     while (!heap.empty()) {
-      const Candidate c = heap.top();
-      heap.pop();
+      std::pop_heap(heap.begin(), heap.end());
+      Candidate c = std::move(heap.back());
+      heap.pop_back();
+      if (stale(c)) continue;
       const std::size_t i = c.i;
       const std::size_t j = c.j;
-      if (!pieces_[i].alive || !pieces_[j].alive || version[i] != c.version_i ||
-          version[j] != c.version_j) {
-        continue;
-      }
-      std::vector<Eigen::Vector3d> pts = merged_points(i, j);
-      ConvexPolytope hull = Hull(pts);
+      ConvexPolytope hull = std::move(c.hull);
       if (HullError(hull, nullptr, budget, budget) > budget) continue;
       Piece& a = pieces_[i];
       Piece& b = pieces_[j];
@@ -295,6 +316,11 @@ class Decomposer {
         if (k == i || !pieces_[k].alive) continue;
         queue(std::min(i, k), std::max(i, k));
       }
+      if (heap.size() > compact_above) {
+        heap.erase(std::remove_if(heap.begin(), heap.end(), stale), heap.end());
+        std::make_heap(heap.begin(), heap.end());
+        compact_above = std::max<std::size_t>(1024, 2 * heap.size());
+      }
     }
   }
 
@@ -306,6 +332,7 @@ class Decomposer {
   double diag_ = 0;
   Box root_;
   std::vector<Piece> pieces_;
+  std::map<std::array<double, 3>, bool> corner_inside_;
 };
 
 // Step (3): fewer hull vertices, still enclosing the hull, within eps3 of it.
