@@ -18,21 +18,57 @@ namespace kaboum::tamp {
 
 namespace g = kaboum::geometry;
 
+namespace {
+
+// A ball (centre in the mesh's frame, radius) that holds every vertex of a mesh: two meshes
+// whose balls do not overlap cannot touch, so the exact checks skip FCL for them (FCL would
+// answer "no" too, after building its traversal; most pairs of a dense replay are far
+// apart).
+using Ball = std::pair<Eigen::Vector3d, double>;
+
+Ball BallOf(const g::TriangleMesh& mesh) {
+  if (mesh.vertices.empty()) return {Eigen::Vector3d::Zero(), 0.0};
+  Eigen::Vector3d lo = mesh.vertices.front(), hi = lo;
+  for (const auto& v : mesh.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  const Eigen::Vector3d c = 0.5 * (lo + hi);
+  double r = 0;
+  for (const auto& v : mesh.vertices) r = std::max(r, (v - c).norm());
+  return {c, r * (1 + 1e-12) + 1e-12};  // rounding of the distance never excludes a vertex
+}
+
+bool BallsOverlap(const Ball& a, const Pose& X_WA, const Ball& b, const Pose& X_WB) {
+  const double r = a.second + b.second;
+  return (X_WA * a.first - X_WB * b.first).squaredNorm() <= r * r;
+}
+
+// g::ExactCollide, answered "no" without FCL when the balls are apart.
+bool Collide(const g::ExactMesh& a, const Ball& ball_a, const Pose& X_WA, const g::ExactMesh& b, const Ball& ball_b,
+             const Pose& X_WB) {
+  return BallsOverlap(ball_a, X_WA, ball_b, X_WB) && g::ExactCollide(a, X_WA, b, X_WB);
+}
+
+}  // namespace
+
 struct World::RobotData {
   std::unique_ptr<g::RobotModel> model;
   std::unique_ptr<g::BoundedRobot> bounded;
   std::unique_ptr<g::ExactRobot> exact;
+  std::vector<Ball> link_balls;  // per link, of its exact mesh (zero for links without one)
   Pose X_WB = Pose::Identity();
   Eigen::VectorXd home;
   std::vector<bool> rigid_with_root;  // per link: no moving joint between it and the root
   double reach = 0;                   // max link_reach over links with geometry
-  // The other robots' links at their homes (exact meshes, world poses).
-  std::vector<std::pair<const g::ExactMesh*, Pose>> others_exact;
+  // The other robots' links at their homes (exact meshes, their balls, world poses).
+  std::vector<std::tuple<const g::ExactMesh*, Ball, Pose>> others_exact;
 };
 
 struct World::TypeData {
   g::BoundedBody body;
   std::unique_ptr<g::ExactMesh> exact;
+  Ball ball;  // of the exact mesh
   double radius = 0;  // of the bounding sphere around the object frame origin
 };
 
@@ -202,6 +238,7 @@ World::World(Scene scene, WorldOptions options)
     rd->home = q;
     rd->bounded = std::make_unique<g::BoundedRobot>(model);
     rd->exact = std::make_unique<g::ExactRobot>(model);
+    for (const g::Link& link : model.links()) rd->link_balls.push_back(BallOf(link.mesh));
     for (std::size_t l = 0; l < model.num_links(); ++l) {
       rd->rigid_with_root.push_back(model.dofs_moving(static_cast<int>(l)).empty());
       if (!model.links()[l].convex.empty()) rd->reach = std::max(rd->reach, model.link_reach(static_cast<int>(l)));
@@ -213,6 +250,7 @@ World::World(Scene scene, WorldOptions options)
     const g::TriangleMesh mesh = ShapeMesh(spec.shape);
     td->body = HullBody(mesh);
     td->exact = std::make_unique<g::ExactMesh>(mesh);
+    td->ball = BallOf(mesh);
     for (const auto& v : mesh.vertices) td->radius = std::max(td->radius, v.norm());
     types_.emplace(name, std::move(td));
   }
@@ -221,6 +259,7 @@ World::World(Scene scene, WorldOptions options)
     const g::TriangleMesh mesh = ShapeMesh(s.shape);
     statics.push_back({s.name, HullBody(mesh), s.X_WS});
     static_meshes_.push_back(std::make_unique<g::ExactMesh>(mesh));
+    static_balls_.push_back(BallOf(mesh));
   }
   statics_scene_ = std::make_unique<g::BoundedScene>(std::move(statics));
   for (int r = 0; r < num_robots(); ++r) {
@@ -233,7 +272,7 @@ World::World(Scene scene, WorldOptions options)
         if (!model.links()[l].convex.empty())
           others.push_back({model.links()[l].name, robots_[o]->bounded->link_body(static_cast<int>(l)), poses[l]});
         if (const g::ExactMesh* mesh = robots_[o]->exact->link_mesh(static_cast<int>(l)))
-          robots_[r]->others_exact.emplace_back(mesh, poses[l]);
+          robots_[r]->others_exact.emplace_back(mesh, robots_[o]->link_balls[l], poses[l]);
       }
     }
     others_scene_.push_back(std::make_unique<g::BoundedScene>(std::move(others)));
@@ -684,8 +723,12 @@ std::shared_ptr<const SweptVolume> World::SweepWithKey(const Motion& m, const Qu
     std::vector<g::HeldObject> held;
     if (m.held[begin])
       held.push_back({rd.model->tool_link(), &types_.at(m.held[begin]->object_type)->body, m.held[begin]->X_TO});
-    const g::SweptVolume part = g::ComputeSweptVolume(*rd.bounded, rd.X_WB, path, options, held);
-    for (g::SweptPiece piece : part.pieces) {
+    g::SweptVolume part = g::ComputeSweptVolume(*rd.bounded, rd.X_WB, path, options, held);
+    // Each view takes at most every piece: one allocation each instead of doubling growth
+    // (the copies and page faults of the growth were ~10% of a planning run's CPU).
+    for (auto* view : {&sweep->all, &sweep->vs_objects, &sweep->vs_statics, &sweep->robot_only})
+      view->pieces.reserve(view->pieces.size() + part.pieces.size());
+    for (g::SweptPiece& piece : part.pieces) {
       const std::size_t segment =
           begin + std::min(static_cast<std::size_t>(std::max(0.0, std::floor(piece.s0))), end - begin - 1);
       piece.s0 += static_cast<double>(begin);
@@ -730,17 +773,17 @@ bool World::SweepHitsEnvironment(const Motion& m, const SweptVolume& sweep) cons
 bool World::ExactMotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO,
                                   bool held_too) const {
   const RobotData& rd = *robots_[m.robot];
-  const g::ExactMesh& obstacle = *types_.at(type_name)->exact;
+  const TypeData& obstacle = *types_.at(type_name);
   std::vector<Pose> poses;
   for (std::size_t i = 0; i + 1 < m.waypoints.size(); ++i) {
-    const g::ExactMesh* held =
-        held_too && m.held[i] && !m.support[i] ? types_.at(m.held[i]->object_type)->exact.get() : nullptr;
+    const TypeData* held = held_too && m.held[i] && !m.support[i] ? types_.at(m.held[i]->object_type).get() : nullptr;
     for (const auto& q : DenseSamples(m, i)) {
       g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &poses);
       for (std::size_t l = 0; l < poses.size(); ++l)
         if (const g::ExactMesh* mesh = rd.exact->link_mesh(static_cast<int>(l)))
-          if (g::ExactCollide(*mesh, poses[l], obstacle, X_WO)) return true;
-      if (held && g::ExactCollide(*held, poses[rd.model->tool_link()] * m.held[i]->X_TO, obstacle, X_WO))
+          if (Collide(*mesh, rd.link_balls[l], poses[l], *obstacle.exact, obstacle.ball, X_WO)) return true;
+      if (held && Collide(*held->exact, held->ball, poses[rd.model->tool_link()] * m.held[i]->X_TO, *obstacle.exact,
+                          obstacle.ball, X_WO))
         return true;
     }
   }
@@ -754,22 +797,24 @@ bool World::ExactHitsEnvironment(const Motion& m, bool other_robots) const {
   const RobotData& rd = *robots_[m.robot];
   std::vector<Pose> poses;
   for (std::size_t i = 0; i + 1 < m.waypoints.size(); ++i) {
-    const g::ExactMesh* held = m.held[i] ? types_.at(m.held[i]->object_type)->exact.get() : nullptr;
+    const TypeData* held = m.held[i] ? types_.at(m.held[i]->object_type).get() : nullptr;
     for (const auto& q : DenseSamples(m, i)) {
       g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &poses);
-      // (mesh, pose, checked against statics) of everything that moves.
-      std::vector<std::tuple<const g::ExactMesh*, Pose, bool>> moving;
+      // (mesh, its ball, pose, checked against statics) of everything that moves.
+      std::vector<std::tuple<const g::ExactMesh*, const Ball*, Pose, bool>> moving;
       for (std::size_t l = 0; l < poses.size(); ++l)
         if (const g::ExactMesh* mesh = rd.exact->link_mesh(static_cast<int>(l)))
-          moving.emplace_back(mesh, poses[l], !rd.rigid_with_root[l]);
-      if (held) moving.emplace_back(held, poses[rd.model->tool_link()] * m.held[i]->X_TO, !m.support[i]);
-      for (const auto& [mesh, X, vs_statics] : moving) {
+          moving.emplace_back(mesh, &rd.link_balls[l], poses[l], !rd.rigid_with_root[l]);
+      if (held)
+        moving.emplace_back(held->exact.get(), &held->ball, poses[rd.model->tool_link()] * m.held[i]->X_TO,
+                            !m.support[i]);
+      for (const auto& [mesh, ball, X, vs_statics] : moving) {
         if (vs_statics)
           for (std::size_t s = 0; s < static_meshes_.size(); ++s)
-            if (g::ExactCollide(*mesh, X, *static_meshes_[s], scene_.statics[s].X_WS)) return true;
+            if (Collide(*mesh, *ball, X, *static_meshes_[s], static_balls_[s], scene_.statics[s].X_WS)) return true;
         if (other_robots)
-          for (const auto& [other, X_other] : rd.others_exact)
-            if (g::ExactCollide(*mesh, X, *other, X_other)) return true;
+          for (const auto& [other, other_ball, X_other] : rd.others_exact)
+            if (Collide(*mesh, *ball, X, *other, other_ball, X_other)) return true;
       }
     }
   }
@@ -815,7 +860,8 @@ bool World::ExactMotionHitsRobotAt(const Motion& m, int other, const Eigen::Vect
   const RobotData& rd = *robots_[m.robot];
   std::vector<Pose> moving;
   for (std::size_t i = 0; i + 1 < m.waypoints.size() && !hit; ++i) {
-    const g::ExactMesh* held = m.held[i] ? types_.at(m.held[i]->object_type)->exact.get() : nullptr;
+    const TypeData* held = m.held[i] ? types_.at(m.held[i]->object_type).get() : nullptr;
+    const TypeData* other_held = held_other ? types_.at(held_other->object_type).get() : nullptr;
     for (const auto& q : DenseSamples(m, i)) {
       g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &moving);
       for (std::size_t l = 0; l < moving.size() && !hit; ++l) {
@@ -823,14 +869,14 @@ bool World::ExactMotionHitsRobotAt(const Motion& m, int other, const Eigen::Vect
         if (!mesh) continue;
         for (std::size_t k = 0; k < poses.size() && !hit; ++k)
           if (const g::ExactMesh* o = od.exact->link_mesh(static_cast<int>(k)))
-            hit = g::ExactCollide(*mesh, moving[l], *o, poses[k]);
-        if (!hit && held_other)
-          hit = g::ExactCollide(*mesh, moving[l], *types_.at(held_other->object_type)->exact, X_WH);
+            hit = Collide(*mesh, rd.link_balls[l], moving[l], *o, od.link_balls[k], poses[k]);
+        if (!hit && other_held)
+          hit = Collide(*mesh, rd.link_balls[l], moving[l], *other_held->exact, other_held->ball, X_WH);
       }
       const Pose X_WM = held ? moving[rd.model->tool_link()] * m.held[i]->X_TO : Pose::Identity();
       for (std::size_t k = 0; held && k < poses.size() && !hit; ++k)
         if (const g::ExactMesh* o = od.exact->link_mesh(static_cast<int>(k)))
-          hit = g::ExactCollide(*held, X_WM, *o, poses[k]);
+          hit = Collide(*held->exact, held->ball, X_WM, *o, od.link_balls[k], poses[k]);
       if (hit) break;
     }
   }

@@ -36,6 +36,61 @@ TEST(WorldTest, RemoveScenePicksAreReachableAndClearOfTable) {
   }
 }
 
+// The exact checks (which skip FCL for meshes whose bounding balls are apart) answer like
+// FCL on every pair: random configurations of both BIMANUAL ASSEMBLY arms, each check
+// against the statics, the other arm and an object near the tool equals the brute-force
+// ExactCollide over all mesh pairs, with hits and misses of each kind.
+TEST(WorldTest, ExactChecksEqualBruteForceFcl) {
+  const World world((Scenario("bimanual_assembly")));
+  const geometry::RobotModel& arm = world.robot(0);
+  const geometry::ExactRobot exact0(arm), exact1(world.robot(1));
+  std::vector<std::unique_ptr<geometry::ExactMesh>> statics;
+  for (const auto& s : world.scene().statics) statics.push_back(std::make_unique<geometry::ExactMesh>(ShapeMesh(s.shape)));
+  const std::string type = world.scene().objects.front().type;
+  const geometry::ExactMesh object(ShapeMesh(world.type(type).shape));
+  std::mt19937 rng(2024);
+  auto random_q = [&](const geometry::RobotModel& model) {
+    Eigen::VectorXd q(model.num_dofs());
+    for (int d = 0; d < model.num_dofs(); ++d)
+      q[d] = std::uniform_real_distribution<double>(model.lower_limits()[d], model.upper_limits()[d])(rng);
+    return q;
+  };
+  std::uniform_real_distribution<double> u(-0.2, 0.2);
+  int hits[3] = {0, 0, 0}, misses[3] = {0, 0, 0};
+  for (int i = 0; i < 150; ++i) {
+    const Eigen::VectorXd q0 = random_q(arm), q1 = random_q(world.robot(1));
+    Motion still;
+    still.robot = 0;
+    still.waypoints = {q0, q0};
+    still.held = {std::nullopt};
+    still.support = {false};
+    const std::vector<Pose> links0 = world.LinkPoses(0, q0), links1 = world.LinkPoses(1, q1);
+    Pose X_WO = Pose::Identity();
+    X_WO.translation() = world.ToolPose(0, q0).translation() + Eigen::Vector3d(u(rng), u(rng), u(rng));
+    bool statics_hit = false, robot_hit = false, object_hit = false;
+    for (std::size_t l = 0; l < links0.size(); ++l) {
+      const geometry::ExactMesh* mesh = exact0.link_mesh(static_cast<int>(l));
+      if (!mesh) continue;
+      if (!arm.dofs_moving(static_cast<int>(l)).empty())
+        for (std::size_t s = 0; s < statics.size(); ++s)
+          statics_hit = statics_hit || geometry::ExactCollide(*mesh, links0[l], *statics[s], world.scene().statics[s].X_WS);
+      for (std::size_t k = 0; k < links1.size(); ++k)
+        if (const geometry::ExactMesh* other = exact1.link_mesh(static_cast<int>(k)))
+          robot_hit = robot_hit || geometry::ExactCollide(*mesh, links0[l], *other, links1[k]);
+      object_hit = object_hit || geometry::ExactCollide(*mesh, links0[l], object, X_WO);
+    }
+    EXPECT_EQ(world.ExactMotionHitsStatics(still), statics_hit) << i;
+    EXPECT_EQ(world.ExactMotionHitsRobotAt(still, 1, q1, std::nullopt), robot_hit) << i;
+    EXPECT_EQ(world.ExactMotionHitsObject(still, type, X_WO), object_hit) << i;
+    const bool answers[3] = {statics_hit, robot_hit, object_hit};
+    for (int k = 0; k < 3; ++k) ++(answers[k] ? hits : misses)[k];
+  }
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GT(hits[k], 3) << k;
+    EXPECT_GT(misses[k], 3) << k;
+  }
+}
+
 // MotionHitsStatics checks only the static obstacles: clear picks are clear (bounded and
 // exact, and never hit statics where MotionHitsEnvironment does not); the same pick with
 // its support segment unmarked (the can pressed into the table) hits them.
