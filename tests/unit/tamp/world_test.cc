@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -207,6 +208,24 @@ TEST(WorldTest, Ur5LinkModelFromSceneEpsilonIsEpsilonPrecise) {
   const geometry::ExactMesh can(ShapeMesh(world.type("can").shape));
   const std::vector<Pose> links = world.LinkPoses(0, world.home(0));
   const Eigen::Vector3d tool = world.ToolPose(0, world.home(0)).translation();
+  // A lower bound on the exact distance from the balls around each link's vertices and the
+  // can's: where it exceeds ε and the bounded check is free, the sample is neither a hit
+  // nor a near miss and needs no exact distance (the costly part of this test).
+  std::vector<std::pair<Eigen::Vector3d, double>> balls;  // world centre, radius
+  for (std::size_t l = 0; l < links.size(); ++l) {
+    const auto& v = world.robot(0).links()[l].mesh.vertices;
+    if (v.empty()) continue;
+    double r = 0;
+    for (const auto& p : v) r = std::max(r, p.norm());
+    balls.emplace_back(links[l].translation(), r);
+  }
+  double can_radius = 0;
+  for (const auto& p : ShapeMesh(world.type("can").shape).vertices) can_radius = std::max(can_radius, p.norm());
+  auto distance_lower_bound = [&](const Pose& X) {
+    double lower = std::numeric_limits<double>::infinity();
+    for (const auto& [c, r] : balls) lower = std::min(lower, (X.translation() - c).norm() - r - can_radius);
+    return lower;
+  };
   std::mt19937 rng(4321);
   std::uniform_real_distribution<double> u(-0.25, 0.25);
   int hits = 0, false_alarms = 0, near_misses = 0;
@@ -214,6 +233,7 @@ TEST(WorldTest, Ur5LinkModelFromSceneEpsilonIsEpsilonPrecise) {
     Pose X = Pose::Identity();
     X.translation() = tool + Eigen::Vector3d(u(rng), u(rng), u(rng));
     const bool bounded = world.SweepHitsObject(*sweep, "can", X);
+    if (!bounded && distance_lower_bound(X) > 2 * eps) continue;
     const double d = geometry::ExactRobotDistance(exact_robot, links, {{&can, X}});
     if (d <= 0) {
       ++hits;
