@@ -155,11 +155,19 @@ class EntryHeap {
     std::pop_heap(v_.begin(), v_.end(), Later{});
     v_.pop_back();
   }
-  // Replaces the top by `e`.
+  // Replaces the top by `e` (one sift-down; pop + push sifted twice).
   void replace_top(const Entry& e) {
-    std::pop_heap(v_.begin(), v_.end(), Later{});
-    v_.back() = e;
-    std::push_heap(v_.begin(), v_.end(), Later{});
+    const std::size_t n = v_.size();
+    std::size_t hole = 0;
+    for (;;) {
+      std::size_t child = 2 * hole + 1;
+      if (child >= n) break;
+      if (child + 1 < n && v_[child + 1].key < v_[child].key) ++child;
+      if (!(v_[child].key < e.key)) break;
+      v_[hole] = v_[child];
+      hole = child;
+    }
+    v_[hole] = e;
   }
 
  private:
@@ -263,8 +271,8 @@ class Simplifier {
     // bottom-up: level-0 blocks hold 2^kBlockBits vertices, each level merges 2^kFanBits
     // blocks of the level below, the last level is the whole mesh. An edge is queued in the
     // smallest block holding both endpoints, when that block is run; within a block the
-    // loop is the session-4 loop (lower-bound keys, exact cost on pop). A block's records,
-    // corner blocks and queue fit in L2, so the loop waits far less on memory. Every edge
+    // loop is the session-4 loop (lower-bound keys, exact cost on pop). Consecutive blocks
+    // are neighbours on the surface, so the loop works on data in cache. Every edge
     // still ends contracted or refused (cost >= eps^2, infeasible, topology) as before;
     // the order is greedy within each block instead of over the whole mesh
     // (docs/geometry.md, session 5).
@@ -278,10 +286,11 @@ class Simplifier {
   }
 
  private:
-  // Level-0 blocks of 256 vertices, 8 blocks per block of the next level (igea: 256 / 1,024
-  // / 4,096 vertices gave 204k / 192k / 181k contractions per CPU-s, one global queue
-  // 115k; 0.1 % / 0 % / 0 % more output vertices than the global queue; 64 vertices: +1.1 %).
-  static constexpr int kBlockBits = 8;
+  // Level-0 blocks of 16 vertices, 8 blocks per block of the next level. Smaller blocks
+  // give fewer stale keys and evaluations (igea, level-0 blocks of 16 / 64 / 256 / 1,024
+  // vertices: 311-326k / 272-278k / 233-248k / ~195k contractions per CPU-s, 19,318 /
+  // 18,955 / 18,762 / 18,736 output vertices; one global queue 18,745; docs/geometry.md).
+  static constexpr int kBlockBits = 4;
   static constexpr int kFanBits = 3;
 
   static std::uint64_t Pack(std::uint32_t a, std::uint32_t b) {
@@ -404,7 +413,7 @@ class Simplifier {
       } else {
         // Exact cost with the current stars (they may have changed since the push).
         ++stats->evaluations;
-        c = Evaluate(a, b);
+        c = Evaluate(a, b, eps2);
         PrefetchCorners(next_a);
         PrefetchCorners(next_b);
         if (!c.feasible || c.cost >= eps2) {  // re-queued when a or b moves
@@ -652,15 +661,16 @@ class Simplifier {
     return slot;
   }
 
-  // Exact optimum for contracting (a, b); leaves both stars in star_a_ / star_b_.
-  ContractionPoint Evaluate(std::uint32_t a, std::uint32_t b) {
+  // Exact optimum for contracting (a, b), or infeasible once its cost provably exceeds
+  // `stop`; leaves both stars in star_a_ / star_b_.
+  ContractionPoint Evaluate(std::uint32_t a, std::uint32_t b, double stop) {
     GatherStar(a, &star_a_);
     GatherStar(b, &star_b_);
     planes_.clear();
     AppendPlanes(star_a_, kNil);
     AppendPlanes(star_b_, a);
     const Problem p = MakeProblem(verts_[a].q, verts_[b].q, 0.5 * (verts_[a].pos + verts_[b].pos));
-    ContractionPoint c = Optimise(p, planes_.data(), static_cast<int>(planes_.size()), tau_);
+    ContractionPoint c = Optimise(p, planes_.data(), static_cast<int>(planes_.size()), tau_, stop);
     if (c.enumerated) ++fallbacks_;
     return c;
   }

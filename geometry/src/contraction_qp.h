@@ -218,12 +218,17 @@ struct Cholesky3 {
   }
 };
 
-enum class WalkResult { kOptimal, kGaveUp };
+enum class WalkResult { kOptimal, kGaveUp, kAbove };
 
 inline constexpr int kMaxWalkSteps = 40;
 
+// Stops with kAbove (and |u|² in *u2_out) once |u|² exceeds `stop_u2`: the dual walk's
+// objective only grows (Goldfarb–Idnani), so the optimum's |u|² is above it too. The
+// simplifier stops at ε² and refuses the edge (refusing is always safe: only compression
+// could suffer if rounding broke the monotonicity).
 inline WalkResult DualActiveSet(const Cholesky3& L, const Eigen::Vector3d& v0, const Plane* planes,
-                                int k, double tau, Eigen::Vector3d* v_out) {
+                                int k, double tau, Eigen::Vector3d* v_out, double stop_u2 = kInf,
+                                double* u2_out = nullptr) {
   Eigen::Vector3d u = Eigen::Vector3d::Zero();
   Eigen::Vector3d v = v0;
   int active[3];
@@ -317,17 +322,31 @@ inline WalkResult DualActiveSet(const Cholesky3& L, const Eigen::Vector3d& v0, c
       g[drop] = g[m];
       lambda[drop] = lambda[m];
     }
+    if (const double u2 = u.squaredNorm(); u2 > stop_u2) {
+      *u2_out = u2;
+      return WalkResult::kAbove;
+    }
     v = v0 + L.Backward(u);
     if (!v.allFinite()) return WalkResult::kGaveUp;
   }
 }
 
-inline ContractionPoint Optimise(const Problem& p, const Plane* planes, int k, double tau) {
+// With a finite `stop`, may return early with feasible = false and `cost` a lower bound of
+// the optimum above `stop` (the walk's cost only grows).
+inline ContractionPoint Optimise(const Problem& p, const Plane* planes, int k, double tau,
+                                 double stop = kInf) {
   Cholesky3 L;
   if (L.Factor(p.A)) {
     const Eigen::Vector3d v0 = -L.Backward(L.Forward(p.b));
+    const double f0 = p.c + p.b.dot(v0);
     Eigen::Vector3d v;
-    switch (DualActiveSet(L, v0, planes, k, tau, &v)) {
+    double u2 = 0.0;
+    switch (DualActiveSet(L, v0, planes, k, tau, &v, stop - f0, &u2)) {
+      case WalkResult::kAbove: {
+        ContractionPoint c;
+        c.cost = f0 + u2;
+        return c;
+      }
       case WalkResult::kOptimal: {
         ContractionPoint c;
         c.feasible = true;
