@@ -44,10 +44,12 @@ bool BallsOverlap(const Ball& a, const Pose& X_WA, const Ball& b, const Pose& X_
   return (X_WA * a.first - X_WB * b.first).squaredNorm() <= r * r;
 }
 
-// g::ExactCollide, answered "no" without FCL when the balls are apart.
-bool Collide(const g::ExactMesh& a, const Ball& ball_a, const Pose& X_WA, const g::ExactMesh& b, const Ball& ball_b,
-             const Pose& X_WB) {
-  return BallsOverlap(ball_a, X_WA, ball_b, X_WB) && g::ExactCollide(a, X_WA, b, X_WB);
+// g::ExactCollide, answered "no" without FCL when `cull` and the balls are apart. A World
+// with exact predicates (the paper's conventional baseline, table 3) does not cull: its
+// documented figures are FCL on every pair; the dense replay of a bounded World does.
+bool Collide(bool cull, const g::ExactMesh& a, const Ball& ball_a, const Pose& X_WA, const g::ExactMesh& b,
+             const Ball& ball_b, const Pose& X_WB) {
+  return (!cull || BallsOverlap(ball_a, X_WA, ball_b, X_WB)) && g::ExactCollide(a, X_WA, b, X_WB);
 }
 
 }  // namespace
@@ -772,6 +774,7 @@ bool World::SweepHitsEnvironment(const Motion& m, const SweptVolume& sweep) cons
 
 bool World::ExactMotionHitsObject(const Motion& m, const std::string& type_name, const Pose& X_WO,
                                   bool held_too) const {
+  const bool cull = !options_.exact_predicates;
   const RobotData& rd = *robots_[m.robot];
   const TypeData& obstacle = *types_.at(type_name);
   std::vector<Pose> poses;
@@ -781,8 +784,8 @@ bool World::ExactMotionHitsObject(const Motion& m, const std::string& type_name,
       g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &poses);
       for (std::size_t l = 0; l < poses.size(); ++l)
         if (const g::ExactMesh* mesh = rd.exact->link_mesh(static_cast<int>(l)))
-          if (Collide(*mesh, rd.link_balls[l], poses[l], *obstacle.exact, obstacle.ball, X_WO)) return true;
-      if (held && Collide(*held->exact, held->ball, poses[rd.model->tool_link()] * m.held[i]->X_TO, *obstacle.exact,
+          if (Collide(cull, *mesh, rd.link_balls[l], poses[l], *obstacle.exact, obstacle.ball, X_WO)) return true;
+      if (held && Collide(cull, *held->exact, held->ball, poses[rd.model->tool_link()] * m.held[i]->X_TO, *obstacle.exact,
                           obstacle.ball, X_WO))
         return true;
     }
@@ -794,6 +797,7 @@ bool World::ExactMotionHitsEnvironment(const Motion& m) const { return ExactHits
 bool World::ExactMotionHitsStatics(const Motion& m) const { return ExactHitsEnvironment(m, false); }
 
 bool World::ExactHitsEnvironment(const Motion& m, bool other_robots) const {
+  const bool cull = !options_.exact_predicates;
   const RobotData& rd = *robots_[m.robot];
   std::vector<Pose> poses;
   for (std::size_t i = 0; i + 1 < m.waypoints.size(); ++i) {
@@ -811,10 +815,10 @@ bool World::ExactHitsEnvironment(const Motion& m, bool other_robots) const {
       for (const auto& [mesh, ball, X, vs_statics] : moving) {
         if (vs_statics)
           for (std::size_t s = 0; s < static_meshes_.size(); ++s)
-            if (Collide(*mesh, *ball, X, *static_meshes_[s], static_balls_[s], scene_.statics[s].X_WS)) return true;
+            if (Collide(cull, *mesh, *ball, X, *static_meshes_[s], static_balls_[s], scene_.statics[s].X_WS)) return true;
         if (other_robots)
           for (const auto& [other, other_ball, X_other] : rd.others_exact)
-            if (Collide(*mesh, *ball, X, *other, other_ball, X_other)) return true;
+            if (Collide(cull, *mesh, *ball, X, *other, other_ball, X_other)) return true;
       }
     }
   }
@@ -853,6 +857,7 @@ bool World::MotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd&
 
 bool World::ExactMotionHitsRobotAt(const Motion& m, int other, const Eigen::VectorXd& q_other,
                                    const std::optional<Held>& held_other) const {
+  const bool cull = !options_.exact_predicates;
   const RobotData& od = *robots_[other];
   const std::vector<Pose> poses = LinkPoses(other, q_other);
   const Pose X_WH = held_other ? poses[od.model->tool_link()] * held_other->X_TO : Pose::Identity();
@@ -869,14 +874,14 @@ bool World::ExactMotionHitsRobotAt(const Motion& m, int other, const Eigen::Vect
         if (!mesh) continue;
         for (std::size_t k = 0; k < poses.size() && !hit; ++k)
           if (const g::ExactMesh* o = od.exact->link_mesh(static_cast<int>(k)))
-            hit = Collide(*mesh, rd.link_balls[l], moving[l], *o, od.link_balls[k], poses[k]);
+            hit = Collide(cull, *mesh, rd.link_balls[l], moving[l], *o, od.link_balls[k], poses[k]);
         if (!hit && other_held)
-          hit = Collide(*mesh, rd.link_balls[l], moving[l], *other_held->exact, other_held->ball, X_WH);
+          hit = Collide(cull, *mesh, rd.link_balls[l], moving[l], *other_held->exact, other_held->ball, X_WH);
       }
       const Pose X_WM = held ? moving[rd.model->tool_link()] * m.held[i]->X_TO : Pose::Identity();
       for (std::size_t k = 0; held && k < poses.size() && !hit; ++k)
         if (const g::ExactMesh* o = od.exact->link_mesh(static_cast<int>(k)))
-          hit = Collide(*held->exact, held->ball, X_WM, *o, od.link_balls[k], poses[k]);
+          hit = Collide(cull, *held->exact, held->ball, X_WM, *o, od.link_balls[k], poses[k]);
       if (hit) break;
     }
   }

@@ -37,12 +37,17 @@ TEST(WorldTest, RemoveScenePicksAreReachableAndClearOfTable) {
   }
 }
 
-// The exact checks (which skip FCL for meshes whose bounding balls are apart) answer like
-// FCL on every pair: random configurations of both BIMANUAL ASSEMBLY arms, each check
-// against the statics, the other arm and an object near the tool equals the brute-force
-// ExactCollide over all mesh pairs, with hits and misses of each kind.
-TEST(WorldTest, ExactChecksEqualBruteForceFcl) {
-  const World world((Scenario("bimanual_assembly")));
+// The exact checks (which skip FCL for meshes whose bounding balls are apart, except in a
+// World with exact predicates) answer like FCL on every pair: random configurations of both
+// BIMANUAL ASSEMBLY arms, each check against the statics, the other arm and an object near
+// the tool equals the brute-force ExactCollide over all mesh pairs, with hits and misses of
+// each kind, in both kinds of World.
+class ExactChecksTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(ExactChecksTest, EqualBruteForceFcl) {
+  WorldOptions options;
+  options.exact_predicates = GetParam();
+  const World world(Scenario("bimanual_assembly"), options);
   const geometry::RobotModel& arm = world.robot(0);
   const geometry::ExactRobot exact0(arm), exact1(world.robot(1));
   std::vector<std::unique_ptr<geometry::ExactMesh>> statics;
@@ -91,6 +96,8 @@ TEST(WorldTest, ExactChecksEqualBruteForceFcl) {
     EXPECT_GT(misses[k], 3) << k;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(WorldTest, ExactChecksTest, ::testing::Bool());
 
 // MotionHitsStatics checks only the static obstacles: clear picks are clear (bounded and
 // exact, and never hit statics where MotionHitsEnvironment does not); the same pick with
