@@ -100,24 +100,41 @@ TriangleMesh Shuffled(const TriangleMesh& mesh, std::uint32_t seed) {
   return out;
 }
 
+// The link after a first bounding-mesh pass at `epsilon` (outward, within it): decomposing
+// it runs step 1 on contractions already made at a finer level, i.e. B is built by a
+// different contraction order (two-stage), the perturbation a change of the simplification
+// schedule or keys makes.
+TriangleMesh PreSimplified(const TriangleMesh& mesh, double epsilon) {
+  BoundingMeshOptions options;
+  options.epsilon = epsilon;
+  return ComputeBoundingMesh(mesh, options);
+}
+
 // Sensitivity of the piece count to small changes of B: ε₁ share 0.28 / 0.30 / 0.32 of ε,
-// and three shuffled input orders at 0.30. Counters: the pieces of each variant, their
-// min, max and spread (max − min), and the total vertices of each.
+// three shuffled input orders at 0.30 and two two-stage simplifications at 0.30 (a first
+// pass at 0.05 ε and at 0.1 ε, then step 1 as usual: another contraction order).
+// Counters: the pieces of each variant, their min, max and spread (max − min), and the
+// total vertices of each.
 void Sensitivity(benchmark::State& state, const std::string& folder, double epsilon) {
   std::size_t triangles = 0;
   const auto links = Robot(folder, &triangles);
   struct Variant {
     std::string name;
     double share;
-    std::uint32_t seed;  // 0: input order
+    std::uint32_t input;  // 0: input order, 1-3: shuffles, 4-5: two-stage
   };
-  const std::vector<Variant> variants = {{"share_0_28", 0.28, 0},   {"share_0_30", 0.30, 0},
-                                         {"share_0_32", 0.32, 0},   {"shuffle_1", 0.30, 1},
-                                         {"shuffle_2", 0.30, 2},    {"shuffle_3", 0.30, 3}};
-  std::vector<std::vector<TriangleMesh>> inputs(4);
+  const std::vector<Variant> variants = {
+      {"share_0_28", 0.28, 0}, {"share_0_30", 0.30, 0},    {"share_0_32", 0.32, 0},
+      {"shuffle_1", 0.30, 1},  {"shuffle_2", 0.30, 2},     {"shuffle_3", 0.30, 3},
+      {"two_stage_0_05", 0.30, 4}, {"two_stage_0_10", 0.30, 5}};
+  std::vector<std::vector<TriangleMesh>> inputs(6);
   inputs[0] = links;
   for (std::uint32_t seed = 1; seed <= 3; ++seed) {
     for (const auto& link : links) inputs[seed].push_back(Shuffled(link, seed));
+  }
+  for (const auto& link : links) {
+    inputs[4].push_back(PreSimplified(link, 0.05 * epsilon));
+    inputs[5].push_back(PreSimplified(link, 0.10 * epsilon));
   }
   std::vector<std::size_t> pieces(variants.size());
   std::vector<std::size_t> vertices(variants.size());
@@ -128,7 +145,7 @@ void Sensitivity(benchmark::State& state, const std::string& folder, double epsi
       options.simplify_share = variants[k].share;
       pieces[k] = 0;
       vertices[k] = 0;
-      for (const auto& link : inputs[variants[k].seed]) {
+      for (const auto& link : inputs[variants[k].input]) {
         const ConvexSet set = ComputeBoundingConvexDecomposition(link, options);
         pieces[k] += set.size();
         for (const auto& p : set) vertices[k] += p.num_vertices();
@@ -143,6 +160,8 @@ void Sensitivity(benchmark::State& state, const std::string& folder, double epsi
   state.counters["pieces_min"] = static_cast<double>(*lo);
   state.counters["pieces_max"] = static_cast<double>(*hi);
   state.counters["pieces_spread"] = static_cast<double>(*hi - *lo);
+  const auto [vlo, vhi] = std::minmax_element(vertices.begin(), vertices.end());
+  state.counters["vertices_spread"] = static_cast<double>(*vhi - *vlo);
 }
 
 BENCHMARK_CAPTURE(Decompose, ur5, std::string("robots/ur5/meshes/ur5/visual"), 0.03)
