@@ -38,6 +38,8 @@ int main(int argc, char** argv) {
   app.add_option("--scene-root", f.scene_roots,
                  "folder TAMP scenes may read robot files from (repeatable; the first is the base of a scene's dir)");
   app.add_option("--max-memory-scenes", f.max_memory_scenes, "preprocessed scenes kept in memory (LRU)");
+  app.add_option("--journal-compact-bytes", f.journal_compact_bytes,
+                 "compact the journal while running beyond this size (and 2x its pending records)");
   app.add_option("--workers", f.workers, "planning worker threads");
   app.add_option("--queue-capacity", f.queue_capacity, "requests waiting for a worker");
   app.add_option("--finished-retention", f.finished_retention, "finished requests kept");

@@ -42,6 +42,9 @@ void ValidateServerConfig(const ServerConfig& config) {
   if (!(c.executor_lost_timeout_s > 0.0)) {
     bad("executor_lost_timeout_s", std::to_string(c.executor_lost_timeout_s), "> 0");
   }
+  if (config.journal_compact_bytes < 1024) {
+    bad("journal_compact_bytes", std::to_string(config.journal_compact_bytes), ">= 1024");
+  }
   if (config.dds.domain_id > 230) bad("dds_domain", std::to_string(config.dds.domain_id), "0..230");
 }
 
@@ -52,6 +55,7 @@ std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerC
   if (a.cache_dir != b.cache_dir) out.push_back("cache_dir");
   if (a.scene_roots != b.scene_roots) out.push_back("scene_roots");
   if (a.max_memory_scenes != b.max_memory_scenes) out.push_back("max_memory_scenes");
+  if (a.journal_compact_bytes != b.journal_compact_bytes) out.push_back("journal_compact_bytes");
   if (a.dds != b.dds) out.push_back("dds");
   // Every field outside `limits` must be listed above: a new one that is not would be
   // silently ignored by Reload.
@@ -69,6 +73,7 @@ ServerConfig BuildServerConfig(const ServerFlags& f) {
   if (!f.cache_dir.empty()) c.cache_dir = f.cache_dir;
   if (!f.scene_roots.empty()) c.scene_roots = f.scene_roots;
   if (f.max_memory_scenes > 0) c.max_memory_scenes = f.max_memory_scenes;
+  if (f.journal_compact_bytes > 0) c.journal_compact_bytes = f.journal_compact_bytes;
   if (!f.log_level.empty()) c.limits.log_level = f.log_level;
   if (f.workers > 0) c.workers = f.workers;
   if (f.queue_capacity > 0) c.limits.queue_capacity = f.queue_capacity;
@@ -106,7 +111,7 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
   if (!j.is_object()) throw InvalidArgument("kaboumd configuration '" + path.string() + "': expected an object");
   static const std::set<std::string> kKeys = {
       "workers", "queue_capacity", "finished_retention", "max_payload_bytes", "max_scene_bytes", "max_memory_bytes", "default_time_limit_s",
-      "max_time_limit_s", "executor_lost_timeout_s", "state_dir", "cache_dir", "scene_roots", "max_memory_scenes", "log_level", "dds_domain", "dds_tag", "dds_xml"};
+      "max_time_limit_s", "executor_lost_timeout_s", "state_dir", "cache_dir", "scene_roots", "max_memory_scenes", "journal_compact_bytes", "log_level", "dds_domain", "dds_tag", "dds_xml"};
   for (const auto& [key, value] : j.items()) {
     if (!kKeys.count(key) && key.rfind('_', 0) != 0) {  // "_comment" etc. are comments
       throw InvalidArgument("kaboumd configuration '" + path.string() + "': unknown key '" + key + "'");
@@ -134,6 +139,7 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
       for (const auto& r : j["scene_roots"]) c.scene_roots.emplace_back(r.get<std::string>());
     }
     c.max_memory_scenes = j.value("max_memory_scenes", c.max_memory_scenes);
+    c.journal_compact_bytes = j.value("journal_compact_bytes", c.journal_compact_bytes);
     c.limits.log_level = j.value("log_level", c.limits.log_level);
     if (j.contains("dds_domain")) c.dds.domain_id = j["dds_domain"].get<std::uint32_t>();
     if (j.contains("dds_tag")) c.dds.xml = protocol::LoopbackXml(j["dds_tag"].get<std::string>());

@@ -68,7 +68,9 @@ json DaemonStats::ToJson() const {
           {"scenes_preprocessed", scenes.preprocessed},
           {"scene_memory_hits", scenes.memory_hits},
           {"scene_disk_hits", scenes.disk_hits},
-          {"scene_evictions", scenes.evictions}};
+          {"scene_evictions", scenes.evictions},
+          {"journal_bytes", journal_bytes},
+          {"journal_compactions", journal_compactions}};
 }
 
 struct Daemon::Impl {
@@ -164,7 +166,8 @@ struct Daemon::Impl {
         scenes(CacheRoot(config).empty() ? std::filesystem::path{} : CacheRoot(config) / "scenes", {},
                SceneStoreOptions{config.scene_roots, config.max_memory_scenes}),
         journal(config.state_dir.empty() ? std::filesystem::path{}
-                                         : config.state_dir / "journal.jsonl"),
+                                         : config.state_dir / "journal.jsonl",
+                JournalOptions{config.journal_compact_bytes, {}}),
         participant(config.dds) {
     KABOUM_DEMAND(backend != nullptr);
     spdlog::set_level(spdlog::level::from_str(config.limits.log_level));
@@ -592,6 +595,8 @@ struct Daemon::Impl {
     DaemonStats s = counters;
     s.scenes = scenes.stats();
     s.executors_alive = executors_alive;
+    s.journal_bytes = journal.file_bytes();
+    s.journal_compactions = journal.compactions();
     return s;
   }
 

@@ -1,6 +1,11 @@
 #include "kaboum/server/journal.h"
 
-#include <map>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
 
 #include <nlohmann/json.hpp>
 
@@ -9,6 +14,7 @@
 namespace kaboum::server {
 namespace {
 using nlohmann::json;
+using Id = std::pair<std::string, std::string>;
 
 json ToJson(const protocol::PlanRequest& r) {
   return {{"client_id", r.client_id},   {"request_id", r.request_id},
@@ -20,101 +26,225 @@ protocol::PlanRequest FromJson(const json& j) {
   return {j.at("client_id"),  j.at("request_id"),   j.at("domain"),      j.at("problem"),
           j.at("scene_hash"), j.at("scene_inline"), j.at("options_json")};
 }
-}  // namespace
 
-Journal::Journal(std::filesystem::path path) : path_(std::move(path)) {
-  if (path_.empty()) return;
+std::string AcceptedLine(const protocol::PlanRequest& r) {
+  json j = ToJson(r);
+  j["op"] = "accepted";
+  return j.dump();
+}
+std::string ExecutingLine(const Id& id) {
+  return json{{"op", "executing"}, {"client_id", id.first}, {"request_id", id.second}}.dump();
+}
+
+// What a journal file holds: the requests accepted and not finished (oldest first), which
+// of them were executing, and the lines that had to be skipped.
+struct Records {
+  std::vector<protocol::PlanRequest> pending;
+  std::set<Id> executing;
+  std::vector<std::string> problems;
+};
+
+Records ReadRecords(const std::filesystem::path& path) {
+  Records out;
   std::vector<std::string> order;
   std::map<std::string, protocol::PlanRequest> open;
-  {
-    std::ifstream in(path_);
-    std::string line, next;
-    bool have = static_cast<bool>(std::getline(in, line));
-    for (std::size_t n = 1; have; ++n, line.swap(next)) {
-      const bool last = !std::getline(in, next);
-      have = !last;
-      const std::string where = path_.string() + ":" + std::to_string(n) + ": ";
-      json j;
-      try {
-        j = json::parse(line);
-      } catch (const json::exception& e) {
-        // The last line may be torn by a crash mid-write; anything else is damage.
-        if (!last) problems_.push_back(where + "not JSON, skipped (" + e.what() + ")");
-        continue;
-      }
-      const auto str = [&](const char* key) { return j.is_object() && j.contains(key) && j[key].is_string(); };
-      const std::string op = str("op") ? j["op"].get<std::string>() : "";
-      const bool accepted = op == "accepted" && str("domain") && str("problem") && str("scene_hash") &&
-                            str("scene_inline") && str("options_json");
-      if (!str("client_id") || !str("request_id") ||
-          !(accepted || op == "executing" || op == "finished")) {
-        problems_.push_back(where +
-                            "expected a record {\"op\": \"accepted\" (with string domain, problem, "
-                            "scene_hash, scene_inline, options_json) | \"executing\" | \"finished\", "
-                            "\"client_id\": string, \"request_id\": string}, skipped");
-        continue;
-      }
-      const auto id = std::make_pair(j["client_id"].get<std::string>(), j["request_id"].get<std::string>());
-      const std::string key = id.first + "\n" + id.second;
-      if (accepted) {
-        if (!open.count(key)) order.push_back(key);
-        open[key] = FromJson(j);
-      } else if (op == "executing") {
-        executing_.insert(id);
-      } else {
-        open.erase(key);
-        executing_.erase(id);
-      }
+  std::ifstream in(path);
+  std::string line, next;
+  bool have = static_cast<bool>(std::getline(in, line));
+  for (std::size_t n = 1; have; ++n, line.swap(next)) {
+    const bool last = !std::getline(in, next);
+    have = !last;
+    const std::string where = path.string() + ":" + std::to_string(n) + ": ";
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::exception& e) {
+      // The last line may be torn by a crash mid-write; anything else is damage.
+      if (!last) out.problems.push_back(where + "not JSON, skipped (" + e.what() + ")");
+      continue;
+    }
+    const auto str = [&](const char* key) { return j.is_object() && j.contains(key) && j[key].is_string(); };
+    const std::string op = str("op") ? j["op"].get<std::string>() : "";
+    const bool accepted = op == "accepted" && str("domain") && str("problem") && str("scene_hash") &&
+                          str("scene_inline") && str("options_json");
+    if (!str("client_id") || !str("request_id") ||
+        !(accepted || op == "executing" || op == "finished")) {
+      out.problems.push_back(where +
+                             "expected a record {\"op\": \"accepted\" (with string domain, problem, "
+                             "scene_hash, scene_inline, options_json) | \"executing\" | \"finished\", "
+                             "\"client_id\": string, \"request_id\": string}, skipped");
+      continue;
+    }
+    const Id id{j["client_id"].get<std::string>(), j["request_id"].get<std::string>()};
+    const std::string key = id.first + "\n" + id.second;
+    if (accepted) {
+      if (!open.count(key)) order.push_back(key);
+      open[key] = FromJson(j);
+    } else if (op == "executing") {
+      out.executing.insert(id);
+    } else {
+      open.erase(key);
+      out.executing.erase(id);
     }
   }
   for (const auto& key : order) {
-    if (open.count(key)) pending_.push_back(open[key]);
+    if (open.count(key)) out.pending.push_back(open[key]);
   }
+  // An "executing" line without a pending request (finished, or never accepted) is gone.
+  std::set<Id> executing;
+  for (const auto& r : out.pending) {
+    if (out.executing.count({r.client_id, r.request_id})) executing.insert({r.client_id, r.request_id});
+  }
+  out.executing = std::move(executing);
+  return out;
+}
+
+[[noreturn]] void Fail(const std::string& what, const std::filesystem::path& path) {
+  throw IoError("journal: cannot " + what + " '" + path.string() + "': " + std::strerror(errno));
+}
+
+void WriteAll(int fd, const std::string& data, const std::filesystem::path& path) {
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) Fail("write", path);
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+// Writes `records`' pending requests (and their executing marks) to `<path>.tmp`, fsyncs
+// it; `before_rename` runs next; then the file replaces `path` and the folder is fsynced.
+// Returns the bytes of each request's records, by request.
+std::map<Id, std::uint64_t> WriteCompacted(const std::filesystem::path& path, const Records& records,
+                                           const std::function<void(bool)>& hook) {
+  std::map<Id, std::uint64_t> live;
+  std::string text;
+  for (const auto& r : records.pending) {
+    const Id id{r.client_id, r.request_id};
+    std::string lines = AcceptedLine(r) + "\n";
+    if (records.executing.count(id)) lines += ExecutingLine(id) + "\n";
+    live[id] += lines.size();
+    text += lines;
+  }
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) Fail("write", tmp);
+  try {
+    WriteAll(fd, text, tmp);
+    if (::fsync(fd) != 0) Fail("fsync", tmp);
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  ::close(fd);
+  if (hook) hook(false);
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw IoError("journal: cannot rename '" + tmp.string() + "' to '" + path.string() + "': " + ec.message());
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {  // the rename is durable once the folder is synced
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+  if (hook) hook(true);
+  return live;
+}
+}  // namespace
+
+Journal::Journal(std::filesystem::path path, JournalOptions options)
+    : path_(std::move(path)), options_(std::move(options)) {
+  options_.compact_bytes = std::max<std::uint64_t>(options_.compact_bytes, 1024);
+  if (path_.empty()) return;
+  Records records = ReadRecords(path_);
   if (path_.has_parent_path()) std::filesystem::create_directories(path_.parent_path());
   // Compact: rewrite only what is still pending, then append from there.
-  const auto tmp = path_.string() + ".tmp";
-  {
-    std::ofstream c(tmp, std::ios::trunc);
-    if (!c) throw IoError("cannot write journal '" + tmp + "'");
-    for (const auto& r : pending_) {
-      json j = ToJson(r);
-      j["op"] = "accepted";
-      c << j.dump() << "\n";
-      if (was_executing(r.client_id, r.request_id)) {
-        c << json{{"op", "executing"}, {"client_id", r.client_id}, {"request_id", r.request_id}}.dump()
-          << "\n";
-      }
-    }
-  }
-  std::filesystem::rename(tmp, path_);
+  live_ = WriteCompacted(path_, records, {});
+  for (const auto& [id, bytes] : live_) live_bytes_ += bytes;
+  file_bytes_ = live_bytes_;
+  pending_ = std::move(records.pending);
+  executing_ = std::move(records.executing);
+  problems_ = std::move(records.problems);
   out_.open(path_, std::ios::app);
   if (!out_) throw IoError("cannot append to journal '" + path_.string() + "'");
 }
 
-void Journal::Append(const std::string& line) {
+std::uint64_t Journal::file_bytes() const {
+  std::lock_guard lock(mutex_);
+  return file_bytes_;
+}
+
+std::size_t Journal::compactions() const {
+  std::lock_guard lock(mutex_);
+  return compactions_;
+}
+
+std::string Journal::compaction_error() const {
+  std::lock_guard lock(mutex_);
+  return compaction_error_;
+}
+
+void Journal::Append(const Id& id, const std::string& line, Op op) {
   if (path_.empty()) return;
   std::lock_guard lock(mutex_);
   out_ << line << "\n";
   out_.flush();
+  const std::uint64_t bytes = line.size() + 1;
+  file_bytes_ += bytes;
+  if (op == Op::kFinished) {
+    if (auto it = live_.find(id); it != live_.end()) {
+      live_bytes_ -= it->second;
+      live_.erase(it);
+    }
+  } else if (op == Op::kAccepted || live_.count(id)) {
+    live_[id] += bytes;
+    live_bytes_ += bytes;
+  }
+  if (file_bytes_ > std::max(retry_bytes_, options_.compact_bytes) && file_bytes_ > 2 * live_bytes_) {
+    CompactLocked();
+  }
+}
+
+// Re-reads the file rather than keeping the pending requests' records in memory (an inline
+// scene may be megabytes); it is at most max(compact_bytes, 2 x pending) long.
+// A compaction that fails (disk full, say) leaves the old file, which is complete, and is
+// retried once the file has grown by another compact_bytes; the error is kept for the log.
+void Journal::CompactLocked() {
+  out_.close();
+  try {
+    const Records records = ReadRecords(path_);
+    live_ = WriteCompacted(path_, records, options_.on_compaction);
+    live_bytes_ = 0;
+    for (const auto& [id, bytes] : live_) live_bytes_ += bytes;
+    file_bytes_ = live_bytes_;
+    retry_bytes_ = 0;
+    ++compactions_;
+  } catch (const std::exception& e) {
+    compaction_error_ = e.what();
+    retry_bytes_ = file_bytes_ + options_.compact_bytes;
+  }
+  out_.open(path_, std::ios::app);
 }
 
 void Journal::Accepted(const protocol::PlanRequest& request) {
-  json j = ToJson(request);
-  j["op"] = "accepted";
-  Append(j.dump());
+  Append({request.client_id, request.request_id}, AcceptedLine(request), Op::kAccepted);
 }
 
 void Journal::Executing(const std::string& client_id, const std::string& request_id) {
-  Append(json{{"op", "executing"}, {"client_id", client_id}, {"request_id", request_id}}.dump());
+  const Id id{client_id, request_id};
+  Append(id, ExecutingLine(id), Op::kExecuting);
 }
 
 void Journal::Finished(const std::string& client_id, const std::string& request_id,
                        protocol::RequestState state) {
-  Append(json{{"op", "finished"},
+  Append({client_id, request_id},
+         json{{"op", "finished"},
               {"client_id", client_id},
               {"request_id", request_id},
               {"state", std::string(protocol::ToString(state))}}
-             .dump());
+             .dump(),
+         Op::kFinished);
 }
 
 }  // namespace kaboum::server

@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <csignal>
 #include <map>
+#include <random>
 #include <set>
 #include <thread>
 #include <unistd.h>
@@ -148,6 +151,125 @@ TEST(Journal, ReportsDamagedLinesAndSkipsTornLastLine) {
   EXPECT_NE(reopened.problems()[2].find(":4: expected"), std::string::npos) << reopened.problems()[2];
 }
 
+// A seeded sequence of journal records over `ids` requests with at most 8 pending at a
+// time, and the pending requests it leaves after each record (the oracle).
+struct JournalOps {
+  struct Op {
+    char kind;  // 'a'ccepted, 'e'xecuting, 'f'inished
+    std::string id;
+  };
+  std::vector<Op> ops;
+  explicit JournalOps(std::size_t n, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::vector<std::string> pending;
+    std::size_t next = 0;
+    while (ops.size() < n) {
+      const int pick = static_cast<int>(rng() % 3);
+      if (pending.empty() || (pick == 0 && pending.size() < 8)) {
+        pending.push_back("r" + std::to_string(next++));
+        ops.push_back({'a', pending.back()});
+      } else {
+        const std::size_t i = rng() % pending.size();
+        ops.push_back({pick == 1 ? 'e' : 'f', pending[i]});
+        if (pick != 1) pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(i));
+      }
+    }
+  }
+  // Applies ops[from, to) to `j`; `at` is set to the index being applied.
+  void Apply(Journal& j, std::size_t from, std::size_t to, std::size_t* at = nullptr) const {
+    for (std::size_t i = from; i < to; ++i) {
+      if (at) *at = i;
+      const Op& op = ops[i];
+      if (op.kind == 'a') j.Accepted({"c", op.id, "d", "p", "", "", std::string(100, 'o')});
+      if (op.kind == 'e') j.Executing("c", op.id);
+      if (op.kind == 'f') j.Finished("c", op.id, RequestState::kSucceeded);
+    }
+  }
+  // Pending requests (oldest first) and whether each was executing, after ops[0, to).
+  std::vector<std::pair<std::string, bool>> PendingAfter(std::size_t to) const {
+    std::vector<std::pair<std::string, bool>> out;
+    for (std::size_t i = 0; i < to; ++i) {
+      const auto it = std::find_if(out.begin(), out.end(), [&](const auto& p) { return p.first == ops[i].id; });
+      if (ops[i].kind == 'a') out.emplace_back(ops[i].id, false);
+      if (ops[i].kind == 'e') it->second = true;
+      if (ops[i].kind == 'f') out.erase(it);
+    }
+    return out;
+  }
+};
+
+std::vector<std::pair<std::string, bool>> PendingIn(const std::filesystem::path& path) {
+  std::filesystem::copy_file(path, path.string() + ".copy", std::filesystem::copy_options::overwrite_existing);
+  Journal j(path.string() + ".copy");
+  EXPECT_TRUE(j.problems().empty()) << j.problems().front();
+  std::vector<std::pair<std::string, bool>> out;
+  for (const auto& r : j.pending()) out.emplace_back(r.request_id, j.was_executing("c", r.request_id));
+  return out;
+}
+
+// While running, the journal is compacted whenever it exceeds compact_bytes and twice its
+// pending records: over 5,000 records its file never exceeds max(compact_bytes, 2 x the
+// pending records) plus one record, and reopening it at any point gives exactly the
+// pending requests (and executing marks) of a model of the sequence.
+TEST(Journal, CompactsWhileRunningAndStaysBounded) {
+  testing::TempDir dir("kaboum-journal");
+  const auto path = dir.path() / "journal.jsonl";
+  const JournalOps seq(5000, 1234);
+  Journal j(path, JournalOptions{4096, {}});
+  std::uint64_t largest = 0;
+  for (std::size_t i = 0; i < seq.ops.size(); ++i) {
+    seq.Apply(j, i, i + 1);
+    const std::uint64_t bytes = std::filesystem::file_size(path);
+    ASSERT_EQ(bytes, j.file_bytes()) << "after record " << i;
+    largest = std::max(largest, bytes);
+    // A pending request's records are under 300 bytes and at most 8 are pending.
+    ASSERT_LE(bytes, std::max<std::uint64_t>(4096, 2 * 8 * 300) + 300) << "after record " << i;
+    if (i % 997 == 0) {
+      ASSERT_EQ(PendingIn(path), seq.PendingAfter(i + 1)) << "after record " << i;
+    }
+  }
+  EXPECT_GT(j.compactions(), 100u);
+  EXPECT_GT(largest, 4096u);
+  EXPECT_TRUE(j.compaction_error().empty());
+  EXPECT_EQ(PendingIn(path), seq.PendingAfter(seq.ops.size()));
+}
+
+// kill -9 of a process while its journal is being compacted (the new file written and
+// synced, not yet renamed) or right after (renamed, the append stream not yet reopened)
+// loses no accepted request: the journal reopened afterwards holds exactly the requests
+// accepted and not finished up to the record that triggered the compaction.
+TEST(Journal, KillDuringOrRightAfterCompactionLosesNoAcceptedRequest) {
+  GTEST_FLAG_SET(death_test_style, "fast");  // the child must write into this test's folder
+  const JournalOps seq(400, 99);
+  for (const bool replaced : {false, true}) {
+    for (const std::size_t k : {1u, 4u, 17u}) {
+      testing::TempDir dir("kaboum-journal");
+      // A dry run finds the record during which the k-th compaction happens.
+      std::size_t at = 0, kill_at = 0, seen = 0;
+      {
+        Journal dry(dir.path() / "dry.jsonl", JournalOptions{1024, [&](bool r) {
+                      if (r == replaced && ++seen == k) kill_at = at;
+                    }});
+        seq.Apply(dry, 0, seq.ops.size(), &at);
+        ASSERT_GE(seen, k);
+      }
+      const auto path = dir.path() / "journal.jsonl";
+      EXPECT_EXIT(
+          {
+            std::size_t calls = 0;
+            Journal j(path, JournalOptions{1024, [&](bool r) {
+                        if (r == replaced && ++calls == k) ::kill(::getpid(), SIGKILL);
+                      }});
+            seq.Apply(j, 0, seq.ops.size());
+            std::exit(0);
+          },
+          ::testing::KilledBySignal(SIGKILL), "");
+      EXPECT_EQ(PendingIn(path), seq.PendingAfter(kill_at + 1))
+          << (replaced ? "after" : "during") << " compaction " << k << " (record " << kill_at << ")";
+    }
+  }
+}
+
 // BuildServerConfig: file over defaults, flags over the file; the limit keys are parsed
 // and range-checked, naming the field.
 TEST(Config, FlagsOverrideFileAndLimitsAreChecked) {
@@ -199,6 +321,10 @@ TEST(Config, ValidatesKeysAndRanges) {
   std::ofstream(path) << R"({"wrokers": 3})";
   EXPECT_THROW(LoadServerConfig(path), InvalidArgument);
   std::ofstream(path) << R"({"workers": 0})";
+  EXPECT_THROW(LoadServerConfig(path), InvalidArgument);
+  std::ofstream(path) << R"({"journal_compact_bytes": 4096})";
+  EXPECT_EQ(LoadServerConfig(path).journal_compact_bytes, 4096u);
+  std::ofstream(path) << R"({"journal_compact_bytes": 1000})";
   EXPECT_THROW(LoadServerConfig(path), InvalidArgument);
   EXPECT_THROW(LoadServerConfig(dir.path() / "missing.json"), IoError);
 }
@@ -620,6 +746,29 @@ TEST_F(DaemonTest, ForgottenRequestsSlotsAreVacatedAndReused) {
   for (const auto& [slot, id] : status_of) slots.insert(slot);
   for (const auto& [slot, id] : result_of) slots.insert(slot);
   EXPECT_LE(slots.size(), 3u);
+}
+
+// A running daemon compacts its journal: 40 requests with journal_compact_bytes = 1 KiB
+// leave a file that never held more than the bound, compactions counted in the stats, and
+// a restart on the same state dir resumes nothing (every request finished).
+TEST_F(DaemonTest, CompactsItsJournalWhileRunning) {
+  StopDaemon();
+  config_.journal_compact_bytes = 1024;
+  StartDaemon();
+  const auto journal = state_.path() / "journal.jsonl";
+  for (int i = 0; i < 40; ++i) {
+    const std::string id = std::to_string(i) + "j";  // ("j" + to_string trips GCC 12 -Wrestrict)
+    Submit(id, "ok");
+    EXPECT_EQ(AwaitTerminal(id).state, RequestState::kSucceeded);
+    // Nothing is pending between requests, so the file is under the bound plus a record.
+    EXPECT_LE(std::filesystem::file_size(journal), 1024u + 2048u) << id;
+  }
+  const DaemonStats stats = daemon_->stats();
+  EXPECT_GT(stats.journal_compactions, 0u);
+  EXPECT_EQ(stats.journal_bytes, std::filesystem::file_size(journal));
+  StopDaemon();
+  StartDaemon();
+  EXPECT_EQ(daemon_->stats().resumed, 0u);
 }
 
 }  // namespace

@@ -74,12 +74,17 @@ struct ServerConfig {
   /// Preprocessed scenes kept in memory (least recently used dropped first; the disk cache
   /// keeps them), 1..100000. Default 16. Restart-only.
   std::size_t max_memory_scenes = 16;
+  /// The journal (<state_dir>/journal.jsonl) is compacted while running once it exceeds
+  /// this many bytes and twice its pending requests' records (journal.h), >= 1024, so it
+  /// stays below max(journal_compact_bytes, 2 x pending). Default 1 MiB. Restart-only.
+  std::uint64_t journal_compact_bytes = std::uint64_t{1} << 20;
 
   bool operator==(const ServerConfig&) const = default;
 };
 
 /// A running daemon applies a new configuration's `limits` (Daemon::Reload); changes to
-/// everything else (workers, state_dir, cache_dir, scene_roots, max_memory_scenes, dds) are
+/// everything else (workers, state_dir, cache_dir, scene_roots, max_memory_scenes,
+/// journal_compact_bytes, dds) are
 /// reported and take effect on restart. Returns the names of those restart-only fields that
 /// differ between `a` and `b` (empty iff `a` and `b` agree outside `limits`).
 std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerConfig& b);
@@ -91,6 +96,7 @@ struct ServerFlags {
   std::filesystem::path cache_dir;    ///< --cache-dir
   std::vector<std::filesystem::path> scene_roots;  ///< --scene-root (repeatable; replaces the file's)
   std::size_t max_memory_scenes = 0;  ///< --max-memory-scenes
+  std::uint64_t journal_compact_bytes = 0;  ///< --journal-compact-bytes
   std::string log_level;              ///< --log-level
   int workers = 0;                    ///< --workers
   std::size_t queue_capacity = 0;     ///< --queue-capacity

@@ -55,6 +55,9 @@ struct DaemonStats {
   std::string last_reload;  ///< what the last Reload did (or why it rejected the file)
   /// Gauge, not a counter: executors whose status writer is alive (liveliness) right now.
   std::uint64_t executors_alive = 0;
+  /// Gauge: bytes in the journal file now; counter: its compactions while running.
+  std::uint64_t journal_bytes = 0;
+  std::uint64_t journal_compactions = 0;
   SceneStoreStats scenes;
   nlohmann::json ToJson() const;
 };
