@@ -25,6 +25,13 @@
       <AllowMulticast>false</AllowMulticast>
       <MaxMessageSize>65500B</MaxMessageSize>
     </General>
+    <!-- 256 KiB receive buffers (Cyclone's default is 1 MiB): each receive thread fills one
+         before it starts the next, so resident memory saw-toothed by up to 1 MiB per thread
+         (docs/deploy.md, Soak). Must stay above ReceiveBufferChunkSize (128 KiB), which must
+         stay above MaxMessageSize. -->
+    <Sizing>
+      <ReceiveBufferSize>256KiB</ReceiveBufferSize>
+    </Sizing>
     <Discovery>
       <Tag>kaboum-site</Tag>
       <ParticipantIndex>auto</ParticipantIndex>

@@ -465,6 +465,10 @@ std::string LoopbackXml(const std::string& tag, int max_processes) {
       "<CycloneDDS><Domain id=\"any\"><General>"
       "<Interfaces><NetworkInterface address=\"127.0.0.1\"/></Interfaces>"
       "<AllowMulticast>false</AllowMulticast></General>"
+      // Receive buffers of 256 KiB instead of Cyclone's 1 MiB: each receive thread fills
+      // one and then starts the next, so resident memory saw-toothed by up to 1 MiB per
+      // thread with the fill level (the soak's RSS noise, docs/deploy.md, Soak).
+      "<Sizing><ReceiveBufferSize>256KiB</ReceiveBufferSize></Sizing>"
       "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
       "<MaxAutoParticipantIndex>" +
       std::to_string(max_processes - 1) +

@@ -11,6 +11,11 @@
 #   SOAK_DAEMON_FLAGS="--finished-retention 16" tests/soak/soak.sh ...   (extra kaboumd flags)
 #   SOAK_HEAP=1 tests/soak/soak.sh ...   (also the live heap: glibc's in-use bytes, read by
 #                                         attaching gdb to call malloc_stats(); needs ptrace)
+#   SOAK_SMAPS=1 tests/soak/soak.sh ...  (also RssAnon / RssFile at every step, and at the end
+#                                         the mappings whose resident size changed by 64 kB or
+#                                         more since the warm-up: [heap], an anonymous mapping
+#                                         by start address (a malloc arena, a thread stack), a
+#                                         library)
 #
 # Each request plans REMOVE 5 and executes it on the simulated robot (time scale 0).
 set -uo pipefail
@@ -57,6 +62,24 @@ heaps() {
   echo "  live heap after $1 requests: kaboumd $(heap $daemon "$work/kaboumd.log") kB, kaboum-exec $(heap $exec_pid "$work/kaboum-exec.log") kB"
 }
 
+# Resident kB per mapping: named ones by name, anonymous ones by start address.
+mappings() {
+  awk '/^[0-9a-f]+-[0-9a-f]+ / { split($1, r, "-"); k = ($6 == "" ? "anon@" r[1] : $6) }
+       /^Rss:/ { kb[k] += $2 } END { for (k in kb) print k, kb[k] }' "/proc/$1/smaps" | sort
+}
+smaps() {
+  [ "${SOAK_SMAPS:-0}" = 1 ] || return 0
+  for p in "$daemon kaboumd" "$exec_pid kaboum-exec"; do
+    read -r pid who <<<"$p"
+    echo "  $who after $1 requests: $(awk '/^Rss(Anon|File)/ {printf "%s %s kB  ", $1, $2}' "/proc/$pid/status")"
+    if [ "$1" = warmup ]; then mappings "$pid" >"$work/maps.$who"; fi
+    if [ "$1" = end ]; then
+      mappings "$pid" | join -a1 -a2 -e0 -o 0,1.2,2.2 "$work/maps.$who" - |
+        awk -v who="$who" '{ d = $3 - $2; if (d >= 64 || d <= -64) printf "  %s mapping %s: %d -> %d kB\n", who, $1, $2, $3 }'
+    fi
+  done
+}
+
 submit() {
   "$build/client/kaboum" submit "$data/domains/remove_n.kab" "$data/demo/remove_5.kab" \
     "$data/demo/remove_5.scene.json" --watch --json --timeout 60 ${SOAK_SUBMIT_FLAGS:-} >"$work/last.json" 2>&1
@@ -71,14 +94,16 @@ for (( i = 1; i <= n; i++ )); do
     cat "$work/last.json" >&2
     exit 2
   fi
-  if (( i == warmup )); then base="$(sample)"; fi
+  if (( i == warmup )); then base="$(sample)"; smaps warmup; fi
   if (( i % step == 0 || i == warmup )); then
     now=$(date +%s.%N)
     printf "%8d %12s %6s %8s %12s %6s %8s %8.3f\n" "$i" $(sample) "$(awk -v a="$now" -v b="$start" -v n="$i" 'BEGIN { print (a - b) / n }')"
     heaps "$i"
+    (( i == warmup )) || smaps "$i"
   fi
 done
 final="$(sample)"
+smaps end
 read -r b_rss b_fds b_thr e_rss e_fds e_thr <<<"$base"
 read -r b_rss2 b_fds2 b_thr2 e_rss2 e_fds2 e_thr2 <<<"$final"
 growth() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.2f", 100 * (b - a) / a }'; }
