@@ -41,11 +41,25 @@ ExactMesh::ExactMesh(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>())
   impl_->bvh->addSubModel(vertices, triangles);
   impl_->bvh->endModel();
   impl_->bvh->computeLocalAABB();
+  Eigen::Vector3d lo = mesh.vertices.front(), hi = lo;
+  for (const auto& v : mesh.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  ball_centre_ = 0.5 * (lo + hi);
+  double r = 0;
+  for (const auto& v : mesh.vertices) r = std::max(r, (v - ball_centre_).norm());
+  ball_radius_ = r * (1 + 1e-12) + 1e-12;
 }
 
 ExactMesh::~ExactMesh() = default;
 ExactMesh::ExactMesh(ExactMesh&&) noexcept = default;
 ExactMesh& ExactMesh::operator=(ExactMesh&&) noexcept = default;
+
+bool ExactBallsOverlap(const ExactMesh& a, const Pose& X_WA, const ExactMesh& b, const Pose& X_WB) {
+  const double r = a.ball_radius() + b.ball_radius();
+  return (X_WA * a.ball_centre() - X_WB * b.ball_centre()).squaredNorm() <= r * r;
+}
 
 bool ExactCollide(const ExactMesh& a, const Pose& X_WA, const ExactMesh& b, const Pose& X_WB) {
   fcl::CollisionRequestd request;

@@ -20,36 +20,13 @@ namespace g = kaboum::geometry;
 
 namespace {
 
-// A ball (centre in the mesh's frame, radius) that holds every vertex of a mesh: two meshes
-// whose balls do not overlap cannot touch, so the exact checks skip FCL for them (FCL would
-// answer "no" too, after building its traversal; most pairs of a dense replay are far
-// apart).
-using Ball = std::pair<Eigen::Vector3d, double>;
-
-Ball BallOf(const g::TriangleMesh& mesh) {
-  if (mesh.vertices.empty()) return {Eigen::Vector3d::Zero(), 0.0};
-  Eigen::Vector3d lo = mesh.vertices.front(), hi = lo;
-  for (const auto& v : mesh.vertices) {
-    lo = lo.cwiseMin(v);
-    hi = hi.cwiseMax(v);
-  }
-  const Eigen::Vector3d c = 0.5 * (lo + hi);
-  double r = 0;
-  for (const auto& v : mesh.vertices) r = std::max(r, (v - c).norm());
-  return {c, r * (1 + 1e-12) + 1e-12};  // rounding of the distance never excludes a vertex
-}
-
-bool BallsOverlap(const Ball& a, const Pose& X_WA, const Ball& b, const Pose& X_WB) {
-  const double r = a.second + b.second;
-  return (X_WA * a.first - X_WB * b.first).squaredNorm() <= r * r;
-}
-
-// g::ExactCollide, answered "no" without FCL when `cull` and the balls are apart. A World
-// with exact predicates (the paper's conventional baseline, table 3) does not cull: its
-// documented figures are FCL on every pair; the dense replay of a bounded World does.
-bool Collide(bool cull, const g::ExactMesh& a, const Ball& ball_a, const Pose& X_WA, const g::ExactMesh& b,
-             const Ball& ball_b, const Pose& X_WB) {
-  return (!cull || BallsOverlap(ball_a, X_WA, ball_b, X_WB)) && g::ExactCollide(a, X_WA, b, X_WB);
+// g::ExactCollide, answered "no" without FCL when `cull` and the meshes' bounding balls are
+// apart (most pairs of a dense replay are far apart; FCL would answer "no" too, after
+// building its traversal). A World with exact predicates (the paper's conventional
+// baseline, table 3) does not cull: its documented figures are FCL on every pair; the
+// dense replay of a bounded World does.
+bool Collide(bool cull, const g::ExactMesh& a, const Pose& X_WA, const g::ExactMesh& b, const Pose& X_WB) {
+  return (!cull || g::ExactBallsOverlap(a, X_WA, b, X_WB)) && g::ExactCollide(a, X_WA, b, X_WB);
 }
 
 }  // namespace
@@ -58,19 +35,17 @@ struct World::RobotData {
   std::unique_ptr<g::RobotModel> model;
   std::unique_ptr<g::BoundedRobot> bounded;
   std::unique_ptr<g::ExactRobot> exact;
-  std::vector<Ball> link_balls;  // per link, of its exact mesh (zero for links without one)
   Pose X_WB = Pose::Identity();
   Eigen::VectorXd home;
   std::vector<bool> rigid_with_root;  // per link: no moving joint between it and the root
   double reach = 0;                   // max link_reach over links with geometry
-  // The other robots' links at their homes (exact meshes, their balls, world poses).
-  std::vector<std::tuple<const g::ExactMesh*, Ball, Pose>> others_exact;
+  // The other robots' links at their homes (exact meshes, world poses).
+  std::vector<std::pair<const g::ExactMesh*, Pose>> others_exact;
 };
 
 struct World::TypeData {
   g::BoundedBody body;
   std::unique_ptr<g::ExactMesh> exact;
-  Ball ball;  // of the exact mesh
   double radius = 0;  // of the bounding sphere around the object frame origin
 };
 
@@ -240,7 +215,6 @@ World::World(Scene scene, WorldOptions options)
     rd->home = q;
     rd->bounded = std::make_unique<g::BoundedRobot>(model);
     rd->exact = std::make_unique<g::ExactRobot>(model);
-    for (const g::Link& link : model.links()) rd->link_balls.push_back(BallOf(link.mesh));
     for (std::size_t l = 0; l < model.num_links(); ++l) {
       rd->rigid_with_root.push_back(model.dofs_moving(static_cast<int>(l)).empty());
       if (!model.links()[l].convex.empty()) rd->reach = std::max(rd->reach, model.link_reach(static_cast<int>(l)));
@@ -252,7 +226,6 @@ World::World(Scene scene, WorldOptions options)
     const g::TriangleMesh mesh = ShapeMesh(spec.shape);
     td->body = HullBody(mesh);
     td->exact = std::make_unique<g::ExactMesh>(mesh);
-    td->ball = BallOf(mesh);
     for (const auto& v : mesh.vertices) td->radius = std::max(td->radius, v.norm());
     types_.emplace(name, std::move(td));
   }
@@ -261,7 +234,6 @@ World::World(Scene scene, WorldOptions options)
     const g::TriangleMesh mesh = ShapeMesh(s.shape);
     statics.push_back({s.name, HullBody(mesh), s.X_WS});
     static_meshes_.push_back(std::make_unique<g::ExactMesh>(mesh));
-    static_balls_.push_back(BallOf(mesh));
   }
   statics_scene_ = std::make_unique<g::BoundedScene>(std::move(statics));
   for (int r = 0; r < num_robots(); ++r) {
@@ -274,7 +246,7 @@ World::World(Scene scene, WorldOptions options)
         if (!model.links()[l].convex.empty())
           others.push_back({model.links()[l].name, robots_[o]->bounded->link_body(static_cast<int>(l)), poses[l]});
         if (const g::ExactMesh* mesh = robots_[o]->exact->link_mesh(static_cast<int>(l)))
-          robots_[r]->others_exact.emplace_back(mesh, robots_[o]->link_balls[l], poses[l]);
+          robots_[r]->others_exact.emplace_back(mesh, poses[l]);
       }
     }
     others_scene_.push_back(std::make_unique<g::BoundedScene>(std::move(others)));
@@ -784,9 +756,8 @@ bool World::ExactMotionHitsObject(const Motion& m, const std::string& type_name,
       g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &poses);
       for (std::size_t l = 0; l < poses.size(); ++l)
         if (const g::ExactMesh* mesh = rd.exact->link_mesh(static_cast<int>(l)))
-          if (Collide(cull, *mesh, rd.link_balls[l], poses[l], *obstacle.exact, obstacle.ball, X_WO)) return true;
-      if (held && Collide(cull, *held->exact, held->ball, poses[rd.model->tool_link()] * m.held[i]->X_TO, *obstacle.exact,
-                          obstacle.ball, X_WO))
+          if (Collide(cull, *mesh, poses[l], *obstacle.exact, X_WO)) return true;
+      if (held && Collide(cull, *held->exact, poses[rd.model->tool_link()] * m.held[i]->X_TO, *obstacle.exact, X_WO))
         return true;
     }
   }
@@ -804,21 +775,20 @@ bool World::ExactHitsEnvironment(const Motion& m, bool other_robots) const {
     const TypeData* held = m.held[i] ? types_.at(m.held[i]->object_type).get() : nullptr;
     for (const auto& q : DenseSamples(m, i)) {
       g::ComputeLinkPoses(*rd.model, rd.X_WB, q, &poses);
-      // (mesh, its ball, pose, checked against statics) of everything that moves.
-      std::vector<std::tuple<const g::ExactMesh*, const Ball*, Pose, bool>> moving;
+      // (mesh, pose, checked against statics) of everything that moves.
+      std::vector<std::tuple<const g::ExactMesh*, Pose, bool>> moving;
       for (std::size_t l = 0; l < poses.size(); ++l)
         if (const g::ExactMesh* mesh = rd.exact->link_mesh(static_cast<int>(l)))
-          moving.emplace_back(mesh, &rd.link_balls[l], poses[l], !rd.rigid_with_root[l]);
+          moving.emplace_back(mesh, poses[l], !rd.rigid_with_root[l]);
       if (held)
-        moving.emplace_back(held->exact.get(), &held->ball, poses[rd.model->tool_link()] * m.held[i]->X_TO,
-                            !m.support[i]);
-      for (const auto& [mesh, ball, X, vs_statics] : moving) {
+        moving.emplace_back(held->exact.get(), poses[rd.model->tool_link()] * m.held[i]->X_TO, !m.support[i]);
+      for (const auto& [mesh, X, vs_statics] : moving) {
         if (vs_statics)
           for (std::size_t s = 0; s < static_meshes_.size(); ++s)
-            if (Collide(cull, *mesh, *ball, X, *static_meshes_[s], static_balls_[s], scene_.statics[s].X_WS)) return true;
+            if (Collide(cull, *mesh, X, *static_meshes_[s], scene_.statics[s].X_WS)) return true;
         if (other_robots)
-          for (const auto& [other, other_ball, X_other] : rd.others_exact)
-            if (Collide(cull, *mesh, *ball, X, *other, other_ball, X_other)) return true;
+          for (const auto& [other, X_other] : rd.others_exact)
+            if (Collide(cull, *mesh, X, *other, X_other)) return true;
       }
     }
   }
@@ -874,14 +844,14 @@ bool World::ExactMotionHitsRobotAt(const Motion& m, int other, const Eigen::Vect
         if (!mesh) continue;
         for (std::size_t k = 0; k < poses.size() && !hit; ++k)
           if (const g::ExactMesh* o = od.exact->link_mesh(static_cast<int>(k)))
-            hit = Collide(cull, *mesh, rd.link_balls[l], moving[l], *o, od.link_balls[k], poses[k]);
+            hit = Collide(cull, *mesh, moving[l], *o, poses[k]);
         if (!hit && other_held)
-          hit = Collide(cull, *mesh, rd.link_balls[l], moving[l], *other_held->exact, other_held->ball, X_WH);
+          hit = Collide(cull, *mesh, moving[l], *other_held->exact, X_WH);
       }
       const Pose X_WM = held ? moving[rd.model->tool_link()] * m.held[i]->X_TO : Pose::Identity();
       for (std::size_t k = 0; held && k < poses.size() && !hit; ++k)
         if (const g::ExactMesh* o = od.exact->link_mesh(static_cast<int>(k)))
-          hit = Collide(cull, *held->exact, held->ball, X_WM, *o, od.link_balls[k], poses[k]);
+          hit = Collide(cull, *held->exact, X_WM, *o, poses[k]);
       if (hit) break;
     }
   }

@@ -31,12 +31,25 @@ class ExactMesh {
   ExactMesh(ExactMesh&&) noexcept;
   ExactMesh& operator=(ExactMesh&&) noexcept;
 
+  /// A ball holding every vertex, in the mesh's frame: centred on the bounding box, its
+  /// radius padded (relative and absolute 1e-12) so that rounding never excludes a vertex.
+  const Eigen::Vector3d& ball_centre() const { return ball_centre_; }
+  double ball_radius() const { return ball_radius_; }
+
   struct Impl;
   const Impl& impl() const { return *impl_; }
 
  private:
   std::unique_ptr<Impl> impl_;
+  Eigen::Vector3d ball_centre_ = Eigen::Vector3d::Zero();
+  double ball_radius_ = 0.0;
 };
+
+/// Whether the two meshes' bounding balls (ball_centre, ball_radius) overlap at these
+/// poses. false proves ExactCollide false: a cheap cull for dense checks. The exact
+/// baseline's own figures (benchmarks, the paper's conventional column) call ExactCollide
+/// on every pair without it.
+bool ExactBallsOverlap(const ExactMesh& a, const Pose& X_WA, const ExactMesh& b, const Pose& X_WB);
 
 /// Whether the two meshes' triangles intersect (FCL collide).
 bool ExactCollide(const ExactMesh& a, const Pose& X_WA, const ExactMesh& b, const Pose& X_WB);

@@ -367,9 +367,6 @@ class World {
   std::unique_ptr<geometry::BoundedScene> statics_scene_;
   std::vector<std::unique_ptr<geometry::BoundedScene>> others_scene_;  // per robot
   std::vector<std::unique_ptr<geometry::ExactMesh>> static_meshes_;
-  // Per static: the ball (centre in its frame, radius) holding its triangles, so the exact
-  // checks run FCL only where balls overlap.
-  std::vector<std::pair<Eigen::Vector3d, double>> static_balls_;
   mutable std::mutex mutex_;
   mutable GeometryStats stats_;
   // Keyed by QuantisedKey (quantised_key.h): equal keys are the same geometry within 1e-9.
