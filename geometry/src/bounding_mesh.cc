@@ -16,6 +16,7 @@
 #include <sys/mman.h>
 
 #include "contraction_qp.h"
+#include "mesh_internal.h"
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/mesh_winding.h"
@@ -456,7 +457,7 @@ class Simplifier {
       for (int axis = 0; axis < 3; ++axis) {
         const double f = extent[axis] > 0 ? (mesh.vertices[i][axis] - lo[axis]) / extent[axis] : 0.0;
         const auto q = static_cast<std::uint32_t>(std::clamp(f, 0.0, 1.0) * 1023.0);
-        for (int bit = 0; bit < 10; ++bit) code |= static_cast<std::uint64_t>((q >> bit) & 1u) << (3 * bit + axis);
+        code |= internal::SpreadBits(q) << axis;
       }
       keys.push_back((code << 32) | i);
     }

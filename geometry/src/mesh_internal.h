@@ -9,6 +9,18 @@
 
 namespace kaboum::geometry::internal {
 
+/// Spreads the low 21 bits of x to every third bit (Morton interleaving: the code of a
+/// point is SpreadBits(qx) | SpreadBits(qy) << 1 | SpreadBits(qz) << 2).
+inline std::uint64_t SpreadBits(std::uint64_t x) {
+  x &= 0x1fffffULL;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+
 inline std::uint64_t EdgeKey(std::uint32_t a, std::uint32_t b) {
   return a < b ? (static_cast<std::uint64_t>(a) << 32) | b
                : (static_cast<std::uint64_t>(b) << 32) | a;

@@ -49,17 +49,6 @@ float RoundUp(double x) {
   return f;
 }
 
-// Spreads the low 21 bits of x to every third bit (Morton interleaving).
-std::uint64_t SpreadBits(std::uint64_t x) {
-  x &= 0x1fffffULL;
-  x = (x | x << 32) & 0x1f00000000ffffULL;
-  x = (x | x << 16) & 0x1f0000ff0000ffULL;
-  x = (x | x << 8) & 0x100f00f00f00f00fULL;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-  x = (x | x << 2) & 0x1249249249249249ULL;
-  return x;
-}
-
 // Linear BVH builder (Lauterbach et al. 2009): triangles sorted along the Morton curve of
 // their centroids, ranges split where the highest differing code bit changes (halves when
 // all codes are equal), boxes from the triangles' vertices bottom-up. O(n log n), a few
@@ -231,7 +220,7 @@ void FastWindingNumber::BuildRayTree() {
       // Clamped before the conversion (a NaN or out-of-range double must not reach it).
       const double x = (centroids_[t][k] - centre_box.lo[k]) * scale[k];
       const std::uint64_t q = x > 0.0 ? (x < 2097151.0 ? static_cast<std::uint64_t>(x) : 2097151) : 0;
-      code |= SpreadBits(q) << k;
+      code |= internal::SpreadBits(q) << k;
     }
     order.emplace_back(code, t);
   }
