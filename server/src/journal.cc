@@ -114,7 +114,8 @@ void WriteAll(int fd, const std::string& data, const std::filesystem::path& path
 }
 
 // Writes `records`' pending requests (and their executing marks) to `<path>.tmp`, fsyncs
-// it; `before_rename` runs next; then the file replaces `path` and the folder is fsynced.
+// it; `hook(false)` runs next; then the file replaces `path`, the folder is fsynced and
+// `hook(true)` runs.
 // Returns the bytes of each request's records, by request.
 std::map<Id, std::uint64_t> WriteCompacted(const std::filesystem::path& path, const Records& records,
                                            const std::function<void(bool)>& hook) {
