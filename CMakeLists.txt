@@ -32,6 +32,7 @@ include(KaboumDependencies)
 include(GNUInstallDirs)
 
 add_subdirectory(common)
+add_subdirectory(view)
 add_subdirectory(geometry)
 add_subdirectory(planner)
 add_subdirectory(tamp)

@@ -14,6 +14,7 @@ find_package(CLI11 REQUIRED)          # CLI parsing for kaboum/kaboumd/kaboum-ex
 find_package(ompl 1.5 REQUIRED)       # 1.5.2 (libompl-dev): sampling-based transit motions
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)   # sd_notify for Type=notify units
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # 0.11.4: the view's HTTP server
 
 if(NOT TARGET urdfdom::urdfdom)
   add_library(urdfdom_all INTERFACE)

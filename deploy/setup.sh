@@ -25,6 +25,8 @@ PACKAGES=(
   systemd
   # fuzzing / sanitizer runtime
   clang libclang-rt-14-dev
+  # the 3D view: its HTTP server (cpp-httplib), headless Chromium for the page's browser test
+  libcpp-httplib-dev chromium
 )
 
 SUDO=""
@@ -37,12 +39,23 @@ missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# npm (and node) for the page's three.js: Debian's npm unless a node with npm is installed.
+command -v npm >/dev/null 2>&1 || missing+=(npm)
 if [ ${#missing[@]} -eq 0 ]; then
   echo "deploy/setup.sh: all ${#PACKAGES[@]} packages already installed"
-  exit 0
+else
+  echo "deploy/setup.sh: installing ${#missing[@]} packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  echo "deploy/setup.sh: done"
 fi
-echo "deploy/setup.sh: installing ${#missing[@]} packages: ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
-echo "deploy/setup.sh: done"
+
+# The page's JavaScript packages, exactly as web/package-lock.json pins them (into
+# web/node_modules, which is not part of the project; CMake installs three.js from there).
+web="$(cd "$(dirname "$0")/.." && pwd)/web"
+if [ -f "$web/package-lock.json" ] && ! cmp -s "$web/package-lock.json" "$web/node_modules/.kaboum-lock"; then
+  echo "deploy/setup.sh: npm ci in web/"
+  (cd "$web" && npm ci --no-audit --no-fund --loglevel=error >/dev/null &&
+     cp package-lock.json node_modules/.kaboum-lock)
+fi

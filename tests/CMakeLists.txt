@@ -32,6 +32,7 @@ function(kaboum_add_test_suite name dir)
 endfunction()
 
 kaboum_add_test_suite(kaboum_common_tests unit/common LABEL unit LIBS kaboum::common)
+kaboum_add_test_suite(kaboum_view_tests unit/view LABEL unit LIBS kaboum::view)
 kaboum_add_test_suite(kaboum_geometry_tests unit/geometry LABEL unit LIBS kaboum::geometry)
 kaboum_add_test_suite(kaboum_planner_tests unit/planner LABEL unit LIBS kaboum::planner)
 if(TARGET kaboum::tamp)
