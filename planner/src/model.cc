@@ -924,8 +924,13 @@ void Evaluator::Collect(const std::vector<GEffect>& effects, const KState& s, Pe
           Collect(e.children, s, p);
           break;
         }
+        // Literals known true say nothing about which world it is: only the open ones are
+        // the effect's condition.
+        std::vector<int> open;
+        for (int lit : e.condition_literals)
+          if (!((lit & 1) == 0 ? KnownTrue(s, lit / 2) : KnownFalse(s, lit / 2))) open.push_back(lit);
         for (const auto& c : e.children)
-          if (c.add) p->uncertain.push_back({c.index, c.positive, e.condition_literals});
+          if (c.add) p->uncertain.push_back({c.index, c.positive, open});
         break;
       }
     }
@@ -934,14 +939,15 @@ void Evaluator::Collect(const std::vector<GEffect>& effects, const KState& s, Pe
 
 namespace {
 
-// A world-conditional move "when m: !m, L" (m unknown, a member of Kx groups; L known
-// false, or a member of the same groups) keeps each group exactly-one with m replaced by L
-// (L now holds exactly where m held; m is false); when L is already a member, m's case
-// joins L's (m leaves the group). Logistics' loads and unloads are moves: without this, the package's oneof
-// would be dropped and a conformant plan could never be known to work.
+// An exactly-one group G whose members an action moves: every world-conditional effect on
+// an atom of G, or on a target L added together with deleting a member m, is conditioned
+// on a single member m of G, so in the world of m exactly one atom f(m) holds afterwards.
+// The group becomes exactly-one over {f(m)}, the other atoms are known false. Movements
+// (logistics' loads, localize's moves of the robot through the cells) keep the oneof this
+// way: without it the group would be dropped and a conformant plan never known to work.
 struct KxMove {
-  int from, to;
-  std::vector<std::size_t> groups;  // indices into the state's kx
+  std::size_t group;              // index into the state's kx
+  std::vector<int> atoms, image;  // G's open members and targets, and {f(m)}, both sorted
 };
 
 }  // namespace
@@ -951,92 +957,94 @@ void Evaluator::ApplyEffects(const std::vector<GEffect>& effects, const KState& 
   Collect(effects, s, &p);
   if (out != &s) *out = s;
   std::vector<KxMove> moves;
-  if (!s.kx.empty() && p.uncertain.size() >= 2) {
-    const auto count_effects = [&](int atom) {
-      int n = 0;
-      for (const auto& u : p.uncertain) n += u.atom == atom;
-      for (const auto& [a, pos] : p.kf_add) n += 10 * (a == atom);
-      for (const auto& [a, pos] : p.kf_del) n += 10 * (a == atom);
-      return n;
-    };
-    std::vector<int> used;
-    for (const auto& del : p.uncertain) {
-      if (del.positive || del.condition.size() != 1 || del.condition[0] != del.atom * 2) continue;
-      const int m = del.atom;
-      if (KnownTrue(s, m) || KnownFalse(s, m) || count_effects(m) != 1) continue;
-      const Pending::Uncertain* add = nullptr;
-      int n_add = 0;
-      for (const auto& u : p.uncertain)
-        if (u.atom != m && u.condition.size() == 1 && u.condition[0] == m * 2) add = &u, ++n_add;
-      if (n_add != 1 || !add->positive || count_effects(add->atom) != 1) continue;
-      const int l = add->atom;
-      if (std::find(used.begin(), used.end(), m) != used.end() || std::find(used.begin(), used.end(), l) != used.end())
-        continue;
-      KxMove mv{m, l, {}};
-      bool ok = true;
-      for (std::size_t g = 0; g < s.kx.size() && ok; ++g) {
-        const auto& group = s.kx[g];
-        const bool has_m = std::binary_search(group.begin(), group.end(), m);
-        const bool has_l = std::binary_search(group.begin(), group.end(), l);
-        if (!has_m && !has_l) continue;
-        if (!has_m || (!has_l && !KnownFalse(s, l))) ok = false;  // L's other groups: not analysed
-        mv.groups.push_back(g);
+  if (!s.kx.empty() && !p.uncertain.empty()) {
+    std::vector<int> definite;  // atoms an unconditional effect changes
+    for (const auto& [a, pos] : p.kf_add) definite.push_back(a);
+    for (const auto& [a, pos] : p.kf_del) definite.push_back(a);
+    std::sort(definite.begin(), definite.end());
+    std::vector<char> consumed(p.uncertain.size(), 0);
+    for (std::size_t gi = 0; gi < s.kx.size(); ++gi) {
+      std::vector<int> members;
+      for (int a : s.kx[gi])
+        if (!KnownTrue(s, a) && !KnownFalse(s, a)) members.push_back(a);
+      const auto member_condition = [&](const Pending::Uncertain& u) {
+        return u.condition.size() == 1 && (u.condition[0] & 1) == 0 &&
+               std::binary_search(members.begin(), members.end(), u.condition[0] / 2);
+      };
+      // Targets: atoms added by an effect of m that also deletes m.
+      KxMove mv{gi, members, {}};
+      bool touched = false;
+      for (const auto& u : p.uncertain) {
+        if (std::binary_search(members.begin(), members.end(), u.atom)) touched = true;
+        if (!u.positive || !member_condition(u)) continue;
+        const int m = u.condition[0] / 2;
+        for (const auto& d : p.uncertain)
+          if (!d.positive && d.atom == m && d.condition == u.condition) mv.atoms.push_back(u.atom);
       }
-      if (!ok || mv.groups.empty()) continue;
-      used.push_back(m);
-      used.push_back(l);
+      if (!touched) continue;
+      std::sort(mv.atoms.begin(), mv.atoms.end());
+      mv.atoms.erase(std::unique(mv.atoms.begin(), mv.atoms.end()), mv.atoms.end());
+      const auto is_atom = [&](int a) { return std::binary_search(mv.atoms.begin(), mv.atoms.end(), a); };
+      bool ok = true;
+      for (int a : mv.atoms)
+        if (std::binary_search(definite.begin(), definite.end(), a) ||
+            (!std::binary_search(members.begin(), members.end(), a) && !KnownFalse(s, a)))
+          ok = false;
+      for (const auto& u : p.uncertain)
+        if (is_atom(u.atom) && !member_condition(u)) ok = false;
+      // The world of each member m: m holds, its deletions then its additions apply.
+      for (std::size_t k = 0; k < members.size() && ok; ++k) {
+        const int m = members[k];
+        bool m_holds = true;
+        std::vector<int> added;
+        for (const auto& u : p.uncertain) {
+          if (!is_atom(u.atom) || u.condition[0] != m * 2) continue;
+          if (u.positive)
+            added.push_back(u.atom);
+          else if (u.atom == m && std::find(added.begin(), added.end(), m) == added.end())
+            m_holds = false;
+        }
+        if (m_holds) added.push_back(m);
+        std::sort(added.begin(), added.end());
+        added.erase(std::unique(added.begin(), added.end()), added.end());
+        if (added.size() != 1) ok = false;
+        else mv.image.push_back(added[0]);
+      }
+      if (!ok) continue;
+      std::sort(mv.image.begin(), mv.image.end());
+      mv.image.erase(std::unique(mv.image.begin(), mv.image.end()), mv.image.end());
+      for (std::size_t i = 0; i < p.uncertain.size(); ++i)
+        if (is_atom(p.uncertain[i].atom)) consumed[i] = 1;
       moves.push_back(std::move(mv));
     }
-    // A group is rewritten by one move only, and only if no other effect of the action
-    // changes one of its members (that would need the group re-derived): else no move.
     if (!moves.empty()) {
-      std::vector<int> group_moves(s.kx.size(), 0);
-      for (const auto& mv : moves)
-        for (std::size_t g : mv.groups) ++group_moves[g];
-      const auto in_a_move = [&](int atom) {
-        for (const auto& mv : moves)
-          if (atom == mv.from || atom == mv.to) return true;
-        return false;
-      };
-      std::vector<int> other_changed;
-      for (const auto& [atom, pos] : p.kf_add) other_changed.push_back(atom);
-      for (const auto& [atom, pos] : p.kf_del) other_changed.push_back(atom);
-      for (const auto& u : p.uncertain)
-        if (!in_a_move(u.atom)) other_changed.push_back(u.atom);
-      std::sort(other_changed.begin(), other_changed.end());
-      moves.erase(std::remove_if(moves.begin(), moves.end(),
-                                 [&](const KxMove& mv) {
-                                   for (std::size_t g : mv.groups) {
-                                     if (group_moves[g] > 1) return true;
-                                     for (int a : s.kx[g])
-                                       if (std::binary_search(other_changed.begin(), other_changed.end(), a))
-                                         return true;
-                                   }
-                                   return false;
-                                 }),
-                  moves.end());
-    }
-    if (!moves.empty()) {
-      // The moved groups are taken out here and rewritten below; the other effects of the
-      // move (its clauses about the old value of m) are not recorded.
+      // The moved groups are taken out here and rewritten below; the clauses about the old
+      // values of their atoms are dropped with the other constraints on changed atoms.
       std::vector<char> moved(s.kx.size(), 0);
-      for (const auto& mv : moves)
-        for (std::size_t g : mv.groups) moved[g] = 1;
+      for (const auto& mv : moves) moved[mv.group] = 1;
       std::vector<std::vector<int>> kept;
       for (std::size_t g = 0; g < s.kx.size(); ++g)
         if (moved[g] == 0) kept.push_back(s.kx[g]);
       out->kx = std::move(kept);
-      p.uncertain.erase(std::remove_if(p.uncertain.begin(), p.uncertain.end(),
-                                       [&](const Pending::Uncertain& u) {
-                                         for (const auto& mv : moves)
-                                           if (u.atom == mv.from || u.atom == mv.to) return true;
-                                         return false;
-                                       }),
-                        p.uncertain.end());
-      for (const auto& mv : moves) {
-        p.kf_del.push_back({mv.to, false});  // L becomes unknown (clauses on it dropped)
-        p.kf_add.push_back({mv.from, false});  // m is false
-      }
+      std::vector<Pending::Uncertain> rest;
+      for (std::size_t i = 0; i < p.uncertain.size(); ++i)
+        if (consumed[i] == 0) rest.push_back(std::move(p.uncertain[i]));
+      p.uncertain = std::move(rest);
+      // An atom is false after the action if one group's moves leave it out, else unknown.
+      std::vector<int> excluded, possible;
+      for (const auto& mv : moves)
+        for (int a : mv.atoms)
+          (std::binary_search(mv.image.begin(), mv.image.end(), a) ? possible : excluded).push_back(a);
+      std::sort(excluded.begin(), excluded.end());
+      std::sort(possible.begin(), possible.end());
+      possible.erase(std::unique(possible.begin(), possible.end()), possible.end());
+      excluded.erase(std::unique(excluded.begin(), excluded.end()), excluded.end());
+      for (int a : excluded) p.kf_add.push_back({a, false});
+      for (int a : possible)
+        if (!std::binary_search(excluded.begin(), excluded.end(), a)) {
+          p.kf_del.push_back({a, true});
+          p.kf_del.push_back({a, false});
+        }
     }
   }
   // Constraints (Kx groups, clauses) over atoms an effect changes no longer hold: drop them,
@@ -1116,9 +1124,13 @@ void Evaluator::ApplyEffects(const std::vector<GEffect>& effects, const KState& 
   }
   for (const auto& [atom, pos] : p.kf_add) SetKnown(out, atom, pos);
   // World-conditional effects with an unknown condition: the literal becomes unknown, but
-  // "condition -> literal" holds, and "literal -> condition" if it was false before. Both
-  // speak of the condition before the action: when the action also changes a condition
-  // atom they are not recorded (except "when m: !m", which leaves m false).
+  // "condition -> literal" holds for an addition (additions apply last), and for a deletion
+  // when no addition of the atom can fire in the same world (their conditions exclusive:
+  // complementary literals, or two members of one exactly-one group). An atom known before
+  // keeps its value unless an effect of the other sign fires: "old literal | their
+  // conditions", when each is one literal. All of these speak of the conditions before the
+  // action: when the action also changes a condition atom they are not recorded (except
+  // "when m: !m", which leaves m false).
   std::vector<int> changed_atoms;
   if (!p.uncertain.empty()) {
     for (const auto& [atom, pos] : p.kf_del) changed_atoms.push_back(atom);
@@ -1126,31 +1138,75 @@ void Evaluator::ApplyEffects(const std::vector<GEffect>& effects, const KState& 
     for (const auto& u : p.uncertain) changed_atoms.push_back(u.atom);
     std::sort(changed_atoms.begin(), changed_atoms.end());
   }
-  for (const auto& u : p.uncertain) {
-    const bool was = u.positive ? KnownTrue(s, u.atom) : KnownFalse(s, u.atom);
-    if (was) continue;
-    const bool was_opposite = u.positive ? KnownFalse(s, u.atom) : KnownTrue(s, u.atom);
-    const auto [first, last] = std::equal_range(changed_atoms.begin(), changed_atoms.end(), u.atom);
-    if (!u.positive && u.condition.size() == 1 && u.condition[0] == u.atom * 2 && last - first == 1) {
-      SetKnown(out, u.atom, false);
-      continue;
+  const auto is_changed = [&](int atom) {
+    return std::binary_search(changed_atoms.begin(), changed_atoms.end(), atom);
+  };
+  std::unordered_map<int, std::vector<std::size_t>> groups_of;  // atom -> groups of s
+  const auto exclusive = [&](const std::vector<int>& c1, const std::vector<int>& c2) {
+    if (groups_of.empty())
+      for (std::size_t g = 0; g < s.kx.size(); ++g)
+        for (int x : s.kx[g]) groups_of[x].push_back(g);
+    for (int l1 : c1)
+      for (int l2 : c2) {
+        if (l1 == (l2 ^ 1)) return true;
+        if ((l1 & 1) || (l2 & 1) || l1 == l2) continue;
+        const auto i1 = groups_of.find(l1 / 2), i2 = groups_of.find(l2 / 2);
+        if (i1 == groups_of.end() || i2 == groups_of.end()) continue;
+        for (std::size_t g : i1->second)
+          if (std::find(i2->second.begin(), i2->second.end(), g) != i2->second.end()) return true;
+      }
+    return false;
+  };
+  std::stable_sort(p.uncertain.begin(), p.uncertain.end(),
+                   [](const Pending::Uncertain& x, const Pending::Uncertain& y) { return x.atom < y.atom; });
+  for (std::size_t i = 0; i < p.uncertain.size();) {
+    std::size_t j = i;
+    while (j < p.uncertain.size() && p.uncertain[j].atom == p.uncertain[i].atom) ++j;
+    const int atom = p.uncertain[i].atom;
+    const auto [first, last] = std::equal_range(changed_atoms.begin(), changed_atoms.end(), atom);
+    const bool only_these = last - first == static_cast<long>(j - i);
+    bool forgotten = false;
+    for (std::size_t k = i; k < j; ++k) {
+      const auto& u = p.uncertain[k];
+      const bool was = u.positive ? KnownTrue(s, atom) : KnownFalse(s, atom);
+      if (was) continue;
+      if (!u.positive && u.condition.size() == 1 && u.condition[0] == atom * 2 && last - first == 1) {
+        SetKnown(out, atom, false);
+        continue;
+      }
+      Forget(out, atom, true);
+      Forget(out, atom, false);
+      forgotten = true;
+      bool condition_changed = false;
+      for (int c : u.condition) condition_changed = condition_changed || is_changed(c / 2);
+      if (condition_changed) continue;
+      bool sound = true;
+      for (std::size_t o = i; o < j && sound && !u.positive; ++o)
+        if (p.uncertain[o].positive && !exclusive(u.condition, p.uncertain[o].condition)) sound = false;
+      if (!sound) continue;
+      std::vector<int> clause{atom * 2 + (u.positive ? 0 : 1)};
+      for (int c : u.condition) clause.push_back(c ^ 1);
+      std::sort(clause.begin(), clause.end());
+      out->clauses.push_back(std::move(clause));
     }
-    Forget(out, u.atom, true);
-    Forget(out, u.atom, false);
-    bool condition_changed = false;
-    for (int c : u.condition)
-      condition_changed = condition_changed || std::binary_search(changed_atoms.begin(), changed_atoms.end(), c / 2);
-    if (condition_changed) continue;
-    const int lit = u.atom * 2 + (u.positive ? 0 : 1);
-    std::vector<int> clause{lit};
-    for (int c : u.condition) clause.push_back(c ^ 1);
-    std::sort(clause.begin(), clause.end());
-    out->clauses.push_back(std::move(clause));
-    if (was_opposite && u.condition.size() == 1) {
-      std::vector<int> back{lit ^ 1, u.condition[0]};
-      std::sort(back.begin(), back.end());
-      out->clauses.push_back(std::move(back));
+    const bool known_true = KnownTrue(s, atom), known_false = KnownFalse(s, atom);
+    if (forgotten && only_these && (known_true || known_false)) {
+      std::vector<int> frame{atom * 2 + (known_true ? 0 : 1)};
+      for (std::size_t k = i; k < j && !frame.empty(); ++k) {
+        const auto& u = p.uncertain[k];
+        if (u.positive == known_true) continue;  // keeps the old value
+        if (u.condition.size() != 1 || is_changed(u.condition[0] / 2))
+          frame.clear();
+        else
+          frame.push_back(u.condition[0]);
+      }
+      if (frame.size() >= 2) {
+        std::sort(frame.begin(), frame.end());
+        frame.erase(std::unique(frame.begin(), frame.end()), frame.end());
+        out->clauses.push_back(std::move(frame));
+      }
     }
+    i = j;
   }
   for (const auto& [ft, v] : p.assign) out->values[static_cast<std::size_t>(ft)] = v;
   for (const auto& [id, add] : p.kw)
@@ -1164,19 +1220,7 @@ void Evaluator::ApplyEffects(const std::vector<GEffect>& effects, const KState& 
     g.erase(std::unique(g.begin(), g.end()), g.end());
     out->kx.push_back(std::move(g));
   }
-  for (const auto& mv : moves)
-    for (std::size_t gi : mv.groups) {
-      std::vector<int> g = s.kx[gi];
-      if (std::binary_search(g.begin(), g.end(), mv.to)) {
-        // L's case and m's case merge into L's: m leaves the group; L is true again in
-        // its own case, which the clauses dropped above no longer say.
-        g.erase(std::remove(g.begin(), g.end(), mv.from), g.end());
-      } else {
-        std::replace(g.begin(), g.end(), mv.from, mv.to);
-      }
-      std::sort(g.begin(), g.end());
-      out->kx.push_back(std::move(g));
-    }
+  for (auto& mv : moves) out->kx.push_back(std::move(mv.image));
   Normalise(out);
 }
 
@@ -1191,6 +1235,30 @@ bool Evaluator::MergeCases(KState* s) const {
   // the literal L (a binary clause L | !m), then L holds. This is what makes a conformant
   // plan known to work (dunk every package: each "in(p) -> defused" case is covered). Only
   // binary clauses are used, so the test stays linear in the clauses.
+  std::unordered_map<int, std::vector<int>> groups_of;  // atom -> Kx groups holding it
+  for (std::size_t g = 0; g < s->kx.size(); ++g)
+    for (int a : s->kx[g]) groups_of[a].push_back(static_cast<int>(g));
+  bool changed = false;
+  // A clause of positive literals over members of one group: exactly one member holds, so
+  // it is one of the clause's; the others are false.
+  for (const auto& c : s->clauses) {
+    if (c[0] & 1) continue;
+    const auto it = groups_of.find(c[0] / 2);
+    if (it == groups_of.end()) continue;
+    for (int g : it->second) {
+      const auto& members = s->kx[static_cast<std::size_t>(g)];
+      const bool within = std::all_of(c.begin(), c.end(), [&](int lit) {
+        return (lit & 1) == 0 && std::binary_search(members.begin(), members.end(), lit / 2);
+      });
+      if (!within) continue;
+      for (int a : members)
+        if (!KnownFalse(*s, a) && !std::binary_search(c.begin(), c.end(), a * 2)) {
+          SetKnown(s, a, false);
+          changed = true;
+        }
+    }
+  }
+  if (changed) return true;
   std::vector<std::pair<int, int>> implied;  // (literal L, atom m) for the clause L | !m
   for (const auto& c : s->clauses) {
     if (c.size() != 2) continue;
@@ -1199,10 +1267,6 @@ bool Evaluator::MergeCases(KState* s) const {
   }
   if (implied.empty()) return false;
   std::sort(implied.begin(), implied.end());
-  std::unordered_map<int, std::vector<int>> groups_of;  // atom -> Kx groups holding it
-  for (std::size_t g = 0; g < s->kx.size(); ++g)
-    for (int a : s->kx[g]) groups_of[a].push_back(static_cast<int>(g));
-  bool changed = false;
   for (std::size_t i = 0; i < implied.size();) {
     std::size_t j = i;
     while (j < implied.size() && implied[j].first == implied[i].first) ++j;

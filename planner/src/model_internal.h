@@ -171,7 +171,8 @@ class Evaluator {
   void ApplyEffects(const std::vector<GEffect>& effects, const KState& s, KState* out);
   /// Kx propagation and canonical form.
   void Normalise(KState* s) const;
-  /// One round of reasoning by cases over Kx groups (binary clauses); true if it learnt.
+  /// One round of reasoning by cases over Kx groups (binary clauses, and positive clauses
+  /// within one group); true if it learnt.
   bool MergeCases(KState* s) const;
   bool Applicable(const GroundAction& a, const KState& s);
 

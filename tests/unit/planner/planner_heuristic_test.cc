@@ -87,5 +87,20 @@ TEST(PlannerHeuristic, LogisticsPackagesKeepTheirOneofThroughLoadsAndUnloads) {
   }
 }
 
+TEST(PlannerHeuristic, LocalizeMovesTheRobotsOneofThroughTheGrid) {
+  // localize-n: each move is one conditional effect per cell of the robot's oneof; the
+  // group is rewritten to the cells it can reach, and sensing the free sides narrows it.
+  // Every plan validates in every world (each start cell).
+  const ExternRegistry externs;
+  for (int n : {3}) {
+    const Task task = Generated(kaboum::testing::ClgLocalize(n));
+    Task belief = task;
+    belief.problem.hidden_worlds.clear();
+    const PlanResult r = testing::PlanAndValidate(belief, externs);
+    ASSERT_EQ(r.status, PlanStatus::kSolved) << n;
+    EXPECT_GT(r.plan.num_branches(), 0u) << n;
+  }
+}
+
 }  // namespace
 }  // namespace kaboum::planner

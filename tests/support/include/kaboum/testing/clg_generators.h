@@ -5,7 +5,8 @@
 /// bts-n (bomb in one of n packages, one toilet, dunk or sense), ebtcs-n (dunking needs the
 /// package known and the toilet unclogged), medpks-n (one of n illnesses, stains to
 /// inspect), logistics-cC-sS-pP (each package at an unknown place of its city), ctp chain-n
-/// (a chain of n steps, one of the two edges of each step traversable). Data only;
+/// (a chain of n steps, one of the two edges of each step traversable), localize-n (a robot
+/// in an unknown cell of a grid, sensing which sides are free). Data only;
 /// header-only. Each instance is {domain, problem, hidden}; hidden is empty when the
 /// suite's instance has no hidden-state file (validation then enumerates the worlds).
 
@@ -20,6 +21,20 @@ namespace kaboum::testing {
 struct ClgInstance {
   std::string name, domain, problem, hidden;
 };
+
+/// The problem of bts-n and ebtcs-n (`domain` bts or btcs): bomb b0 in one of packages
+/// p0..p(n-1), one toilet.
+inline std::string BombProblem(const std::string& domain, int n) {
+  std::ostringstream p;
+  p << "(define (problem " << domain << "-" << n << "-1)\n(:domain " << domain << ")\n(:objects\nb0 - bomb\n";
+  for (int i = 0; i < n; ++i) p << "p" << i << "\n";
+  p << "- package\nt0\n- toilet\n)\n(:init\n";
+  for (int i = 0; i < n; ++i) p << "(unknown (in p" << i << " b0))\n";
+  p << "(oneof\n";
+  for (int i = 0; i < n; ++i) p << "(in p" << i << " b0)\n";
+  p << ")\n)\n(:goal (defused b0))\n)\n";
+  return p.str();
+}
 
 /// bts-n: the shared bts10 with n packages.
 inline ClgInstance ClgBts(int n) {
@@ -39,15 +54,7 @@ inline ClgInstance ClgBts(int n) {
    :effect (and (when (in ?p ?b) (defused ?b))))
 )
 )";
-  std::ostringstream p;
-  p << "(define (problem bts-" << n << "-1)\n(:domain bts)\n(:objects\nb0 - bomb\n";
-  for (int i = 0; i < n; ++i) p << "p" << i << "\n";
-  p << "- package\nt0\n- toilet\n)\n(:init\n";
-  for (int i = 0; i < n; ++i) p << "(unknown (in p" << i << " b0))\n";
-  p << "(oneof\n";
-  for (int i = 0; i < n; ++i) p << "(in p" << i << " b0)\n";
-  p << ")\n)\n(:goal (defused b0))\n)\n";
-  out.problem = p.str();
+  out.problem = BombProblem("bts", n);
   return out;
 }
 
@@ -74,18 +81,11 @@ inline ClgInstance ClgEbtcs(int n) {
   :effect (nclog ?t))
 )
 )";
-  std::ostringstream p, h;
-  p << "(define (problem btcs-" << n << "-1)\n(:domain btcs)\n(:objects\nb0 - bomb\n";
-  for (int i = 0; i < n; ++i) p << "p" << i << "\n";
-  p << "- package\nt0\n- toilet\n)\n(:init\n";
-  for (int i = 0; i < n; ++i) p << "(unknown (in p" << i << " b0))\n";
-  p << "(oneof\n";
-  for (int i = 0; i < n; ++i) p << "(in p" << i << " b0)\n";
-  p << ")\n)\n(:goal (defused b0))\n)\n";
+  std::ostringstream h;
   h << "(define (problem btcs-" << n << "-1)\n";
   for (int i = 0; i < n; ++i) h << "    (:hidden (in p" << i << " b0))\n";
   h << ")\n";
-  out.problem = p.str();
+  out.problem = BombProblem("btcs", n);
   out.hidden = h.str();
   return out;
 }
@@ -287,6 +287,60 @@ inline ClgInstance ClgCtpChain(int n) {
   p << "        (at v0)\n";
   for (int i = 0; i < n; ++i) p << "        (oneof (traversable e" << 2 * i << ") (traversable e" << 2 * i + 1 << "))\n";
   p << "    )\n    (:goal (at v" << n << "))\n)\n";
+  out.problem = p.str();
+  return out;
+}
+
+/// localize-n (n odd, as the suite's sizes): the shared localize3 on an n x n grid of cells pX-Y (X, Y from 1), the cells
+/// with both coordinates even left out (walls; n = 3 is localize3's ring). The robot is in
+/// one cell of all (oneof), moves only after `checking` (which makes the free-<side>
+/// facts those of its cell) and senses the sides. Goal: at pn-n; hidden: at p1-1.
+inline ClgInstance ClgLocalize(int n) {
+  ClgInstance out;
+  out.name = "localize" + std::to_string(n);
+  const auto cell = [n](int x, int y) { return x >= 1 && y >= 1 && x <= n && y <= n && (x % 2 == 1 || y % 2 == 1); };
+  const auto name = [](int x, int y) { return "p" + std::to_string(x) + "-" + std::to_string(y); };
+  struct Side {
+    const char* name;
+    int dx, dy;
+  };
+  const Side sides[] = {{"up", 0, 1}, {"down", 0, -1}, {"left", -1, 0}, {"right", 1, 0}};
+  std::ostringstream d;
+  d << "(define (domain sliding-doors)\n   (:requirements :strips :typing)\n   (:types pos )\n"
+    << "   (:predicates (ok) ( at ?i ) (free-up) (free-down) (free-left) (free-right) )\n   (:constants";
+  for (int x = 1; x <= n; ++x)
+    for (int y = 1; y <= n; ++y)
+      if (cell(x, y)) d << " " << name(x, y);
+  d << " - pos\n )\n";
+  for (const Side& side : sides) d << "   (:action sense-" << side.name << "\n     :observe (free-" << side.name << ") )\n";
+  for (const Side& side : sides) {
+    d << "   (:action move-" << side.name << "\n     :precondition (and (ok) (free-" << side.name
+      << "))\n     :effect (and (not (ok))\n";
+    for (int x = 1; x <= n; ++x)
+      for (int y = 1; y <= n; ++y)
+        if (cell(x, y) && cell(x + side.dx, y + side.dy))
+          d << "       (when (and  (at " << name(x, y) << ")) (and (at " << name(x + side.dx, y + side.dy)
+            << ") (not (at  " << name(x, y) << "))))\n";
+    d << "   ))\n";
+  }
+  d << "   (:action checking\n     :parameters ()\n     :effect (and (ok)\n";
+  for (int x = 1; x <= n; ++x)
+    for (int y = 1; y <= n; ++y) {
+      if (!cell(x, y)) continue;
+      d << "       (when (and  (not (ok)) (at " << name(x, y) << ")) (and";
+      for (const Side& side : sides)
+        d << (cell(x + side.dx, y + side.dy) ? " (" : " (not (") << "free-" << side.name
+          << (cell(x + side.dx, y + side.dy) ? ")" : "))");
+      d << "))\n";
+    }
+  d << " )) )\n";
+  std::ostringstream p;
+  p << "(define (problem sliding-doors-" << n << ")\n(:domain sliding-doors)\n   (:init\n    (and\n     (oneof\n";
+  for (int x = 1; x <= n; ++x)
+    for (int y = 1; y <= n; ++y)
+      if (cell(x, y)) p << "      (at " << name(x, y) << ")\n";
+  p << "  )\n )\n)\n(:hidden (at p1-1) )\n    (:goal  (at " << name(n, n) << ")))\n";
+  out.domain = d.str();
   out.problem = p.str();
   return out;
 }

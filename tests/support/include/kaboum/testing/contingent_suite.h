@@ -57,8 +57,7 @@ inline std::vector<ContingentInstance> ContingentInstances() {
 /// planner cannot solve, the expansion budget its tests give the search (they then check a
 /// plan only if one is found) and why; {0, ""} for every other instance.
 inline std::pair<std::uint64_t, std::string> ContingentSearchBudget(const std::string& name) {
-  if (name == "clg/localize3")
-    return {1000, "knowledge model: conditional moves drop the position's Kx group and clauses (unsolvable)"};
+  (void)name;
   return {0, ""};
 }
 
