@@ -376,8 +376,9 @@ bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<
     }
     return true;
   };
+  auto& candidates = candidates_;
   for (std::size_t g = 0; g < open.size(); ++g) {
-    std::vector<int> candidates;
+    candidates.clear();
     bool decided = false;
     for (int m : open[g]) {
       const signed char v = world_value_[static_cast<std::size_t>(m)];
@@ -392,6 +393,23 @@ bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<
 }
 
 int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
+  if (const auto it = cache_.find(s); it != cache_.end()) {
+    if (helpful) *helpful = it->second.helpful;
+    return it->second.h;
+  }
+  std::vector<int> computed;
+  const int h = Compute(s, &computed);
+  if (cache_bytes_ > kCacheBytes) {
+    cache_.clear();
+    cache_bytes_ = 0;
+  }
+  cache_bytes_ += s.bytes() + computed.size() * sizeof(int) + 64;
+  if (helpful) *helpful = computed;
+  cache_.emplace(s, Cached{h, std::move(computed)});
+  return h;
+}
+
+int RelaxedHeuristic::Compute(const KState& s, std::vector<int>* helpful) {
   if (helpful) helpful->clear();
   std::vector<int> plan;
   int extra = 0;
@@ -503,13 +521,14 @@ bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_
   std::fill(cost_.begin(), cost_.end(), kInfinity);
   std::fill(supporter_.begin(), supporter_.end(), -1);
   std::fill(in_state_.begin(), in_state_.end(), 0);
-  using Item = std::pair<int, int>;  // (cost, fact)
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  auto& queue = queue_;  // a min-heap of (cost, fact)
+  queue.clear();
   const auto reach = [&](int f, int c, int sup) {
     if (c < cost_[static_cast<std::size_t>(f)]) {
       cost_[static_cast<std::size_t>(f)] = c;
       supporter_[static_cast<std::size_t>(f)] = sup;
-      queue.push({c, f});
+      queue.push_back({c, f});
+      std::push_heap(queue.begin(), queue.end(), std::greater<>());
     }
   };
   for (int a = 0; a < num_atoms_; ++a) {
@@ -596,8 +615,9 @@ bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_
   for (int a : no_pre_actions_)
     if (remaining_[static_cast<std::size_t>(a)] == 0) fire(a, 1);
   while (!queue.empty()) {
-    const auto [c, f] = queue.top();
-    queue.pop();
+    std::pop_heap(queue.begin(), queue.end(), std::greater<>());
+    const auto [c, f] = queue.back();
+    queue.pop_back();
     if (c != cost_[static_cast<std::size_t>(f)]) continue;
     if (f < 2 * num_atoms_ && world_fact_[static_cast<std::size_t>(f)] >= 0)
       reach(world_fact_[static_cast<std::size_t>(f)], c, kFromKnown);
@@ -667,7 +687,8 @@ bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_
   }
   // Goals that hold now but the relaxed plan destroys must be restored.
   if (!goal_facts_.empty()) {
-    std::vector<char> deleted(static_cast<std::size_t>(num_facts_), 0);
+    auto& deleted = deleted_;
+    deleted.assign(static_cast<std::size_t>(num_facts_), 0);
     for (int a : plan)
       for (int d : actions_[static_cast<std::size_t>(a)].del) deleted[static_cast<std::size_t>(d)] = 1;
     for (int g : goal_facts_) {

@@ -114,8 +114,20 @@ class RelaxedHeuristic {
   std::vector<int> owner_seen_;
   std::vector<Rule> rules_;
   std::unordered_map<int, std::vector<int>> rules_of_;
-  std::vector<char> fact_done_, in_plan_;
+  std::vector<char> fact_done_, in_plan_, deleted_;
+  std::vector<std::pair<int, int>> queue_;
+  std::vector<int> candidates_;
   int stamp_ = 0;
+  // Estimates of the states evaluated so far (the search re-evaluates equal states: the
+  // same sensed outcome reached from different steps), up to kCacheBytes, then restarted.
+  struct Cached {
+    int h;
+    std::vector<int> helpful;
+  };
+  static constexpr std::size_t kCacheBytes = std::size_t{64} << 20;
+  std::unordered_map<KState, Cached, KStateHash> cache_;
+  std::size_t cache_bytes_ = 0;
+  int Compute(const KState& s, std::vector<int>* helpful);
 };
 
 }  // namespace kaboum::planner::internal

@@ -1236,13 +1236,17 @@ bool Evaluator::MergeCases(KState* s) const {
   // plan known to work (dunk every package: each "in(p) -> defused" case is covered). Only
   // binary clauses are used, so the test stays linear in the clauses.
   std::unordered_map<int, std::vector<int>> groups_of;  // atom -> Kx groups holding it
-  for (std::size_t g = 0; g < s->kx.size(); ++g)
-    for (int a : s->kx[g]) groups_of[a].push_back(static_cast<int>(g));
+  const auto build_groups_of = [&] {
+    if (!groups_of.empty()) return;
+    for (std::size_t g = 0; g < s->kx.size(); ++g)
+      for (int a : s->kx[g]) groups_of[a].push_back(static_cast<int>(g));
+  };
   bool changed = false;
   // A clause of positive literals over members of one group: exactly one member holds, so
   // it is one of the clause's; the others are false.
   for (const auto& c : s->clauses) {
-    if (c[0] & 1) continue;
+    if (std::any_of(c.begin(), c.end(), [](int lit) { return (lit & 1) != 0; })) continue;
+    build_groups_of();
     const auto it = groups_of.find(c[0] / 2);
     if (it == groups_of.end()) continue;
     for (int g : it->second) {
@@ -1267,6 +1271,7 @@ bool Evaluator::MergeCases(KState* s) const {
   }
   if (implied.empty()) return false;
   std::sort(implied.begin(), implied.end());
+  build_groups_of();
   for (std::size_t i = 0; i < implied.size();) {
     std::size_t j = i;
     while (j < implied.size() && implied[j].first == implied[i].first) ++j;

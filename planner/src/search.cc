@@ -220,6 +220,8 @@ class Searcher {
   // heuristic value, commit to the path, repeat; at a pending branch recurse into every
   // outcome. Returns the plan node of s, or -1 when stuck (the caller then runs complete
   // AND/OR greedy best-first search).
+  static constexpr int kMaxBranchCandidates = 8;
+
   long Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int guard) {
     if (guard > 256) return -1;
     long head = -1, tail = -1;
@@ -282,7 +284,7 @@ class Searcher {
       // better: a deterministic action done before a branch appears once in the plan tree,
       // after it once per outcome. Among the layer's branches, the one whose hardest
       // outcome has the largest h: work done near the root is copied into fewer branches.
-      int branching = -1, branching_worst = 0;
+      int branching = -1, branching_worst = 0, branch_candidates = 0;
       // This step's states are freed when it ends: so is their share of the memory limit.
       struct Release {
         std::uint64_t* memory;
@@ -312,15 +314,19 @@ class Searcher {
             ++stats_.duplicates;
             continue;
           }
-          ++stats_.generated;
           const bool goal = IsGoal(y);
+          const bool pending = !goal && PendingBranch(y, nullptr);
+          // Enough branching candidates weighed in this layer: further sensing moves are
+          // not evaluated (a wide fan-out of sensing actions, one per unknown case, would
+          // otherwise cost three evaluations each at every step).
+          if (pending && branch_candidates >= kMaxBranchCandidates) continue;
+          ++stats_.generated;
           std::vector<int> yh;
           int hy = 0;
           if (!goal) {
             ++stats_.evaluations;
             hy = heur.Evaluate(y, &yh);
           }
-          const bool pending = !goal && PendingBranch(y, nullptr);
           bucket.push_back(static_cast<int>(items.size()));
           items.push_back({std::move(y), static_cast<int>(q), a, !pending && hy < RelaxedHeuristic::kInfinity,
                            std::move(yh), items[q].depth + 1});
@@ -333,6 +339,7 @@ class Searcher {
             break;
           }
           if (pending && hy <= h0) {
+            ++branch_candidates;
             Move outcomes;
             PendingBranch(items.back().state, &outcomes);
             int worst = 0;
@@ -359,7 +366,7 @@ class Searcher {
               !eval_.Applicable(act, s))
             continue;
           KState y = eval_.Apply(act, s);
-          if (y.inconsistent || PendingBranch(y, nullptr)) continue;
+          if (y.inconsistent || y == s || PendingBranch(y, nullptr)) continue;  // y == s: a no-op
           ++stats_.generated;
           const bool goal = IsGoal(y);
           if (!goal) ++stats_.evaluations;
