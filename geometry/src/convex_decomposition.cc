@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,31 @@ void ClipTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eige
   out.insert(out.end(), poly.begin(), poly.end());
 }
 
+// Sutherland–Hodgman: triangle ∩ {x : n·x + d ≤ 0 for every plane (n, d)}, appended to
+// `out` (the polygon's vertices).
+void ClipTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                  const std::vector<Eigen::Vector4d>& planes, std::vector<Eigen::Vector3d>& out) {
+  std::vector<Eigen::Vector3d> poly = {a, b, c};
+  std::vector<Eigen::Vector3d> next;
+  for (const auto& plane : planes) {
+    const Eigen::Vector3d n = plane.head<3>();
+    next.clear();
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      const Eigen::Vector3d& p = poly[i];
+      const Eigen::Vector3d& q = poly[(i + 1) % poly.size()];
+      const double sp = n.dot(p) + plane[3];
+      const double sq = n.dot(q) + plane[3];
+      if (sp <= 0.0) next.push_back(p);
+      if ((sp <= 0.0) != (sq <= 0.0)) next.push_back(p + (sp / (sp - sq)) * (q - p));
+    }
+    poly.swap(next);
+    if (poly.empty()) return;
+  }
+  out.insert(out.end(), poly.begin(), poly.end());
+}
+
+ConvexPolytope ReduceHull(const ConvexPolytope& hull, double eps3);
+
 class Decomposer {
  public:
   Decomposer(const TriangleMesh& bounding, const DecompositionOptions& options, double eps2)
@@ -89,27 +115,108 @@ class Decomposer {
     return TakeAlive();
   }
 
-  // The pieces of the solid inside `box` (split until each is within `budget`, sampled,
-  // then merged while within it): for a closed mesh they enclose mesh ∩ box.
-  std::vector<Piece> Cover(const Box& box, double budget) {
-    eps2_ = budget;
+  // Targeted repair of one piece P whose certified bound exceeds ε (this decomposer is
+  // built on the input M itself). P is first trimmed to the hull of M ∩ P; a trimmed piece
+  // still over ε is cut in two by a plane through its witness (across the longest axis of
+  // its region, kept away from the region's ends) and both halves are trimmed again, until
+  // every piece is within ε or `max_depth` cuts are spent. A piece is judged by its bound
+  // among the pieces of `context` near it and its sibling parts (surface inside them is
+  // not on the union's boundary); the caller certifies the whole result again. Enclosure:
+  // the region starts as P enlarged by `pad` and each cut gives both halves `pad` beyond
+  // the plane, so the regions cover P; a region's hull of clipped triangles and inside
+  // region vertices encloses M ∩ region (the argument of the box pieces, with the region's
+  // facets and edges for the box's), and M outside P is covered by the other pieces.
+  std::vector<ConvexPolytope> Refine(const ConvexPolytope& piece, const ConvexSet& context,
+                                     const HausdorffCertifier& certifier,
+                                     const CertifyOptions& certify, double eps, double reduce,
+                                     int max_depth) {
     fast_corners_ = true;
-    std::vector<std::uint32_t> tris;
-    for (std::uint32_t t = 0; t < mesh_.triangles.size(); ++t) {
-      Eigen::Vector3d lo = mesh_.vertices[mesh_.triangles[t][0]];
-      Eigen::Vector3d hi = lo;
-      for (auto v : mesh_.triangles[t]) {
-        lo = lo.cwiseMin(mesh_.vertices[v]);
-        hi = hi.cwiseMax(mesh_.vertices[v]);
-      }
-      if ((lo.array() <= box.hi.array()).all() && (hi.array() >= box.lo.array()).all()) {
-        tris.push_back(t);
+    const double pad = 1e-9 * diag_;
+    std::vector<Eigen::Vector3d> grown;
+    for (const auto& v : piece.vertices) {
+      for (int k = 0; k < 8; ++k) {
+        grown.push_back(v + Eigen::Vector3d(k & 1 ? pad : -pad, k & 2 ? pad : -pad,
+                                            k & 4 ? pad : -pad));
       }
     }
-    pieces_.clear();
-    Split(box, tris, 0);
-    if (options_.merge) Merge(budget, /*touching_only=*/true);
-    return TakeAlive();
+    Part root;
+    root.region = Hull(grown);
+    root.depth = max_depth;
+    Box box;
+    internal::Bounds(root.region.vertices, &box.lo, &box.hi);
+    ConvexSet near;  // the context pieces whose boxes meet P's
+    for (const auto& other : context) {
+      Box other_box;
+      internal::Bounds(other.vertices, &other_box.lo, &other_box.hi);
+      if (Touch(box, other_box, pad)) near.push_back(other);
+    }
+    std::vector<std::uint32_t> tris;
+    for (std::uint32_t t = 0; t < mesh_.triangles.size(); ++t) {
+      if (Overlaps(t, box)) tris.push_back(t);
+    }
+    std::vector<Part> parts;
+    if (Trim(root, tris)) parts.push_back(std::move(root));
+    std::vector<ConvexPolytope> out;
+    // The bound of `hull`'s part of the boundary of its union with `near`, the accepted
+    // pieces, the open parts and `extra`, and where it is attained.
+    auto bound = [&](const ConvexPolytope& hull, const ConvexPolytope* extra) {
+      ConvexSet set = near;
+      set.insert(set.end(), out.begin(), out.end());
+      for (const auto& other : parts) set.push_back(other.hull);
+      if (extra != nullptr) set.push_back(*extra);
+      set.push_back(hull);
+      const HausdorffCertificate c = certifier.Certify(set, certify);
+      if (c.witness_piece + 1 == set.size() || c.piece_bounds.back() <= eps) {
+        return std::make_pair(c.piece_bounds.back(), c.witness);
+      }
+      // The union's witness lies on another piece: `hull`'s own, from it alone.
+      return std::make_pair(c.piece_bounds.back(),
+                            certifier.Certify(ConvexSet{hull}, certify).witness);
+    };
+    while (!parts.empty()) {
+      Part part = std::move(parts.back());
+      parts.pop_back();
+      const auto [error, witness] = bound(part.hull, nullptr);
+      if (error <= eps || part.depth <= 0) {
+        // Fewer vertices where the bound leaves room: a reduced hull encloses the trimmed
+        // one and is kept when it is within ε too (the larger reduction first).
+        const double room = eps - error;
+        for (double r : {reduce, 0.5 * room}) {
+          if (!(r > 0.0) || r > reduce || part.hull.num_vertices() <= 8) continue;
+          ConvexPolytope reduced = ReduceHull(part.hull, r);
+          if (reduced.num_vertices() < part.hull.num_vertices() &&
+              bound(reduced, nullptr).first <= eps) {
+            part.hull = std::move(reduced);
+            break;
+          }
+        }
+        out.push_back(std::move(part.hull));
+        continue;
+      }
+      // The cut through the witness, across each axis in turn: the one whose halves have
+      // the fewest over ε, then the smallest larger bound.
+      std::vector<Part> best;
+      std::pair<int, double> best_score{std::numeric_limits<int>::max(), 0.0};
+      for (int axis = 0; axis < 3; ++axis) {
+        std::vector<Part> halves = CutPart(part, axis, witness[axis], pad);
+        std::pair<int, double> score{0, 0.0};
+        for (std::size_t k = 0; k < halves.size(); ++k) {
+          const ConvexPolytope* sibling = halves.size() == 2 ? &halves[1 - k].hull : nullptr;
+          const double e = bound(halves[k].hull, sibling).first;
+          score.first += e > eps ? 1 : 0;
+          score.second = std::max(score.second, e);
+        }
+        if (halves.empty() || score >= best_score) continue;
+        best_score = score;
+        best = std::move(halves);
+      }
+      if (best.empty()) {
+        out.push_back(std::move(part.hull));  // no cut keeps any of M: it stays as it is
+        continue;
+      }
+      for (auto& half : best) parts.push_back(std::move(half));
+    }
+    return out;
   }
 
   // Step (4): greedy merging of any two reduced hulls while the merged hull stays within
@@ -261,6 +368,97 @@ class Decomposer {
     Split(right, rt, depth + 1);
   }
 
+  // Whether triangle t's bounding box meets `box`.
+  bool Overlaps(std::uint32_t t, const Box& box) const {
+    Eigen::Vector3d lo = mesh_.vertices[mesh_.triangles[t][0]];
+    Eigen::Vector3d hi = lo;
+    for (auto v : mesh_.triangles[t]) {
+      lo = lo.cwiseMin(mesh_.vertices[v]);
+      hi = hi.cwiseMax(mesh_.vertices[v]);
+    }
+    return (lo.array() <= box.hi.array()).all() && (hi.array() >= box.lo.array()).all();
+  }
+
+  // `region` ∩ {n·x + d ≤ 0}: its vertices on that side and its edges' crossings of the
+  // plane, hulled (empty when nothing of the region is on that side).
+  std::optional<ConvexPolytope> Cut(const ConvexPolytope& region, const Eigen::Vector4d& plane) {
+    const Eigen::Vector3d n = plane.head<3>();
+    std::vector<Eigen::Vector3d> points;
+    for (const auto& v : region.vertices) {
+      if (n.dot(v) + plane[3] <= 0.0) points.push_back(v);
+    }
+    if (points.empty()) return std::nullopt;
+    for (const auto& face : region.faces) {
+      for (std::size_t k = 0; k < face.size(); ++k) {
+        const Eigen::Vector3d& p = region.vertices[face[k]];
+        const Eigen::Vector3d& q = region.vertices[face[(k + 1) % face.size()]];
+        const double sp = n.dot(p) + plane[3];
+        const double sq = n.dot(q) + plane[3];
+        if ((sp <= 0.0) != (sq <= 0.0)) points.push_back(p + (sp / (sp - sq)) * (q - p));
+      }
+    }
+    return Hull(points);
+  }
+
+  // A region of Refine, its input triangles and its trimmed hull.
+  struct Part {
+    ConvexPolytope region;
+    std::vector<std::uint32_t> tris;
+    ConvexPolytope hull;
+    int depth = 0;
+  };
+
+  // `part` cut across `axis` at `at` (kept within the middle 80 % of its region's extent
+  // so every cut makes progress), both halves `pad` beyond the plane, trimmed; halves
+  // without any of M are left out.
+  std::vector<Part> CutPart(const Part& part, int axis, double at, double pad) {
+    Box box;
+    internal::Bounds(part.region.vertices, &box.lo, &box.hi);
+    const double extent = box.hi[axis] - box.lo[axis];
+    const double mid =
+        std::clamp(at, box.lo[axis] + 0.1 * extent, box.hi[axis] - 0.1 * extent);
+    Eigen::Vector4d below = Eigen::Vector4d::Zero();
+    below[axis] = 1.0;
+    below[3] = -(mid + pad);
+    Eigen::Vector4d above = Eigen::Vector4d::Zero();
+    above[axis] = -1.0;
+    above[3] = mid - pad;
+    std::vector<Part> halves;
+    for (const auto& plane : {below, above}) {
+      std::optional<ConvexPolytope> region = Cut(part.region, plane);
+      if (!region) continue;
+      Part half;
+      half.region = std::move(*region);
+      half.depth = part.depth - 1;
+      Box half_box;
+      internal::Bounds(half.region.vertices, &half_box.lo, &half_box.hi);
+      std::vector<std::uint32_t> tris;
+      for (auto t : part.tris) {
+        if (Overlaps(t, half_box)) tris.push_back(t);
+      }
+      if (Trim(half, std::move(tris))) halves.push_back(std::move(half));
+    }
+    return halves;
+  }
+
+  // part.hull = the hull of M's triangles clipped to part.region and the region's vertices
+  // inside M; false when M ∩ region is empty (no surface, no vertex inside).
+  bool Trim(Part& part, std::vector<std::uint32_t> tris) {
+    std::vector<Eigen::Vector3d> points;
+    for (auto t : tris) {
+      const auto& tri = mesh_.triangles[t];
+      ClipTriangle(mesh_.vertices[tri[0]], mesh_.vertices[tri[1]], mesh_.vertices[tri[2]],
+                   part.region.planes, points);
+    }
+    for (const auto& v : part.region.vertices) {
+      if (CornerInside(v)) points.push_back(v);
+    }
+    if (points.empty()) return false;
+    part.hull = Hull(points);
+    part.tris = std::move(tris);
+    return true;
+  }
+
   static bool Touch(const Box& a, const Box& b, double tol) {
     for (int k = 0; k < 3; ++k) {
       if (a.lo[k] > b.hi[k] + tol || b.lo[k] > a.hi[k] + tol) return false;
@@ -388,10 +586,11 @@ ConvexPolytope ReduceHull(const ConvexPolytope& hull, double eps3) {
 }
 
 // Certifies `pieces` against the input and repairs every piece whose certified bound
-// exceeds ε: the region of its bounding box is decomposed again from the input itself
-// (not from the bounding mesh, whose own distance to the input is part of the excess)
-// with a budget halved at every round. The new pieces enclose input ∩ box ⊇ input ∩ piece,
-// so the union still encloses the input.
+// exceeds ε where it is (Decomposer::Refine on the input itself, not on the bounding mesh,
+// whose own distance to the input is part of the excess): the piece is trimmed to the
+// input and, where that is not enough, cut through its witness; pieces within ε stay as
+// they are. Trimming a piece can uncover parts of its neighbours' surfaces, so the whole
+// result is certified again after each round.
 void Certify(const TriangleMesh& mesh, const DecompositionOptions& options, ConvexSet& pieces,
              DecompositionStats* stats) {
   const double cpu_start = internal::ThreadCpuSeconds();
@@ -401,26 +600,29 @@ void Certify(const TriangleMesh& mesh, const DecompositionOptions& options, Conv
   certify.tolerance = options.certify_tolerance * eps;
   certify.budget = eps;
   HausdorffCertificate c = certifier.Certify(pieces, certify);
+  if (c.certified_hausdorff > eps) {
+    // A bound just over ε may be the tolerance's: judge again, and repair, at a tenth of it.
+    certify.tolerance *= 0.1;
+    c = certifier.Certify(pieces, certify);
+  }
   std::unique_ptr<Decomposer> from_input;
+  const double reduce = (1.0 - options.simplify_share - options.concavity_share) * eps;
   for (int round = 0; round < options.repair_rounds && c.certified_hausdorff > eps; ++round) {
     if (!from_input) from_input = std::make_unique<Decomposer>(mesh, options, eps);
-    const double scale = std::ldexp(1.0, -round);
-    const double budget = options.concavity_share * eps * scale;
-    const double reduce = (1.0 - options.simplify_share - options.concavity_share) * eps * scale;
     ConvexSet next;
+    std::vector<std::size_t> over;
     for (std::size_t i = 0; i < pieces.size(); ++i) {
       if (c.piece_bounds[i] <= eps) {
         next.push_back(std::move(pieces[i]));
-        continue;
+      } else {
+        over.push_back(i);
       }
+    }
+    for (std::size_t i : over) {
       ++stats->repaired_pieces;
-      Box box;
-      internal::Bounds(pieces[i].vertices, &box.lo, &box.hi);
-      const Eigen::Vector3d pad = Eigen::Vector3d::Constant(1e-9 * certifier.diagonal());
-      box.lo -= pad;
-      box.hi += pad;
-      for (auto& piece : from_input->Cover(box, budget)) {
-        next.push_back(ReduceHull(piece.hull, reduce));
+      for (auto& piece : from_input->Refine(pieces[i], next, certifier, certify, eps, reduce,
+                                            options.max_depth)) {
+        next.push_back(std::move(piece));
       }
     }
     pieces = std::move(next);

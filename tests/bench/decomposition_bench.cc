@@ -191,6 +191,11 @@ BENCHMARK_CAPTURE(Decompose, ur5_eps_0_01_no_final_merge,
 // the first (uncached) daemon start.
 BENCHMARK_CAPTURE(Decompose, ur5_eps_0_005, std::string("robots/ur5/meshes/ur5/visual"), 0.005)
     ->Unit(benchmark::kSecond)->Iterations(1);
+// The collision meshes at ε = 0.005 m: the link models of the REMOVE n scenario's UR5
+// (scene ε = 0.01, kaboum_tamp_scenarios_bench), whose piece count sets its planning time.
+BENCHMARK_CAPTURE(Decompose, ur5_collision_eps_0_005,
+                  std::string("robots/ur5/meshes/ur5/collision"), 0.005)
+    ->Unit(benchmark::kSecond)->Iterations(1);
 BENCHMARK_CAPTURE(Decompose, ur5_eps_0_005_no_final_merge,
                   std::string("robots/ur5/meshes/ur5/visual"), 0.005, false)
     ->Unit(benchmark::kSecond)->Iterations(1);

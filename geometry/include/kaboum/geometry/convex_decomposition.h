@@ -49,9 +49,9 @@ struct DecompositionOptions {
   bool final_merge = true;
   /// Certify the result against the input (HausdorffCertifier: an upper bound of the
   /// one-sided distance from the union's boundary to the input solid, not a sample) and
-  /// repair every piece over ε — its region decomposed again from the input itself with a
-  /// budget halved at each round — until the whole result is within ε or
-  /// `repair_rounds` rounds are spent. Default true.
+  /// repair every piece over ε where it is — trimmed to the input, then cut through its
+  /// witness until each part is within ε — until the whole result is within ε or
+  /// `repair_rounds` rounds are spent; pieces within ε are kept. Default true.
   bool certify = true;
   /// Repair rounds (≥ 0). Default 4.
   int repair_rounds = 4;

@@ -23,7 +23,7 @@ namespace kaboum::geometry {
 /// Bumped whenever the payload layout or an algorithm's output changes, so a cache written
 /// by other code is never read as if this code had made it (git log of this line says why
 /// each bump was made).
-inline constexpr std::uint32_t kCacheFormatVersion = 6;
+inline constexpr std::uint32_t kCacheFormatVersion = 7;
 
 /// The certificate stored with a result (see hausdorff_certificate.h); NaN bounds when the
 /// result was not certified.
