@@ -1,13 +1,15 @@
 // The CLG contingent-benchmark suite: every instance under ../shared/data/contingent (a
 // folder with d.pddl and p.pddl, and hidden*.pddl when present; skipped when the data is
 // absent) and generated sizes of the regular families (tests/support clg_generators.h:
-// bts-n, ebtcs-n, medpks-n, logistics, ctp chain-n), planned with gbfs and the default
+// bts-n, ebtcs-n, medpks-n, logistics, ctp chain-n, localize-n, unix-n, colorballs-n-k),
+// planned with gbfs and the default
 // heuristic, or with --heuristic=relaxed|worlds given to this binary. Counters: solved
 // (0/1), cpu_s (process CPU seconds of one Plan()), actions (plan size), depth (worst-case
 // actions on a branch), branches, expansions, validated (0/1: ValidatePlan in the hidden
 // worlds, or in every world it enumerates). CLG's published times for comparison: bts30
 // 1.2 s, bts50 6.9 s, bts70 26 s, logistics5 0.08 s, logistics7 0.10 s, logisticshuge
-// 54 s, egrid5 3.2 s. KABOUM_BENCH_SMOKE=1 (ctest) runs only small generated instances.
+// 54 s, egrid5 3.2 s; CPOR's worst-case depths: colorballs-4-1 38, unix2 37.
+// KABOUM_BENCH_SMOKE=1 (ctest) runs only small generated instances.
 
 #include <benchmark/benchmark.h>
 
@@ -130,6 +132,12 @@ int main(int argc, char** argv) {
     RegisterGenerated(kt::ClgLogistics(7, 7, 7));
     RegisterGenerated(kt::ClgLogistics(10, 10, 10));
     for (int n : {1, 5, 10, 20}) RegisterGenerated(kt::ClgCtpChain(n));
+    for (int n : {3, 5, 7, 9}) RegisterGenerated(kt::ClgLocalize(n));
+    for (int n : {1, 2, 3, 4}) RegisterGenerated(kt::ClgUnix(n));  // unix2: CPOR's depth 37
+    RegisterGenerated(kt::ClgColorballs(2, 2));
+    RegisterGenerated(kt::ClgColorballs(3, 1));
+    RegisterGenerated(kt::ClgColorballs(4, 1));  // CPOR's depth 38
+    RegisterGenerated(kt::ClgColorballs(4, 2));
   }
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

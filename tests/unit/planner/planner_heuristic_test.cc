@@ -102,5 +102,16 @@ TEST(PlannerHeuristic, LocalizeMovesTheRobotsOneofThroughTheGrid) {
   }
 }
 
+TEST(PlannerHeuristic, GeneratedUnixAndColorballsPlanAndValidate) {
+  // The smallest generated unix and colorballs instances: solved, sensing, and valid in
+  // every world (unix: each leaf of the hidden file; colorballs: every cell and colour).
+  const ExternRegistry externs;
+  for (const auto& g : {kaboum::testing::ClgUnix(1), kaboum::testing::ClgColorballs(2, 1)}) {
+    const PlanResult r = testing::PlanAndValidate(Generated(g), externs);
+    ASSERT_EQ(r.status, PlanStatus::kSolved) << g.name;
+    EXPECT_GT(r.plan.num_branches(), 0u) << g.name;
+  }
+}
+
 }  // namespace
 }  // namespace kaboum::planner

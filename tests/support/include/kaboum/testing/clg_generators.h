@@ -6,7 +6,8 @@
 /// package known and the toilet unclogged), medpks-n (one of n illnesses, stains to
 /// inspect), logistics-cC-sS-pP (each package at an unknown place of its city), ctp chain-n
 /// (a chain of n steps, one of the two edges of each step traversable), localize-n (a robot
-/// in an unknown cell of a grid, sensing which sides are free). Data only;
+/// in an unknown cell of a grid, sensing which sides are free), unix-n (a file in one leaf of
+/// a directory tree), colorballs-n-k (balls of unknown cells and colours on a grid). Data only;
 /// header-only. Each instance is {domain, problem, hidden}; hidden is empty when the
 /// suite's instance has no hidden-state file (validation then enumerates the worlds).
 
@@ -291,6 +292,13 @@ inline ClgInstance ClgCtpChain(int n) {
   return out;
 }
 
+/// The name pX-Y of a grid cell, as localize and colorballs write them.
+inline std::string GridCell(int x, int y) {
+  std::ostringstream name;
+  name << "p" << x << "-" << y;
+  return name.str();
+}
+
 /// localize-n (n odd, as the suite's sizes): the shared localize3 on an n x n grid of cells pX-Y (X, Y from 1), the cells
 /// with both coordinates even left out (walls; n = 3 is localize3's ring). The robot is in
 /// one cell of all (oneof), moves only after `checking` (which makes the free-<side>
@@ -299,7 +307,7 @@ inline ClgInstance ClgLocalize(int n) {
   ClgInstance out;
   out.name = "localize" + std::to_string(n);
   const auto cell = [n](int x, int y) { return x >= 1 && y >= 1 && x <= n && y <= n && (x % 2 == 1 || y % 2 == 1); };
-  const auto name = [](int x, int y) { return "p" + std::to_string(x) + "-" + std::to_string(y); };
+  const auto name = GridCell;
   struct Side {
     const char* name;
     int dx, dy;
@@ -341,6 +349,135 @@ inline ClgInstance ClgLocalize(int n) {
       if (cell(x, y)) p << "      (at " << name(x, y) << ")\n";
   p << "  )\n )\n)\n(:hidden (at p1-1) )\n    (:goal  (at " << name(n, n) << ")))\n";
   out.domain = d.str();
+  out.problem = p.str();
+  return out;
+}
+
+/// unix-n: the shared unix1 with a complete binary directory tree of depth n + 1 under
+/// root (sub1, sub2, sub11, ...); my-file is in one of the leaves (oneof), the goal moves it
+/// to root. Hidden: one world per leaf.
+inline ClgInstance ClgUnix(int n) {
+  ClgInstance out;
+  out.name = "unix" + std::to_string(n);
+  out.domain = R"(;unix domain
+(define (domain unix)
+(:types FILE DIR)
+(:predicates (file-in-dir ?file - FILE ?dir - DIR)
+    (sub-dir ?par-dir - DIR ?child-dir - DIR)
+    (is-cur-dir ?d - DIR))
+(:action cd-down
+ :parameters (?cur-dir - DIR ?child-dir - DIR)
+ :precondition (and (is-cur-dir ?cur-dir)(sub-dir ?cur-dir ?child-dir))
+ :effect (and (is-cur-dir ?child-dir)(not (is-cur-dir ?cur-dir))))
+(:action cd-up
+ :parameters (?cur-dir - DIR ?par-dir - DIR)
+ :precondition (and (is-cur-dir ?cur-dir)(sub-dir ?par-dir ?cur-dir))
+ :effect (and (is-cur-dir ?par-dir)(not (is-cur-dir ?cur-dir))))
+(:action ls
+ :parameters (?cur-dir - DIR ?file - FILE)
+ :precondition (is-cur-dir ?cur-dir)
+ :observe (file-in-dir ?file ?cur-dir))
+(:action mv
+ :parameters (?file - FILE ?cur-dir - DIR ?target-dir - DIR)
+ :precondition (and (is-cur-dir ?cur-dir)(file-in-dir ?file ?cur-dir))
+ :effect (and (not (file-in-dir ?file ?cur-dir))(file-in-dir ?file ?target-dir)))
+)
+)";
+  std::vector<std::string> level{"root"}, dirs{"root"}, edges;
+  for (int d = 0; d <= n; ++d) {
+    std::vector<std::string> next;
+    for (const std::string& parent : level)
+      for (const char* child : {"1", "2"}) {
+        next.push_back((parent == "root" ? std::string("sub") : parent) + child);
+        edges.push_back("(sub-dir " + parent + " " + next.back() + ")");
+        dirs.push_back(next.back());
+      }
+    level = std::move(next);
+  }
+  std::ostringstream p, h;
+  p << "(define (problem unix-" << n << ")\n   (:domain unix)\n   (:objects";
+  for (const auto& d : dirs) p << " " << d;
+  p << " - DIR my-file - FILE)\n   (:init\n";
+  for (const auto& e : edges) p << "     " << e << "\n";
+  p << "     (is-cur-dir root)\n";
+  for (const auto& leaf : level) p << "     (unknown (file-in-dir my-file " << leaf << "))\n";
+  p << "     (oneof";
+  for (const auto& leaf : level) p << "\n        (file-in-dir my-file " << leaf << ")";
+  p << ")\n   )\n   (:goal (file-in-dir my-file root))\n)\n";
+  h << "(define (problem unix-" << n << ")\n";
+  for (const auto& leaf : level) h << "    (:hidden (file-in-dir my-file " << leaf << "))\n";
+  h << ")\n";
+  out.problem = p.str();
+  out.hidden = h.str();
+  return out;
+}
+
+/// colorballs-n-k: the shared colorballs-02-2 on an n x n grid pX-Y with k balls, each at
+/// an unknown cell and of an unknown one of four colours (oneofs); the four garbage cans,
+/// one per colour, at the corners (red p1-1, blue p1-n, green pn-1, purple pn-n: the
+/// shared instance's layout for n = 2). Goal: every ball trashed in its colour's can.
+inline ClgInstance ClgColorballs(int n, int k) {
+  ClgInstance out;
+  out.name = "colorballs-" + std::to_string(n) + "-" + std::to_string(k);
+  out.domain = R"((define (domain colorballs)
+   (:requirements :strips :typing)
+   (:types pos obj col gar)
+   (:predicates (color ?o ?c) (trashed ?o) (garbage-color ?t ?c) (garbage-at ?t ?p)
+                (adj ?i ?j)  (at ?i) (holding ?o) (obj-at ?o ?i) )
+   (:action observe-color
+     :parameters (?c - col ?o - obj)
+     :precondition (holding ?o)
+     :observe (color ?o ?c))
+   (:action observe-ball
+      :parameters (?pos - pos ?o - obj)
+      :precondition (at ?pos)
+      :observe (obj-at ?o ?pos))
+   (:action move
+      :parameters (?i - pos ?j - pos )
+      :precondition (and (adj ?i ?j) (at ?i))
+      :effect (and (not (at ?i)) (at ?j)))
+   (:action pickup
+      :parameters (?o - obj ?i - pos)
+      :precondition (and (at ?i) (obj-at ?o ?i))
+      :effect (and (holding ?o) (not (obj-at ?o ?i))))
+   (:action trash
+      :parameters (?o - obj ?c - col ?t - gar ?p - pos)
+      :precondition (and (color ?o ?c) (holding ?o) (garbage-at ?t ?p) (at ?p))
+      :effect (when (garbage-color ?t ?c) (trashed ?o) ))
+)
+)";
+  const auto cell = GridCell;
+  const char* const colours[] = {"red", "blue", "green", "purple"};
+  const std::string corners[] = {cell(1, 1), cell(1, n), cell(n, 1), cell(n, n)};
+  std::ostringstream p;
+  p << "(define (problem " << out.name << ")\n(:domain colorballs)\n (:objects\n";
+  for (int o = 1; o <= k; ++o) p << "    o" << o << "\n";
+  p << " - obj\n";
+  for (int x = 1; x <= n; ++x)
+    for (int y = 1; y <= n; ++y) p << "    " << cell(x, y) << "\n";
+  p << " - pos\n    red\n    blue\n    purple\n    green\n - col\n    t1\n    t2\n    t3\n    t4\n - gar\n    )\n"
+    << "   (:init\n    (and\n     (at p1-1)\n";
+  for (int t = 0; t < 4; ++t) p << "    (garbage-at t" << t + 1 << " " << corners[t] << ")\n";
+  for (int t = 0; t < 4; ++t) p << "    (garbage-color t" << t + 1 << " " << colours[t] << ")\n";
+  for (int x = 1; x <= n; ++x)
+    for (int y = 1; y <= n; ++y) {
+      if (x < n) p << "     (adj " << cell(x, y) << " " << cell(x + 1, y) << ") (adj " << cell(x + 1, y) << " " << cell(x, y) << ")\n";
+      if (y < n) p << "     (adj " << cell(x, y) << " " << cell(x, y + 1) << ") (adj " << cell(x, y + 1) << " " << cell(x, y) << ")\n";
+    }
+  for (int o = 1; o <= k; ++o) {
+    p << "    (oneof";
+    for (int x = 1; x <= n; ++x)
+      for (int y = 1; y <= n; ++y) p << "\n        (obj-at o" << o << " " << cell(x, y) << ")";
+    p << ")\n";
+  }
+  for (int o = 1; o <= k; ++o) {
+    p << "    (oneof";
+    for (const char* c : colours) p << "\n       (color o" << o << " " << c << ")";
+    p << ")\n";
+  }
+  p << "    )\n    )\n    (:goal (and";
+  for (int o = 1; o <= k; ++o) p << " (trashed o" << o << ")";
+  p << ")))\n";
   out.problem = p.str();
   return out;
 }
