@@ -377,6 +377,7 @@ bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<
     return true;
   };
   auto& candidates = candidates_;
+  bool settled = false;  // propagated since the last choice
   for (std::size_t g = 0; g < open.size(); ++g) {
     candidates.clear();
     bool decided = false;
@@ -388,8 +389,9 @@ bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<
     if (decided || candidates.empty()) continue;
     world_value_[static_cast<std::size_t>(candidates[pick % candidates.size()])] = 1;
     if (!propagate()) return false;
+    settled = true;
   }
-  return propagate();
+  return settled || propagate();
 }
 
 int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
