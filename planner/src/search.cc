@@ -279,11 +279,12 @@ class Searcher {
       std::vector<Item> items;
       std::unordered_map<std::size_t, std::vector<int>> seen;
       int found = -1;
-      // A state that branches on a sensed outcome (progress unless worse: branching only
-      // adds knowledge) is taken only when no non-branching state of its layer is strictly
-      // better: a deterministic action done before a branch appears once in the plan tree,
-      // after it once per outcome. Among the layer's branches, the one whose hardest
-      // outcome has the largest h: work done near the root is copied into fewer branches.
+      // A state that branches on a sensed outcome is taken at once when every outcome is
+      // strictly better; one that is no worse (progress: branching only adds knowledge)
+      // only when no non-branching state of its layer is strictly better: a deterministic
+      // action done before a branch appears once in the plan tree, after it once per
+      // outcome. Among the layer's branches, the one whose hardest outcome has the largest
+      // h: work done near the root is copied into fewer branches.
       int branching = -1, branching_worst = 0, branch_candidates = 0;
       // This step's states are freed when it ends: so is their share of the memory limit.
       struct Release {
@@ -350,6 +351,13 @@ class Searcher {
             if (branching < 0 || worst > branching_worst) {
               branching = static_cast<int>(items.size()) - 1;
               branching_worst = worst;
+            }
+            // Every outcome strictly better: sensing now is progress on each branch, and
+            // acting first would repeat (or waste) the actions on the branches where they do
+            // not help (moving towards one colour's can before knowing the colour).
+            if (worst < h0) {
+              found = branching = static_cast<int>(items.size()) - 1;
+              break;
             }
           }
         }
