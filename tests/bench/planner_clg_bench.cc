@@ -1,7 +1,8 @@
 // The CLG contingent-benchmark suite: every instance under ../shared/data/contingent (a
 // folder with d.pddl and p.pddl, and hidden*.pddl when present; skipped when the data is
 // absent) and generated sizes of the regular families (tests/support clg_generators.h:
-// bts-n, ebtcs-n, medpks-n, logistics, ctp chain-n, localize-n, unix-n, colorballs-n-k),
+// bts-n, ebtcs-n, medpks-n, logistics, ctp chain-n, localize-n, unix-n, colorballs-n-k,
+// doors-n),
 // planned with gbfs and the default
 // heuristic, or with --heuristic=relaxed|worlds given to this binary. Counters: solved
 // (0/1), cpu_s (process CPU seconds of one Plan()), actions (plan size), depth (worst-case
@@ -132,7 +133,10 @@ int main(int argc, char** argv) {
     RegisterGenerated(kt::ClgLogistics(7, 7, 7));
     RegisterGenerated(kt::ClgLogistics(10, 10, 10));
     for (int n : {1, 5, 10, 20}) RegisterGenerated(kt::ClgCtpChain(n));
-    for (int n : {3, 5, 7, 9}) RegisterGenerated(kt::ClgLocalize(n));
+    for (int n : {3, 5, 7, 9, 11}) RegisterGenerated(kt::ClgLocalize(n));
+    // doors-n: n^((n-1)/2) worlds, each its own leaf of the plan tree (the open door of
+    // every even column is sensed): doors9 already needs 6,561 leaves.
+    for (int n : {5, 7}) RegisterGenerated(kt::ClgDoors(n));
     for (int n : {1, 2, 3, 4}) RegisterGenerated(kt::ClgUnix(n));  // unix2: CPOR's depth 37
     RegisterGenerated(kt::ClgColorballs(2, 2));
     RegisterGenerated(kt::ClgColorballs(3, 1));

@@ -7,7 +7,8 @@
 /// inspect), logistics-cC-sS-pP (each package at an unknown place of its city), ctp chain-n
 /// (a chain of n steps, one of the two edges of each step traversable), localize-n (a robot
 /// in an unknown cell of a grid, sensing which sides are free), unix-n (a file in one leaf of
-/// a directory tree), colorballs-n-k (balls of unknown cells and colours on a grid). Data only;
+/// a directory tree), colorballs-n-k (balls of unknown cells and colours on a grid), doors-n
+/// (one open door per even column of a grid). Data only;
 /// header-only. Each instance is {domain, problem, hidden}; hidden is empty when the
 /// suite's instance has no hidden-state file (validation then enumerates the worlds).
 
@@ -478,6 +479,52 @@ inline ClgInstance ClgColorballs(int n, int k) {
   p << "    )\n    )\n    (:goal (and";
   for (int o = 1; o <= k; ++o) p << " (trashed o" << o << ")";
   p << ")))\n";
+  out.problem = p.str();
+  return out;
+}
+
+/// doors-n (n odd): the shared doors5 on an n x n grid pX-Y: the robot starts at p1-m and
+/// must reach pn-m (m = (n + 1) / 2); in every even column X exactly one door pX-Y is open
+/// (oneof), the other columns are open; a door is sensed from a neighbouring cell. No
+/// hidden file (n^(n/2) worlds: validation enumerates or samples them).
+inline ClgInstance ClgDoors(int n) {
+  ClgInstance out;
+  out.name = "doors" + std::to_string(n);
+  out.domain = R"((define (domain doors)
+   (:requirements :strips :typing)
+   (:types pos )
+   (:predicates (adj ?i ?j) (at ?i)  (opened ?i) )
+   (:action sense-door
+      :parameters (?i - pos ?j - pos )
+      :precondition   (and (at ?i) (adj ?i ?j))
+      :observe (opened ?j) )
+   (:action move
+      :parameters (?i - pos ?j - pos )
+      :precondition (and (adj ?i ?j) (at ?i) (opened ?j))
+      :effect  (and (not (at ?i)) (at ?j)))
+)
+)";
+  const int m = (n + 1) / 2;
+  std::ostringstream p;
+  p << "(define (problem doors-" << n << ")\n(:domain doors)\n (:objects\n";
+  for (int x = 1; x <= n; ++x)
+    for (int y = 1; y <= n; ++y) p << "    " << GridCell(x, y) << "\n";
+  p << " - pos\n    )\n   (:init\n    (and\n (at " << GridCell(1, m) << ")\n";
+  for (int x = 1; x <= n; ++x)
+    for (int y = 1; y <= n; ++y) {
+      if (x < n)
+        p << "     (adj " << GridCell(x, y) << " " << GridCell(x + 1, y) << ")\n     (adj " << GridCell(x + 1, y) << " "
+          << GridCell(x, y) << ")\n";
+      if (y < n)
+        p << "     (adj " << GridCell(x, y) << " " << GridCell(x, y + 1) << ")\n     (adj " << GridCell(x, y + 1) << " "
+          << GridCell(x, y) << ")\n";
+    }
+  for (int x = 1; x <= n; ++x) {
+    if (x % 2 == 0) p << "     (oneof\n";
+    for (int y = 1; y <= n; ++y) p << "        (opened " << GridCell(x, y) << ")\n";
+    if (x % 2 == 0) p << "     )\n";
+  }
+  p << "    )\n    )\n    (:goal (and (at " << GridCell(n, m) << "))\n))\n";
   out.problem = p.str();
   return out;
 }
