@@ -31,13 +31,6 @@ struct HausdorffCertifier::Facets {
 
 namespace {
 
-double Diagonal(const std::vector<Eigen::Vector3d>& points) {
-  Eigen::Vector3d lo;
-  Eigen::Vector3d hi;
-  internal::Bounds(points, &lo, &hi);
-  return points.empty() ? 0.0 : (hi - lo).norm();
-}
-
 // The largest plane value n·p + d of `piece` at `p` (≤ 0 inside).
 double PlaneExcess(const ConvexPolytope& piece, const Eigen::Vector3d& p) {
   double worst = -std::numeric_limits<double>::infinity();
@@ -69,7 +62,7 @@ HausdorffCertifier::HausdorffCertifier(const TriangleMesh& input)
       }
     }
   }
-  diagonal_ = Diagonal(input.vertices);
+  diagonal_ = BoundingBoxDiagonal(input);
   double largest = 0.0;
   for (const auto& v : input.vertices) largest = std::max(largest, v.cwiseAbs().maxCoeff());
   // Closest points are computed in double precision from coordinates of size `largest`:
@@ -91,7 +84,7 @@ HausdorffCertificate HausdorffCertifier::Certify(const ConvexSet& pieces,
   f.pieces = &pieces;
   std::vector<Eigen::Vector3d> all;
   for (const auto& p : pieces) all.insert(all.end(), p.vertices.begin(), p.vertices.end());
-  f.plane_tolerance = 1e-9 * Diagonal(all);
+  f.plane_tolerance = 1e-9 * BoundingBoxDiagonal(all);
   std::vector<Eigen::Vector3d> lo(pieces.size());
   std::vector<Eigen::Vector3d> hi(pieces.size());
   for (std::size_t i = 0; i < pieces.size(); ++i) {

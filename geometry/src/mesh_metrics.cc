@@ -19,17 +19,6 @@ double BoxDistanceSquared(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
   return d.squaredNorm();
 }
 
-double Diagonal(const std::vector<Eigen::Vector3d>& points) {
-  if (points.empty()) return 0.0;
-  Eigen::Vector3d lo = points.front();
-  Eigen::Vector3d hi = lo;
-  for (const auto& p : points) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  return (hi - lo).norm();
-}
-
 std::vector<std::size_t> TestedVertices(const TriangleMesh& input, std::size_t max_vertices) {
   std::vector<char> used(input.vertices.size(), 0);
   for (const auto& t : input.triangles) {
@@ -51,6 +40,17 @@ std::vector<std::size_t> TestedVertices(const TriangleMesh& input, std::size_t m
 }
 
 }  // namespace
+
+double BoundingBoxDiagonal(const std::vector<Eigen::Vector3d>& points) {
+  if (points.empty()) return 0.0;
+  Eigen::Vector3d lo = points.front();
+  Eigen::Vector3d hi = lo;
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return (hi - lo).norm();
+}
 
 MeshDistanceQuery::MeshDistanceQuery(TriangleMesh mesh) : mesh_(std::move(mesh)) {
   order_.resize(mesh_.triangles.size());
@@ -216,7 +216,7 @@ double HausdorffToSolid(const TriangleMesh& input, const MeshDistanceQuery& quer
 ApproximationReport MeasureApproximation(const TriangleMesh& input, const TriangleMesh& approx,
                                          const MeasureOptions& options) {
   ApproximationReport report;
-  report.diagonal = Diagonal(input.vertices);
+  report.diagonal = BoundingBoxDiagonal(input);
   const double tol = options.tolerance * report.diagonal;
   const MeshDistanceQuery approx_query(approx);
   for (std::size_t i : TestedVertices(input, options.max_vertices)) {
@@ -240,7 +240,7 @@ ApproximationReport MeasureApproximation(const TriangleMesh& input, const Triang
 ApproximationReport MeasureApproximation(const TriangleMesh& input, const ConvexSet& approx,
                                          const MeasureOptions& options) {
   ApproximationReport report;
-  report.diagonal = Diagonal(input.vertices);
+  report.diagonal = BoundingBoxDiagonal(input);
   const double tol = options.tolerance * report.diagonal;
   for (std::size_t i : TestedVertices(input, options.max_vertices)) {
     ++report.vertices_tested;

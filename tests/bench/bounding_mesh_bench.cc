@@ -13,6 +13,7 @@
 #include "kaboum/geometry/bounding_mesh.h"
 #include "kaboum/geometry/hausdorff_certificate.h"
 #include "kaboum/geometry/mesh_io.h"
+#include "kaboum/geometry/mesh_metrics.h"
 #include "kaboum/geometry/mesh_repair.h"
 #include "kaboum/geometry/mesh_shapes.h"
 #include "kaboum/testing/data.h"
@@ -34,20 +35,10 @@ const TriangleMesh& Blob() {
   return mesh;
 }
 
-double Diagonal(const TriangleMesh& mesh) {
-  Eigen::Vector3d lo = mesh.vertices.front();
-  Eigen::Vector3d hi = lo;
-  for (const auto& v : mesh.vertices) {
-    lo = lo.cwiseMin(v);
-    hi = hi.cwiseMax(v);
-  }
-  return (hi - lo).norm();
-}
-
 // Argument: ε in thousandths of the bounding-box diagonal.
 void Simplify(benchmark::State& state, const TriangleMesh& mesh) {
   BoundingMeshOptions options;
-  options.epsilon = 1e-3 * static_cast<double>(state.range(0)) * Diagonal(mesh);
+  options.epsilon = 1e-3 * static_cast<double>(state.range(0)) * BoundingBoxDiagonal(mesh);
   BoundingMeshStats stats;
   double loop_seconds = 0.0;
   double cpu_seconds = 0.0;
@@ -85,7 +76,7 @@ void Simplify(benchmark::State& state, const TriangleMesh& mesh) {
 // simplification. Argument: ε in thousandths of the diagonal.
 void Certify(benchmark::State& state, const TriangleMesh& mesh) {
   BoundingMeshOptions options;
-  options.epsilon = 1e-3 * static_cast<double>(state.range(0)) * Diagonal(mesh);
+  options.epsilon = 1e-3 * static_cast<double>(state.range(0)) * BoundingBoxDiagonal(mesh);
   const TriangleMesh bounding = ComputeBoundingMesh(mesh, options);
   HausdorffCertificate c;
   for (auto _ : state) {

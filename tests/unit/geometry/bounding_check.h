@@ -12,17 +12,6 @@
 
 namespace kaboum::geometry::testing_internal {
 
-/// The diagonal of the mesh's axis-aligned bounding box (the scale the tests set ε by).
-inline double Diagonal(const TriangleMesh& mesh) {
-  Eigen::Vector3d lo = mesh.vertices.front();
-  Eigen::Vector3d hi = lo;
-  for (const auto& v : mesh.vertices) {
-    lo = lo.cwiseMin(v);
-    hi = hi.cwiseMax(v);
-  }
-  return (hi - lo).norm();
-}
-
 // Bounding mesh at ε = 1% of the diagonal: enclosure (independent winding-number oracle,
 // up to 8000 evenly strided input vertices per mesh), Hausdorff ≤ ε, topology kept.
 inline void CheckBoundingMesh(const std::filesystem::path& path) {
@@ -31,14 +20,8 @@ inline void CheckBoundingMesh(const std::filesystem::path& path) {
   MeasureOptions measure;
   measure.samples = 3000;
   measure.max_vertices = 8000;
-  Eigen::Vector3d lo = in.mesh.vertices.front();
-  Eigen::Vector3d hi = lo;
-  for (const auto& v : in.mesh.vertices) {
-    lo = lo.cwiseMin(v);
-    hi = hi.cwiseMax(v);
-  }
   BoundingMeshOptions options;
-  options.epsilon = 0.01 * (hi - lo).norm();
+  options.epsilon = 0.01 * BoundingBoxDiagonal(in.mesh);
   BoundingMeshStats stats;
   const TriangleMesh out = ComputeBoundingMesh(in.mesh, options, &stats);
   const ApproximationReport r = MeasureApproximation(in.mesh, out, measure);

@@ -14,8 +14,6 @@
 namespace kaboum::geometry {
 namespace {
 
-using testing_internal::Diagonal;
-
 // Independent oracle: input vertex p is outside `outer` iff w_outer(p) < ½ and p is more
 // than tol from outer's surface (both brute force over outer's triangles).
 std::size_t CountOutside(const TriangleMesh& input, const TriangleMesh& outer, double tol) {
@@ -57,7 +55,7 @@ void ExpectBounding(const TriangleMesh& input, double eps, BoundingDirection dir
   options.direction = dir;
   BoundingMeshStats stats;
   const TriangleMesh out = ComputeBoundingMesh(input, options, &stats);
-  const double tol = 1e-9 * Diagonal(input);
+  const double tol = 1e-9 * BoundingBoxDiagonal(input);
   EXPECT_GT(stats.contractions, 0u);
   EXPECT_LE(out.num_vertices(), max_output_vertices);
   const MeshTopology before = AnalyzeTopology(input);
@@ -106,7 +104,7 @@ TEST(BoundingMeshTest, FlatBoxFacesCollapseToFewVertices) {
   options.epsilon = 1e-4;
   const TriangleMesh out = ComputeBoundingMesh(box, options);
   EXPECT_LE(out.num_vertices(), 40u);
-  EXPECT_EQ(CountOutside(box, out, 1e-9 * Diagonal(box)), 0u);
+  EXPECT_EQ(CountOutside(box, out, 1e-9 * BoundingBoxDiagonal(box)), 0u);
   EXPECT_TRUE(AnalyzeTopology(out).closed_manifold());
 }
 
@@ -130,7 +128,7 @@ TEST(BoundingMeshTest, OpenMeshKeepsItsBoundary) {
   const TriangleMesh out = ComputeBoundingMesh(sphere, options, &stats);
   EXPECT_GT(stats.frozen_vertices, 0u);
   EXPECT_EQ(AnalyzeTopology(out).boundary_edges, before.boundary_edges);
-  EXPECT_EQ(CountOutside(sphere, out, 1e-9 * Diagonal(sphere)), 0u);
+  EXPECT_EQ(CountOutside(sphere, out, 1e-9 * BoundingBoxDiagonal(sphere)), 0u);
 }
 
 TEST(BoundingMeshTest, InvertedFlapVerticesStayEnclosed) {
@@ -142,7 +140,7 @@ TEST(BoundingMeshTest, InvertedFlapVerticesStayEnclosed) {
   const auto offset = static_cast<std::uint32_t>(mesh.vertices.size());
   for (const auto& v : sphere.vertices) mesh.vertices.push_back(v + Eigen::Vector3d(3, 0, 0));
   for (auto t : sphere.triangles) mesh.triangles.push_back({t[0] + offset, t[2] + offset, t[1] + offset});
-  const double tol = 1e-9 * Diagonal(mesh);
+  const double tol = 1e-9 * BoundingBoxDiagonal(mesh);
   BoundingMeshOptions options;
   options.epsilon = 0.02;
   BoundingMeshStats stats;

@@ -45,8 +45,6 @@ std::vector<double> Shares() {
   return FullSweep() ? std::vector<double>{0.005, 0.01, 0.03} : std::vector<double>{0.01};
 }
 
-using testing_internal::Diagonal;
-
 TriangleMesh Scaled(TriangleMesh mesh, double s) {
   for (auto& v : mesh.vertices) v *= s;
   return mesh;
@@ -98,7 +96,7 @@ void CheckMesh(const std::string& name, const TriangleMesh& input) {
   SCOPED_TRACE(name);
   ASSERT_FALSE(input.triangles.empty());
   kaboum::testing::TempDir dir;
-  const double diagonal = Diagonal(input);
+  const double diagonal = BoundingBoxDiagonal(input);
   const HausdorffCertifier certifier(input);
   const double tol = 1e-9 * diagonal;
   std::string figures;

@@ -45,6 +45,14 @@ class MeshDistanceQuery {
   std::vector<Node> nodes_;
 };
 
+/// The diagonal of the axis-aligned bounding box of `points` (metres; 0 when empty): the
+/// scale every relative tolerance and ε share of the geometry module is taken of.
+double BoundingBoxDiagonal(const std::vector<Eigen::Vector3d>& points);
+/// BoundingBoxDiagonal of the mesh's vertices.
+inline double BoundingBoxDiagonal(const TriangleMesh& mesh) {
+  return BoundingBoxDiagonal(mesh.vertices);
+}
+
 /// `count` points on the surface, area-weighted, from a seeded generator, plus every
 /// vertex. Deterministic for a given seed.
 std::vector<Eigen::Vector3d> SampleSurface(const TriangleMesh& mesh, std::size_t count,
