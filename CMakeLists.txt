@@ -41,6 +41,7 @@ add_subdirectory(drivers)
 add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(deploy)
+add_subdirectory(web)
 
 if(KABOUM_BUILD_TESTS)
   enable_testing()

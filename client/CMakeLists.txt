@@ -1,7 +1,7 @@
 # kaboum_client + kaboum: the CLI and client library (online: protocol; offline tools:
 # planner, geometry).
 kaboum_add_library(kaboum_client ALIAS kaboum::client
-  DEPS_PUBLIC kaboum::common kaboum::protocol kaboum::planner kaboum::geometry CLI11::CLI11
+  DEPS_PUBLIC kaboum::common kaboum::protocol kaboum::planner kaboum::geometry kaboum::view CLI11::CLI11
   DEPS_PRIVATE nlohmann_json::nlohmann_json spdlog::spdlog Threads::Threads)
 if(TARGET kaboum::tamp)
   target_link_libraries(kaboum_client PUBLIC kaboum::tamp)

@@ -116,6 +116,21 @@ if(KABOUM_BUILD_FUZZERS)
   endforeach()
 endif()
 
+# The 3D view in a real browser: `kaboum view scenarios/bartender` and headless Chromium
+# driven over its DevTools protocol by a node script (web/test/view_test.mjs; skips, exit 77,
+# without Chromium, a node with WebSocket or three.js). Screenshots: tests/view_artefacts.
+find_program(KABOUM_NODE node)
+if(TARGET kaboum AND KABOUM_NODE)
+  add_test(NAME view_browser
+           COMMAND ${KABOUM_NODE} ${PROJECT_SOURCE_DIR}/web/test/view_test.mjs --kaboum $<TARGET_FILE:kaboum>
+                   --scenario ${PROJECT_SOURCE_DIR}/scenarios/bartender --out ${CMAKE_CURRENT_BINARY_DIR}/view_artefacts)
+elseif(TARGET kaboum)
+  add_test(NAME view_browser COMMAND bash -c "echo 'SKIPPED: node is not installed (deploy/setup.sh installs npm)'; exit 77")
+endif()
+if(TARGET kaboum)
+  set_tests_properties(view_browser PROPERTIES LABELS "integration;view" SKIP_RETURN_CODE 77 TIMEOUT 180)
+endif()
+
 # systemd units: generated with installed paths, verified against this build's binaries.
 add_test(NAME systemd_units_verify
          COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/systemd/verify-units.sh ${PROJECT_BINARY_DIR})

@@ -14,6 +14,7 @@ int RunCli(int argc, char** argv) {
   AddPlanCommands(app, &exit_code);
   AddSystemCommands(app, &exit_code);
   AddScenarioCommands(app, &exit_code);
+  AddViewCommands(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

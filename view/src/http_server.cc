@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 #include <httplib.h>
+#include <sys/socket.h>
 
 #include <algorithm>
 #include <chrono>
@@ -70,12 +71,15 @@ bool IsLoopbackHost(const std::string& host) {
 }
 
 std::string ContentTypeFor(const fs::path& file) {
+  // cpp-httplib compresses text/*, exactly "application/json" and "application/javascript"
+  // with brotli at its slowest quality when the browser accepts it (seconds per megabyte on
+  // a loaded machine): scripts and JSON are named with a charset so they go uncompressed.
   static const std::map<std::string, std::string> kTypes = {
       {".html", "text/html; charset=utf-8"},
-      {".js", "text/javascript; charset=utf-8"},
-      {".mjs", "text/javascript; charset=utf-8"},
+      {".js", "application/javascript; charset=utf-8"},
+      {".mjs", "application/javascript; charset=utf-8"},
       {".css", "text/css; charset=utf-8"},
-      {".json", "application/json"},
+      {".json", "application/json; charset=utf-8"},
       {".svg", "image/svg+xml"},
       {".png", "image/png"},
       {".glb", "model/gltf-binary"},
@@ -141,7 +145,17 @@ int HttpServer::Start() {
   Impl* impl = impl_.get();
   const HttpOptions limits = options_;
   server.set_payload_max_length(limits.max_request_bytes);
+  // Browsers open idle connections ahead of use; each holds a worker while it waits, so
+  // keep more workers than a browser's connections per host and let idle ones go soon.
+  // cpp-httplib's default also sets SO_REUSEPORT, which lets a second server bind the same
+  // port and take half of the connections: keep SO_REUSEADDR (restarts) only.
+  server.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
+  server.new_task_queue = [] { return new httplib::ThreadPool(16); };
   server.set_keep_alive_max_count(100);
+  server.set_keep_alive_timeout(1);
   server.set_read_timeout(5, 0);
   server.set_write_timeout(5, 0);
   server.set_default_headers(
@@ -241,7 +255,7 @@ int HttpServer::Start() {
     if (port <= 0) throw IoError("HttpServer: cannot bind " + options_.host + " (any port)");
   } else if (!server.bind_to_port(options_.host, port)) {
     throw IoError("HttpServer: cannot bind " + options_.host + ":" + std::to_string(port) +
-                  " (in use, or not an address of this machine)");
+                  " (in use, or not a local address)");
   }
   port_ = port;
   impl_->started = true;

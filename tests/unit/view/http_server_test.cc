@@ -232,6 +232,11 @@ TEST(HttpServer, BindsLoopbackOnlyUnlessAllowed) {
   HttpOptions bad_port;
   bad_port.port = 70000;
   EXPECT_THROW(HttpServer(bad_port).Start(), InvalidArgument);
+  HttpServer first;
+  HttpOptions same;
+  same.port = first.Start();
+  HttpServer second(same);
+  EXPECT_THROW(second.Start(), IoError);  // the port is taken: no silent sharing of it
   HttpServer server;
   EXPECT_THROW(server.Mount("nope", "/"), InvalidArgument);
   EXPECT_THROW(server.Mount("/x/", "/definitely/not/a/folder"), InvalidArgument);

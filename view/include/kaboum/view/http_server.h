@@ -50,7 +50,9 @@ struct HttpRequest {
 /// An endpoint's answer.
 struct HttpReply {
   int status = 200;
-  std::string content_type = "application/json";
+  /// "application/json; charset=utf-8" (a bare "application/json" would be compressed by
+  /// cpp-httplib with slow brotli, see ContentTypeFor).
+  std::string content_type = "application/json; charset=utf-8";
   std::string body;
 };
 

@@ -1,0 +1,221 @@
+// Browser test of the 3D view: starts `kaboum view SCENARIO --port 0`, drives headless Chromium
+// through its DevTools protocol (one browser, one page; no npm package needed) and checks the
+// page's scene graph through window.kaboumView against independent sources (the URDF's links,
+// scene.json's objects, regions and statics), then the step animation of a pick step against
+// the step's waypoints (the page's final joints equal the plan's to 1e-6, its link poses equal
+// the server's forward kinematics there). Writes screenshots to --out.
+// Usage: node view_test.mjs --kaboum BIN --scenario DIR --out DIR
+// Exit 0 pass, 1 fail, 77 skipped (no Chromium, no WebSocket in this node, no three.js).
+import { spawn, spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import readline from 'node:readline';
+
+const SKIP = 77;
+const args = Object.fromEntries(process.argv.slice(2).reduce((acc, a, i, all) => {
+  if (a.startsWith('--')) acc.push([a.slice(2), all[i + 1]]);
+  return acc;
+}, []));
+const kaboum = args.kaboum, scenario = args.scenario, out = args.out || 'view_artefacts';
+const webDir = args.web || path.join(path.dirname(new URL(import.meta.url).pathname), '..');
+function skip(why) { console.log('SKIPPED: ' + why); process.exit(SKIP); }
+const chromium = process.env.CHROMIUM || ['/usr/bin/chromium', '/usr/bin/chromium-browser'].find((p) => fs.existsSync(p));
+if (!chromium) skip('no Chromium (install Debian\'s chromium: deploy/setup.sh), or set CHROMIUM');
+if (typeof WebSocket === 'undefined') {
+  // node 20.10+ has WebSocket behind a flag: run again with it.
+  const [major, minor] = process.versions.node.split('.').map(Number);
+  if (major < 20 || (major === 20 && minor < 10) || process.execArgv.includes('--experimental-websocket')) {
+    skip('node ' + process.versions.node + ' has no WebSocket (needs node >= 20.10)');
+  }
+  const again = spawnSync(process.execPath, ['--experimental-websocket', '--no-warnings', ...process.argv.slice(1)],
+                          { stdio: 'inherit' });
+  process.exit(again.status ?? 1);
+}
+if (!fs.existsSync(path.join(webDir, 'node_modules', 'three', 'build', 'three.module.min.js'))) {
+  skip('three.js is not installed in ' + webDir + '/node_modules (run deploy/setup.sh: npm ci in web/)');
+}
+if (!kaboum || !scenario) { console.error('usage: --kaboum BIN --scenario DIR --out DIR'); process.exit(1); }
+fs.mkdirSync(out, { recursive: true });
+
+const failures = [];
+const started = Date.now();
+const elapsed = () => ((Date.now() - started) / 1000).toFixed(1).padStart(5) + ' s ';
+function check(ok, what) {
+  if (!ok) failures.push(what);
+  console.log(elapsed() + (ok ? 'ok   ' : 'FAIL ') + what);
+}
+const children = [];
+function cleanup() { for (const c of children) { try { c.kill('SIGTERM'); } catch (e) { /* gone */ } } }
+process.on('exit', cleanup);
+const deadline = setTimeout(() => { console.error('FAIL: timed out after 120 s'); cleanup(); process.exit(1); }, 120000);
+
+// A line of a child's output matching `re`, within `ms`.
+function waitLine(stream, re, ms, what) {
+  return new Promise((resolve, reject) => {
+    const rl = readline.createInterface({ input: stream });
+    const timer = setTimeout(() => reject(new Error('no ' + what + ' within ' + ms + ' ms')), ms);
+    rl.on('line', (line) => {
+      const m = line.match(re);
+      if (m) { clearTimeout(timer); resolve(m); }
+    });
+  });
+}
+
+// --- the server and the browser ---------------------------------------------------------------
+const view = spawn(kaboum, ['view', scenario, '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
+children.push(view);
+const url = (await waitLine(view.stdout, /serving (http:\/\/\S+)/, 60000, 'kaboum view URL'))[1];
+console.log(elapsed() + 'kaboum view at ' + url);
+
+const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'kaboum-chromium-'));
+const browser = spawn(chromium, [
+  '--headless=new', '--no-sandbox', '--disable-gpu-sandbox', '--no-first-run', '--no-default-browser-check',
+  '--no-proxy-server', '--enable-unsafe-swiftshader', '--use-angle=swiftshader', '--window-size=1100,700',
+  '--force-device-scale-factor=1',
+  '--remote-debugging-port=0', '--user-data-dir=' + profile, 'about:blank'], { stdio: ['ignore', 'ignore', 'pipe'] });
+children.push(browser);
+process.on('exit', () => { try { fs.rmSync(profile, { recursive: true, force: true }); } catch (e) { /* busy */ } });
+const wsBrowser = (await waitLine(browser.stderr, /DevTools listening on (ws:\/\/\S+)/, 30000, 'DevTools URL'))[1];
+const devtools = new URL(wsBrowser);
+const targets = await (await fetch(`http://${devtools.host}/json/list`)).json();
+const pageTarget = targets.find((t) => t.type === 'page');
+console.log(elapsed() + 'Chromium ' + devtools.host);
+
+const ws = new WebSocket(pageTarget.webSocketDebuggerUrl);
+await new Promise((resolve, reject) => { ws.onopen = resolve; ws.onerror = reject; });
+let nextId = 1;
+const pending = new Map();
+const consoleLines = [];
+ws.onmessage = (event) => {
+  const msg = JSON.parse(event.data);
+  if (msg.id && pending.has(msg.id)) {
+    const { resolve, reject } = pending.get(msg.id);
+    pending.delete(msg.id);
+    if (msg.error) reject(new Error(msg.error.message)); else resolve(msg.result);
+  } else if (msg.method === 'Runtime.exceptionThrown') {
+    consoleLines.push('exception: ' + JSON.stringify(msg.params.exceptionDetails.exception?.description ?? msg.params));
+  } else if (msg.method === 'Runtime.consoleAPICalled') {
+    consoleLines.push(msg.params.type + ': ' + msg.params.args.map((a) => a.value ?? a.description).join(' '));
+  }
+};
+function send(method, params = {}) {
+  const id = nextId++;
+  ws.send(JSON.stringify({ id, method, params }));
+  return new Promise((resolve, reject) => pending.set(id, { resolve, reject }));
+}
+// Evaluates `expression` in the page (awaiting a promise) and returns its value.
+async function evaluate(expression) {
+  const r = await send('Runtime.evaluate', { expression, awaitPromise: true, returnByValue: true });
+  if (r.exceptionDetails) throw new Error('page: ' + (r.exceptionDetails.exception?.description ?? r.exceptionDetails.text));
+  return r.result.value;
+}
+async function screenshot(name) {
+  await evaluate('window.kaboumView.drawn()');
+  const shot = await send('Page.captureScreenshot', { format: 'png' });
+  const file = path.join(out, name);
+  fs.writeFileSync(file, Buffer.from(shot.data, 'base64'));
+  console.log(elapsed() + 'screenshot ' + file);
+}
+
+await send('Runtime.enable');
+await send('Page.enable');
+await send('Page.navigate', { url });
+let summary = null;
+for (let i = 0; i < 600 && summary === null; ++i) {
+  summary = await evaluate('window.kaboumView ? window.kaboumView.ready : null').catch((e) => {
+    console.error(e.message); return null;
+  });
+  if (summary === null) await new Promise((r) => setTimeout(r, 100));
+}
+console.log(elapsed() + 'page ready ' + JSON.stringify(summary && summary.timings));
+if (summary === null) { console.error(consoleLines.join('\n')); throw new Error('the page never became ready'); }
+
+// --- acceptance 1: the scene graph against independent sources -----------------------------------
+const sceneFile = path.join(scenario, 'scene.json');
+const sceneJson = JSON.parse(fs.readFileSync(sceneFile, 'utf8'));
+const apiScene = await (await fetch(url + 'api/scene')).json();
+for (const spec of sceneJson.robots) {
+  const urdf = fs.readFileSync(path.resolve(scenario, spec.urdf), 'utf8');
+  const urdfLinks = [], urdfCollides = new Set();
+  for (const m of urdf.matchAll(/<link\s+name="([^"]+)"\s*(?:\/>|>([\s\S]*?)<\/link>)/g)) {
+    urdfLinks.push(m[1]);
+    if ((m[2] || '').includes('<collision')) urdfCollides.add(m[1]);
+  }
+  const robot = summary.robots.find((r) => r.name === spec.name);
+  check(!!robot, `robot ${spec.name} is in the page`);
+  if (!robot) continue;
+  check(JSON.stringify([...robot.links].sort()) === JSON.stringify([...urdfLinks].sort()),
+        `${spec.name}: the page's links are the URDF's ${urdfLinks.length} (${robot.links.join(' ')})`);
+  const served = apiScene.robots.find((r) => r.name === spec.name);
+  for (const link of served.links) {
+    const names = link.pieces.map((p) => p.name);
+    check(names.length > 0 === urdfCollides.has(link.name) && names.every((n) => robot.pieces.includes(n)),
+          `${spec.name}/${link.name}: every convex piece by name (${names.length}` +
+          (urdfCollides.has(link.name) ? ')' : ', no collision geometry in the URDF)'));
+  }
+  check(robot.pieces.length === served.links.reduce((n, l) => n + l.pieces.length, 0),
+        `${spec.name}: no convex piece beyond the served ones (${robot.pieces.length})`);
+}
+const objectNames = sceneJson.objects.map((o) => o.name);
+check(objectNames.length === 4 && objectNames.every((n) => summary.objects.some((o) => o.name === n && o.pieces.length > 0)),
+      `the objects ${objectNames.join(' ')} with their pieces`);
+check(sceneJson.regions.every((r) => summary.regions.includes(r.name)) && summary.regions.includes('dishwasher'),
+      'the dishwasher region');
+check(sceneJson.static.every((s) => summary.statics.some((t) => t.name === s.name)) &&
+      summary.statics.some((t) => t.name === 'bar'), 'the bar');
+check(sceneJson.locations.every((l) => summary.locations.includes(l.name)), `all ${sceneJson.locations.length} locations`);
+await screenshot('scene.png');
+await evaluate('window.kaboumView.setPieces(true), window.kaboumView.setMeshes(false)');
+check((await evaluate('window.kaboumView.summary()')).piecesVisible, 'the pieces toggle shows every piece');
+await screenshot('pieces.png');
+await evaluate('window.kaboumView.setPieces(false), window.kaboumView.setMeshes(true)');
+
+const plan = await (await fetch(url + 'api/plan')).json();
+check(plan.available && summary.plan && summary.plan.actions === plan.actions, `the plan tree (${plan.actions} actions)`);
+const pick = plan.nodes.find((n) => n.kind === 'action' && n.text.startsWith('pickUp') && n.motions > 0);
+check(!!pick, 'a pick step in the plan: ' + (pick ? pick.text : 'none'));
+const swept = await evaluate(`window.kaboumView.showSwept(${pick.id})`);
+check(swept > 0 && (await evaluate('window.kaboumView.summary()')).swept.pieces === swept,
+      `the swept volume of ${pick.text}: ${swept} pieces`);
+await screenshot('swept.png');
+await evaluate('window.kaboumView.showSwept(null)');
+
+// --- acceptance 2: the step animation -------------------------------------------------------------
+const step = await (await fetch(url + 'api/step?node=' + pick.id)).json();
+const result = await evaluate(`window.kaboumView.playStep(${pick.id}, {secondsPerWaypoint: 0.02})`);
+const motion = step.motions[step.motions.length - 1];
+const finalQ = motion.waypoints[motion.waypoints.length - 1];
+const pageQ = await evaluate(`window.kaboumView.joints(${JSON.stringify(motion.robot)})`);
+const qError = Math.max(...finalQ.map((v, i) => Math.abs(v - pageQ[i])));
+check(qError <= 1e-6, `after ${pick.text} the page's joints equal the plan's (max error ${qError.toExponential(2)})`);
+check(JSON.stringify(plan.nodes[pick.id].final[motion.robot]) === JSON.stringify(finalQ),
+      'the plan tree\'s final joints of the step are its last waypoint');
+// The trace went forward through the waypoints, every sample on the joint-space path.
+let forward = true, onPath = 0;
+for (let k = 0; k < result.trace.length; ++k) {
+  const t = result.trace[k], prev = result.trace[k - 1];
+  if (prev && prev.motion === t.motion && t.s < prev.s) forward = false;
+  const m = step.motions[t.motion];
+  const a = m.waypoints[t.segment], b = m.waypoints[Math.min(t.segment + 1, m.waypoints.length - 1)];
+  const err = Math.max(...a.map((v, i) => Math.abs(v + (b[i] - v) * t.fraction - t.q[i])));
+  onPath = Math.max(onPath, err);
+}
+const lastSample = result.trace[result.trace.length - 1];
+check(forward && lastSample.s === motion.waypoints.length - 1,
+      `the animation ran forward through all ${motion.waypoints.length} waypoints (${result.samples} frames)`);
+check(onPath <= 1e-9, `every frame's joints lie on the waypoints' joint-space path (${onPath.toExponential(2)})`);
+const fk = await (await fetch(url + `api/pose?robot=${motion.robot}&q=${finalQ.join(',')}`)).json();
+const drawn = await evaluate(`window.kaboumView.linkPoses(${JSON.stringify(motion.robot)})`);
+let poseError = 0;
+fk.links.forEach((pose, i) => pose.p.forEach((v, k) => { poseError = Math.max(poseError, Math.abs(v - drawn[i].p[k])); }));
+check(poseError <= 1e-5, `the drawn links sit at the forward kinematics of the final joints (${poseError.toExponential(2)} m)`);
+await screenshot('step.png');
+
+if (consoleLines.length) console.log('page console:\n  ' + consoleLines.join('\n  '));
+clearTimeout(deadline);
+ws.close();
+cleanup();
+if (failures.length) { console.log(failures.length + ' check(s) failed'); process.exit(1); }
+console.log('all checks passed');
+process.exit(0);
