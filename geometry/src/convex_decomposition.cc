@@ -159,24 +159,28 @@ class Decomposer {
     std::vector<ConvexPolytope> out;
     // The bound of `hull`'s part of the boundary of its union with `near`, the accepted
     // pieces, the open parts and `extra`, and where it is attained.
-    auto bound = [&](const ConvexPolytope& hull, const ConvexPolytope* extra) {
+    // Candidate cuts are only ranked, at a tolerance ten times coarser.
+    CertifyOptions rank = certify;
+    rank.tolerance *= 10.0;
+    auto bound = [&](const ConvexPolytope& hull, const ConvexPolytope* extra,
+                     const CertifyOptions& how) {
       ConvexSet set = near;
       set.insert(set.end(), out.begin(), out.end());
       for (const auto& other : parts) set.push_back(other.hull);
       if (extra != nullptr) set.push_back(*extra);
       set.push_back(hull);
-      const HausdorffCertificate c = certifier.Certify(set, certify);
+      const HausdorffCertificate c = certifier.Certify(set, how);
       if (c.witness_piece + 1 == set.size() || c.piece_bounds.back() <= eps) {
         return std::make_pair(c.piece_bounds.back(), c.witness);
       }
       // The union's witness lies on another piece: `hull`'s own, from it alone.
       return std::make_pair(c.piece_bounds.back(),
-                            certifier.Certify(ConvexSet{hull}, certify).witness);
+                            certifier.Certify(ConvexSet{hull}, how).witness);
     };
     while (!parts.empty()) {
       Part part = std::move(parts.back());
       parts.pop_back();
-      const auto [error, witness] = bound(part.hull, nullptr);
+      const auto [error, witness] = bound(part.hull, nullptr, certify);
       if (error <= eps || part.depth <= 0) {
         // Fewer vertices where the bound leaves room: a reduced hull encloses the trimmed
         // one and is kept when it is within ε too (the larger reduction first).
@@ -185,7 +189,7 @@ class Decomposer {
           if (!(r > 0.0) || r > reduce || part.hull.num_vertices() <= 8) continue;
           ConvexPolytope reduced = ReduceHull(part.hull, r);
           if (reduced.num_vertices() < part.hull.num_vertices() &&
-              bound(reduced, nullptr).first <= eps) {
+              bound(reduced, nullptr, certify).first <= eps) {
             part.hull = std::move(reduced);
             break;
           }
@@ -202,7 +206,9 @@ class Decomposer {
         std::pair<int, double> score{0, 0.0};
         for (std::size_t k = 0; k < halves.size(); ++k) {
           const ConvexPolytope* sibling = halves.size() == 2 ? &halves[1 - k].hull : nullptr;
-          const double e = bound(halves[k].hull, sibling).first;
+          ConvexSet pair = {halves[k].hull};
+          if (sibling != nullptr) pair.insert(pair.begin(), *sibling);
+          const double e = certifier.Certify(pair, rank).piece_bounds.back();
           score.first += e > eps ? 1 : 0;
           score.second = std::max(score.second, e);
         }

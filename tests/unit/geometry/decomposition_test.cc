@@ -1,5 +1,6 @@
 #include "kaboum/geometry/convex_decomposition.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -11,6 +12,7 @@
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/containment.h"
 #include "kaboum/geometry/convex_hull.h"
+#include "kaboum/geometry/hausdorff_certificate.h"
 #include "kaboum/geometry/mesh_io.h"
 #include "kaboum/geometry/mesh_metrics.h"
 #include "kaboum/geometry/mesh_shapes.h"
@@ -104,6 +106,48 @@ TEST(DecompositionTest, ThickBoxInteriorIsCovered) {
   }
 }
 
+TEST(DecompositionTest, RepairReplacesOnlyThePiecesOverEpsilon) {
+  // A blob whose pipeline leaves one piece over ε: the certified result keeps every piece
+  // the certificate finds within ε as it is, replaces the others by a few pieces, is
+  // certified within ε and encloses the input's vertices and surface samples.
+  const TriangleMesh mesh = MakeBlob(3, 0.3, 9);
+  const double eps = 0.08;
+  DecompositionOptions options;
+  options.epsilon = eps;
+  options.certify = false;
+  const ConvexSet uncertified = ComputeBoundingConvexDecomposition(mesh, options);
+  CertifyOptions certify;
+  certify.tolerance = 0.1 * options.certify_tolerance * eps;
+  certify.budget = eps;
+  const HausdorffCertificate before = HausdorffCertifier(mesh).Certify(uncertified, certify);
+  ASSERT_GT(before.certified_hausdorff, eps) << "the case no longer needs a repair";
+
+  options.certify = true;
+  DecompositionStats stats;
+  const ConvexSet pieces = ComputeBoundingConvexDecomposition(mesh, options, &stats);
+  EXPECT_TRUE(stats.certified);
+  EXPECT_LE(stats.certified_hausdorff, eps);
+  std::size_t over = 0;
+  for (std::size_t i = 0; i < uncertified.size(); ++i) {
+    if (before.piece_bounds[i] > eps) {
+      ++over;
+      continue;
+    }
+    const bool kept = std::any_of(pieces.begin(), pieces.end(), [&](const ConvexPolytope& p) {
+      return p.vertices == uncertified[i].vertices;
+    });
+    EXPECT_TRUE(kept) << "piece " << i << " within eps was replaced";
+  }
+  EXPECT_EQ(stats.repaired_pieces, over);
+  EXPECT_LE(pieces.size(), uncertified.size() + 2 * over);
+  for (const auto& v : mesh.vertices) EXPECT_TRUE(InsideConvexSet(pieces, v, 1e-9));
+  std::size_t outside = 0;
+  for (const auto& p : SampleSurface(mesh, 2000, 3)) {
+    outside += InsideConvexSet(pieces, p, 1e-9) ? 0 : 1;
+  }
+  EXPECT_EQ(outside, 0u);
+}
+
 TEST(DecompositionTest, RejectsBadOptions) {
   // ε ≤ 0, bad shares and empty meshes throw InvalidArgument.
   DecompositionOptions options;
@@ -118,3 +162,4 @@ TEST(DecompositionTest, RejectsBadOptions) {
 
 }  // namespace
 }  // namespace kaboum::geometry
+
