@@ -1,6 +1,6 @@
 // Certified bounding geometry on a corpus wider than our own meshes: a generated adversarial
 // set (thin plate, needle, nested and touching shells, 1 mm and 100 m scales, slivers,
-// duplicated triangles), the meshes and
+// duplicated triangles, a double-sided sheet), the meshes and
 // robot links of ../shared/data and Debian's assimp-testmodels. For every mesh and ε (a
 // share of its diagonal) both the certified simplification and the certified decomposition
 // finish, enclose every input vertex and 10⁴ input surface samples, are certified within
@@ -11,6 +11,9 @@
 // mesh, generated and real, at ε = 0.5 %, 1 % and 3 %. KABOUM_CORPUS_ONLY=NAME runs one
 // generated mesh.
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -50,6 +53,32 @@ TriangleMesh Scaled(TriangleMesh mesh, double s) {
   return mesh;
 }
 
+// A wavy sheet over [-½, ½]² (n × n quads) seen from both sides: every triangle twice, in
+// opposite orientations (w = 0 everywhere, no inside). Coordinates are float32 values, as a
+// file gives them.
+TriangleMesh MakeDoubleSidedSheet(int n) {
+  TriangleMesh sheet;
+  for (int i = 0; i <= n; ++i) {
+    for (int j = 0; j <= n; ++j) {
+      const double x = -0.5 + static_cast<double>(i) / n;
+      const double y = -0.5 + static_cast<double>(j) / n;
+      const Eigen::Vector3d v(x, y, 0.05 * std::sin(6.0 * x) * std::cos(4.0 * y));
+      sheet.vertices.push_back(v.cast<float>().cast<double>());
+    }
+  }
+  auto id = [&](int i, int j) { return static_cast<std::uint32_t>(i * (n + 1) + j); };
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      for (const auto& t : {std::array<std::uint32_t, 3>{id(i, j), id(i + 1, j), id(i + 1, j + 1)},
+                            std::array<std::uint32_t, 3>{id(i, j), id(i + 1, j + 1), id(i, j + 1)}}) {
+        sheet.triangles.push_back(t);
+        sheet.triangles.push_back({t[0], t[2], t[1]});
+      }
+    }
+  }
+  return sheet;
+}
+
 // The generated adversarial set, repaired as LoadMesh repairs files.
 std::vector<std::pair<std::string, TriangleMesh>> Adversarial() {
   std::vector<std::pair<std::string, TriangleMesh>> out;
@@ -68,6 +97,7 @@ std::vector<std::pair<std::string, TriangleMesh>> Adversarial() {
   const auto triangles = duplicated.triangles;
   duplicated.triangles.insert(duplicated.triangles.end(), triangles.begin(), triangles.end());
   out.emplace_back("duplicated_triangles", duplicated);
+  out.emplace_back("double_sided_sheet", MakeDoubleSidedSheet(24));
   for (auto& [name, mesh] : out) RepairMesh(mesh);
   return out;
 }
