@@ -333,9 +333,6 @@ TriangleMesh RoundPieceOutward(const ConvexPolytope& piece) {
     } catch (const InvalidArgument&) {
       continue;
     }
-    // A hull thickened by ComputeConvexHull (a flat piece) has vertices that are not
-    // floats, and the file would round them back onto the flat set.
-    if (!std::all_of(hull.vertices.begin(), hull.vertices.end(), IsFloat)) break;
     bool contains = true;
     for (const auto& v : piece.vertices) {
       for (const auto& plane : hull.planes) {
@@ -348,33 +345,6 @@ TriangleMesh RoundPieceOutward(const ConvexPolytope& piece) {
     }
     // The hull's vertices are float32 values, so the file holds exactly this hull.
     if (contains) return ConvexToMesh(hull);
-  }
-  // Flat or thinner than a few float steps: every vertex is spread into the corners of a
-  // cube of half-side 4 float steps of the piece's largest coordinate, each corner rounded
-  // away from its vertex. The hull of the corners contains the piece dilated by that cube
-  // (4 steps thick on every side), a solid whose float vertices are written exactly.
-  double largest = 0.0;
-  for (const auto& v : piece.vertices) largest = std::max(largest, v.cwiseAbs().maxCoeff());
-  const float top = static_cast<float>(largest);
-  const double u = static_cast<double>(std::nextafter(top, std::numeric_limits<float>::infinity())) -
-                   static_cast<double>(top);
-  std::vector<Eigen::Vector3d> corners;
-  corners.reserve(8 * piece.vertices.size());
-  for (const auto& v : piece.vertices) {
-    for (int k = 0; k < 8; ++k) {
-      const Eigen::Vector3d s(k & 1 ? 1.0 : -1.0, k & 2 ? 1.0 : -1.0, k & 4 ? 1.0 : -1.0);
-      const Eigen::Vector3d moved = v + 4.0 * u * s;
-      Eigen::Vector3d r;
-      for (int a = 0; a < 3; ++a) r[a] = RoundFloat(moved[a], s[a]);
-      corners.push_back(r);
-    }
-  }
-  try {
-    const ConvexPolytope hull = ComputeConvexHull(corners);
-    if (std::all_of(hull.vertices.begin(), hull.vertices.end(), IsFloat)) {
-      return ConvexToMesh(hull);
-    }
-  } catch (const InvalidArgument&) {
   }
   return ConvexToMesh(piece);
 }
