@@ -3,12 +3,7 @@
 
 #include "kaboum/view/http_server.h"
 
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <fstream>
 #include <string>
@@ -16,69 +11,22 @@
 
 #include "kaboum/common/error.h"
 #include "kaboum/testing/data.h"
+#include "kaboum/testing/http.h"
 
 namespace kaboum::view {
 namespace {
 
 namespace fs = std::filesystem;
 
-// The length of a complete answer at the start of `answer` (headers and a body of its
-// Content-Length; none for HEAD), or 0 while incomplete.
-std::size_t Complete(const std::string& answer, bool head) {
-  const std::size_t end = answer.find("\r\n\r\n");
-  if (end == std::string::npos) return 0;
-  std::size_t length = 0;
-  const std::string key = "\r\nContent-Length: ";
-  const std::size_t at = answer.find(key);
-  if (at != std::string::npos && at < end && !head)
-    length = std::stoul(answer.substr(at + key.size()));
-  return answer.size() >= end + 4 + length ? end + 4 + length : 0;
-}
+using testing::HttpBody;
+using testing::HttpExchange;
+using testing::HttpGet;
+using testing::HttpStatus;
 
-// Sends `request` as it is to 127.0.0.1:port and returns the server's answer: one complete
-// response, or what came until it closed the connection (or 5 s passed without a byte).
-std::string Exchange(int port, const std::string& request) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  EXPECT_GE(fd, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  EXPECT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  std::size_t sent = 0;
-  while (sent < request.size()) {
-    const ssize_t n = ::send(fd, request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
-    if (n <= 0) break;  // the server may close early on a refused request
-    sent += static_cast<std::size_t>(n);
-  }
-  std::string answer;
-  char buffer[4096];
-  pollfd p{fd, POLLIN, 0};
-  while (::poll(&p, 1, 5000) > 0) {
-    const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
-    if (n <= 0) break;
-    answer.append(buffer, static_cast<std::size_t>(n));
-    if (Complete(answer, request.rfind("HEAD ", 0) == 0) > 0) break;
-  }
-  ::close(fd);
-  return answer;
-}
-
-int Status(const std::string& answer) {
-  // "HTTP/1.1 200 OK"
-  if (answer.size() < 12 || answer.rfind("HTTP/1.", 0) != 0) return -1;
-  return std::stoi(answer.substr(9, 3));
-}
-
-std::string Body(const std::string& answer) {
-  const std::size_t at = answer.find("\r\n\r\n");
-  return at == std::string::npos ? "" : answer.substr(at + 4);
-}
-
-std::string Get(int port, const std::string& target) {
-  return Exchange(port,
-                  "GET " + target + " HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n");
-}
+std::string Exchange(int port, const std::string& request) { return HttpExchange(port, request); }
+int Status(const std::string& answer) { return HttpStatus(answer); }
+std::string Body(const std::string& answer) { return HttpBody(answer); }
+std::string Get(int port, const std::string& target) { return HttpGet(port, target); }
 
 void WriteFile(const fs::path& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
