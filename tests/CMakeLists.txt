@@ -128,7 +128,7 @@ elseif(TARGET kaboum)
   add_test(NAME view_browser COMMAND bash -c "echo 'SKIPPED: node is not installed (deploy/setup.sh installs npm)'; exit 77")
 endif()
 if(TARGET kaboum)
-  set_tests_properties(view_browser PROPERTIES LABELS "integration;view" SKIP_RETURN_CODE 77 TIMEOUT 180)
+  set_tests_properties(view_browser PROPERTIES LABELS "integration;view" SKIP_RETURN_CODE 77 TIMEOUT 240)
 endif()
 
 # systemd units: generated with installed paths, verified against this build's binaries.

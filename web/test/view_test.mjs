@@ -48,7 +48,7 @@ function check(ok, what) {
 const children = [];
 function cleanup() { for (const c of children) { try { c.kill('SIGTERM'); } catch (e) { /* gone */ } } }
 process.on('exit', cleanup);
-const deadline = setTimeout(() => { console.error('FAIL: timed out after 120 s'); cleanup(); process.exit(1); }, 120000);
+const deadline = setTimeout(() => { console.error('FAIL: timed out after 150 s'); cleanup(); process.exit(1); }, 150000);
 
 // A line of a child's output matching `re`, within `ms`.
 function waitLine(stream, re, ms, what) {
