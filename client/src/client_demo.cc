@@ -42,6 +42,17 @@ std::string TampSceneDocument(const std::string& dir, const std::string& scene_t
   return json{{"format", "kaboum-tamp-scene/1"}, {"dir", dir}, {"scene", scene_text}}.dump();
 }
 
+std::string SceneDocumentFor(const std::string& path, const std::string& tamp_dir) {
+  std::error_code ec;
+  const fs::path file = fs::is_directory(path, ec) ? fs::path(path) / "scene.json" : fs::path(path);
+  const std::string text = ReadFile(file.string());
+  const json doc = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!doc.is_object() || doc.value("format", "") != "kaboum-scene/1") return text;
+  const std::string dir =
+      !tamp_dir.empty() ? tamp_dir : fs::weakly_canonical(fs::absolute(file), ec).parent_path().filename().string();
+  return TampSceneDocument(dir, text);
+}
+
 std::string FindScenariosDir(const std::string& data_dir) {
   std::vector<fs::path> candidates;
   if (const char* env = std::getenv("KABOUM_SCENARIOS_DIR"); env && *env) candidates.emplace_back(env);

@@ -73,7 +73,9 @@ int RunPlanCommand(const PlanCommandOptions& o) {
       std::cerr << "kaboum plan --scenario: --format " << format << " is not available (text or json)\n";
       return ToInt(ExitCode::kBadInput);
     }
-    return RunScenarioFolder(o.scenario, o.search, format == "json", o.time_limit);
+    ScenarioOutputs outputs;
+    outputs.dot = o.dot;
+    return RunScenarioFolder(o.scenario, o.search, format == "json", o.time_limit, false, true, outputs);
   }
   if (o.domain.empty() || o.problem.empty()) {
     std::cerr << "kaboum plan: needs DOMAIN PROBLEM, or --scenario DIR\n";

@@ -26,6 +26,7 @@ struct ScenarioArgs {
   bool no_validate = false;
   double time_limit = 0;
   std::string output;
+  ScenarioOutputs outputs;
 };
 
 // Runs `body` and maps an exception to its exit code (exit_guard.h).
@@ -37,7 +38,7 @@ void Guard(int* exit_code, F&& body) {
 }  // namespace
 
 int RunScenarioFolder(const std::string& dir, const std::string& search, bool json,
-                      double time_limit, bool exact, bool validate) {
+                      double time_limit, bool exact, bool validate, const ScenarioOutputs& outputs) {
   int exit_code = 0;
   Guard(&exit_code, [&] {
     tamp::ScenarioOptions options;
@@ -49,6 +50,14 @@ int RunScenarioFolder(const std::string& dir, const std::string& search, bool js
     std::cout << (json ? tamp::ScenarioReportToJson(report) + "\n"
                        : tamp::ScenarioReportToText(report));
     if (!report.solved()) return ExitCodeFor(report.result.status);
+    const auto write = [](const std::string& path, const std::string& text) {
+      if (path.empty()) return;
+      std::ofstream out(path);
+      if (!out) throw IoError("cannot write '" + path + "'");
+      out << text;
+    };
+    write(outputs.trajectories, tamp::StepTrajectoriesToJson(report.trajectories).dump(1) + "\n");
+    write(outputs.dot, tamp::PlanTreeToDotWithMotions(report.result.plan, report.trajectories));
     return ToInt((!options.validate || report.validated) ? ExitCode::kSuccess : ExitCode::kFailed);
   });
   return exit_code;
@@ -66,9 +75,12 @@ void AddScenarioCommands(CLI::App& app, int* exit_code) {
   run->add_flag("--exact", args->exact, "Exact-geometry predicates (dense FCL replay) instead of bounding volumes");
   run->add_flag("--no-validate", args->no_validate, "Skip the geometric replay and symbolic validation");
   run->add_option("--time-limit", args->time_limit, "Planning time limit in seconds (0 = none)");
+  run->add_option("--trajectories", args->outputs.trajectories,
+                  "Write each replayed step's joint trajectory (robot, joint names, times, positions) as JSON");
+  run->add_option("--dot", args->outputs.dot, "Write the plan tree as Graphviz DOT with each step's robot and motion");
   run->callback([args, exit_code] {
     *exit_code = RunScenarioFolder(args->dir, args->search, args->json, args->time_limit,
-                                   args->exact, !args->no_validate);
+                                   args->exact, !args->no_validate, args->outputs);
   });
 
   CLI::App* check = scenario->add_subcommand(

@@ -12,6 +12,7 @@
 #include "kaboum/common/error.h"
 #include "kaboum/protocol/dds_options.h"
 #include "kaboum/protocol/plan_tree.h"
+#include "kaboum/tamp/failure.h"
 
 namespace kaboum::client {
 namespace {
@@ -93,6 +94,17 @@ int WatchAndReport(Client& client, const std::string& request, const std::string
 std::optional<std::string> ReadInput(const std::string& path, int* exit_code) {
   try {
     return ReadFile(path);
+  } catch (const IoError& e) {
+    std::cerr << "kaboum: error: " << e.what() << "\n";
+    *exit_code = ToInt(ExitCode::kBadInput);
+    return std::nullopt;
+  }
+}
+
+// A scene argument (SceneDocumentFor); on failure prints why and sets exit code 2.
+std::optional<std::string> ReadSceneInput(const std::string& path, const std::string& tamp_dir, int* exit_code) {
+  try {
+    return SceneDocumentFor(path, tamp_dir);
   } catch (const IoError& e) {
     std::cerr << "kaboum: error: " << e.what() << "\n";
     *exit_code = ToInt(ExitCode::kBadInput);
@@ -189,6 +201,14 @@ void ProgressPrinter::Summary(const WatchResult& r) {
            << st.value("preprocess_s", 0.0) << " s (scene " << st.value("scene_source", "?")
            << "), planning " << st.value("plan_s", 0.0) << " s, total " << st.value("total_s", 0.0)
            << " s\n";
+      if (st.contains("failures") && st["failures"].is_array()) {
+        out_ << "  why (" << st["failures"].size() << " motion failure" << (st["failures"].size() == 1 ? "" : "s")
+             << "):\n";
+        for (const auto& f : st["failures"]) {
+          const auto failure = tamp::MotionFailureFromJson(f.dump());
+          out_ << "    " << (failure.object.empty() ? "" : failure.object + ": ") << tamp::Describe(failure) << "\n";
+        }
+      }
     } catch (const std::exception&) {
     }
   }
@@ -205,6 +225,8 @@ json WatchResultToJson(const WatchResult& r) {
               {"exit_code", ExitCodeFor(r)}};
   try {
     out["stats"] = s.stats_json.empty() ? json::object() : json::parse(s.stats_json);
+    // Why there is no plan, as the geometry tells it (tamp/failure.h objects, unchanged).
+    if (out["stats"].contains("failures")) out["failures"] = out["stats"]["failures"];
     if (r.result) out["plan"] = json::parse(r.result->plan_json);
   } catch (const json::exception&) {
   }
@@ -256,10 +278,12 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     auto a = std::make_shared<Args>();
     cmd->add_option("DOMAIN", a->domain, "domain file (.kab)")->required();
     cmd->add_option("PROBLEM", a->problem, "problem file (.kab)")->required();
-    cmd->add_option("SCENE", a->scene, "scene file (JSON), sent inline");
+    cmd->add_option("SCENE", a->scene,
+                    "scene file (JSON) sent inline; a TAMP scenario folder or scene.json is sent as a TAMP scene "
+                    "of that folder");
     cmd->add_option("--scene-hash", a->scene_hash, "a scene uploaded with `kaboum scene put`");
     cmd->add_option("--tamp-dir", a->tamp_dir,
-                    "send SCENE (a scene.json) as a TAMP scene whose folder under kaboumd's scene root is this");
+                    "the folder of SCENE (a TAMP scene.json) under kaboumd's scene root (default: its folder's name)");
     cmd->add_option("--search", a->search, "bfs|dfs|ids|gbfs|astar (default gbfs)");
     cmd->add_option("--time-limit", a->time_limit, "planning time limit in seconds");
     cmd->add_option("--id", a->id, "request id (default generated)");
@@ -273,11 +297,11 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
       const auto domain = ReadInput(a->domain, exit_code);
       const auto problem = domain ? ReadInput(a->problem, exit_code) : std::nullopt;
       const auto scene = a->scene.empty() || !problem ? std::optional<std::string>("")
-                                                      : ReadInput(a->scene, exit_code);
+                                                      : ReadSceneInput(a->scene, a->tamp_dir, exit_code);
       if (!domain || !problem || !scene) return;
       s.domain = *domain;
       s.problem = *problem;
-      s.scene_inline = a->tamp_dir.empty() || scene->empty() ? *scene : TampSceneDocument(a->tamp_dir, *scene);
+      s.scene_inline = *scene;
       s.scene_hash = a->scene_hash;
       json o = {{"search", a->search}, {"execute", !a->no_execute}, {"validate", !a->no_validate}};
       if (a->time_limit > 0) o["time_limit_s"] = a->time_limit;
@@ -378,11 +402,14 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     common->timeout_s = 30;
     auto file = std::make_shared<std::string>();
     auto hash = std::make_shared<std::string>();
+    auto tamp_dir = std::make_shared<std::string>();
     auto* put = scene->add_subcommand("put", "upload a scene (chunked) and preprocess it");
-    put->add_option("FILE", *file, "scene JSON")->required();
+    put->add_option("FILE", *file, "scene JSON, or a TAMP scenario folder / its scene.json as it is")->required();
+    put->add_option("--tamp-dir", *tamp_dir,
+                    "the folder of a TAMP scene under kaboumd's scene root (default: its folder's name)");
     common->Add(put);
-    put->callback([common, file, exit_code] {
-      const auto text = ReadInput(*file, exit_code);
+    put->callback([common, file, tamp_dir, exit_code] {
+      const auto text = ReadSceneInput(*file, *tamp_dir, exit_code);
       if (!text) return;
       Client client(common->Options());
       std::string h;

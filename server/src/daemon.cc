@@ -764,6 +764,7 @@ struct Daemon::Impl {
         SetStateLocked(e, RequestState::kFailed, "failed", out.reason, out.message);
         return;
       case PlanOutcome::Status::kNoPlan:
+        if (!out.failures.empty()) e.stats["failures"] = out.failures;
         SetStateLocked(e, RequestState::kFailed, "failed",
                        out.reason.empty() ? std::string(reason::kNoPlan) : out.reason, out.message);
         return;

@@ -15,6 +15,8 @@
 #include "kaboum/server/tamp_backend.h"
 #include "kaboum/tamp/driver_parts.h"
 #include "kaboum/tamp/externs.h"
+#include "kaboum/tamp/failure.h"
+#include "kaboum/tamp/scenario.h"
 #include "kaboum/tamp/scene_check.h"
 #include "kaboum/tamp/state_map.h"
 
@@ -305,6 +307,16 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
       out.status = PlanOutcome::Status::kNoPlan;
       out.reason = std::string(reason::kNoPlan);
       out.message = "the planner proved that no contingent plan exists";
+      // A TAMP task: say what the geometry rules out (from the initial state only: after a
+      // replan, objects are no longer where the scene puts them).
+      if (world && !history) {
+        const tamp::NoPlanExplanation why = tamp::ExplainNoPlan(*world);
+        for (const auto& f : why.failures) out.failures.push_back(json::parse(tamp::MotionFailureToJson(f)));
+        if (!why.failures.empty()) {
+          out.message = why.summary + "; " + why.failures.front().object + ": " + tamp::Describe(why.failures.front());
+          if (why.failures.size() > 1) out.message += " (" + std::to_string(why.failures.size() - 1) + " more in stats.failures)";
+        }
+      }
       return out;
     case planner::PlanStatus::kCancelled:
       out.status = PlanOutcome::Status::kCancelled;

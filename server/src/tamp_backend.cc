@@ -15,6 +15,7 @@
 #include "kaboum/common/error.h"
 #include "kaboum/common/hash.h"
 #include "kaboum/tamp/scene.h"
+#include "kaboum/tamp/trajectory_export.h"
 
 namespace kaboum::server {
 namespace {
@@ -22,10 +23,10 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Simulated joint limits of TAMP robots: the URDF's velocity limits; these where a joint
-// has none (URDF gives no acceleration limits).
-constexpr double kSimMaxVelocity = 2.0;      // rad/s or m/s
-constexpr double kSimMaxAcceleration = 4.0;  // rad/s² or m/s²
+// Simulated joint limits of TAMP robots: the URDF's velocity limits, tamp's defaults where
+// a joint has none (URDF gives no acceleration limits), as the offline trajectory export.
+constexpr double kSimMaxVelocity = tamp::kDefaultMaxVelocity;
+constexpr double kSimMaxAcceleration = tamp::kDefaultMaxAcceleration;
 
 fs::path Canonical(const fs::path& p) {
   std::error_code ec;

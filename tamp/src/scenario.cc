@@ -1,5 +1,6 @@
 #include "kaboum/tamp/scenario.h"
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <map>
@@ -106,6 +107,38 @@ ReplayResult ReplayPlan(const World& world, const planner::Task& /*task*/, const
   return replayer.Run();
 }
 
+NoPlanExplanation ExplainNoPlan(const World& world) {
+  NoPlanExplanation out;
+  std::string unpickable;
+  for (const auto& o : world.scene().objects) {
+    bool any = false;
+    std::vector<MotionFailure> why;
+    for (int r = 0; r < world.num_robots() && !any; ++r) {
+      const auto m = world.PickMotion(r, o.type, o.X_WO);
+      any = m && !world.MotionHitsEnvironment(*m);
+      if (!any) why.push_back(m ? world.CollisionFailure(*m, "the pick motion of " + o.name) : m.error());
+    }
+    if (any) continue;
+    unpickable += (unpickable.empty() ? "" : ", ") + o.name;
+    for (auto& f : why) {
+      f.object = o.name;
+      out.failures.push_back(std::move(f));
+    }
+  }
+  if (unpickable.empty()) return out;
+  // The most informative first: a collision that names what was hit, then a reach with
+  // its distance or joint, then the rest (stable, so robots keep the scene's order).
+  const auto rank = [](const MotionFailure& f) {
+    if (f.kind == MotionFailure::Kind::kCollision && !f.body.empty()) return 0;
+    if (f.distance_m || !f.joint.empty()) return 1;
+    return 2;
+  };
+  std::stable_sort(out.failures.begin(), out.failures.end(),
+                   [&](const MotionFailure& a, const MotionFailure& b) { return rank(a) < rank(b); });
+  out.summary = "no robot can pick: " + unpickable;
+  return out;
+}
+
 ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptions& options) {
   ScenarioReport report;
   report.name = dir.filename().string();
@@ -146,23 +179,9 @@ ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptio
   if (!report.solved()) {
     std::string reason = "no plan: " + std::string(planner::ToString(report.result.status));
     if (!report.result.limit.empty()) reason += " (limit: " + report.result.limit + ")";
-    std::string unreachable;
-    for (const auto& o : world->scene().objects) {
-      bool any = false;
-      std::vector<MotionFailure> why;
-      for (int r = 0; r < world->num_robots() && !any; ++r) {
-        const auto m = world->PickMotion(r, o.type, o.X_WO);
-        any = m && !world->MotionHitsEnvironment(*m);
-        if (!any) why.push_back(m ? world->CollisionFailure(*m, "the pick motion of " + o.name) : m.error());
-      }
-      if (any) continue;
-      unreachable += (unreachable.empty() ? "" : ", ") + o.name;
-      for (auto& f : why) {
-        f.object = o.name;
-        report.no_plan_failures.push_back(std::move(f));
-      }
-    }
-    if (!unreachable.empty()) reason += "; no robot can pick: " + unreachable;
+    NoPlanExplanation why = ExplainNoPlan(*world);
+    report.no_plan_failures = std::move(why.failures);
+    if (!why.summary.empty()) reason += "; " + why.summary;
     report.no_plan_reason = reason;
     return report;
   }
@@ -170,7 +189,8 @@ ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptio
   report.branches = report.result.plan.num_leaves();
   if (options.validate) {
     report.replay = stateful ? ReplayStatePlan(*world, *states, task, report.result.plan, registry)
-                             : ReplayPlan(*world, task, report.result.plan);
+                             : ReplayPlan(*world, task, report.result.plan, &report.replayed);
+    report.trajectories = StepTrajectories(*world, report.result.plan, report.replayed);
     const planner::ValidationResult v = planner::ValidatePlan(task, report.result.plan, registry);
     report.validation_error = v.valid ? "" : v.error;
     report.validated = report.replay.valid && v.valid;
@@ -216,6 +236,8 @@ std::string ScenarioReportToJson(const ScenarioReport& r) {
                      {"symbolic_error", r.validation_error}};
   if (r.replay.failure) j["validation"]["replay_failure"] = nlohmann::json::parse(MotionFailureToJson(*r.replay.failure));
   if (r.solved()) j["plan"] = nlohmann::json::parse(planner::PlanTreeToJson(r.result.plan));
+  // Each replayed step's joint waypoints and their times (trajectory_export.h).
+  if (r.solved()) j["steps"] = StepTrajectoriesToJson(r.trajectories);
   return j.dump(2);
 }
 

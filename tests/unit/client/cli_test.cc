@@ -2,6 +2,7 @@
 // failure, 2 bad input/usage), readable output, --json and --dot exports.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -9,6 +10,10 @@
 
 #include "cli_test_util.h"
 #include "kaboum/client/cli.h"
+#include "kaboum/client/client.h"
+#include "kaboum/common/error.h"
+#include "kaboum/tamp/scene.h"
+#include "kaboum/tamp/world.h"
 #include "kaboum/testing/data.h"
 
 namespace kaboum::client {
@@ -106,6 +111,81 @@ TEST(CliTest, PlanScenarioRunsEndToEnd) {
   ASSERT_EQ(RunKaboum({"plan", "--scenario", dir}, &out), 0) << out;
   EXPECT_NE(out.find("remove("), std::string::npos) << out;
   EXPECT_EQ(RunKaboum({"plan"}), 2);
+}
+
+std::string Scenario(const std::string& name) { return (kaboum::testing::SourceDir() / "scenarios" / name).string(); }
+
+// `kaboum plan --scenario DIR --dot FILE` writes the TAMP plan tree with each moving step's
+// robot and motion summary (waypoints, duration).
+TEST(CliTest, PlanScenarioWritesDotWithMotions) {
+  kaboum::testing::TempDir dir;
+  const std::string dot = (dir.path() / "plan.dot").string();
+  std::string out;
+  ASSERT_EQ(RunKaboum({"plan", "--scenario", Scenario("bartender"), "--dot", dot}, &out), 0) << out;
+  const std::string text = ReadFile(dot);
+  EXPECT_EQ(text.rfind("digraph plan {", 0), 0u) << text;
+  EXPECT_NE(text.find("pickUp("), std::string::npos) << text;
+  EXPECT_NE(text.find("\\nrobotright: "), std::string::npos) << text;
+  EXPECT_NE(text.find(" waypoints, "), std::string::npos) << text;
+  EXPECT_NE(text.find("doublecircle"), std::string::npos) << text;
+}
+
+// `kaboum scenario run DIR --trajectories FILE` writes one entry per replayed step (robot,
+// joint names, times, positions) and `--json` carries the same steps; every segment keeps
+// within the robot's velocity limits for the quintic rest-to-rest profile (peak speed
+// 1.875 Δ/T), the first position is the robot's home, and times never decrease.
+TEST(CliTest, ScenarioRunExportsTimedTrajectories) {
+  kaboum::testing::TempDir dir;
+  const std::string file = (dir.path() / "trajectories.json").string();
+  std::string out;
+  ASSERT_EQ(RunKaboum({"scenario", "run", Scenario("bartender"), "--json", "--trajectories", file}, &out), 0) << out;
+  const nlohmann::json steps = nlohmann::json::parse(ReadFile(file));
+  const nlohmann::json report = nlohmann::json::parse(out);
+  ASSERT_TRUE(steps.is_array());
+  ASSERT_FALSE(steps.empty());
+  EXPECT_EQ(report["steps"], steps);
+  const tamp::World world(tamp::LoadScene(Scenario("bartender") + "/scene.json"));
+  for (const auto& s : steps) {
+    const int r = world.FindRobot(s["robot"].get<std::string>());
+    ASSERT_GE(r, 0) << s["robot"];
+    const auto& times = s["times"];
+    const auto& q = s["positions"];
+    ASSERT_EQ(times.size(), q.size());
+    ASSERT_EQ(s["joints"].size(), static_cast<std::size_t>(world.robot(r).num_dofs()));
+    EXPECT_NE(s["action"].get<std::string>().find('('), std::string::npos);
+    const Eigen::VectorXd& v = world.robot(r).velocity_limits();
+    for (std::size_t i = 1; i < q.size(); ++i) {
+      const double T = times[i].get<double>() - times[i - 1].get<double>();
+      ASSERT_GE(T, 0.0);
+      for (std::size_t j = 0; j < q[i].size(); ++j) {
+        const double delta = std::abs(q[i][j].get<double>() - q[i - 1][j].get<double>());
+        const double limit = std::isfinite(v[static_cast<Eigen::Index>(j)]) ? v[static_cast<Eigen::Index>(j)] : 2.0;
+        if (delta > 1e-12) {
+          EXPECT_LE(1.875 * delta / T, limit * (1 + 1e-9)) << s["action"] << " segment " << i;
+        }
+      }
+    }
+  }
+  const auto& home = world.home(world.FindRobot(steps[0]["robot"].get<std::string>()));
+  for (Eigen::Index j = 0; j < home.size(); ++j)
+    EXPECT_NEAR(steps[0]["positions"][0][static_cast<std::size_t>(j)].get<double>(), home[j], 1e-9);
+}
+
+// `kaboum scene put` / `submit` take a TAMP scenario folder or its scene.json as it is: the
+// document sent wraps the scene text verbatim with the folder's name; a fact-table scene
+// is sent unchanged.
+TEST(CliTest, SceneDocumentForWrapsTampScenesOnly) {
+  const std::string text = ReadFile(Scenario("bartender") + "/scene.json");
+  for (const std::string& path : {Scenario("bartender"), Scenario("bartender") + "/scene.json"}) {
+    const nlohmann::json doc = nlohmann::json::parse(SceneDocumentFor(path));
+    EXPECT_EQ(doc["format"], "kaboum-tamp-scene/1") << path;
+    EXPECT_EQ(doc["dir"], "bartender") << path;
+    EXPECT_EQ(doc["scene"], text) << path;
+  }
+  EXPECT_EQ(nlohmann::json::parse(SceneDocumentFor(Scenario("bartender"), "cells/bar"))["dir"], "cells/bar");
+  const std::string facts = (kaboum::testing::SourceDir() / "data/demo/bartender.scene.json").string();
+  EXPECT_EQ(SceneDocumentFor(facts), ReadFile(facts));
+  EXPECT_THROW(SceneDocumentFor("/nonexistent/scene.json"), IoError);
 }
 
 // `kaboum robot check` on the committed UR-like arm: a readable report, --json with the

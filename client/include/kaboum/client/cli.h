@@ -44,8 +44,16 @@ std::string FindWebDir();
 /// offline; shared by `kaboum scenario run DIR` and `kaboum plan --scenario DIR`.
 /// Returns the exit code (kSuccess solved and validated, kFailed invalid plan, kUnsolvable,
 /// kLimitReached, kBadInput). Never throws.
+/// Where RunScenarioFolder also writes its plan: the replayed steps' timed joint
+/// trajectories as JSON (tamp::StepTrajectoriesToJson) and the plan tree as Graphviz DOT
+/// with each step's robot and motion summary; empty: not written.
+struct ScenarioOutputs {
+  std::string trajectories;
+  std::string dot;
+};
 int RunScenarioFolder(const std::string& dir, const std::string& search, bool json,
-                      double time_limit, bool exact = false, bool validate = true);
+                      double time_limit, bool exact = false, bool validate = true,
+                      const ScenarioOutputs& outputs = {});
 
 /// Runs the CLI on argv; returns the process exit code. Never throws.
 int RunCli(int argc, char** argv);

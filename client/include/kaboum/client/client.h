@@ -164,6 +164,12 @@ struct DemoScenario {
 /// A TAMP scene document ("kaboum-tamp-scene/1", docs/system.md) carrying `scene_text`
 /// (a scene.json) verbatim; `dir` names its folder under the daemon's first scene root.
 std::string TampSceneDocument(const std::string& dir, const std::string& scene_text);
+/// The scene document to send for `path`: a TAMP scenario folder (its scene.json) or a
+/// TAMP scene.json (`"format": "kaboum-scene/1"`) becomes TampSceneDocument(dir, text) with
+/// `dir` = `tamp_dir`, or (empty) the name of the folder holding the scene.json (kaboumd
+/// resolves it under its first scene root); any other file (a fact-table scene, a
+/// document already wrapped) is sent as it is. Throws IoError if the file cannot be read.
+std::string SceneDocumentFor(const std::string& path, const std::string& tamp_dir = "");
 /// The scenarios folder: $KABOUM_SCENARIOS_DIR, else "scenarios" beside `data_dir`.
 /// Empty if neither holds bartender/scene.json.
 std::string FindScenariosDir(const std::string& data_dir);

@@ -71,6 +71,10 @@ struct PlanOutcome {
   /// kSolved on a TAMP scene: driver parts of the motion steps by node id
   /// (tamp::MotionsForPlan, kaboum/tamp/driver_parts.h); the daemon attaches them to the branches.
   nlohmann::json motions = nlohmann::json::object();
+  /// kNoPlan on a TAMP scene: why, as the geometry tells it (tamp::ExplainNoPlan), one
+  /// tamp::MotionFailureToJson object per robot and object, the most informative first.
+  /// The daemon publishes them unchanged as the status's stats "failures".
+  nlohmann::json failures = nlohmann::json::array();
 };
 
 /// Whether an executed branch reached the task's goal in the world the executor reports.

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "kaboum/planner/planner.h"
+#include "kaboum/tamp/trajectory_export.h"
 #include "kaboum/tamp/world.h"
 
 namespace kaboum::tamp {
@@ -46,6 +47,23 @@ struct ReplayedAction {
 ReplayResult ReplayPlan(const World& world, const planner::Task& task, const planner::PlanTree& plan,
                         std::vector<ReplayedAction>* record = nullptr);
 
+/// What the geometry says about a task without a plan.
+struct NoPlanExplanation {
+  /// "no robot can pick: part0, part1", or empty when every object can be picked.
+  std::string summary;
+  /// For every object no robot can pick at its initial pose, each robot's failure
+  /// (`object` is the object's name), the most informative first: a collision naming the
+  /// body it hits, then a reach with its distance or joint, then the rest.
+  std::vector<MotionFailure> failures;
+};
+
+/// Why no plan exists, as far as the geometry can tell without the search: the objects
+/// that no robot can pick at its initial pose (the pick motion exists and is clear of the
+/// statics and the other robots at home, as the externs' robot choice) and each robot's
+/// reason. The offline run (ScenarioReport::no_plan_failures) and the daemon's status
+/// both report it. Cost: one pick motion and its collision check per object and robot.
+NoPlanExplanation ExplainNoPlan(const World& world);
+
 /// Options of RunScenario.
 struct ScenarioOptions {
   planner::SearchOptions search;   ///< default: greedy best-first, no limits
@@ -74,6 +92,11 @@ struct ScenarioReport {
   std::size_t actions = 0;
   std::size_t branches = 0;
   ReplayResult replay;
+  /// The replay's record (ReplayPlan): each replayed bound plan node once with its robot
+  /// and motions (empty for a stateful domain and without validation).
+  std::vector<ReplayedAction> replayed;
+  /// `replayed` as timed joint trajectories, one per step and robot (trajectory_export.h).
+  std::vector<StepTrajectory> trajectories;
   std::string validation_error;     ///< from planner::ValidatePlan, empty if valid
   bool validated = false;
   /// For a run without a plan: why (status and the objects no robot can pick).
