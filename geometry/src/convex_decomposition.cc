@@ -310,7 +310,16 @@ class Decomposer {
     if (found != corner_inside_.end()) return found->second;
     bool inside = false;
     bool exact = false;
-    if (fast_corners_) inside = winding_.Inside(corner, &exact);
+    if (!winding_.closed()) {
+      // An open mesh has no inside: its winding number varies continuously and is ≈ ½ on
+      // both sides of a sheet, so a corner next to a sheet or bowl taken as inside makes a
+      // thick piece far from the surface, split without end. Only corners deep in a nearly
+      // closed body (w ≥ 0.9, e.g. inside a link with a small hole) are kept.
+      inside = WindingNumber(mesh_, corner) >= 0.9;
+      exact = true;
+    } else if (fast_corners_) {
+      inside = winding_.Inside(corner, &exact);
+    }
     if (!exact) inside = InsideMesh(mesh_, corner);
     corner_inside_.emplace(key, inside);
     return inside;

@@ -1,6 +1,6 @@
 // Certified bounding geometry on a corpus wider than our own meshes: a generated adversarial
 // set (thin plate, needle, nested and touching shells, 1 mm and 100 m scales, slivers,
-// duplicated triangles, a double-sided sheet), the meshes and
+// duplicated triangles, open and double-sided sheets, an open hemisphere), the meshes and
 // robot links of ../shared/data and Debian's assimp-testmodels. For every mesh and ε (a
 // share of its diagonal) both the certified simplification and the certified decomposition
 // finish, enclose every input vertex and 10⁴ input surface samples, are certified within
@@ -53,10 +53,10 @@ TriangleMesh Scaled(TriangleMesh mesh, double s) {
   return mesh;
 }
 
-// A wavy sheet over [-½, ½]² (n × n quads) seen from both sides: every triangle twice, in
-// opposite orientations (w = 0 everywhere, no inside). Coordinates are float32 values, as a
-// file gives them.
-TriangleMesh MakeDoubleSidedSheet(int n) {
+// A wavy open sheet over [-½, ½]² (n × n quads); `both_sides` adds every triangle again in
+// the opposite orientation (w = 0 everywhere, no inside). Coordinates are float32 values, as
+// a file gives them.
+TriangleMesh MakeSheet(int n, bool both_sides) {
   TriangleMesh sheet;
   for (int i = 0; i <= n; ++i) {
     for (int j = 0; j <= n; ++j) {
@@ -72,7 +72,7 @@ TriangleMesh MakeDoubleSidedSheet(int n) {
       for (const auto& t : {std::array<std::uint32_t, 3>{id(i, j), id(i + 1, j), id(i + 1, j + 1)},
                             std::array<std::uint32_t, 3>{id(i, j), id(i + 1, j + 1), id(i, j + 1)}}) {
         sheet.triangles.push_back(t);
-        sheet.triangles.push_back({t[0], t[2], t[1]});
+        if (both_sides) sheet.triangles.push_back({t[0], t[2], t[1]});
       }
     }
   }
@@ -97,7 +97,18 @@ std::vector<std::pair<std::string, TriangleMesh>> Adversarial() {
   const auto triangles = duplicated.triangles;
   duplicated.triangles.insert(duplicated.triangles.end(), triangles.begin(), triangles.end());
   out.emplace_back("duplicated_triangles", duplicated);
-  out.emplace_back("double_sided_sheet", MakeDoubleSidedSheet(24));
+  out.emplace_back("open_sheet", MakeSheet(24, false));
+  out.emplace_back("double_sided_sheet", MakeSheet(24, true));
+  // The upper half of a sphere: a bowl whose winding number is ½ … 0.85 inside, no solid.
+  const TriangleMesh sphere = MakeIcosphere(1.0, 3);
+  TriangleMesh bowl;
+  for (const auto& v : sphere.vertices) bowl.vertices.push_back(v.cast<float>().cast<double>());
+  for (const auto& t : sphere.triangles) {
+    if (sphere.vertices[t[0]].z() + sphere.vertices[t[1]].z() + sphere.vertices[t[2]].z() > 0.0) {
+      bowl.triangles.push_back(t);
+    }
+  }
+  out.emplace_back("open_hemisphere", bowl);
   for (auto& [name, mesh] : out) RepairMesh(mesh);
   return out;
 }
