@@ -6,8 +6,8 @@ set -euo pipefail
 PACKAGES=(
   # toolchain
   build-essential cmake ninja-build pkg-config git ccache ca-certificates
-  # formatting check in CI (.ci/check_format.sh, .clang-format)
-  clang-format
+  # formatting and lint checks in CI (.ci/check_format.sh, .clang-format; .ci/check_tidy.sh, .clang-tidy)
+  clang-format clang-tidy
   # design card
   libeigen3-dev libfcl-dev libccd-dev libassimp-dev liburdfdom-dev libtinyxml-dev
   cyclonedds-dev cyclonedds-tools libddsc0debian

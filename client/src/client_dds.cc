@@ -132,7 +132,7 @@ std::string Client::PutScene(const std::string& text, std::chrono::milliseconds 
                                                       protocol::kChunkBytes);
   ContentHasher hasher;
   hasher.Add(text);
-  const std::string hash = hasher.hex();
+  std::string hash = hasher.hex();
   for (std::size_t i = 0; i < n; ++i) {
     protocol::SceneChunk c;
     c.scene_hash = hash;

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -23,7 +24,7 @@ using protocol::StepState;
 
 std::string Bar(double p, int width = 24) {
   p = std::clamp(p, 0.0, 1.0);
-  const int filled = static_cast<int>(p * width + 0.5);
+  const int filled = static_cast<int>(std::lround(p * width));
   return "[" + std::string(static_cast<std::size_t>(filled), '#') +
          std::string(static_cast<std::size_t>(width - filled), '.') + "]";
 }
@@ -159,7 +160,7 @@ WatchCallbacks ProgressPrinter::callbacks() {
     if (live_) {
       if (!open_line_.empty() && open_line_ != e.node_id) out_ << "\n";
       out_ << "\r[exec]   " << Bar(e.progress) << " " << std::setw(3)
-           << static_cast<int>(e.progress * 100 + 0.5) << "% " << e.action;
+           << static_cast<int>(std::lround(e.progress * 100)) << "% " << e.action;
       if (e.state == StepState::kSucceeded || e.state == StepState::kFailed) {
         out_ << (e.state == StepState::kSucceeded ? "  ok" : "  FAILED");
         if (!e.message.empty()) out_ << "  " << e.message;

@@ -364,9 +364,9 @@ inline ContractionPoint Optimise(const Problem& p, const Plane* planes, int k, d
 // Lower bound of the constrained optimum: the unconstrained quadric minimum. It ignores the
 // planes, so it stays a lower bound when a neighbour's contraction changes the star
 // (only a change of an endpoint's quadric, which re-pushes the edge, invalidates it).
-// Keys that include the star planes (worst single violated plane) were measured: 2.6
-// instead of 5.6 evaluations per contraction on igea, but the contraction order they
-// give grew the UR5 ε = 0.01 decomposition from 38 to 49 pieces (docs/geometry.md).
+// A key that also counts the star planes (the worst single violated plane) is tighter and
+// saves evaluations, but the contraction order it gives leaves coarser bounding meshes that
+// decompose into more convex pieces, so the plain quadric minimum is the key.
 inline double QuadricMinimum(const Problem& p) {
   Cholesky3 L;
   if (!L.Factor(p.A)) return 0.0;

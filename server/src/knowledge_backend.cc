@@ -281,7 +281,7 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   }
   planner::PlanResult result;
   try {
-    result = planner::Plan(task, externs, options, stop);
+    result = planner::Plan(task, externs, options, std::move(stop));
   } catch (const Error& e) {
     return Bad(reason::kBadScene, std::string("planning failed on the scene's externs: ") + e.what());
   }

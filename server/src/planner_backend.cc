@@ -55,7 +55,8 @@ RequestOptions ParseRequestOptions(const std::string& text) {
 }
 
 PlanOutcome PlannerBackend::Replan(const PlanJob&, const std::vector<ExecutedStep>&,
-                                   const std::string&, std::stop_token) {
+                                   const std::string&,
+                                   std::stop_token /*stop*/) {  // NOLINT(performance-unnecessary-value-param): the interface takes it by value
   PlanOutcome out;
   out.status = PlanOutcome::Status::kNoPlan;
   out.reason = std::string(protocol::reason::kExecutionFailed);

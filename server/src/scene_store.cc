@@ -224,7 +224,7 @@ std::optional<SceneLookup> SceneStore::Lookup(const std::string& hash, const std
       // Another lookup is preprocessing this scene: wait for it (its exception is ours).
       auto pending = it->second;
       lock.unlock();
-      auto scene = pending.get();
+      const auto& scene = pending.get();
       if (!scene) return text ? Lookup(hash, text) : std::nullopt;  // it was a by-hash miss
       ++memory_hits_;
       return SceneLookup{scene, SceneSource::kMemory, 0.0};

@@ -296,7 +296,7 @@ class StateLibrary {
     for (int other = 0; other < world_->num_robots(); ++other)
       if (other != r) query.others.push_back({other, s.q[static_cast<std::size_t>(other)], HeldOf(*world_, s, other)});
     auto planned = world_->PlanTransitMotion(query);
-    return planned ? std::move(planned.value()) : direct;
+    return planned ? planned.value() : direct;
   }
 
   planner::ExternValue Move(Args a) const {

@@ -289,15 +289,16 @@ void ExpectAssembledAtTheirSceneOffsets(const std::string& dir, const json& worl
   std::map<std::string, std::string> type;
   for (const auto& o : scene["objects"]) type[o["name"]] = o["type"];
   std::size_t assembled = 0;
-  for (const auto& [name, o] : world["objects"].items()) {
-    const std::string parent = o.value("assembled_into", "");
+  for (const auto& item : world["objects"].items()) {
+    const std::string& name = item.key();
+    const std::string parent = item.value().value("assembled_into", "");
     if (parent.empty()) continue;
     ++assembled;
     const auto a = std::find_if(scene["assemblies"].begin(), scene["assemblies"].end(), [&](const json& x) {
       return x["parent_type"] == type[parent] && x["child_type"] == type[name];
     });
     ASSERT_NE(a, scene["assemblies"].end()) << name << " in " << parent;
-    const auto p = o["position"].get<std::vector<double>>();
+    const auto p = item.value()["position"].get<std::vector<double>>();
     const auto q = world["objects"][parent]["position"].get<std::vector<double>>();
     const auto offset = (*a)["X_PC"]["xyz"].get<std::vector<double>>();
     for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(p[k] - q[k], offset[k], 1e-6) << name << " in " << parent << " axis " << k;

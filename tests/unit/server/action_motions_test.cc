@@ -93,7 +93,7 @@ const json* PartsOf(const json& motions, std::size_t index) {
 TEST(ActionMotionsCore, ExternsReplayAndDaemonPartsAgreeOnEveryScenario) {
   std::size_t scenarios = 0;
   for (const auto& entry : fs::directory_iterator(Scenarios())) {
-    const fs::path dir = entry.path();
+    const fs::path& dir = entry.path();
     if (!fs::exists(dir / "scene.json") || !fs::exists(dir / "domain.kab")) continue;
     SCOPED_TRACE(dir.filename().string());
     ++scenarios;

@@ -223,7 +223,7 @@ TEST(Journal, CompactsWhileRunningAndStaysBounded) {
     ASSERT_EQ(bytes, j.file_bytes()) << "after record " << i;
     largest = std::max(largest, bytes);
     // A pending request's records are under 300 bytes and at most 8 are pending.
-    ASSERT_LE(bytes, std::max<std::uint64_t>(4096, 2 * 8 * 300) + 300) << "after record " << i;
+    ASSERT_LE(bytes, std::max<std::uint64_t>(4096, std::uint64_t{2} * 8 * 300) + 300) << "after record " << i;
     if (i % 997 == 0) {
       ASSERT_EQ(PendingIn(path), seq.PendingAfter(i + 1)) << "after record " << i;
     }
@@ -387,7 +387,7 @@ class DaemonTest : public ::testing::Test {
   void SetUp() override {
     config_.dds.domain_id = static_cast<std::uint32_t>(1 + ::getpid() % 99);
     config_.dds.xml = protocol::LoopbackXml("unit-server-" + std::to_string(::getpid()), protocol::DdsRole::kService, 8);
-    config_.limits.max_payload_bytes = 64 * 1024;
+    config_.limits.max_payload_bytes = std::size_t{64} * 1024;
     config_.state_dir = state_.path();
     config_.limits.log_level = "off";
     StartDaemon();
@@ -627,7 +627,7 @@ TEST_F(DaemonTest, JournaledRequestsBypassQueueCapacityNewOnesDoNot) {
 
 // Bad input case: an oversized payload gets reason payload_too_large; the daemon goes on.
 TEST_F(DaemonTest, RejectsOversizedPayloadAndKeepsServing) {
-  Submit("big", std::string(100 * 1024, 'x'));
+  Submit("big", std::string(std::size_t{100} * 1024, 'x'));
   const auto s = AwaitTerminal("big");
   EXPECT_EQ(s.state, RequestState::kRejected);
   EXPECT_EQ(s.reason, protocol::reason::kPayloadTooLarge);

@@ -21,18 +21,17 @@ namespace kaboum::internal {
 }  // namespace kaboum::internal
 
 /// Checks `cond` in every build type; on failure throws kaboum::InternalError.
-#define KABOUM_DEMAND(cond)                                                  \
-  do {                                                                       \
+#define KABOUM_DEMAND(cond)                                                       \
+  do {                                                                            \
     if (!(cond)) ::kaboum::internal::DemandFailed(#cond, __FILE__, __LINE__, {}); \
   } while (false)
 
 /// Like KABOUM_DEMAND, with a message (anything streamable into std::ostream).
-#define KABOUM_DEMAND_MSG(cond, msg)                                          \
-  do {                                                                        \
-    if (!(cond)) {                                                            \
-      std::ostringstream kaboum_demand_out_;                                  \
-      kaboum_demand_out_ << msg;                                              \
-      ::kaboum::internal::DemandFailed(#cond, __FILE__, __LINE__,             \
-                                       kaboum_demand_out_.str());             \
-    }                                                                         \
+#define KABOUM_DEMAND_MSG(cond, msg)                                                         \
+  do {                                                                                       \
+    if (!(cond)) {                                                                           \
+      std::ostringstream kaboum_demand_out_;                                                 \
+      kaboum_demand_out_ << msg; /* NOLINT(bugprone-macro-parentheses): a << chain */        \
+      ::kaboum::internal::DemandFailed(#cond, __FILE__, __LINE__, kaboum_demand_out_.str()); \
+    }                                                                                        \
   } while (false)

@@ -10,11 +10,12 @@
 /// | kaboum/command           | Command         | kCommand                              |
 /// | kaboum/sensing           | SensingUpdate   | kCommand                              |
 /// | kaboum/reply             | Reply           | kStream   (reliable, transient local, keep all) |
-/// | kaboum/plan_status       | PlanStatus      | kState    (reliable, transient local, last value per key) |
-/// | kaboum/execution_status  | ExecutionStatus | kStateLive (kState + liveliness lease: the daemon notices a lost executor) |
-/// | kaboum/plan_result       | PlanResult      | kStream                               |
-/// | kaboum/plan_branch       | PlanBranch      | kBranch   (kStream + liveliness lease: the executor stops when the daemon disappears) |
-/// | kaboum/scene_chunk       | SceneChunk      | kStream                               |
+/// | kaboum/plan_status       | PlanStatus      | kState    (reliable, transient local, last value
+/// per key) | | kaboum/execution_status  | ExecutionStatus | kStateLive (kState + liveliness lease:
+/// the daemon notices a lost executor) | | kaboum/plan_result       | PlanResult      | kStream |
+/// | kaboum/plan_branch       | PlanBranch      | kBranch   (kStream + liveliness lease: the
+/// executor stops when the daemon disappears) | | kaboum/scene_chunk       | SceneChunk      |
+/// kStream                               |
 
 #include <cstdint>
 #include <string>
@@ -36,10 +37,10 @@ inline constexpr const char* kSceneChunk = "kaboum/scene_chunk";
 
 /// How a topic's samples travel (see the table above).
 enum class QosProfile {
-  kCommand,  ///< RELIABLE, VOLATILE, KEEP_ALL: each sample is an order to act once
-  kState,    ///< RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: late joiners see current state
-  kStream,   ///< RELIABLE, TRANSIENT_LOCAL, KEEP_ALL: late joiners see the whole stream
-  kBranch,   ///< kStream + AUTOMATIC liveliness with kLivelinessLeaseMs
+  kCommand,    ///< RELIABLE, VOLATILE, KEEP_ALL: each sample is an order to act once
+  kState,      ///< RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: late joiners see current state
+  kStream,     ///< RELIABLE, TRANSIENT_LOCAL, KEEP_ALL: late joiners see the whole stream
+  kBranch,     ///< kStream + AUTOMATIC liveliness with kLivelinessLeaseMs
   kStateLive,  ///< kState + AUTOMATIC liveliness with kLivelinessLeaseMs
 };
 
@@ -49,7 +50,7 @@ enum class QosProfile {
 inline constexpr std::int64_t kLivelinessLeaseMs = 1000;
 
 /// Payloads larger than this travel as SceneChunk samples of at most this many bytes.
-inline constexpr std::size_t kChunkBytes = 64 * 1024;
+inline constexpr std::size_t kChunkBytes = std::size_t{64} * 1024;
 
 /// Which DDS domain a process joins and how Cyclone DDS is configured.
 struct DdsConfig {
