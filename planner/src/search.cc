@@ -1,7 +1,5 @@
 #include "kaboum/planner/search.h"
 
-#include <chrono>
-
 #include "kaboum/common/check.h"
 #include "search_internal.h"
 
@@ -108,8 +106,7 @@ PlanResult Run(const Task& task, const ExternRegistry& externs, const SearchOpti
     result.limit = s.limit;
     result.plan = {};
   }
-  ctx.stats.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - ctx.start).count();
+  ctx.stats.seconds = ctx.termination.elapsed_seconds();
   ctx.stats.externs = ctx.eval.extern_stats();
   result.statistics = ctx.stats;
   return result;

@@ -1,8 +1,6 @@
 // The state shared by the search engines: successor moves (actions and pending sensing
 // branches), goal test, limits and the lazily built heuristic.
 
-#include <chrono>
-#include <cmath>
 #include <functional>
 
 #include "search_internal.h"
@@ -11,33 +9,19 @@ namespace kaboum::planner::internal {
 
 SearchContext::SearchContext(const Task& task, const ExternRegistry& externs,
                              const SearchOptions& options, std::stop_token stop)
-    : model(task),
-      eval(model, externs),
-      options(options),
-      stop(std::move(stop)),
-      start(std::chrono::steady_clock::now()) {}
+    : model(task), eval(model, externs), options(options), termination(options, std::move(stop)) {}
 
 SearchEngine::SearchEngine(SearchContext& c)
     : model_(c.model),
       eval_(c.eval),
       options_(c.options),
-      stop_(c.stop),
-      start_(c.start),
+      termination_(c.termination),
       stats_(c.stats),
       memory_(c.memory),
       heuristic_(c.heuristic) {}
 
 void SearchEngine::CheckLimits() {
-  if (stop_.stop_requested()) throw Stop{PlanStatus::kCancelled, {}};
-  if (options_.max_expansions && stats_.expansions >= options_.max_expansions)
-    throw Stop{PlanStatus::kLimitReached, "expansions"};
-  if ((stats_.expansions & 63) == 0 && std::isfinite(options_.time_limit)) {
-    const double t =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    if (t > options_.time_limit) throw Stop{PlanStatus::kLimitReached, "time"};
-  }
-  if (options_.max_memory_bytes && memory_ > options_.max_memory_bytes)
-    throw Stop{PlanStatus::kLimitReached, "memory"};
+  if (auto stop = termination_.Reached(stats_.expansions, memory_)) throw *stop;
 }
 
 bool SearchEngine::IsGoal(const KState& s) {

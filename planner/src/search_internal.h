@@ -18,16 +18,11 @@
 #include "heuristic_internal.h"
 #include "kaboum/planner/search.h"
 #include "model_internal.h"
+#include "termination.h"
 
 namespace kaboum::planner::internal {
 
 constexpr int kInf = std::numeric_limits<int>::max() / 4;
-
-/// Thrown when the search must end without an answer (a limit, a stop request).
-struct Stop {
-  PlanStatus status;
-  std::string limit;
-};
 
 /// One way to continue from a state: an action (one child) or a branch (one child per
 /// outcome).
@@ -46,8 +41,7 @@ struct SearchContext {
   Model model;
   Evaluator eval;
   SearchOptions options;
-  std::stop_token stop;
-  std::chrono::steady_clock::time_point start;
+  TerminationCondition termination;
   SearchStatistics stats;
   std::uint64_t memory = 0;  // bytes of states the engines hold
   std::unique_ptr<RelaxedHeuristic> heuristic;
@@ -66,7 +60,8 @@ class SearchEngine {
   virtual bool Run(PlanResult* result) = 0;
 
  protected:
-  /// Throws Stop when the search is cancelled or over a limit (expansions, time, memory).
+  /// Throws Stop when the termination condition is reached (a stop request, or a limit on
+  /// expansions, time or memory).
   void CheckLimits();
   bool IsGoal(const KState& s);
   /// A pending sensing outcome (Kw atom unknown in Kf, or Kv term without a value) as a
@@ -82,8 +77,7 @@ class SearchEngine {
   const Model& model_;
   Evaluator& eval_;
   const SearchOptions& options_;
-  const std::stop_token& stop_;
-  const std::chrono::steady_clock::time_point& start_;
+  const TerminationCondition& termination_;
   SearchStatistics& stats_;
   std::uint64_t& memory_;
   std::unique_ptr<RelaxedHeuristic>& heuristic_;

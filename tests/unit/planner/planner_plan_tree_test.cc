@@ -180,6 +180,24 @@ TEST(PlannerPlanTree, LimitsAndCancellation) {
   stop.request_stop();
   r = Plan(task, externs, {}, stop.get_token());
   EXPECT_EQ(r.status, PlanStatus::kCancelled);
+  // Memory and time limits end every engine the same way (the root state alone is over one
+  // byte; grounding alone takes longer than a nanosecond).
+  for (SearchAlgorithm algorithm : {SearchAlgorithm::kBreadthFirst,
+                                    SearchAlgorithm::kIterativeDeepening,
+                                    SearchAlgorithm::kGreedyBestFirst}) {
+    SearchOptions limited;
+    limited.algorithm = algorithm;
+    limited.max_memory_bytes = 1;
+    r = Plan(task, externs, limited);
+    EXPECT_EQ(r.status, PlanStatus::kLimitReached) << ToString(algorithm);
+    EXPECT_EQ(r.limit, "memory") << ToString(algorithm);
+    limited.max_memory_bytes = 0;
+    limited.time_limit = 1e-9;
+    r = Plan(task, externs, limited);
+    EXPECT_EQ(r.status, PlanStatus::kLimitReached) << ToString(algorithm);
+    EXPECT_EQ(r.limit, "time") << ToString(algorithm);
+    EXPECT_TRUE(r.plan.empty());
+  }
   options.max_expansions = 0;
   options.time_limit = -1;
   EXPECT_THROW(Plan(task, externs, options), InvalidArgument);
