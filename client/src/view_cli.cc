@@ -108,7 +108,7 @@ class ViewModel {
     json pieces = json::array();
     for (std::size_t k = 0; k < it->second.motions.size(); ++k) {
       const tamp::Motion& m = it->second.motions[k];
-      const auto sweep = world_->Sweep(m);
+      const auto sweep = Sweep(*world_, m);
       const auto& links = world_->robot(m.robot).links();
       for (std::size_t i = 0; i < sweep->all.pieces.size(); ++i) {
         const geometry::SweptPiece& piece = sweep->all.pieces[i];
@@ -179,14 +179,16 @@ class ViewModel {
             {{"name", link.name},
              {"pose", PoseJson(poses[l])},
              {"mesh", MeshJson(link.mesh)},
-             {"pieces", PiecesJson(world_->bounded_robot(r).link_body(static_cast<int>(l)).pieces,
-                                   scene.robots[r].name + "/" + link.name)}});
+             {"pieces",
+              PiecesJson(
+                  world_->model().robot_data(r).bounded->link_body(static_cast<int>(l)).pieces,
+                  scene.robots[r].name + "/" + link.name)}});
       }
       json joints = json::array();
       for (int d = 0; d < model.num_dofs(); ++d)
         joints.push_back(model.joints()[model.joint_of_dof(d)].name);
       robots.push_back({{"name", scene.robots[r].name},
-                        {"base", PoseJson(world_->base_pose(r))},
+                        {"base", PoseJson(world_->model().robot_data(r).X_WB)},
                         {"joints", std::move(joints)},
                         {"home", VectorJson(world_->home(r))},
                         {"tool_link", model.links()[model.tool_link()].name},
@@ -198,7 +200,7 @@ class ViewModel {
                          {"type", o.type},
                          {"pose", PoseJson(o.X_WO)},
                          {"mesh", MeshJson(tamp::ShapeMesh(world_->type(o.type).shape))},
-                         {"pieces", PiecesJson(world_->type_body(o.type).pieces, o.name)}});
+                         {"pieces", PiecesJson(world_->model().type_body(o.type).pieces, o.name)}});
     }
     json statics = json::array();
     for (const tamp::StaticSpec& s : scene.statics) {

@@ -1,11 +1,11 @@
 #include "kaboum/server/knowledge_backend.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <fstream>
 #include <optional>
 #include <sstream>
-
-#include <spdlog/spdlog.h>
 
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
@@ -35,7 +35,8 @@ json Convert(const planner::PlanTree& plan, std::size_t index, std::map<std::siz
   const std::string id = "n" + std::to_string(index) + (visit ? "_" + std::to_string(visit) : "");
   auto branches = [&](const planner::PlanNode& b) {
     json out = json::object();
-    for (const auto& edge : b.branches) out[edge.outcome] = Convert(plan, edge.node, visits, depth + 1);
+    for (const auto& edge : b.branches)
+      out[edge.outcome] = Convert(plan, edge.node, visits, depth + 1);
     return out;
   };
   switch (node.kind) {
@@ -80,7 +81,8 @@ PlanOutcome Bad(std::string_view why, const std::string& message) {
 // A ToJson() document of an extern* cache without the entries of `procs`. The stateful
 // TAMP externs' answers are symbols of the World's StateMap (state_map.h), which a new
 // process never issued: they must neither be persisted nor loaded.
-std::string WithoutProcedures(const std::string& cache_json, const std::vector<std::string>& procs) {
+std::string WithoutProcedures(const std::string& cache_json,
+                              const std::vector<std::string>& procs) {
   json entries = json::parse(cache_json);
   if (!entries.is_array()) return cache_json;
   json kept = json::array();
@@ -99,11 +101,13 @@ json PlanTreeToProtocol(const planner::PlanTree& plan) {
   return Convert(plan, plan.root, visits, 0);
 }
 
-KnowledgeBackend::KnowledgeBackend(std::filesystem::path cache_dir) : cache_dir_(std::move(cache_dir)) {
+KnowledgeBackend::KnowledgeBackend(std::filesystem::path cache_dir)
+    : cache_dir_(std::move(cache_dir)) {
   if (!cache_dir_.empty()) std::filesystem::create_directories(cache_dir_);
 }
 
-std::shared_ptr<planner::ExternCache> KnowledgeBackend::CacheFor(const std::string& hash, bool tamp) {
+std::shared_ptr<planner::ExternCache> KnowledgeBackend::CacheFor(const std::string& hash,
+                                                                 bool tamp) {
   std::lock_guard lock(mutex_);
   auto& cache = caches_[hash];
   if (!cache) {
@@ -127,7 +131,8 @@ std::shared_ptr<planner::ExternCache> KnowledgeBackend::CacheFor(const std::stri
   return cache;
 }
 
-void KnowledgeBackend::Persist(const std::string& hash, const planner::ExternCache& cache, bool tamp) {
+void KnowledgeBackend::Persist(const std::string& hash, const planner::ExternCache& cache,
+                               bool tamp) {
   if (cache_dir_.empty() || hash.empty()) return;
   std::lock_guard lock(mutex_);
   const auto path = cache_dir_ / (hash + ".externs.json");
@@ -157,6 +162,8 @@ struct KnowledgeBackend::Bound {
   std::unique_ptr<planner::ExternRegistry> externs;
   std::shared_ptr<const tamp::World> world;
   std::shared_ptr<tamp::StateMap> states;
+  // What the request's externs ask of the World (their counters); outlives `externs`'s use.
+  std::unique_ptr<tamp::QueryContext> geometry = std::make_unique<tamp::QueryContext>();
   std::optional<PlanOutcome> error;  // bad input
 };
 
@@ -176,7 +183,7 @@ KnowledgeBackend::Bound KnowledgeBackend::Bind(const PlanJob& job) {
     b.error = Bad(reason::kMalformedProblem, e.what());
     return b;
   }
-  b.hash = !job.scene ? ""
+  b.hash = !job.scene                            ? ""
            : job.scene->extern_cache_key.empty() ? job.scene->hash
                                                  : job.scene->extern_cache_key;
   b.world = job.scene ? job.scene->world : nullptr;
@@ -187,20 +194,22 @@ KnowledgeBackend::Bound KnowledgeBackend::Bind(const PlanJob& job) {
     const auto& generic = tamp::GenericExternNames();
     for (const auto& decl : domain->externs) {
       if (std::find(generic.begin(), generic.end(), decl.name) == generic.end()) {
-        b.error = Bad(reason::kBadScene, "extern '" + decl.name + "' declared by domain '" + domain->name +
-                                             "' is not a generic TAMP extern (kaboum/tamp/externs.h)");
+        b.error = Bad(reason::kBadScene,
+                      "extern '" + decl.name + "' declared by domain '" + domain->name +
+                          "' is not a generic TAMP extern (kaboum/tamp/externs.h)");
         return b;
       }
     }
     // A binding the domain does not know would leave its action without motion.
-    const auto findings = tamp::CheckActionBindings(b.world->scene(), job.scene->scene_text, *domain);
+    const auto findings =
+        tamp::CheckActionBindings(b.world->scene(), job.scene->scene_text, *domain);
     if (!findings.empty()) {
       std::string message;
       for (const auto& f : findings) message += (message.empty() ? "" : "; ") + tamp::ToString(f);
       b.error = Bad(reason::kBadScene, message);
       return b;
     }
-    b.states = tamp::RegisterGenericExterns(externs, b.world);
+    b.states = tamp::RegisterGenericExterns(externs, b.world, b.geometry.get());
   }
   for (const auto& decl : domain->externs) {
     if (b.world) break;
@@ -219,7 +228,8 @@ KnowledgeBackend::Bound KnowledgeBackend::Bind(const PlanJob& job) {
         return table->count(std::vector<std::string>(args.begin(), args.end())) > 0;
       });
     } else {
-      externs.RegisterFunction(decl.name, [table, name = decl.name](std::span<const std::string> args) {
+      externs.RegisterFunction(decl.name, [table,
+                                           name = decl.name](std::span<const std::string> args) {
         for (const auto& row : *table) {
           if (row.size() == args.size() + 1 && std::equal(args.begin(), args.end(), row.begin())) {
             return row.back();
@@ -242,10 +252,9 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   const auto& cache = bound.cache;
   planner::ExternRegistry& externs = *bound.externs;
   const std::shared_ptr<tamp::StateMap>& states = bound.states;
-  // This request's geometry counters (the World is shared by concurrent requests).
-  tamp::GeometryStats geometry;
-  std::optional<tamp::World::StatsScope> geometry_scope;
-  if (world) geometry_scope.emplace(*world, &geometry);
+  // This request's geometry counters (the World is shared by concurrent requests): the
+  // externs were bound to bound.geometry.
+  const tamp::GeometryStats& geometry = bound.geometry->stats;
   std::vector<tamp::ExecutedAction> prefix;
   std::vector<std::string> prefix_states;  // a stateful replan: the symbols the prefix went through
   if (history) {
@@ -255,16 +264,19 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
         steps.push_back(planner::ExecutedStep::Action(h.action, h.args));
         prefix.push_back({h.action, h.args});
       }
-      if (!h.outcome.empty()) steps.push_back(planner::ExecutedStep::Observation(h.observation, h.outcome));
+      if (!h.outcome.empty())
+        steps.push_back(planner::ExecutedStep::Observation(h.observation, h.outcome));
     }
     try {
-      if (world && !tamp::StateSymbolFunction(task).empty()) prefix_states = tamp::StateSymbolsAlong(task, steps, externs);
+      if (world && !tamp::StateSymbolFunction(task).empty())
+        prefix_states = tamp::StateSymbolsAlong(task, steps, externs);
       task = planner::ProgressTask(task, steps, externs).task;
     } catch (const Error& e) {
       PlanOutcome failed;
       failed.status = PlanOutcome::Status::kNoPlan;
       failed.reason = std::string(reason::kExecutionFailed);
-      failed.message = std::string("cannot replan: the executed steps do not progress the task: ") + e.what();
+      failed.message =
+          std::string("cannot replan: the executed steps do not progress the task: ") + e.what();
       return failed;
     }
   }
@@ -283,9 +295,9 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   try {
     result = planner::Plan(task, externs, options, std::move(stop));
   } catch (const Error& e) {
-    return Bad(reason::kBadScene, std::string("planning failed on the scene's externs: ") + e.what());
+    return Bad(reason::kBadScene,
+               std::string("planning failed on the scene's externs: ") + e.what());
   }
-  geometry_scope.reset();
   const auto& st = result.statistics;
   std::uint64_t hits = 0, executions = 0;
   for (const auto& [name, s] : st.externs) {
@@ -302,7 +314,8 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   if (world) out.stats["geometry"] = GeometryStatsToJson(geometry);
   if (history) out.stats["replanned_from_steps"] = history->size();
   switch (result.status) {
-    case planner::PlanStatus::kSolved: break;
+    case planner::PlanStatus::kSolved:
+      break;
     case planner::PlanStatus::kUnsolvable:
       out.status = PlanOutcome::Status::kNoPlan;
       out.reason = std::string(reason::kNoPlan);
@@ -311,10 +324,14 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
       // replan, objects are no longer where the scene puts them).
       if (world && !history) {
         const tamp::NoPlanExplanation why = tamp::ExplainNoPlan(*world);
-        for (const auto& f : why.failures) out.failures.push_back(json::parse(tamp::MotionFailureToJson(f)));
+        for (const auto& f : why.failures)
+          out.failures.push_back(json::parse(tamp::MotionFailureToJson(f)));
         if (!why.failures.empty()) {
-          out.message = why.summary + "; " + why.failures.front().object + ": " + tamp::Describe(why.failures.front());
-          if (why.failures.size() > 1) out.message += " (" + std::to_string(why.failures.size() - 1) + " more in stats.failures)";
+          out.message = why.summary + "; " + why.failures.front().object + ": " +
+                        tamp::Describe(why.failures.front());
+          if (why.failures.size() > 1)
+            out.message +=
+                " (" + std::to_string(why.failures.size() - 1) + " more in stats.failures)";
         }
       }
       return out;
@@ -355,19 +372,22 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   if (world && state_function.empty()) {
     out.motions = tamp::MotionsForPlan(*world, out.tree, prefix);
   } else if (world) {
-    if (!job.options.validate) trace = planner::ValidatePlan(task, result.plan, externs, validate_options).trace;
+    if (!job.options.validate)
+      trace = planner::ValidatePlan(task, result.plan, externs, validate_options).trace;
     out.motions = tamp::StateMotionsForPlan(*world, *states, out.tree, trace, prefix_states);
   }
   if (world) {
     // A step that must move and has no motion would report success while nothing moved.
-    const auto missing = tamp::MissingMotions(*world, out.tree, out.motions, state_function.empty() ? nullptr : &trace);
+    const auto missing = tamp::MissingMotions(*world, out.tree, out.motions,
+                                              state_function.empty() ? nullptr : &trace);
     if (!missing.empty()) {
       std::string list;
       for (const auto& m : missing) list += (list.empty() ? "" : ", ") + m;
       out = PlanOutcome{};
       out.status = PlanOutcome::Status::kNoPlan;
       out.reason = std::string(reason::kInternal);
-      out.message = "internal error: plan step(s) bound to geometry have no motion, not dispatched: " + list;
+      out.message =
+          "internal error: plan step(s) bound to geometry have no motion, not dispatched: " + list;
       return out;
     }
   }
@@ -379,9 +399,12 @@ namespace {
 // The executor's world for the domain's location-valued functions: f(o) = the location the
 // world puts o at (KnowledgeBackend::VerifyGoal in knowledge_backend.h). Rewrites the task's
 // initial knowledge and returns what it took from the world ("getObjectLocation(b1) = dw0").
-std::vector<std::string> TakeLocationsFromWorld(planner::Task* task, const json& execution, const json& world) {
+std::vector<std::string> TakeLocationsFromWorld(planner::Task* task, const json& execution,
+                                                const json& world) {
   std::vector<std::string> taken;
-  const json places = execution.contains("world") ? execution["world"].value("locations", json::object()) : json::object();
+  const json places = execution.contains("world")
+                          ? execution["world"].value("locations", json::object())
+                          : json::object();
   const json objects = world.value("objects", json::object());
   if (!places.is_object() || !objects.is_object()) return taken;
   const planner::Domain& d = *task->domain;
@@ -409,7 +432,9 @@ std::vector<std::string> TakeLocationsFromWorld(planner::Task* task, const json&
     if (locations.empty()) continue;
     for (const auto& [name, reported] : objects.items()) {
       const int o = find_object(name);
-      if (o < 0 || !d.IsSubtype(task->object(static_cast<std::size_t>(o)).type, fn.parameter_types[0])) continue;
+      if (o < 0 ||
+          !d.IsSubtype(task->object(static_cast<std::size_t>(o)).type, fn.parameter_types[0]))
+        continue;
       int value = -1;
       if (reported.value("held_by", "").empty()) {
         const std::string at = reported.value("location", "");
@@ -427,15 +452,18 @@ std::vector<std::string> TakeLocationsFromWorld(planner::Task* task, const json&
         }
       }
       auto is_term = [&](const planner::Term& t) {
-        return t.kind == planner::Term::Kind::kFunction && t.index == static_cast<int>(f) && t.args.size() == 1 &&
-               t.args[0].kind == planner::Term::Kind::kObject && t.args[0].index == o;
+        return t.kind == planner::Term::Kind::kFunction && t.index == static_cast<int>(f) &&
+               t.args.size() == 1 && t.args[0].kind == planner::Term::Kind::kObject &&
+               t.args[0].index == o;
       };
       auto& init = task->problem.init;
       init.erase(std::remove_if(init.begin(), init.end(),
                                 [&](const planner::Effect& e) {
-                                  return (e.kind == planner::Effect::Kind::kAdd || e.kind == planner::Effect::Kind::kDel) &&
+                                  return (e.kind == planner::Effect::Kind::kAdd ||
+                                          e.kind == planner::Effect::Kind::kDel) &&
                                          e.database == planner::Database::kKf &&
-                                         e.atom.kind == planner::Atom::Kind::kEquals && e.atom.args.size() == 2 &&
+                                         e.atom.kind == planner::Atom::Kind::kEquals &&
+                                         e.atom.args.size() == 2 &&
                                          (is_term(e.atom.args[0]) || is_term(e.atom.args[1]));
                                 }),
                  init.end());
@@ -472,7 +500,8 @@ std::vector<std::string> TakeLocationsFromWorld(planner::Task* task, const json&
 // for its object means "held", one a drop binding's action adds means "removed" (the drop
 // lets go of it at "<object>@removed", action_motions.h). Rewrites the task's initial
 // knowledge; returns what it took ("isGrasped(o2) = false").
-std::vector<std::string> TakePredicatesFromWorld(planner::Task* task, const Scene& scene, const json& world) {
+std::vector<std::string> TakePredicatesFromWorld(planner::Task* task, const Scene& scene,
+                                                 const json& world) {
   struct Rule {
     int predicate = -1;
     enum class Kind { kHeld, kRegion, kRemoved } kind = Kind::kHeld;
@@ -488,9 +517,10 @@ std::vector<std::string> TakePredicatesFromWorld(planner::Task* task, const Scen
       const int a = d.FindAction(b.action);
       if (a < 0) continue;
       for (const auto& e : d.actions[static_cast<std::size_t>(a)].effects) {
-        if (e.kind != planner::Effect::Kind::kAdd || e.database != planner::Database::kKf || !e.positive ||
-            e.atom.kind != planner::Atom::Kind::kPredicate || e.atom.args.size() != 1 ||
-            e.atom.args[0].kind != planner::Term::Kind::kVariable || e.atom.args[0].index != b.object_arg)
+        if (e.kind != planner::Effect::Kind::kAdd || e.database != planner::Database::kKf ||
+            !e.positive || e.atom.kind != planner::Atom::Kind::kPredicate ||
+            e.atom.args.size() != 1 || e.atom.args[0].kind != planner::Term::Kind::kVariable ||
+            e.atom.args[0].index != b.object_arg)
           continue;
         Rule r;
         r.predicate = e.atom.index;
@@ -521,11 +551,14 @@ std::vector<std::string> TakePredicatesFromWorld(planner::Task* task, const Scen
     if (decl.parameter_types.size() != 1) continue;
     for (std::size_t o = 0; o < task->num_objects(); ++o) {
       const std::string& name = task->object(o).name;
-      if (!objects.contains(name) || !d.IsSubtype(task->object(o).type, decl.parameter_types[0])) continue;
+      if (!objects.contains(name) || !d.IsSubtype(task->object(o).type, decl.parameter_types[0]))
+        continue;
       const json& reported = objects[name];
       bool truth = false;
       switch (rule.kind) {
-        case Rule::Kind::kHeld: truth = !reported.value("held_by", "").empty(); break;
+        case Rule::Kind::kHeld:
+          truth = !reported.value("held_by", "").empty();
+          break;
         case Rule::Kind::kRemoved: {
           const std::string at = reported.value("location", "");
           truth = at.size() > 8 && at.compare(at.size() - 8, 8, "@removed") == 0;
@@ -540,10 +573,12 @@ std::vector<std::string> TakePredicatesFromWorld(planner::Task* task, const Scen
       auto& init = task->problem.init;
       init.erase(std::remove_if(init.begin(), init.end(),
                                 [&](const planner::Effect& e) {
-                                  return (e.kind == planner::Effect::Kind::kAdd || e.kind == planner::Effect::Kind::kDel) &&
+                                  return (e.kind == planner::Effect::Kind::kAdd ||
+                                          e.kind == planner::Effect::Kind::kDel) &&
                                          e.database == planner::Database::kKf &&
                                          e.atom.kind == planner::Atom::Kind::kPredicate &&
-                                         e.atom.index == rule.predicate && e.atom.args.size() == 1 &&
+                                         e.atom.index == rule.predicate &&
+                                         e.atom.args.size() == 1 &&
                                          e.atom.args[0].kind == planner::Term::Kind::kObject &&
                                          e.atom.args[0].index == static_cast<int>(o);
                                 }),
@@ -567,7 +602,8 @@ std::vector<std::string> TakePredicatesFromWorld(planner::Task* task, const Scen
 
 }  // namespace
 
-GoalVerification KnowledgeBackend::VerifyGoal(const PlanJob& job, const std::vector<ExecutedStep>& executed,
+GoalVerification KnowledgeBackend::VerifyGoal(const PlanJob& job,
+                                              const std::vector<ExecutedStep>& executed,
                                               const json& world) {
   GoalVerification out;
   try {
@@ -578,8 +614,10 @@ GoalVerification KnowledgeBackend::VerifyGoal(const PlanJob& job, const std::vec
     }
     std::vector<planner::ExecutedStep> steps;
     for (const auto& h : executed) {
-      if (!h.action.empty() && h.action != "observe") steps.push_back(planner::ExecutedStep::Action(h.action, h.args));
-      if (!h.outcome.empty()) steps.push_back(planner::ExecutedStep::Observation(h.observation, h.outcome));
+      if (!h.action.empty() && h.action != "observe")
+        steps.push_back(planner::ExecutedStep::Action(h.action, h.args));
+      if (!h.outcome.empty())
+        steps.push_back(planner::ExecutedStep::Observation(h.observation, h.outcome));
     }
     planner::Task task = planner::ProgressTask(bound.task, steps, *bound.externs).task;
     std::vector<std::string> taken;

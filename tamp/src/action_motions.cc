@@ -27,21 +27,27 @@ std::size_t AfterLastHeld(const Motion& m) {
 
 class Semantics {
  public:
-  Semantics(const World& world, const GeometricState& state, const ActionBindingSpec& b, std::span<const std::string> args)
+  Semantics(const World& world, const GeometricState& state, const ActionBindingSpec& b,
+            std::span<const std::string> args)
       : world_(world), scene_(world.scene()), b_(b), args_(args), out_{-1, {}, state, 0} {}
 
   Outcome Run() {
     switch (b_.motion) {
-      case M::kNone: return std::move(out_);
+      case M::kNone:
+        return std::move(out_);
       case M::kPick:
       case M::kGrasp:
       case M::kPlace:
       case M::kTransfer:
-      case M::kTransferUpright: return Simple();
+      case M::kTransferUpright:
+        return Simple();
       case M::kReturn:
-      case M::kAssemble: return OneArmRelease();
-      case M::kAssembleBimanual: return Bimanual();
-      case M::kHandover: return Handover();
+      case M::kAssemble:
+        return OneArmRelease();
+      case M::kAssembleBimanual:
+        return Bimanual();
+      case M::kHandover:
+        return Handover();
     }
     return Fail(MotionStage::kUnknown, "unknown motion binding");
   }
@@ -49,14 +55,16 @@ class Semantics {
  private:
   const std::string& Arg(int i) const {
     if (i < 0 || i >= static_cast<int>(args_.size()))
-      throw InvalidArgument("scene action binding for '" + b_.action + "' names argument " + std::to_string(i) +
-                            " but the action has " + std::to_string(args_.size()));
+      throw InvalidArgument("scene action binding for '" + b_.action + "' names argument " +
+                            std::to_string(i) + " but the action has " +
+                            std::to_string(args_.size()));
     return args_[static_cast<std::size_t>(i)];
   }
 
   // `why`: the World's reason when a motion primitive failed; none when the action's
   // preconditions on the state do not hold (wrong object, not held).
-  Unexpected<ActionFailure> Fail(MotionStage stage, std::string what, int robot = -1, int object = -1,
+  Unexpected<ActionFailure> Fail(MotionStage stage, std::string what, int robot = -1,
+                                 int object = -1,
                                  std::optional<MotionFailure> why = std::nullopt) const {
     ActionFailure f;
     f.stage = stage;
@@ -89,10 +97,20 @@ class Semantics {
   }
 
   GeometricState& state() { return out_.after; }
-  const std::string& TypeOf(int o) const { return scene_.objects[static_cast<std::size_t>(o)].type; }
-  const std::string& NameOf(int o) const { return scene_.objects[static_cast<std::size_t>(o)].name; }
-  int Holder(int o) { return state().held[static_cast<std::size_t>(o)] ? state().held[static_cast<std::size_t>(o)]->robot : -1; }
-  NamedPlace Home(int r) const { return {scene_.robots[static_cast<std::size_t>(r)].name + "@home", std::nullopt}; }
+  const std::string& TypeOf(int o) const {
+    return scene_.objects[static_cast<std::size_t>(o)].type;
+  }
+  const std::string& NameOf(int o) const {
+    return scene_.objects[static_cast<std::size_t>(o)].name;
+  }
+  int Holder(int o) {
+    return state().held[static_cast<std::size_t>(o)]
+               ? state().held[static_cast<std::size_t>(o)]->robot
+               : -1;
+  }
+  NamedPlace Home(int r) const {
+    return {scene_.robots[static_cast<std::size_t>(r)].name + "@home", std::nullopt};
+  }
   NamedPlace StartOf(int o) const {
     const ObjectSpec& spec = scene_.objects[static_cast<std::size_t>(o)];
     return {spec.location.empty() ? spec.name + "@start" : spec.location, std::nullopt};
@@ -127,28 +145,37 @@ class Semantics {
     }
     const bool place = b_.motion == M::kPlace;
     const bool transfer = b_.motion == M::kTransfer || b_.motion == M::kTransferUpright;
-    if ((place || transfer) && !X_to) return Fail(MotionStage::kPlace, "the binding names no destination", -1, o);
-    const MotionStage stage = place ? MotionStage::kPlace : transfer ? MotionStage::kTransfer : MotionStage::kGrasp;
+    if ((place || transfer) && !X_to)
+      return Fail(MotionStage::kPlace, "the binding names no destination", -1, o);
+    const MotionStage stage = place      ? MotionStage::kPlace
+                              : transfer ? MotionStage::kTransfer
+                                         : MotionStage::kGrasp;
     const std::size_t oi = static_cast<std::size_t>(o);
-    std::optional<Motion> motion;
+    MotionResult motion = MakeUnexpected(MotionFailure{});
     for (int r : robots)
-      if ((motion = ClearPrimitiveMotion(world_, b_.motion, r, TypeOf(o), state().X_WO[oi], X_to))) break;
+      if ((motion = ClearPrimitiveMotion(world_, b_.motion, r, TypeOf(o), state().X_WO[oi], X_to)))
+        break;
     if (!motion) {
       // Why (of the first candidate robot), only now: explaining a collision is costly.
-      const MotionResult first = PrimitiveMotion(world_, b_.motion, robots.front(), TypeOf(o), state().X_WO[oi], X_to);
-      return Fail(stage, "no robot can perform this motion", robots.size() == 1 ? robots.front() : -1, o,
-                  first ? world_.CollisionFailure(*first, "the motion") : first.error());
+      const MotionResult first =
+          PrimitiveMotion(world_, b_.motion, robots.front(), TypeOf(o), state().X_WO[oi], X_to);
+      return Fail(stage, "no robot can perform this motion",
+                  robots.size() == 1 ? robots.front() : -1, o,
+                  first ? CollisionFailure(world_, *first, "the motion") : first.error());
     }
     const int robot = motion->robot;
     out_.robot = robot;
-    if (place && Holder(o) != robot) return Fail(stage, "places " + NameOf(o) + " which the robot does not hold", robot, o);
+    if (place && Holder(o) != robot)
+      return Fail(stage, "places " + NameOf(o) + " which the robot does not hold", robot, o);
 
     ActionMotion am;
     am.object = o;
     am.release = to.empty() ? NamedPlace{} : NamedPlace{to, std::nullopt};
     am.end = b_.motion == M::kGrasp ? NamedPlace{} : Home(robot);
     // A drop lets go of the object where the robot ends: the executor names that place.
-    if (b_.drop) am.end = {NameOf(o) + "@removed", world_.ToolPose(robot, motion->waypoints.back()).translation()};
+    if (b_.drop)
+      am.end = {NameOf(o) + "@removed",
+                world_.ToolPose(robot, motion->waypoints.back()).translation()};
     am.drop = b_.drop;
     am.skip = {o};
     am.motion = std::move(*motion);
@@ -164,8 +191,9 @@ class Semantics {
       s.held[oi].reset();
     } else {
       const std::size_t last = AfterLastHeld(m);
-      const Pose X_TO = last > 0 ? m.held[last - 1]->X_TO
-                                 : world_.ToolPose(robot, m.waypoints.back()).inverse() * s.X_WO[oi];
+      const Pose X_TO = last > 0
+                            ? m.held[last - 1]->X_TO
+                            : world_.ToolPose(robot, m.waypoints.back()).inverse() * s.X_WO[oi];
       s.held[oi] = Attachment{robot, X_TO};
     }
     if (b_.drop) {
@@ -199,15 +227,18 @@ class Semantics {
     Pose X_to = scene_.objects[static_cast<std::size_t>(o)].X_WO;
     int p = -1;
     if (!assemble) {
-      m = world_.PlaceMotion(r, TypeOf(o), X_to);
-      if (m && world_.MotionHitsEnvironment(*m)) m = MakeUnexpected(world_.CollisionFailure(*m, "the return"));
+      m = PlaceMotion(world_, r, TypeOf(o), X_to);
+      if (m && MotionCollides(world_, *m, MotionCheckRequest::Environment()))
+        m = MakeUnexpected(CollisionFailure(world_, *m, "the return"));
       am.release = StartOf(o);
     } else {
       p = ObjectArg(b_.parent_arg);
       if (p < 0) return Fail(stage, failure_, r, o);
       const AssemblySpec* spec = scene_.FindAssembly(TypeOf(p), TypeOf(o));
-      if (!spec) return Fail(stage, "the scene has no assembly of " + NameOf(o) + " into " + NameOf(p), r, o);
-      m = world_.AssembleMotion(r, TypeOf(o), TypeOf(p), s.X_WO[static_cast<std::size_t>(p)]);
+      if (!spec)
+        return Fail(stage, "the scene has no assembly of " + NameOf(o) + " into " + NameOf(p), r,
+                    o);
+      m = AssembleMotion(world_, r, TypeOf(o), TypeOf(p), s.X_WO[static_cast<std::size_t>(p)]);
       X_to = s.X_WO[static_cast<std::size_t>(p)] * spec->X_PC;
       am.release = {NameOf(o) + "@" + NameOf(p), X_to.translation()};
       am.assemble_into = p;
@@ -239,11 +270,14 @@ class Semantics {
     const int p = ObjectArg(b_.parent_arg);
     if (p < 0) return Fail(MotionStage::kAssemble, failure_, r1, o);
     if (Holder(p) != r1 || Holder(o) != r2)
-      return Fail(MotionStage::kAssemble, "the robots do not hold " + NameOf(p) + " and " + NameOf(o), r1, o);
-    const auto bm = world_.PlanBimanualAssembly(r1, TypeOf(p), r2, TypeOf(o));
+      return Fail(MotionStage::kAssemble,
+                  "the robots do not hold " + NameOf(p) + " and " + NameOf(o), r1, o);
+    const auto bm = PlanBimanualAssembly(world_, r1, TypeOf(p), r2, TypeOf(o));
     const AssemblySpec* spec = scene_.FindAssembly(TypeOf(p), TypeOf(o));
     if (!bm) return Fail(MotionStage::kAssemble, "no bimanual assembly motion", r1, o, bm.error());
-    if (!spec) return Fail(MotionStage::kAssemble, "the scene has no assembly of " + NameOf(o) + " into " + NameOf(p), r1, o);
+    if (!spec)
+      return Fail(MotionStage::kAssemble,
+                  "the scene has no assembly of " + NameOf(o) + " into " + NameOf(p), r1, o);
     const Pose X_child = bm->X_site * spec->X_PC;
 
     ActionMotion present;
@@ -289,13 +323,15 @@ class Semantics {
     if (r2 < 0) return Fail(MotionStage::kHandover, failure_, r1, o);
     out_.robot = r1;
     if (r1 == r2) return Fail(MotionStage::kHandover, "both robots are the same", r1, o);
-    if (Holder(o) != r1) return Fail(MotionStage::kHandover, "the giving robot does not hold " + NameOf(o), r1, o);
-    const auto h = world_.PlanHandover(r1, TypeOf(o), r2);
+    if (Holder(o) != r1)
+      return Fail(MotionStage::kHandover, "the giving robot does not hold " + NameOf(o), r1, o);
+    const auto h = PlanHandover(world_, r1, TypeOf(o), r2);
     if (!h) return Fail(MotionStage::kHandover, "no handover motion", r1, o, h.error());
     std::size_t grasp = 0;  // the taker's first held segment: its approach ends there
     while (grasp < h->take.held.size() && !h->take.held[grasp]) ++grasp;
     if (grasp == 0 || grasp >= h->take.held.size())
-      return Fail(MotionStage::kHandover, "the handover's take has no approach before its grasp", r1, o);
+      return Fail(MotionStage::kHandover, "the handover's take has no approach before its grasp",
+                  r1, o);
     Motion approach = h->take, lift = h->take;
     approach.waypoints.resize(grasp + 1);
     approach.held.resize(grasp);
@@ -331,7 +367,8 @@ class Semantics {
     up.skip = {o};
     const std::size_t lifted = AfterLastHeld(up.motion);
     const Pose X_TO = lifted > 0 ? up.motion.held[lifted - 1]->X_TO : Pose::Identity();
-    out_.waypoints += h->present.waypoints.size() + h->take.waypoints.size() + h->release.waypoints.size();
+    out_.waypoints +=
+        h->present.waypoints.size() + h->take.waypoints.size() + h->release.waypoints.size();
     out_.motions.push_back(std::move(present));
     out_.motions.push_back(std::move(take));
     out_.motions.push_back(std::move(release));
@@ -353,60 +390,86 @@ class Semantics {
 
 }  // namespace
 
-MotionResult PrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r, const std::string& type,
-                             const Pose& X_WO, const std::optional<Pose>& X_to) {
+MotionResult PrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r,
+                             const std::string& type, const Pose& X_WO,
+                             const std::optional<Pose>& X_to) {
   MotionFailure none;
   none.message = "no one-robot motion primitive for this binding";
   switch (primitive) {
-    case M::kPick: return world.PickMotion(r, type, X_WO);
-    case M::kGrasp: return world.GraspMotion(r, type, X_WO);
-    case M::kPlace: return world.PlaceMotion(r, type, X_to ? *X_to : X_WO);
+    case M::kPick:
+      return PickMotion(world, r, type, X_WO);
+    case M::kGrasp:
+      return GraspMotion(world, r, type, X_WO);
+    case M::kPlace:
+      return PlaceMotion(world, r, type, X_to ? *X_to : X_WO);
     case M::kTransfer:
     case M::kTransferUpright:
       if (!X_to) return MakeUnexpected(none);
-      return world.TransferMotion(r, type, X_WO, *X_to,
-                                  primitive == M::kTransfer ? TransferMode::kJoint : TransferMode::kUpright);
+      return TransferMotion(
+          world, r, type, X_WO, *X_to,
+          primitive == M::kTransfer ? TransferMode::kJoint : TransferMode::kUpright);
     case M::kNone:
     case M::kReturn:
     case M::kAssemble:
     case M::kAssembleBimanual:
-    case M::kHandover: break;
+    case M::kHandover:
+      break;
   }
   return MakeUnexpected(none);
 }
 
-std::optional<Motion> ClearPrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r,
-                                           const std::string& type, const Pose& X_WO, const std::optional<Pose>& X_to) {
+MotionResult ClearPrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r,
+                                  const std::string& type, const Pose& X_WO,
+                                  const std::optional<Pose>& X_to) {
   MotionResult m = PrimitiveMotion(world, primitive, r, type, X_WO, X_to);
-  if (!m || world.MotionHitsEnvironment(*m)) return std::nullopt;
-  return std::move(*m);
+  if (m && MotionCollides(world, *m, MotionCheckRequest::Environment())) {
+    MotionFailure f;
+    f.kind = MotionFailure::Kind::kCollision;
+    f.robot = world.scene().robots[static_cast<std::size_t>(r)].name;
+    f.object = type;
+    f.message =
+        "the motion of robot " + f.robot + " collides with a static obstacle or another robot";
+    return MakeUnexpected(std::move(f));
+  }
+  return m;
 }
 
-Expected<ActionOutcome, ActionFailure> ActionMotions(const World& world, const GeometricState& state,
-                                                     const ActionBindingSpec& binding, std::span<const std::string> args) {
+Expected<ActionOutcome, ActionFailure> ActionMotions(const World& world,
+                                                     const GeometricState& state,
+                                                     const ActionBindingSpec& binding,
+                                                     std::span<const std::string> args) {
   return Semantics(world, state, binding, args).Run();
 }
 
-std::string ExactActionMotionHit(const World& world, const GeometricState& s, const ActionMotion& am) {
+std::string ExactActionMotionHit(const World& world, const GeometricState& s,
+                                 const ActionMotion& am) {
   const Motion& m = am.motion;
-  if (world.ExactMotionHitsEnvironment(m)) return "the motion collides with a static obstacle or another robot (exact replay)";
+  if (MotionCollides(world, m, MotionCheckRequest::Environment().Exact()))
+    return "the motion collides with a static obstacle or another robot (exact replay)";
   const auto& objects = world.scene().objects;
   std::vector<int> roots;
   for (int o : am.skip) roots.push_back(s.AssemblyRoot(o));
   for (int o = 0; o < static_cast<int>(objects.size()); ++o) {
     const std::size_t oi = static_cast<std::size_t>(o);
     const int root = s.AssemblyRoot(o);
-    if (s.removed[oi] || s.held[static_cast<std::size_t>(root)] || std::find(roots.begin(), roots.end(), root) != roots.end())
+    if (s.removed[oi] || s.held[static_cast<std::size_t>(root)] ||
+        std::find(roots.begin(), roots.end(), root) != roots.end())
       continue;
-    if (world.ExactMotionHitsObject(m, objects[oi].type, s.X_WO[oi])) return "the motion collides with object " + objects[oi].name + " (exact replay)";
+    if (MotionCollides(world, m, MotionCheckRequest::Object(objects[oi].type, s.X_WO[oi]).Exact()))
+      return "the motion collides with object " + objects[oi].name + " (exact replay)";
   }
   if (am.links_clear_of >= 0) {
     const std::size_t p = static_cast<std::size_t>(am.links_clear_of);
-    if (world.ExactMotionHitsObject(m, objects[p].type, s.X_WO[p], /*held_too=*/false))
+    if (MotionCollides(world, m,
+                       MotionCheckRequest::ObjectLinks(objects[p].type, s.X_WO[p]).Exact()))
       return "the robot collides with " + objects[p].name + " (exact replay)";
   }
-  if (am.robot_at && world.ExactMotionHitsRobotAt(m, am.robot_at->robot, am.robot_at->q, am.robot_at->held))
-    return "the motion collides with robot " + world.scene().robots[static_cast<std::size_t>(am.robot_at->robot)].name +
+  if (am.robot_at && MotionCollides(world, m,
+                                    MotionCheckRequest::RobotAt(am.robot_at->robot, am.robot_at->q,
+                                                                am.robot_at->held)
+                                        .Exact()))
+    return "the motion collides with robot " +
+           world.scene().robots[static_cast<std::size_t>(am.robot_at->robot)].name +
            " where it stands (exact replay)";
   return {};
 }

@@ -65,7 +65,8 @@ class Library {
     return ClearPrimitiveMotion(*world_, ActionBindingSpec::Motion::kPick, r, type, X).has_value();
   }
   bool CanPlace(int r, const std::string& type, const Pose& X) const {
-    return ClearPrimitiveMotion(*world_, ActionBindingSpec::Motion::kPlace, r, type, X, X).has_value();
+    return ClearPrimitiveMotion(*world_, ActionBindingSpec::Motion::kPlace, r, type, X, X)
+        .has_value();
   }
   // The first robot that can pick (or grasp) `o` at its initial pose, or -1.
   int FirstRobot(const ObjectSpec& o, ActionBindingSpec::Motion primitive) const {
@@ -74,7 +75,9 @@ class Library {
     return -1;
   }
   int Picker(const ObjectSpec& o) const { return FirstRobot(o, ActionBindingSpec::Motion::kPick); }
-  int Grasper(const ObjectSpec& o) const { return FirstRobot(o, ActionBindingSpec::Motion::kGrasp); }
+  int Grasper(const ObjectSpec& o) const {
+    return FirstRobot(o, ActionBindingSpec::Motion::kGrasp);
+  }
 
   bool IsReachable(Args a) const {
     constexpr const char* p = "isReachable";
@@ -109,7 +112,8 @@ class Library {
       const int r = Picker(o);
       if (r < 0) return true;
       if (o.name == other.name) return false;
-      return world_->MotionHitsObject(*world_->PickMotion(r, o.type, o.X_WO), other.type, other.X_WO);
+      return tamp::MotionCollides(*world_, *PickMotion(*world_, r, o.type, o.X_WO),
+                                  MotionCheckRequest::Object(other.type, other.X_WO));
     }
     if (a.size() == 5) return MotionCollides(p, a, /*place=*/false);
     BadArity(p, a, "2 (object, object) or 5 (location, robot, object, object, location)");
@@ -124,14 +128,15 @@ class Library {
     const auto X_other = Location(p, a, 4);
     if (o.name == other.name || !X_other) return false;
     if (!X) return true;
-    const auto m = place ? world_->PlaceMotion(r, o.type, *X) : world_->PickMotion(r, o.type, *X);
+    const auto m = place ? PlaceMotion(*world_, r, o.type, *X) : PickMotion(*world_, r, o.type, *X);
     if (!m) return true;
-    return world_->MotionHitsObject(*m, other.type, *X_other);
+    return tamp::MotionCollides(*world_, *m, MotionCheckRequest::Object(other.type, *X_other));
   }
 
   bool Includes(Args a) const {
     constexpr const char* p = "includes";
-    if (a.size() != 2 && a.size() != 3) BadArity(p, a, "2 (region, location) or 3 (region, object, location)");
+    if (a.size() != 2 && a.size() != 3)
+      BadArity(p, a, "2 (region, location) or 3 (region, object, location)");
     const RegionSpec* region = world_->scene().FindRegion(a[0]);
     if (!region) {
       if (IsLocation(a[0])) return false;  // a location is a pose, it includes nothing
@@ -139,13 +144,13 @@ class Library {
     }
     const auto X = Location(p, a, a.size() - 1);
     if (!X) return false;
-    if (a.size() == 3) return world_->Includes(*region, Object(p, a, 1).type, *X);
+    if (a.size() == 3) return tamp::Includes(*world_, *region, Object(p, a, 1).type, *X);
     std::set<std::string> types;
     for (int r = 0; r < world_->num_robots(); ++r)
       for (const auto& t : GraspedTypes(r)) types.insert(t);
     if (types.empty()) return false;
     for (const auto& t : types)
-      if (!world_->Includes(*region, t, *X)) return false;
+      if (!tamp::Includes(*world_, *region, t, *X)) return false;
     return true;
   }
 
@@ -155,7 +160,7 @@ class Library {
     if (!X) return std::nullopt;
     const int r = Grasper(o);
     if (r < 0) return std::nullopt;
-    auto m = world_->TransferMotion(r, o.type, o.X_WO, *X, mode);
+    auto m = TransferMotion(*world_, r, o.type, o.X_WO, *X, mode);
     if (!m) return std::nullopt;
     return std::move(*m);
   }
@@ -164,7 +169,7 @@ class Library {
     const char* p = mode == TransferMode::kJoint ? "canTransfer" : "canTransferUpright";
     if (a.size() != 2) BadArity(p, a, "2 (object, location)");
     const auto m = Transfer(p, a, mode);
-    return m && !world_->MotionHitsEnvironment(*m);
+    return m && !tamp::MotionCollides(*world_, *m, MotionCheckRequest::Environment());
   }
 
   bool TransferCollides(Args a, TransferMode mode) const {
@@ -181,7 +186,7 @@ class Library {
     }
     const auto m = Transfer(p, a, mode);
     if (!m) return true;
-    return world_->MotionHitsObject(*m, other.type, X_other);
+    return tamp::MotionCollides(*world_, *m, MotionCheckRequest::Object(other.type, X_other));
   }
 
   // Whether `m` hits any scene object (at its initial pose) other than those in `skip`.
@@ -189,7 +194,8 @@ class Library {
     for (const auto& o : world_->scene().objects) {
       bool skipped = false;
       for (const ObjectSpec* s : skip) skipped = skipped || s->name == o.name;
-      if (!skipped && world_->MotionHitsObject(m, o.type, o.X_WO)) return true;
+      if (!skipped && tamp::MotionCollides(*world_, m, MotionCheckRequest::Object(o.type, o.X_WO)))
+        return true;
     }
     return false;
   }
@@ -201,20 +207,22 @@ class Library {
     const ObjectSpec& child = Object(p, a, 1);
     const ObjectSpec& parent = Object(p, a, 2);
     if (child.name == parent.name) return false;
-    const auto m = world_->AssembleMotion(r, child.type, parent.type, parent.X_WO);
+    const auto m = AssembleMotion(*world_, r, child.type, parent.type, parent.X_WO);
     return m && !HitsOtherObjects(*m, {&child, &parent});
   }
 
   bool CanAssembleBimanual(Args a) const {
     constexpr const char* p = "canAssembleBimanual";
-    if (a.size() != 4) BadArity(p, a, "4 (holding robot, parent object, inserting robot, child object)");
+    if (a.size() != 4)
+      BadArity(p, a, "4 (holding robot, parent object, inserting robot, child object)");
     const int holder = Robot(p, a, 0);
     const ObjectSpec& parent = Object(p, a, 1);
     const int inserter = Robot(p, a, 2);
     const ObjectSpec& child = Object(p, a, 3);
     if (holder == inserter || child.name == parent.name) return false;
-    const auto b = world_->PlanBimanualAssembly(holder, parent.type, inserter, child.type);
-    return b && !HitsOtherObjects(b->present, {&child, &parent}) && !HitsOtherObjects(b->insert, {&child, &parent});
+    const auto b = PlanBimanualAssembly(*world_, holder, parent.type, inserter, child.type);
+    return b && !HitsOtherObjects(b->present, {&child, &parent}) &&
+           !HitsOtherObjects(b->insert, {&child, &parent});
   }
 
   bool CanHandover(Args a) const {
@@ -224,7 +232,7 @@ class Library {
     const ObjectSpec& o = Object(p, a, 1);
     const int taker = Robot(p, a, 2);
     if (giver == taker) return false;
-    const auto h = world_->PlanHandover(giver, o.type, taker);
+    const auto h = PlanHandover(*world_, giver, o.type, taker);
     return h && !HitsOtherObjects(h->present, {&o}) && !HitsOtherObjects(h->take, {&o}) &&
            !HitsOtherObjects(h->release, {&o});
   }
@@ -237,9 +245,11 @@ class Library {
 // (e.g. one per request, sharing one extern* cache) must agree on what each symbol means.
 std::shared_ptr<StateMap> StateMapOf(const std::shared_ptr<const World>& world) {
   static std::mutex mutex;
-  static std::map<const World*, std::pair<std::weak_ptr<const World>, std::shared_ptr<StateMap>>> maps;
+  static std::map<const World*, std::pair<std::weak_ptr<const World>, std::shared_ptr<StateMap>>>
+      maps;
   std::lock_guard lock(mutex);
-  for (auto it = maps.begin(); it != maps.end();) it = it->second.first.expired() ? maps.erase(it) : std::next(it);
+  for (auto it = maps.begin(); it != maps.end();)
+    it = it->second.first.expired() ? maps.erase(it) : std::next(it);
   auto& entry = maps[world.get()];
   if (!entry.second) entry = {world, std::make_shared<StateMap>(*world)};
   return entry.second;
@@ -249,9 +259,12 @@ std::shared_ptr<StateMap> StateMapOf(const std::shared_ptr<const World>& world) 
 
 const std::vector<std::string>& GenericExternNames() {
   static const std::vector<std::string> kNames = {
-      "isReachable",     "graspMotionCollides", "placeMotionCollides",    "includes",
-      "canTransfer",     "canTransferUpright",  "transferCollides",       "transferUprightCollides",
-      "transferCollidesAt", "transferUprightCollidesAt", "canAssemble", "canAssembleBimanual",
+      "isReachable",         "graspMotionCollides",
+      "placeMotionCollides", "includes",
+      "canTransfer",         "canTransferUpright",
+      "transferCollides",    "transferUprightCollides",
+      "transferCollidesAt",  "transferUprightCollidesAt",
+      "canAssemble",         "canAssembleBimanual",
       "canHandover"};
   static const std::vector<std::string> kAll = [] {
     std::vector<std::string> all = kNames;
@@ -261,30 +274,44 @@ const std::vector<std::string>& GenericExternNames() {
   return kAll;
 }
 
-std::shared_ptr<StateMap> RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world) {
+std::shared_ptr<StateMap> RegisterGenericExterns(planner::ExternRegistry& registry,
+                                                 std::shared_ptr<const World> world,
+                                                 QueryContext* context) {
   if (!world) throw InvalidArgument("RegisterGenericExterns: world is null");
   auto states = StateMapOf(world);
+  // The externs ask through a World bound to the request's context, which keeps the
+  // shared World (and so the state map's) alive.
+  if (context)
+    world = std::shared_ptr<const World>(new World(*world, *context),
+                                         [keep = world](const World* w) { delete w; });
   RegisterStateExterns(registry, world, states);
   auto lib = std::make_shared<const Library>(std::move(world));
   registry.RegisterPredicate("isReachable", [lib](Args a) { return lib->IsReachable(a); });
-  registry.RegisterPredicate("graspMotionCollides", [lib](Args a) { return lib->GraspMotionCollides(a); });
-  registry.RegisterPredicate("placeMotionCollides",
-                             [lib](Args a) { return lib->MotionCollides("placeMotionCollides", a, true); });
+  registry.RegisterPredicate("graspMotionCollides",
+                             [lib](Args a) { return lib->GraspMotionCollides(a); });
+  registry.RegisterPredicate("placeMotionCollides", [lib](Args a) {
+    return lib->MotionCollides("placeMotionCollides", a, true);
+  });
   registry.RegisterPredicate("includes", [lib](Args a) { return lib->Includes(a); });
-  registry.RegisterPredicate("canTransfer", [lib](Args a) { return lib->CanTransfer(a, TransferMode::kJoint); });
+  registry.RegisterPredicate("canTransfer",
+                             [lib](Args a) { return lib->CanTransfer(a, TransferMode::kJoint); });
   registry.RegisterPredicate("canTransferUpright",
                              [lib](Args a) { return lib->CanTransfer(a, TransferMode::kUpright); });
-  registry.RegisterPredicate("transferCollides",
-                             [lib](Args a) { return lib->TransferCollides(a, TransferMode::kJoint); });
-  registry.RegisterPredicate("transferUprightCollides",
-                             [lib](Args a) { return lib->TransferCollides(a, TransferMode::kUpright); });
+  registry.RegisterPredicate(
+      "transferCollides", [lib](Args a) { return lib->TransferCollides(a, TransferMode::kJoint); });
+  registry.RegisterPredicate("transferUprightCollides", [lib](Args a) {
+    return lib->TransferCollides(a, TransferMode::kUpright);
+  });
   // The language has no overloading: the 4-argument forms get their own names.
-  registry.RegisterPredicate("transferCollidesAt",
-                             [lib](Args a) { return lib->TransferCollides(a, TransferMode::kJoint); });
-  registry.RegisterPredicate("transferUprightCollidesAt",
-                             [lib](Args a) { return lib->TransferCollides(a, TransferMode::kUpright); });
+  registry.RegisterPredicate("transferCollidesAt", [lib](Args a) {
+    return lib->TransferCollides(a, TransferMode::kJoint);
+  });
+  registry.RegisterPredicate("transferUprightCollidesAt", [lib](Args a) {
+    return lib->TransferCollides(a, TransferMode::kUpright);
+  });
   registry.RegisterPredicate("canAssemble", [lib](Args a) { return lib->CanAssemble(a); });
-  registry.RegisterPredicate("canAssembleBimanual", [lib](Args a) { return lib->CanAssembleBimanual(a); });
+  registry.RegisterPredicate("canAssembleBimanual",
+                             [lib](Args a) { return lib->CanAssembleBimanual(a); });
   registry.RegisterPredicate("canHandover", [lib](Args a) { return lib->CanHandover(a); });
   return states;
 }

@@ -4,10 +4,9 @@
 #include <chrono>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "kaboum/common/error.h"
 #include "kaboum/tamp/action_motions.h"
@@ -43,7 +42,8 @@ class Replayer {
   }
 
  private:
-  void Fail(const std::string& where, const std::string& what, const std::optional<MotionFailure>& why = {}) {
+  void Fail(const std::string& where, const std::string& what,
+            const std::optional<MotionFailure>& why = {}) {
     if (result_.valid) {
       result_.valid = false;
       result_.error = where + ": " + what + (why ? ": " + Describe(*why) : "");
@@ -64,7 +64,8 @@ class Replayer {
       return;
     }
     const std::string where = path + node.ActionText();
-    if (const ActionBindingSpec* b = world_.scene().FindAction(node.action); b && b->motion != M::kNone) {
+    if (const ActionBindingSpec* b = world_.scene().FindAction(node.action);
+        b && b->motion != M::kNone) {
       auto outcome = ActionMotions(world_, state, *b, node.arguments);
       if (!outcome) {
         Fail(where, outcome.error().what, outcome.error().why);
@@ -100,8 +101,8 @@ class Replayer {
 
 }  // namespace
 
-ReplayResult ReplayPlan(const World& world, const planner::Task& /*task*/, const planner::PlanTree& plan,
-                        std::vector<ReplayedAction>* record) {
+ReplayResult ReplayPlan(const World& world, const planner::Task& /*task*/,
+                        const planner::PlanTree& plan, std::vector<ReplayedAction>* record) {
   if (plan.empty()) return ReplayResult{false, 0, 0, 0, "empty plan"};
   Replayer replayer(world, plan, record);
   return replayer.Run();
@@ -114,9 +115,10 @@ NoPlanExplanation ExplainNoPlan(const World& world) {
     bool any = false;
     std::vector<MotionFailure> why;
     for (int r = 0; r < world.num_robots() && !any; ++r) {
-      const auto m = world.PickMotion(r, o.type, o.X_WO);
-      any = m && !world.MotionHitsEnvironment(*m);
-      if (!any) why.push_back(m ? world.CollisionFailure(*m, "the pick motion of " + o.name) : m.error());
+      const auto m = PickMotion(world, r, o.type, o.X_WO);
+      any = m && !MotionCollides(world, *m, MotionCheckRequest::Environment());
+      if (!any)
+        why.push_back(m ? CollisionFailure(world, *m, "the pick motion of " + o.name) : m.error());
     }
     if (any) continue;
     unpickable += (unpickable.empty() ? "" : ", ") + o.name;
@@ -133,8 +135,9 @@ NoPlanExplanation ExplainNoPlan(const World& world) {
     if (f.distance_m || !f.joint.empty()) return 1;
     return 2;
   };
-  std::stable_sort(out.failures.begin(), out.failures.end(),
-                   [&](const MotionFailure& a, const MotionFailure& b) { return rank(a) < rank(b); });
+  std::stable_sort(
+      out.failures.begin(), out.failures.end(),
+      [&](const MotionFailure& a, const MotionFailure& b) { return rank(a) < rank(b); });
   out.summary = "no robot can pick: " + unpickable;
   return out;
 }
@@ -205,7 +208,8 @@ std::string ScenarioReportToJson(const ScenarioReport& r) {
   if (!r.no_plan_reason.empty()) j["no_plan_reason"] = r.no_plan_reason;
   if (!r.no_plan_failures.empty()) {
     j["no_plan_failures"] = nlohmann::json::array();
-    for (const auto& f : r.no_plan_failures) j["no_plan_failures"].push_back(nlohmann::json::parse(MotionFailureToJson(f)));
+    for (const auto& f : r.no_plan_failures)
+      j["no_plan_failures"].push_back(nlohmann::json::parse(MotionFailureToJson(f)));
   }
   const GeometryStats& g = r.geometry;
   j["columns"] = {{"total_time_s", r.total_seconds},
@@ -234,7 +238,9 @@ std::string ScenarioReportToJson(const ScenarioReport& r) {
                      {"replay_motions", r.replay.motions},
                      {"replay_error", r.replay.error},
                      {"symbolic_error", r.validation_error}};
-  if (r.replay.failure) j["validation"]["replay_failure"] = nlohmann::json::parse(MotionFailureToJson(*r.replay.failure));
+  if (r.replay.failure)
+    j["validation"]["replay_failure"] =
+        nlohmann::json::parse(MotionFailureToJson(*r.replay.failure));
   if (r.solved()) j["plan"] = nlohmann::json::parse(planner::PlanTreeToJson(r.result.plan));
   // Each replayed step's joint waypoints and their times (trajectory_export.h).
   if (r.solved()) j["steps"] = StepTrajectoriesToJson(r.trajectories);
@@ -260,8 +266,8 @@ std::string ScenarioReportToText(const ScenarioReport& r) {
   row("Symbolic planning [s]", num(r.symbolic_seconds));
   row("Inverse kinematics [s]", num(g.ik_seconds));
   row("Inverse kinematics calls", std::to_string(g.ik_calls));
-  row("  IK calls in preprocessing", std::to_string(r.preprocessing_ik_calls) + " (" +
-                                          num(r.preprocessing_ik_seconds) + " s)");
+  row("  IK calls in preprocessing",
+      std::to_string(r.preprocessing_ik_calls) + " (" + num(r.preprocessing_ik_seconds) + " s)");
   row("Path planning [s]", num(g.path_seconds));
   row("Path planning calls", std::to_string(g.path_calls));
   row("Swept volume generation [s]", num(g.sweep_seconds));

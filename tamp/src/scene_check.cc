@@ -49,7 +49,12 @@ class Locator {
       if (text_[pos_] == '\\' && pos_ + 1 < text_.size()) {
         ++pos_;
         const char c = text_[pos_];
-        out += c == 'n' ? '\n' : c == 't' ? '\t' : c == 'r' ? '\r' : c == 'b' ? '\b' : c == 'f' ? '\f' : c;
+        out += c == 'n'   ? '\n'
+               : c == 't' ? '\t'
+               : c == 'r' ? '\r'
+               : c == 'b' ? '\b'
+               : c == 'f' ? '\f'
+                          : c;
       } else {
         out += text_[pos_];
       }
@@ -62,9 +67,12 @@ class Locator {
   static std::string Escape(const std::string& key) {
     std::string out;
     for (char c : key) {
-      if (c == '~') out += "~0";
-      else if (c == '/') out += "~1";
-      else out += c;
+      if (c == '~')
+        out += "~0";
+      else if (c == '/')
+        out += "~1";
+      else
+        out += c;
     }
     return out;
   }
@@ -147,8 +155,8 @@ class Locator {
     } else if (c == '"') {
       String();
     } else {
-      while (pos_ < text_.size() && !std::isspace(static_cast<unsigned char>(text_[pos_])) && text_[pos_] != ',' &&
-             text_[pos_] != '}' && text_[pos_] != ']')
+      while (pos_ < text_.size() && !std::isspace(static_cast<unsigned char>(text_[pos_])) &&
+             text_[pos_] != ',' && text_[pos_] != '}' && text_[pos_] != ']')
         ++pos_;
     }
   }
@@ -260,10 +268,14 @@ bool IsStateExtern(const std::string& name) {
 // after "externs:", else anywhere; offset into the text, or npos.
 std::size_t FindDeclaration(std::string_view text, std::string_view name, std::size_t from) {
   auto word = [&](std::size_t i) {
-    auto ident = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-'; };
-    return (i == 0 || !ident(text[i - 1])) && (i + name.size() >= text.size() || !ident(text[i + name.size()]));
+    auto ident = [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+    };
+    return (i == 0 || !ident(text[i - 1])) &&
+           (i + name.size() >= text.size() || !ident(text[i + name.size()]));
   };
-  for (std::size_t i = text.find(name, from); i != std::string_view::npos; i = text.find(name, i + 1))
+  for (std::size_t i = text.find(name, from); i != std::string_view::npos;
+       i = text.find(name, i + 1))
     if (word(i)) return i;
   return from ? FindDeclaration(text, name, 0) : std::string_view::npos;
 }
@@ -279,14 +291,16 @@ std::string ToString(const SceneFinding& f) {
 }
 
 std::optional<std::pair<std::size_t, std::size_t>> LocateJsonPointer(std::string_view json_text,
-                                                                     std::string_view pointer, bool member_name) {
+                                                                     std::string_view pointer,
+                                                                     bool member_name) {
   Locator locator(json_text);
   std::size_t offset = 0;
   if (!locator.Find(pointer, member_name, &offset)) return std::nullopt;
   return LineColumn(json_text, offset);
 }
 
-std::vector<std::string> DidYouMean(std::string_view name, const std::vector<std::string>& candidates) {
+std::vector<std::string> DidYouMean(std::string_view name,
+                                    const std::vector<std::string>& candidates) {
   std::vector<std::string> out;
   const std::string lower = Lower(name);
   for (const auto& c : candidates)
@@ -298,15 +312,16 @@ std::vector<std::string> DidYouMean(std::string_view name, const std::vector<std
     const std::size_t d = EditDistance(lower, Lower(c));
     if (d <= limit && c != name) ranked.emplace_back(d, c);
   }
-  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
   for (std::size_t i = 0; i < ranked.size() && i < 3; ++i) out.push_back(ranked[i].second);
   return out;
 }
 
 namespace internal {
 
-SourceLocation SceneLocation(const Scene& scene, std::string_view scene_text, const std::string& pointer,
-                             bool member_name) {
+SourceLocation SceneLocation(const Scene& scene, std::string_view scene_text,
+                             const std::string& pointer, bool member_name) {
   SourceLocation where{scene.source.string(), 0, 0};
   if (const auto lc = LocateJsonPointer(scene_text, pointer, member_name)) {
     where.line = lc->first;
@@ -331,17 +346,21 @@ std::vector<SceneFinding> CheckActionBindings(const Scene& scene, std::string_vi
     const std::string pointer = "/actions/" + b.action;
     const int index = domain.FindAction(b.action);
     if (index < 0) {
-      SceneFinding f{"unknown_binding", pointer, internal::SceneLocation(scene, scene_text, pointer, true),
+      SceneFinding f{"unknown_binding", pointer,
+                     internal::SceneLocation(scene, scene_text, pointer, true),
                      "binding \"" + b.action + "\" names no action of domain " + domain.name, ""};
       const auto close = DidYouMean(b.action, action_names);
       f.suggestion = close.empty() ? "the domain's actions are " + Quoted(action_names)
-                                   : "did you mean " + Quoted(close) + "? rename the key to \"" + close.front() + "\"";
+                                   : "did you mean " + Quoted(close) + "? rename the key to \"" +
+                                         close.front() + "\"";
       out.push_back(std::move(f));
       continue;
     }
     const planner::ActionDecl& action = domain.actions[index];
-    const std::pair<const char*, int> args[] = {{"robot", b.robot_arg},   {"object", b.object_arg},
-                                                {"location", b.location_arg}, {"parent", b.parent_arg},
+    const std::pair<const char*, int> args[] = {{"robot", b.robot_arg},
+                                                {"object", b.object_arg},
+                                                {"location", b.location_arg},
+                                                {"parent", b.parent_arg},
                                                 {"robot2", b.robot2_arg}};
     for (const auto& [field, arg] : args) {
       if (arg < action.num_parameters) continue;
@@ -349,10 +368,11 @@ std::vector<SceneFinding> CheckActionBindings(const Scene& scene, std::string_vi
       std::string params;
       for (int p = 0; p < action.num_parameters; ++p)
         params += (p ? ", " : "") + std::to_string(p) + " = " + action.variables[p].name;
-      out.push_back({"binding_argument", at, internal::SceneLocation(scene, scene_text, at, false),
-                     "argument " + std::to_string(arg) + " is beyond the " + std::to_string(action.num_parameters) +
-                         " parameters of action " + action.name,
-                     "use a 0-based parameter index: " + (params.empty() ? std::string("(none)") : params)});
+      out.push_back(
+          {"binding_argument", at, internal::SceneLocation(scene, scene_text, at, false),
+           "argument " + std::to_string(arg) + " is beyond the " +
+               std::to_string(action.num_parameters) + " parameters of action " + action.name,
+           "use a 0-based parameter index: " + (params.empty() ? std::string("(none)") : params)});
     }
   }
   if (stateful) return out;
@@ -363,11 +383,12 @@ std::vector<SceneFinding> CheckActionBindings(const Scene& scene, std::string_vi
     for (const auto& e : action.effects) ExternsOf(e, &calls);
     std::string geometric;
     for (int c : calls)
-      if (c >= 0 && c < static_cast<int>(domain.externs.size()) && domain.externs[c].name != "includes" &&
-          ExternArities().count(domain.externs[c].name))
+      if (c >= 0 && c < static_cast<int>(domain.externs.size()) &&
+          domain.externs[c].name != "includes" && ExternArities().count(domain.externs[c].name))
         geometric = domain.externs[c].name;
     if (geometric.empty()) continue;
-    SceneFinding f{"missing_binding", "/actions", internal::SceneLocation(scene, scene_text, "/actions", false),
+    SceneFinding f{"missing_binding", "/actions",
+                   internal::SceneLocation(scene, scene_text, "/actions", false),
                    "action " + action.name + " calls the geometric extern " + geometric +
                        " but has no motion binding, so it would execute without moving anything",
                    ""};
@@ -389,12 +410,15 @@ std::vector<SceneFinding> CheckExterns(const planner::Domain& domain, std::strin
   const std::size_t section = domain_text.find("externs:");
   for (const auto& e : domain.externs) {
     SourceLocation where{domain_file.string(), 0, 0};
-    const std::size_t at = FindDeclaration(domain_text, e.name, section == std::string_view::npos ? 0 : section);
-    if (at != std::string_view::npos) std::tie(where.line, where.column) = LineColumn(domain_text, at);
+    const std::size_t at =
+        FindDeclaration(domain_text, e.name, section == std::string_view::npos ? 0 : section);
+    if (at != std::string_view::npos)
+      std::tie(where.line, where.column) = LineColumn(domain_text, at);
     const auto it = ExternArities().find(e.name);
     if (it == ExternArities().end()) {
       const auto close = DidYouMean(e.name, known);
-      out.push_back({"unknown_extern", "", where, "extern " + e.name + " is not a generic extern (externs.h)",
+      out.push_back({"unknown_extern", "", where,
+                     "extern " + e.name + " is not a generic extern (externs.h)",
                      close.empty() ? "the generic externs are listed in docs/own_robot.md"
                                    : "did you mean " + Quoted(close) + "?"});
       continue;
@@ -411,7 +435,6 @@ std::vector<SceneFinding> CheckExterns(const planner::Domain& domain, std::strin
   return out;
 }
 
-
 namespace {
 
 std::string Metres(double v) {
@@ -423,11 +446,20 @@ std::string Metres(double v) {
 // The shape shrunk by t on every side (nullopt when nothing is left).
 std::optional<Shape> Shrunk(Shape s, double t) {
   switch (s.kind) {
-    case Shape::Kind::kBox: s.size -= Eigen::Vector3d::Constant(2 * t); break;
-    case Shape::Kind::kCylinder: s.radius -= t; s.length -= 2 * t; break;
-    case Shape::Kind::kSphere: s.radius -= t; break;
+    case Shape::Kind::kBox:
+      s.size -= Eigen::Vector3d::Constant(2 * t);
+      break;
+    case Shape::Kind::kCylinder:
+      s.radius -= t;
+      s.length -= 2 * t;
+      break;
+    case Shape::Kind::kSphere:
+      s.radius -= t;
+      break;
   }
-  if (s.kind == Shape::Kind::kBox ? s.size.minCoeff() <= 0 : (s.radius <= 0 || (s.kind == Shape::Kind::kCylinder && s.length <= 0)))
+  if (s.kind == Shape::Kind::kBox
+          ? s.size.minCoeff() <= 0
+          : (s.radius <= 0 || (s.kind == Shape::Kind::kCylinder && s.length <= 0)))
     return std::nullopt;
   return s;
 }
@@ -435,8 +467,10 @@ std::optional<Shape> Shrunk(Shape s, double t) {
 bool ShrunkOverlap(const Shape& a, const Pose& X_a, const Shape& b, const Pose& X_b, double t) {
   const auto sa = Shrunk(a, t), sb = Shrunk(b, t);
   if (!sa || !sb) return false;
-  const geometry::BoundedBody ba = geometry::MakeBoundedBody({geometry::ComputeConvexHull(ShapeMesh(*sa).vertices)});
-  const geometry::BoundedBody bb = geometry::MakeBoundedBody({geometry::ComputeConvexHull(ShapeMesh(*sb).vertices)});
+  const geometry::BoundedBody ba =
+      geometry::MakeBoundedBody({geometry::ComputeConvexHull(ShapeMesh(*sa).vertices)});
+  const geometry::BoundedBody bb =
+      geometry::MakeBoundedBody({geometry::ComputeConvexHull(ShapeMesh(*sb).vertices)});
   return geometry::BodiesCollide(ba, X_a, bb, X_b);
 }
 
@@ -453,7 +487,8 @@ double OverlapDepth(const Shape& a, const Pose& X_a, const Shape& b, const Pose&
 }
 
 // The shape's bounding box in frame R when placed at X_WO.
-std::pair<Eigen::Vector3d, Eigen::Vector3d> BoxIn(const Shape& shape, const Pose& X_WR, const Pose& X_WO) {
+std::pair<Eigen::Vector3d, Eigen::Vector3d> BoxIn(const Shape& shape, const Pose& X_WR,
+                                                  const Pose& X_WO) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
   const Pose X_RO = X_WR.inverse() * X_WO;
   for (const auto& v : ShapeMesh(shape).vertices) {
@@ -469,7 +504,9 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> BoxIn(const Shape& shape, const Pose
 std::vector<SceneFinding> CheckSceneGeometry(const World& world, std::string_view scene_text) {
   std::vector<SceneFinding> out;
   const Scene& scene = world.scene();
-  auto at = [&](const std::string& pointer) { return internal::SceneLocation(scene, scene_text, pointer, false); };
+  auto at = [&](const std::string& pointer) {
+    return internal::SceneLocation(scene, scene_text, pointer, false);
+  };
   std::vector<std::pair<std::string, PlacedObject>> placed;
   for (const auto& o : scene.objects) placed.push_back({o.name, {o.type, o.X_WO}});
   auto pose_pointer = [&](std::size_t i) {
@@ -485,18 +522,20 @@ std::vector<SceneFinding> CheckSceneGeometry(const World& world, std::string_vie
     still.held = {std::nullopt};
     still.support = {false};
     still.stages = {MotionStage::kHome};
-    bool hit = world.MotionHitsEnvironment(still);
-    for (const auto& o : scene.objects) hit = hit || world.MotionHitsObject(still, o.type, o.X_WO);
+    bool hit = MotionCollides(world, still, MotionCheckRequest::Environment());
+    for (const auto& o : scene.objects)
+      hit = hit || MotionCollides(world, still, MotionCheckRequest::Object(o.type, o.X_WO));
     if (!hit) continue;
-    const std::string field = scene.robots[r].field.empty() ? "/robots/" + std::to_string(r) : scene.robots[r].field;
-    const auto f = world.ExplainCollision(still, placed);
+    const std::string field =
+        scene.robots[r].field.empty() ? "/robots/" + std::to_string(r) : scene.robots[r].field;
+    const auto f = ExplainCollision(world, still, placed);
     SceneFinding finding{"home_collision", field + "/home", at(field + "/home"),
                          "the home configuration of robot " + scene.robots[r].name + " collides" +
                              (f ? ": link " + f->link + " hits " + f->body : std::string()),
                          ""};
     if (finding.where.line == 0) finding.where = at(field);
-    finding.suggestion = f ? "choose a home configuration with link " + f->link + " clear of " + f->body +
-                                 " (every motion starts and ends at home)"
+    finding.suggestion = f ? "choose a home configuration with link " + f->link + " clear of " +
+                                 f->body + " (every motion starts and ends at home)"
                            : "choose a home configuration clear of the obstacles";
     out.push_back(std::move(finding));
   }
@@ -513,18 +552,22 @@ std::vector<SceneFinding> CheckSceneGeometry(const World& world, std::string_vie
     std::optional<MotionFailure> why;
     bool any = false;
     for (int r = 0; r < world.num_robots() && !any; ++r) {
-      const auto m = world.PickMotion(r, o.type, o.X_WO);
-      any = m && !world.MotionHitsEnvironment(*m);
-      if (!any && !why) why = m ? world.CollisionFailure(*m, "the pick motion of " + o.name) : m.error();
+      const auto m = PickMotion(world, r, o.type, o.X_WO);
+      any = m && !MotionCollides(world, *m, MotionCheckRequest::Environment());
+      if (!any && !why)
+        why = m ? CollisionFailure(world, *m, "the pick motion of " + o.name) : m.error();
     }
     if (any) continue;
     const std::string pointer = pose_pointer(i);
-    SceneFinding f{"unreachable_object", pointer, at(pointer),
-                   "no robot can pick object " + o.name + (why ? ": " + Describe(*why) : std::string()), ""};
+    SceneFinding f{
+        "unreachable_object", pointer, at(pointer),
+        "no robot can pick object " + o.name + (why ? ": " + Describe(*why) : std::string()), ""};
     if (why && why->distance_m && *why->distance_m > 0)
-      f.suggestion = "move " + o.name + " at least " + Metres(*why->distance_m) + " m towards robot " + why->robot;
+      f.suggestion = "move " + o.name + " at least " + Metres(*why->distance_m) +
+                     " m towards robot " + why->robot;
     else if (why && why->kind == MotionFailure::Kind::kCollision)
-      f.suggestion = "move " + o.name + " or the obstacle so that " + why->link + " clears " + why->body;
+      f.suggestion =
+          "move " + o.name + " or the obstacle so that " + why->link + " clears " + why->body;
     else
       f.suggestion = "move " + o.name + " within reach of a robot or add a grasp that works there";
     out.push_back(std::move(f));
@@ -536,22 +579,26 @@ std::vector<SceneFinding> CheckSceneGeometry(const World& world, std::string_vie
     const Shape& sa = scene.object_types.at(a.type).shape;
     // On the object placed by pose if one is (a location is shared by other objects).
     auto report = [&](const std::string& other, double depth, std::size_t j) {
-      const bool by_pose = j < scene.objects.size() && scene.objects[i].location.size() && scene.objects[j].location.empty();
+      const bool by_pose = j < scene.objects.size() && scene.objects[i].location.size() &&
+                           scene.objects[j].location.empty();
       const std::size_t k = by_pose ? j : i;
       const std::string pointer = pose_pointer(k);
       const std::string name = scene.objects[k].name;
       const std::string against = by_pose ? "object " + a.name : other;
       out.push_back({"interpenetration", pointer, at(pointer),
-                     "object " + name + " and " + against + " interpenetrate by about " + Metres(depth) + " m",
+                     "object " + name + " and " + against + " interpenetrate by about " +
+                         Metres(depth) + " m",
                      "move " + name + " at least " + Metres(depth) + " m away from " + against});
     };
     for (std::size_t j = i + 1; j < scene.objects.size(); ++j) {
       const ObjectSpec& b = scene.objects[j];
-      if (const double d = OverlapDepth(sa, a.X_WO, scene.object_types.at(b.type).shape, b.X_WO); d > 0)
+      if (const double d = OverlapDepth(sa, a.X_WO, scene.object_types.at(b.type).shape, b.X_WO);
+          d > 0)
         report("object " + b.name, d, j);
     }
     for (const auto& st : scene.statics)
-      if (const double d = OverlapDepth(sa, a.X_WO, st.shape, st.X_WS); d > 0) report("static " + st.name, d, scene.objects.size());
+      if (const double d = OverlapDepth(sa, a.X_WO, st.shape, st.X_WS); d > 0)
+        report("static " + st.name, d, scene.objects.size());
   }
 
   // Regions: the object types some robot grasps, at each location inside the region, must
@@ -567,21 +614,28 @@ std::vector<SceneFinding> CheckSceneGeometry(const World& world, std::string_vie
       // Not a location of this region, or an assembly site (held in the air, not placed).
       if ((p.cwiseAbs() - half).maxCoeff() > 0 || sites.count(l.name)) continue;
       for (const auto& type : grasped) {
-        if (world.Includes(region, type, l.X_WL)) continue;
+        if (Includes(world, region, type, l.X_WL)) continue;
         const auto [lo, hi] = BoxIn(scene.object_types.at(type).shape, region.X_WR, l.X_WL);
         std::string grow;
         const char* axes = "xyz";
         for (int d = 0; d < 3; ++d) {
           const double below = (-half[d] + eps) - lo[d], above = hi[d] - (half[d] - eps);
-          if (below > 0) grow += std::string(grow.empty() ? "" : ", ") + "-" + axes[d] + " by " + Metres(below) + " m";
-          if (above > 0) grow += std::string(grow.empty() ? "" : ", ") + "+" + axes[d] + " by " + Metres(above) + " m";
+          if (below > 0)
+            grow += std::string(grow.empty() ? "" : ", ") + "-" + axes[d] + " by " + Metres(below) +
+                    " m";
+          if (above > 0)
+            grow += std::string(grow.empty() ? "" : ", ") + "+" + axes[d] + " by " + Metres(above) +
+                    " m";
         }
         const std::string pointer = "/regions/" + std::to_string(k) + "/size";
         out.push_back({"region_too_small", pointer, at(pointer),
-                       "an object of type " + type + " at location " + l.name + " is not inside region " +
-                           region.name + " once the region is trimmed by epsilon = " + Metres(eps) +
-                           " m on every side (the includes extern never says \"inside\" within epsilon of a face)",
-                       "grow the region's faces (region frame): " + (grow.empty() ? std::string("by epsilon") : grow)});
+                       "an object of type " + type + " at location " + l.name +
+                           " is not inside region " + region.name +
+                           " once the region is trimmed by epsilon = " + Metres(eps) +
+                           " m on every side (the includes extern never says \"inside\" within "
+                           "epsilon of a face)",
+                       "grow the region's faces (region frame): " +
+                           (grow.empty() ? std::string("by epsilon") : grow)});
       }
     }
   }
@@ -606,8 +660,8 @@ std::vector<SceneFinding> CheckScenario(const std::filesystem::path& dir) {
   const std::string scene_text = ReadText(scene_path);
   const Scene scene = ParseScene(scene_text, scene_path);
   const std::string domain_text = ReadText(domain_path);
-  const planner::Task task =
-      planner::ParseTask(domain_text, domain_path.string(), ReadText(problem_path), problem_path.string());
+  const planner::Task task = planner::ParseTask(domain_text, domain_path.string(),
+                                                ReadText(problem_path), problem_path.string());
   std::vector<SceneFinding> out = CheckActionBindings(scene, scene_text, *task.domain);
   for (auto& f : CheckExterns(*task.domain, domain_text, domain_path)) out.push_back(std::move(f));
   const World world(scene);

@@ -32,15 +32,18 @@ struct Checker {
   const World& world;
   bool dense_exact = false;
 
-  bool Statics(const Motion& m) const {
-    return dense_exact ? world.ExactMotionHitsStatics(m) : world.MotionHitsStatics(m);
+  bool Check(const Motion& m, const MotionCheckRequest& request) const {
+    return MotionCollides(world, m, dense_exact ? request.Exact() : request);
   }
-  bool Robot(const Motion& m, int other, const Eigen::VectorXd& q, const std::optional<Held>& held) const {
-    return dense_exact ? world.ExactMotionHitsRobotAt(m, other, q, held) : world.MotionHitsRobotAt(m, other, q, held);
+  bool Statics(const Motion& m) const { return Check(m, MotionCheckRequest::Statics()); }
+  bool Robot(const Motion& m, int other, const Eigen::VectorXd& q,
+             const std::optional<Held>& held) const {
+    return Check(m, MotionCheckRequest::RobotAt(other, q, held));
   }
-  bool Object(const Motion& m, const std::string& type, const Pose& X, bool held_too) const {
-    return dense_exact ? world.ExactMotionHitsObject(m, type, X, held_too)
-                       : world.MotionHitsObject(m, type, X, held_too);
+  // Against an object; `links_only`: the robot's links, not what it holds.
+  bool Object(const Motion& m, const std::string& type, const Pose& X, bool links_only) const {
+    return Check(m, links_only ? MotionCheckRequest::ObjectLinks(type, X)
+                               : MotionCheckRequest::Object(type, X));
   }
 };
 
@@ -74,7 +77,8 @@ std::vector<int> PartsOf(const GeometricState& s, int root) {
 // state puts them (with what they hold, unless it is the step's target), and every object
 // at its pose except the target, the carried object and its parts; mates only against the
 // robot's links. Parts carried with the held object are checked as held objects too.
-std::string FirstHit(const World& w, const Checker& check, const StateStep& step, bool parts_too = true) {
+std::string FirstHit(const World& w, const Checker& check, const StateStep& step,
+                     bool parts_too = true) {
   const Motion& m = step.motion;
   const GeometricState& s = step.during;
   if (check.Statics(m)) return "a static obstacle";
@@ -82,26 +86,30 @@ std::string FirstHit(const World& w, const Checker& check, const StateStep& step
     if (r == m.robot) continue;
     std::optional<Held> held = HeldOf(w, s, r);
     if (held && s.HeldBy(r) == step.target) held.reset();
-    if (check.Robot(m, r, s.q[static_cast<std::size_t>(r)], held)) return "robot " + w.scene().robots[static_cast<std::size_t>(r)].name;
+    if (check.Robot(m, r, s.q[static_cast<std::size_t>(r)], held))
+      return "robot " + w.scene().robots[static_cast<std::size_t>(r)].name;
   }
   const int carried = CarriedObject(step);
   for (int o = 0; o < static_cast<int>(s.X_WO.size()); ++o) {
     const auto& attachment = s.held[static_cast<std::size_t>(o)];
-    if (o == step.target || (carried >= 0 && s.InAssembly(o, carried)) || (attachment && attachment->robot != m.robot))
+    if (o == step.target || (carried >= 0 && s.InAssembly(o, carried)) ||
+        (attachment && attachment->robot != m.robot))
       continue;
     bool mate = false;
     for (int root : step.mates) mate = mate || s.InAssembly(o, root);
-    if (check.Object(m, TypeOf(w, o), s.X_WO[static_cast<std::size_t>(o)], !mate))
+    if (check.Object(m, TypeOf(w, o), s.X_WO[static_cast<std::size_t>(o)], mate))
       return "object " + w.scene().objects[static_cast<std::size_t>(o)].name;
   }
   if (!parts_too) return {};
   for (int part : step.carried) {
     // The part rides with the held object: the same motion holding the part instead.
-    const Pose X_OP = s.X_WO[static_cast<std::size_t>(carried)].inverse() * s.X_WO[static_cast<std::size_t>(part)];
+    const Pose X_OP = s.X_WO[static_cast<std::size_t>(carried)].inverse() *
+                      s.X_WO[static_cast<std::size_t>(part)];
     StateStep aux = step;
     for (auto& h : aux.motion.held)
       if (h) h = Held{TypeOf(w, part), h->X_TO * X_OP};
-    if (std::string hit = FirstHit(w, check, aux, false); !hit.empty()) return "part " + w.scene().objects[static_cast<std::size_t>(part)].name + " hits " + hit;
+    if (std::string hit = FirstHit(w, check, aux, false); !hit.empty())
+      return "part " + w.scene().objects[static_cast<std::size_t>(part)].name + " hits " + hit;
   }
   return {};
 }
@@ -116,8 +124,12 @@ enum class Grip { kFree, kCarry, kGrasp, kRelease };
 
 class StateLibrary {
  public:
-  StateLibrary(std::shared_ptr<const World> world, std::shared_ptr<StateMap> states, StateExternOptions options)
-      : world_(std::move(world)), states_(std::move(states)), options_(std::move(options)), check_{*world_, false} {}
+  StateLibrary(std::shared_ptr<const World> world, std::shared_ptr<StateMap> states,
+               StateExternOptions options)
+      : world_(std::move(world)),
+        states_(std::move(states)),
+        options_(std::move(options)),
+        check_{*world_, false} {}
 
   // One motion of robot m.robot in *s: started where *s puts the robot and checked; on
   // success *s becomes the state after it and the step is appended. `grip` says what
@@ -129,8 +141,8 @@ class StateLibrary {
   // `nominal` is where the World planned the carried object to end (a placement, the
   // assembly site): within the IK tolerance of it, the state records it exactly, so that
   // later queries at that pose share the World's caches (and its seeded IK).
-  bool Run(GeometricState* s, Motion m, Grip grip, int target, std::vector<int> mates, std::vector<StateStep>* steps,
-           const std::optional<Pose>& nominal = std::nullopt) const {
+  bool Run(GeometricState* s, Motion m, Grip grip, int target, std::vector<int> mates,
+           std::vector<StateStep>* steps, const std::optional<Pose>& nominal = std::nullopt) const {
     const World& w = *world_;
     const int r = m.robot;
     KABOUM_DEMAND(!m.waypoints.empty());
@@ -147,7 +159,8 @@ class StateLibrary {
       object = target;
     }
     const bool holding = first_held < m.held.size();
-    if (holding && (object < 0 || m.held[first_held]->object_type != TypeOf(w, object))) return false;
+    if (holding && (object < 0 || m.held[first_held]->object_type != TypeOf(w, object)))
+      return false;
     if (!holding && (grip == Grip::kGrasp || grip == Grip::kRelease)) return false;
     StateStep step{m, *s, target, std::move(mates), PartsOf(*s, object)};
     if (!FirstHit(w, check_, step).empty()) return false;
@@ -168,8 +181,8 @@ class StateLibrary {
     return true;
   }
 
-  planner::ExternValue Finish(const std::string& call, const std::string& from, bool ok, const GeometricState& s,
-                              std::vector<StateStep> steps) const {
+  planner::ExternValue Finish(const std::string& call, const std::string& from, bool ok,
+                              const GeometricState& s, std::vector<StateStep> steps) const {
     if (!ok) return planner::ExternValue::Symbol(kNone);
     const std::string to = states_->Intern(s);
     states_->RecordTransition(StateTransition{from, to, call, std::move(steps)});
@@ -183,8 +196,8 @@ class StateLibrary {
   }
   void Arity(const char* proc, Args a, std::size_t n, const char* expected) const {
     if (a.size() != n)
-      throw InvalidArgument("extern " + Call(proc, a) + ": got " + std::to_string(a.size()) + " arguments, expected " +
-                            std::to_string(n) + " " + expected);
+      throw InvalidArgument("extern " + Call(proc, a) + ": got " + std::to_string(a.size()) +
+                            " arguments, expected " + std::to_string(n) + " " + expected);
   }
   // Checks the arity and returns the state the first argument names.
   GeometricState Begin(const char* proc, Args a, std::size_t n, const char* expected) const {
@@ -203,8 +216,9 @@ class StateLibrary {
     Bad(proc, a, i, "an object");
   }
   [[noreturn]] void Bad(const char* proc, Args a, std::size_t i, const char* expected) const {
-    throw InvalidArgument("extern " + Call(proc, a) + ": argument " + std::to_string(i + 1) + " '" + a[i] + "' is not " +
-                          expected + " of scene " + world_->scene().source.string());
+    throw InvalidArgument("extern " + Call(proc, a) + ": argument " + std::to_string(i + 1) + " '" +
+                          a[i] + "' is not " + expected + " of scene " +
+                          world_->scene().source.string());
   }
 
   planner::ExternValue Pick(Args a) const {
@@ -212,9 +226,11 @@ class StateLibrary {
     GeometricState s = Begin(p, a, 3, "(state, robot, object)");
     const int r = Robot(p, a, 1), o = Object(p, a, 2);
     std::vector<StateStep> steps;
-    bool ok = s.HeldBy(r) < 0 && !s.held[static_cast<std::size_t>(o)] && s.parent[static_cast<std::size_t>(o)] < 0;
+    bool ok = s.HeldBy(r) < 0 && !s.held[static_cast<std::size_t>(o)] &&
+              s.parent[static_cast<std::size_t>(o)] < 0;
     if (ok) {
-      const auto m = world_->PickMotion(r, TypeOf(*world_, o), s.X_WO[static_cast<std::size_t>(o)]);
+      const auto m =
+          PickMotion(*world_, r, TypeOf(*world_, o), s.X_WO[static_cast<std::size_t>(o)]);
       ok = m && Run(&s, *m, Grip::kGrasp, o, {}, &steps);
     }
     return Finish(Call(p, a), a[0], ok, s, std::move(steps));
@@ -222,15 +238,16 @@ class StateLibrary {
 
   // The k-th placement pose of `type` in the placement region: xy uniform in the region's
   // box inset by the type's radius, the object's bottom on the box's bottom face, upright.
-  std::optional<Pose> Placement(const std::string& robot, const std::string& object, const std::string& k,
-                                const std::string& type) const {
+  std::optional<Pose> Placement(const std::string& robot, const std::string& object,
+                                const std::string& k, const std::string& type) const {
     const Scene& scene = world_->scene();
     const RegionSpec* region = options_.placement_region.empty()
                                    ? (scene.regions.empty() ? nullptr : &scene.regions.front())
                                    : scene.FindRegion(options_.placement_region);
     if (!region) return std::nullopt;
     const Shape& shape = scene.object_types.at(type).shape;
-    const double radius = shape.kind == Shape::Kind::kBox ? 0.5 * shape.size.head<2>().norm() : shape.radius;
+    const double radius =
+        shape.kind == Shape::Kind::kBox ? 0.5 * shape.size.head<2>().norm() : shape.radius;
     const double half_height = shape.kind == Shape::Kind::kBox        ? 0.5 * shape.size.z()
                                : shape.kind == Shape::Kind::kCylinder ? 0.5 * shape.length
                                                                       : shape.radius;
@@ -240,7 +257,8 @@ class StateLibrary {
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     const double x = u(rng) * half.x(), y = u(rng) * half.y();
     Pose X = Pose::Identity();
-    X.translation() = region->X_WR * Eigen::Vector3d(x, y, -0.5 * region->size.z() + half_height + 1e-4);
+    X.translation() =
+        region->X_WR * Eigen::Vector3d(x, y, -0.5 * region->size.z() + half_height + 1e-4);
     return X;
   }
 
@@ -252,7 +270,7 @@ class StateLibrary {
     bool ok = s.HeldBy(r) == o;
     const auto X = ok ? Placement(a[1], a[2], a[3], TypeOf(*world_, o)) : std::nullopt;
     if (X) {
-      const auto m = world_->PlaceMotion(r, TypeOf(*world_, o), *X);
+      const auto m = PlaceMotion(*world_, r, TypeOf(*world_, o), *X);
       ok = m && Run(&s, *m, Grip::kRelease, o, {}, &steps, X) && !Overlaps(s, r, o);
     }
     return Finish(Call(p, a), a[0], ok && X, s, std::move(steps));
@@ -270,7 +288,10 @@ class StateLibrary {
     still.support = {false};
     for (int other = 0; other < static_cast<int>(s.X_WO.size()); ++other) {
       if (other == o || s.held[static_cast<std::size_t>(other)]) continue;
-      if (world_->MotionHitsObject(still, TypeOf(*world_, other), s.X_WO[static_cast<std::size_t>(other)])) return true;
+      if (MotionCollides(*world_, still,
+                         MotionCheckRequest::Object(TypeOf(*world_, other),
+                                                    s.X_WO[static_cast<std::size_t>(other)])))
+        return true;
     }
     return false;
   }
@@ -279,23 +300,29 @@ class StateLibrary {
   // carried by r at its pose in s, and the other robots as s has them, sweeping the held
   // object and the parts assembled into it (World::
   // PlanTransitMotion, transit.h); the direct motion stays when no path is found.
-  Motion PlannedMove(const GeometricState& s, int r, const Eigen::VectorXd& q, const Motion& direct) const {
-    TransitQuery query{.robot = r, .q_start = direct.waypoints.front(), .q_goal = q, .held = direct.held.front()};
+  Motion PlannedMove(const GeometricState& s, int r, const Eigen::VectorXd& q,
+                     const Motion& direct) const {
+    TransitQuery query{
+        .robot = r, .q_start = direct.waypoints.front(), .q_goal = q, .held = direct.held.front()};
     const int carried = s.HeldBy(r);
     const std::vector<int> parts = PartsOf(s, carried);
     // The parts assembled into the held object ride with it (as FirstHit checks them).
     for (const int part : parts) {
-      const Pose X_OP = s.X_WO[static_cast<std::size_t>(carried)].inverse() * s.X_WO[static_cast<std::size_t>(part)];
+      const Pose X_OP = s.X_WO[static_cast<std::size_t>(carried)].inverse() *
+                        s.X_WO[static_cast<std::size_t>(part)];
       query.carried.push_back(Held{TypeOf(*world_, part), query.held->X_TO * X_OP});
     }
     for (std::size_t o = 0; o < s.X_WO.size(); ++o) {
       const int object = static_cast<int>(o);
-      if (object == carried || std::find(parts.begin(), parts.end(), object) != parts.end()) continue;
+      if (object == carried || std::find(parts.begin(), parts.end(), object) != parts.end())
+        continue;
       query.objects.push_back({TypeOf(*world_, object), s.X_WO[o]});
     }
     for (int other = 0; other < world_->num_robots(); ++other)
-      if (other != r) query.others.push_back({other, s.q[static_cast<std::size_t>(other)], HeldOf(*world_, s, other)});
-    auto planned = world_->PlanTransitMotion(query);
+      if (other != r)
+        query.others.push_back(
+            {other, s.q[static_cast<std::size_t>(other)], HeldOf(*world_, s, other)});
+    auto planned = PlanTransitMotion(*world_, query);
     return planned ? planned.value() : direct;
   }
 
@@ -314,7 +341,8 @@ class StateLibrary {
     m.waypoints = {s.q[static_cast<std::size_t>(r)], q};
     m.held = {HeldOf(*world_, s, r)};
     m.support = {false};
-    if (world_->scene().sampling.transit == SamplingSpec::Transit::kSampling) m = PlannedMove(s, r, q, m);
+    if (world_->scene().sampling.transit == SamplingSpec::Transit::kSampling)
+      m = PlannedMove(s, r, q, m);
     std::vector<StateStep> steps;
     const bool ok = (m.waypoints[0] - q).norm() > 1e-9 && Run(&s, m, Grip::kCarry, -1, {}, &steps);
     return Finish(Call(p, a), a[0], ok, s, std::move(steps));
@@ -327,21 +355,24 @@ class StateLibrary {
     std::vector<StateStep> steps;
     const std::string& type = TypeOf(*world_, o);
     bool ok = g != t && s.HeldBy(g) == o && s.HeldBy(t) < 0 && PartsOf(s, o).empty();
-    const auto h = ok ? world_->PlanHandover(g, type, t)
+    const auto h = ok ? PlanHandover(*world_, g, type, t)
                       : Expected<HandoverMotions, MotionFailure>(MakeUnexpected(MotionFailure{}));
     if (h) {
       // present (giver, holding) → approach (taker, free; then it grips) → release
       // (giver retreats, free) → lift (taker, holding).
-      const auto approach = world_->GraspMotion(t, type, h->X_WO);
+      const auto approach = GraspMotion(*world_, t, type, h->X_WO);
       Motion lift = h->take;
       ok = approach.has_value();
       if (ok) {
         const std::size_t n = approach->waypoints.size() - 1;
-        lift.waypoints.erase(lift.waypoints.begin(), lift.waypoints.begin() + static_cast<std::ptrdiff_t>(n));
+        lift.waypoints.erase(lift.waypoints.begin(),
+                             lift.waypoints.begin() + static_cast<std::ptrdiff_t>(n));
         lift.held.erase(lift.held.begin(), lift.held.begin() + static_cast<std::ptrdiff_t>(n));
-        lift.support.erase(lift.support.begin(), lift.support.begin() + static_cast<std::ptrdiff_t>(n));
+        lift.support.erase(lift.support.begin(),
+                           lift.support.begin() + static_cast<std::ptrdiff_t>(n));
         if (lift.stages.size() >= n)
-          lift.stages.erase(lift.stages.begin(), lift.stages.begin() + static_cast<std::ptrdiff_t>(n));
+          lift.stages.erase(lift.stages.begin(),
+                            lift.stages.begin() + static_cast<std::ptrdiff_t>(n));
         for (std::size_t i = 0; i < lift.support.size(); ++i) lift.support[i] = false;
       }
       ok = ok && Run(&s, h->present, Grip::kCarry, -1, {}, &steps, h->X_WO) &&
@@ -349,8 +380,10 @@ class StateLibrary {
       if (ok) {
         // The taker grips: the object's attachment moves to it.
         const Pose X_WT = world_->ToolPose(t, s.q[static_cast<std::size_t>(t)]);
-        s.held[static_cast<std::size_t>(o)] = Attachment{t, X_WT.inverse() * s.X_WO[static_cast<std::size_t>(o)]};
-        ok = Run(&s, h->release, Grip::kFree, o, {}, &steps) && Run(&s, lift, Grip::kCarry, -1, {}, &steps);
+        s.held[static_cast<std::size_t>(o)] =
+            Attachment{t, X_WT.inverse() * s.X_WO[static_cast<std::size_t>(o)]};
+        ok = Run(&s, h->release, Grip::kFree, o, {}, &steps) &&
+             Run(&s, lift, Grip::kCarry, -1, {}, &steps);
       }
     }
     return Finish(Call(p, a), a[0], ok && h, s, std::move(steps));
@@ -360,7 +393,8 @@ class StateLibrary {
     constexpr const char* p = "assemble";
     GeometricState s = Begin(p, a, 4, "(state, robot, child object, parent object)");
     const int r = Robot(p, a, 1), c = Object(p, a, 2), par = Object(p, a, 3);
-    const AssemblySpec* spec = world_->scene().FindAssembly(TypeOf(*world_, par), TypeOf(*world_, c));
+    const AssemblySpec* spec =
+        world_->scene().FindAssembly(TypeOf(*world_, par), TypeOf(*world_, c));
     std::vector<StateStep> steps;
     bool ok = spec && c != par && s.HeldBy(r) == c && !s.held[static_cast<std::size_t>(par)];
     ok = ok && Insert(&s, r, c, par, *spec, &steps);
@@ -369,9 +403,10 @@ class StateLibrary {
 
   // Robot r inserts the held child c into `par` at its pose in *s (spec.X_PC) and lets go:
   // the parts of `par` are the motion's mates.
-  bool Insert(GeometricState* s, int r, int c, int par, const AssemblySpec& spec, std::vector<StateStep>* steps) const {
+  bool Insert(GeometricState* s, int r, int c, int par, const AssemblySpec& spec,
+              std::vector<StateStep>* steps) const {
     const Pose X = s->X_WO[static_cast<std::size_t>(par)] * spec.X_PC;
-    const auto m = world_->PlaceMotion(r, TypeOf(*world_, c), X);
+    const auto m = PlaceMotion(*world_, r, TypeOf(*world_, c), X);
     if (!m || !Run(s, *m, Grip::kRelease, c, {par}, steps, X)) return false;
     s->parent[static_cast<std::size_t>(c)] = par;
     return true;
@@ -379,15 +414,19 @@ class StateLibrary {
 
   planner::ExternValue AssembleBimanual(Args a) const {
     constexpr const char* p = "assembleBimanual";
-    GeometricState s = Begin(p, a, 5, "(state, holding robot, parent object, inserting robot, child object)");
+    GeometricState s =
+        Begin(p, a, 5, "(state, holding robot, parent object, inserting robot, child object)");
     const int h = Robot(p, a, 1), par = Object(p, a, 2), r = Robot(p, a, 3), c = Object(p, a, 4);
-    const AssemblySpec* spec = world_->scene().FindAssembly(TypeOf(*world_, par), TypeOf(*world_, c));
+    const AssemblySpec* spec =
+        world_->scene().FindAssembly(TypeOf(*world_, par), TypeOf(*world_, c));
     std::vector<StateStep> steps;
-    bool ok = spec && !spec->site.empty() && h != r && c != par && s.HeldBy(h) == par && s.HeldBy(r) == c;
+    bool ok =
+        spec && !spec->site.empty() && h != r && c != par && s.HeldBy(h) == par && s.HeldBy(r) == c;
     if (ok) {
       const Pose X_site = world_->scene().FindLocation(spec->site)->X_WL;
-      const auto present = world_->PresentMotion(h, TypeOf(*world_, par), X_site);
-      ok = present && Run(&s, *present, Grip::kCarry, -1, {}, &steps, X_site) && Insert(&s, r, c, par, *spec, &steps);
+      const auto present = PresentMotion(*world_, h, TypeOf(*world_, par), X_site);
+      ok = present && Run(&s, *present, Grip::kCarry, -1, {}, &steps, X_site) &&
+           Insert(&s, r, c, par, *spec, &steps);
     }
     return Finish(Call(p, a), a[0], ok, s, std::move(steps));
   }
@@ -404,16 +443,19 @@ class StateLibrary {
 }  // namespace
 
 const std::vector<std::string>& StateExternNames() {
-  static const std::vector<std::string> kNames = {"pick", "place", "move", "handover", "assemble", "assembleBimanual"};
+  static const std::vector<std::string> kNames = {"pick",     "place",    "move",
+                                                  "handover", "assemble", "assembleBimanual"};
   return kNames;
 }
 
 void RegisterStateExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world,
                           std::shared_ptr<StateMap> states, StateExternOptions options) {
-  if (!world || !states) throw InvalidArgument("RegisterStateExterns: world and state map must not be null");
-  if (&states->world() != world.get())
+  if (!world || !states)
+    throw InvalidArgument("RegisterStateExterns: world and state map must not be null");
+  if (&states->world().model() != &world->model())
     throw InvalidArgument("RegisterStateExterns: the state map was built on another world");
-  auto lib = std::make_shared<const StateLibrary>(std::move(world), std::move(states), std::move(options));
+  auto lib =
+      std::make_shared<const StateLibrary>(std::move(world), std::move(states), std::move(options));
   registry.Register("pick", [lib](Args a) { return lib->Pick(a); });
   registry.Register("place", [lib](Args a) { return lib->Place(a); });
   registry.Register("move", [lib](Args a) { return lib->Move(a); });
@@ -440,37 +482,45 @@ std::string StateFunction(const planner::Task& task) {
 
 }  // namespace
 
-bool UsesStateExterns(const planner::Task& task) { return task.domain && !StateFunction(task).empty(); }
+bool UsesStateExterns(const planner::Task& task) {
+  return task.domain && !StateFunction(task).empty();
+}
 
-std::string StateSymbolFunction(const planner::Task& task) { return task.domain ? StateFunction(task) : std::string(); }
+std::string StateSymbolFunction(const planner::Task& task) {
+  return task.domain ? StateFunction(task) : std::string();
+}
 
 std::string InitialStateSymbol(const planner::Task& task) {
   const std::string function = StateSymbolFunction(task);
   if (function.empty()) return {};
   const auto& functions = task.domain->functions;
-  const auto f = std::find_if(functions.begin(), functions.end(), [&](const auto& d) { return d.name == function; });
+  const auto f = std::find_if(functions.begin(), functions.end(),
+                              [&](const auto& d) { return d.name == function; });
   const int index = static_cast<int>(f - functions.begin());
   auto is_function = [&](const planner::Term& t) {
     return t.kind == planner::Term::Kind::kFunction && t.index == index && t.args.empty();
   };
   for (const planner::Effect& e : task.problem.init) {
-    if (e.kind != planner::Effect::Kind::kAdd || e.database != planner::Database::kKf || !e.positive ||
-        e.atom.kind != planner::Atom::Kind::kEquals || e.atom.args.size() != 2)
+    if (e.kind != planner::Effect::Kind::kAdd || e.database != planner::Database::kKf ||
+        !e.positive || e.atom.kind != planner::Atom::Kind::kEquals || e.atom.args.size() != 2)
       continue;
     for (int side = 0; side < 2; ++side) {
       const planner::Term& value = e.atom.args[static_cast<std::size_t>(1 - side)];
-      if (is_function(e.atom.args[static_cast<std::size_t>(side)]) && value.kind == planner::Term::Kind::kObject &&
-          value.index >= 0 && static_cast<std::size_t>(value.index) < task.num_objects())
+      if (is_function(e.atom.args[static_cast<std::size_t>(side)]) &&
+          value.kind == planner::Term::Kind::kObject && value.index >= 0 &&
+          static_cast<std::size_t>(value.index) < task.num_objects())
         return task.object(static_cast<std::size_t>(value.index)).name;
     }
   }
   return {};
 }
 
-std::vector<std::string> StateSymbolsAlong(const planner::Task& task, std::span<const planner::ExecutedStep> steps,
+std::vector<std::string> StateSymbolsAlong(const planner::Task& task,
+                                           std::span<const planner::ExecutedStep> steps,
                                            const planner::ExternRegistry& registry) {
   if (StateSymbolFunction(task).empty()) {
-    throw InvalidArgument("StateSymbolsAlong: domain '" + (task.domain ? task.domain->name : std::string()) +
+    throw InvalidArgument("StateSymbolsAlong: domain '" +
+                          (task.domain ? task.domain->name : std::string()) +
                           "' has no state-symbol function (it uses no stateful extern)");
   }
   std::vector<std::string> out = {InitialStateSymbol(task)};
@@ -484,11 +534,13 @@ std::vector<std::string> StateSymbolsAlong(const planner::Task& task, std::span<
 }
 
 ReplayResult ReplayStatePlan(const World& world, const StateMap& states, const planner::Task& task,
-                             const planner::PlanTree& plan, const planner::ExternRegistry& registry) {
+                             const planner::PlanTree& plan,
+                             const planner::ExternRegistry& registry) {
   ReplayResult result;
   if (plan.empty()) return ReplayResult{false, 0, 0, 0, "empty plan"};
   const std::string function = task.domain ? StateFunction(task) : std::string();
-  if (function.empty()) return ReplayResult{false, 0, 0, 0, "the domain has no state-symbol function"};
+  if (function.empty())
+    return ReplayResult{false, 0, 0, 0, "the domain has no state-symbol function"};
   planner::ValidateOptions options;
   options.trace_terms = {function};
   const planner::ValidationResult v = planner::ValidatePlan(task, plan, registry, options);
@@ -516,17 +568,20 @@ ReplayResult ReplayStatePlan(const World& world, const StateMap& states, const p
       ++result.motions;
       result.waypoints += m.waypoints.size();
       if ((m.waypoints.front() - step.during.q[static_cast<std::size_t>(m.robot)]).norm() > 1e-9) {
-        result.error = where + ": a motion of " + transition->call + " does not start where its state puts the robot";
+        result.error = where + ": a motion of " + transition->call +
+                       " does not start where its state puts the robot";
         return result;
       }
       for (const auto& q : m.waypoints)
         for (int d = 0; d < q.size(); ++d)
           if (q[d] < model.lower_limits()[d] - 1e-9 || q[d] > model.upper_limits()[d] + 1e-9) {
-            result.error = where + ": a waypoint of " + transition->call + " is outside the joint limits";
+            result.error =
+                where + ": a waypoint of " + transition->call + " is outside the joint limits";
             return result;
           }
       if (std::string hit = FirstHit(world, exact, step); !hit.empty()) {
-        result.error = where + ": " + transition->call + " collides with " + hit + " (exact replay)";
+        result.error =
+            where + ": " + transition->call + " collides with " + hit + " (exact replay)";
         return result;
       }
     }

@@ -16,12 +16,12 @@
 // checked, like the edges the planner keeps). `misses` counts edges FCL finds colliding
 // and the bound calls free (must be 0).
 // KABOUM_BENCH_SMOKE=1 (ctest) runs fewer seeds and edges.
+#include <benchmark/benchmark.h>
+
 #include <cstdlib>
 #include <memory>
 #include <random>
 #include <vector>
-
-#include <benchmark/benchmark.h>
 
 #include "kaboum/geometry/exact_baseline.h"
 #include "kaboum/geometry/kinematics.h"
@@ -44,24 +44,26 @@ Eigen::VectorXd Q(std::initializer_list<double> values) {
 }
 
 const World& SceneWorld() {
-  static const World world(LoadScene(testing::SourceDir() / "tests/data/tamp/transit_wall.scene.json"));
+  static const World world(
+      LoadScene(testing::SourceDir() / "tests/data/tamp/transit_wall.scene.json"));
   return world;
 }
 
 TransitProblem Problem(const Eigen::VectorXd& start, const Eigen::VectorXd& goal) {
-  return SceneWorld().MakeTransitProblem(0, start, goal);
+  return SceneWorld().model().MakeTransitProblem(0, start, goal);
 }
 
 void BM_TransitCluttered(benchmark::State& state) {
-  const TransitProblem problem = Problem(Q({1.3, 0.6, 1.4, 0.5, 0, 0}), Q({-1.3, 0.6, 1.4, 0.5, 0, 0}));
+  const TransitProblem problem =
+      Problem(Q({1.3, 0.6, 1.4, 0.5, 0, 0}), Q({-1.3, 0.6, 1.4, 0.5, 0, 0}));
   TransitOptions options;
   options.planner = state.range(0) == 0 ? TransitPlanner::kRrtConnect : TransitPlanner::kRrt;
   options.simplify = state.range(1) != 0;
   options.time_limit = 10;
   options.max_states = 50000;
   unsigned seed = 0;
-  double length = 0, waypoints = 0, edges = 0, edge_hits = 0, states = 0, checks = 0, sweep_s = 0, gjk_s = 0,
-         pieces = 0, simplify_s = 0;
+  double length = 0, waypoints = 0, edges = 0, edge_hits = 0, states = 0, checks = 0, sweep_s = 0,
+         gjk_s = 0, pieces = 0, simplify_s = 0;
   long failures = 0;
   for (auto _ : state) {
     options.seed = ++seed;
@@ -126,18 +128,21 @@ std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> Edges(int count) {
 
 // Discrete FCL baseline: `steps` + 1 configurations along a → b, every moving link's
 // triangles against every static's, stopping at the first contact.
-bool DiscreteFclCollides(const g::ExactRobot& exact, const std::vector<std::unique_ptr<g::ExactMesh>>& statics,
+bool DiscreteFclCollides(const g::ExactRobot& exact,
+                         const std::vector<std::unique_ptr<g::ExactMesh>>& statics,
                          const Eigen::VectorXd& a, const Eigen::VectorXd& b, int steps) {
   const World& world = SceneWorld();
   const g::RobotModel& model = world.robot(0);
   std::vector<Pose> poses;
   for (int k = 0; k <= steps; ++k) {
-    g::ComputeLinkPoses(model, world.base_pose(0), a + (b - a) * (static_cast<double>(k) / steps), &poses);
+    g::ComputeLinkPoses(model, world.model().robot_data(0).X_WB,
+                        a + (b - a) * (static_cast<double>(k) / steps), &poses);
     for (std::size_t l = 0; l < poses.size(); ++l) {
       const g::ExactMesh* mesh = exact.link_mesh(static_cast<int>(l));
-      if (!mesh || world.rigid_with_root(0)[l]) continue;
+      if (!mesh || world.model().robot_data(0).rigid_with_root[l]) continue;
       for (std::size_t s = 0; s < statics.size(); ++s)
-        if (g::ExactCollide(*mesh, poses[l], *statics[s], world.scene().statics[s].X_WS)) return true;
+        if (g::ExactCollide(*mesh, poses[l], *statics[s], world.scene().statics[s].X_WS))
+          return true;
     }
   }
   return false;
@@ -149,7 +154,8 @@ void BM_EdgeCheck(benchmark::State& state) {
   const World& world = SceneWorld();
   const g::ExactRobot exact(world.robot(0));
   std::vector<std::unique_ptr<g::ExactMesh>> statics;
-  for (const auto& s : world.scene().statics) statics.push_back(std::make_unique<g::ExactMesh>(ShapeMesh(s.shape)));
+  for (const auto& s : world.scene().statics)
+    statics.push_back(std::make_unique<g::ExactMesh>(ShapeMesh(s.shape)));
   const auto all = Edges(Smoke() ? 20 : 400);
   TransitChecker checker(Problem(all[0].first, all[0].second));
   // free_only: the edges both predicates call free (no early exit: the whole edge is
@@ -159,7 +165,8 @@ void BM_EdgeCheck(benchmark::State& state) {
   double configurations = 0;
   for (const auto& [a, b] : all) {
     const int n = checker.EdgeSubsteps(a, b);
-    if (free_only && (!checker.EdgeFree(a, b) || DiscreteFclCollides(exact, statics, a, b, n))) continue;
+    if (free_only && (!checker.EdgeFree(a, b) || DiscreteFclCollides(exact, statics, a, b, n)))
+      continue;
     edges.emplace_back(a, b);
     steps.push_back(n);
     configurations += n + 1;
@@ -172,8 +179,9 @@ void BM_EdgeCheck(benchmark::State& state) {
   for (auto _ : state) {
     collisions = 0;
     for (std::size_t i = 0; i < edges.size(); ++i) {
-      const bool hit = bounded ? !checker.EdgeFree(edges[i].first, edges[i].second)
-                               : DiscreteFclCollides(exact, statics, edges[i].first, edges[i].second, steps[i]);
+      const bool hit =
+          bounded ? !checker.EdgeFree(edges[i].first, edges[i].second)
+                  : DiscreteFclCollides(exact, statics, edges[i].first, edges[i].second, steps[i]);
       collisions += hit;
     }
   }

@@ -3,14 +3,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/exact_baseline.h"
-#include "kaboum/testing/data.h"
 #include "kaboum/tamp/world.h"
-
-#include <fstream>
-
-#include <nlohmann/json.hpp>
+#include "kaboum/testing/data.h"
 
 namespace kaboum::tamp {
 namespace {
@@ -59,7 +58,8 @@ TEST(MotionFailureTest, DescribeNamesStageAndFields) {
   f.robot = "ur5";
   f.distance_m = 0.042;
   f.message = "cannot lift part1 by 0.15 m";
-  EXPECT_EQ(Describe(f), "lift: cannot lift part1 by 0.15 m (robot ur5, 0.042 m beyond the workspace)");
+  EXPECT_EQ(Describe(f),
+            "lift: cannot lift part1 by 0.15 m (robot ur5, 0.042 m beyond the workspace)");
 }
 
 // Malformed text is a ParseError naming the bad field.
@@ -71,7 +71,8 @@ TEST(MotionFailureTest, BadJsonIsParseError) {
   } catch (const ParseError& e) {
     EXPECT_THAT(e.what(), HasSubstr("/stage: unknown stage 'lifting'"));
   }
-  EXPECT_THROW(MotionFailureFromJson(R"({"stage":"lift","kind":"collision","waypoint":"x"})"), ParseError);
+  EXPECT_THROW(MotionFailureFromJson(R"({"stage":"lift","kind":"collision","waypoint":"x"})"),
+               ParseError);
 }
 
 // BARTENDER's two generated 6-DoF arms and its bar, without locations and objects (the
@@ -97,8 +98,8 @@ Pose At(double x, double y, double z) {
 // the object 0.1 m further out along the same line adds 0.1 m to it.
 TEST(MotionFailureStageTest, GraspOutOfReachGivesDistance) {
   const World world(Bartender());
-  const auto near = world.PickMotion(0, "bottle", At(1.6, 0.5, 0.1));
-  const auto far = world.PickMotion(0, "bottle", At(1.7, 0.5, 0.1));
+  const auto near = PickMotion(world, 0, "bottle", At(1.6, 0.5, 0.1));
+  const auto far = PickMotion(world, 0, "bottle", At(1.7, 0.5, 0.1));
   ASSERT_FALSE(near.has_value());
   ASSERT_FALSE(far.has_value());
   const MotionFailure& f = near.error();
@@ -116,8 +117,8 @@ TEST(MotionFailureStageTest, GraspOutOfReachGivesDistance) {
 TEST(MotionFailureStageTest, LiftTooHighNamesLiftAndDistance) {
   const World world(Bartender([](nlohmann::json& j) { j["sampling"]["lift_height"] = 1.2; }));
   const World low(Bartender());
-  ASSERT_TRUE(low.PickMotion(0, "bottle", At(0.75, 0.5, 0.1)).has_value());
-  const auto m = world.PickMotion(0, "bottle", At(0.75, 0.5, 0.1));
+  ASSERT_TRUE(PickMotion(low, 0, "bottle", At(0.75, 0.5, 0.1)).has_value());
+  const auto m = PickMotion(world, 0, "bottle", At(0.75, 0.5, 0.1));
   ASSERT_FALSE(m.has_value());
   const MotionFailure& f = m.error();
   EXPECT_EQ(f.stage, MotionStage::kLift);
@@ -133,7 +134,7 @@ TEST(MotionFailureStageTest, LongApproachFailsAtPreGrasp) {
   const World world(Bartender([](nlohmann::json& j) {
     for (auto& r : j["robots"]) r["grasps"][0]["approach"] = {0, 0, -1.5};
   }));
-  const auto m = world.PickMotion(0, "bottle", At(0.75, 0.5, 0.1));
+  const auto m = PickMotion(world, 0, "bottle", At(0.75, 0.5, 0.1));
   ASSERT_FALSE(m.has_value());
   EXPECT_EQ(m.error().stage, MotionStage::kPreGrasp);
   EXPECT_EQ(m.error().kind, MotionFailure::Kind::kJointJump) << Describe(m.error());
@@ -144,13 +145,13 @@ TEST(MotionFailureStageTest, LongApproachFailsAtPreGrasp) {
 // A placement out of reach fails at stage place; a transfer to it at stage transfer.
 TEST(MotionFailureStageTest, PlaceAndTransferOutOfReach) {
   const World world(Bartender());
-  const auto place = world.PlaceMotion(0, "bottle", At(1.6, 0.5, 0.1));
+  const auto place = PlaceMotion(world, 0, "bottle", At(1.6, 0.5, 0.1));
   ASSERT_FALSE(place.has_value());
   EXPECT_EQ(place.error().stage, MotionStage::kPlace);
   ASSERT_TRUE(place.error().distance_m);
   EXPECT_GT(*place.error().distance_m, 0.1);
-  const auto transfer =
-      world.TransferMotion(0, "bottle", At(0.75, 0.5, 0.1), At(1.6, 0.5, 0.1), TransferMode::kJoint);
+  const auto transfer = TransferMotion(world, 0, "bottle", At(0.75, 0.5, 0.1), At(1.6, 0.5, 0.1),
+                                       TransferMode::kJoint);
   ASSERT_FALSE(transfer.has_value());
   EXPECT_EQ(transfer.error().stage, MotionStage::kTransfer);
   ASSERT_TRUE(transfer.error().distance_m);
@@ -161,12 +162,12 @@ TEST(MotionFailureStageTest, PlaceAndTransferOutOfReach) {
 // assembly the scene does not define at stage assemble (not defined).
 TEST(MotionFailureStageTest, HandoverAndAssembleReasons) {
   const World world(Bartender([](nlohmann::json& j) { j["sampling"]["handover_height"] = 3.0; }));
-  const auto h = world.PlanHandover(0, "bottle", 1);
+  const auto h = PlanHandover(world, 0, "bottle", 1);
   ASSERT_FALSE(h.has_value());
   EXPECT_EQ(h.error().stage, MotionStage::kHandover);
   EXPECT_EQ(h.error().kind, MotionFailure::Kind::kNoCandidate);
   EXPECT_THAT(h.error().message, HasSubstr("m beyond the workspace"));
-  const auto a = world.AssembleMotion(0, "bottle", "bottle", At(0.75, 0.5, 0.1));
+  const auto a = AssembleMotion(world, 0, "bottle", "bottle", At(0.75, 0.5, 0.1));
   ASSERT_FALSE(a.has_value());
   EXPECT_EQ(a.error().stage, MotionStage::kAssemble);
   EXPECT_EQ(a.error().kind, MotionFailure::Kind::kNotDefined);
@@ -184,10 +185,10 @@ TEST(MotionFailureStageTest, HomeInsideObstacleNamesLinkAndBody) {
                            {"shape", {{"box", {0.08, 0.08, 0.08}}}},
                            {"pose", {{"xyz", {p.x(), p.y(), p.z()}}}}});
   }));
-  const auto m = world.PickMotion(0, "bottle", At(0.75, 0.5, 0.1));
+  const auto m = PickMotion(world, 0, "bottle", At(0.75, 0.5, 0.1));
   ASSERT_TRUE(m.has_value());
-  ASSERT_TRUE(world.MotionHitsEnvironment(*m));
-  const auto f = world.ExplainCollision(*m);
+  ASSERT_TRUE(MotionCollides(world, *m, MotionCheckRequest::Environment()));
+  const auto f = ExplainCollision(world, *m);
   ASSERT_TRUE(f);
   EXPECT_EQ(f->stage, MotionStage::kTransit);
   EXPECT_EQ(f->kind, MotionFailure::Kind::kCollision);

@@ -1,13 +1,12 @@
 #include "kaboum/tamp/quantised_key.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
 #include <limits>
-#include <random>
-
-#include <gtest/gtest.h>
-
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "kaboum/tamp/state_map.h"
 #include "kaboum/tamp/world.h"
@@ -27,7 +26,8 @@ QuantisedKey KeyOf(double v) {
 // -0, +0 and sign noise far below the resolution give one key; the "%.6f" keys printed
 // "-0.000000" for -1e-17 and split 0.5000004999 / 0.5000005001 (2e-10 apart).
 TEST(QuantisedKeyTest, NegativeZeroAndNoiseBelowTheResolutionGiveEqualKeys) {
-  for (double v : {-0.0, 1e-17, -1e-17, 0.4 * kRes, -0.4 * kRes}) EXPECT_EQ(KeyOf(v), KeyOf(0.0)) << v;
+  for (double v : {-0.0, 1e-17, -1e-17, 0.4 * kRes, -0.4 * kRes})
+    EXPECT_EQ(KeyOf(v), KeyOf(0.0)) << v;
   EXPECT_EQ(KeyOf(0.5000004999), KeyOf(0.5000005001));
   Eigen::VectorXd q(3), q_noisy(3);
   q << 0.0, 1.25, -2.5;
@@ -50,7 +50,8 @@ TEST(QuantisedKeyTest, NegativeZeroAndNoiseBelowTheResolutionGiveEqualKeys) {
 // same quantum cell (well inside it) always do.
 TEST(QuantisedKeyTest, KeysAreEqualExactlyWithinTheResolution) {
   std::mt19937 rng(1234);
-  std::uniform_real_distribution<double> value(-7.0, 7.0), gap(0.0, 3.0 * kRes), inside(-0.2 * kRes, 0.2 * kRes);
+  std::uniform_real_distribution<double> value(-7.0, 7.0), gap(0.0, 3.0 * kRes),
+      inside(-0.2 * kRes, 0.2 * kRes);
   int equal = 0, different = 0;
   for (int i = 0; i < 20000; ++i) {
     const double a = value(rng);
@@ -114,27 +115,28 @@ Scene RemoveScene() {
 TEST(QuantisedKeyTest, WorldCachesAndStateMapShareKeysWithinTheResolution) {
   const World world(RemoveScene());
   const auto& o = world.scene().objects.front();
-  const auto m = world.PickMotion(0, o.type, o.X_WO);
+  const auto m = PickMotion(world, 0, o.type, o.X_WO);
   ASSERT_TRUE(m.has_value());
-  EXPECT_FALSE(world.MotionHitsEnvironment(*m));
+  EXPECT_FALSE(MotionCollides(world, *m, MotionCheckRequest::Environment()));
   const GeometryStats before = world.stats();
   Pose X_noisy = o.X_WO;
   X_noisy.translation() += Eigen::Vector3d(1e-12, -1e-12, 0);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       if (X_noisy.linear()(i, j) == 0) X_noisy.linear()(i, j) = -0.0;
-  const auto again = world.PickMotion(0, o.type, X_noisy);
+  const auto again = PickMotion(world, 0, o.type, X_noisy);
   ASSERT_TRUE(again.has_value());
-  EXPECT_FALSE(world.MotionHitsEnvironment(*again));
+  EXPECT_FALSE(MotionCollides(world, *again, MotionCheckRequest::Environment()));
   const GeometryStats after = world.stats();
   EXPECT_EQ(after.grasp_cache_hits, before.grasp_cache_hits + 1);
   EXPECT_EQ(after.predicate_cache_hits, before.predicate_cache_hits + 1);
   EXPECT_EQ(after.ik_calls, before.ik_calls);
   ASSERT_EQ(again->waypoints.size(), m->waypoints.size());
-  for (std::size_t i = 0; i < m->waypoints.size(); ++i) EXPECT_EQ(again->waypoints[i], m->waypoints[i]);
+  for (std::size_t i = 0; i < m->waypoints.size(); ++i)
+    EXPECT_EQ(again->waypoints[i], m->waypoints[i]);
   Pose X_moved = o.X_WO;
   X_moved.translation().x() += 1e-6;
-  world.PickMotion(0, o.type, X_moved);
+  PickMotion(world, 0, o.type, X_moved);
   EXPECT_EQ(world.stats().grasp_cache_hits, after.grasp_cache_hits);
   EXPECT_GT(world.stats().ik_calls, after.ik_calls);
 

@@ -1,11 +1,10 @@
 #include "kaboum/tamp/scenario.h"
 
-#include <fstream>
-#include <sstream>
-
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "kaboum/testing/data.h"
 #include "kaboum/testing/tamp_instances.h"
@@ -16,7 +15,9 @@ namespace {
 
 using testing_internal::PlannedAndValidated;
 
-std::filesystem::path Dir(const std::string& name) { return testing::SourceDir() / "scenarios" / name; }
+std::filesystem::path Dir(const std::string& name) {
+  return testing::SourceDir() / "scenarios" / name;
+}
 
 // REMOVE n: the plan removes every can, the exact replay finds no collision and the
 // symbolic validation holds.
@@ -54,7 +55,6 @@ TEST(ScenarioTest, RemoveNWithGeneratedRobotPlansAndValidates) {
   EXPECT_EQ(r.actions, 5u);
 }
 
-
 // REMOVE with a shelf needs sampling transit: with sampling.transit "sampling" every can
 // is removed and every branch replays densely against the original meshes (FCL) without
 // collision; the pick motions of the four cans beside the posts are OMPL paths (each one's
@@ -79,11 +79,12 @@ TEST(ScenarioTest, RemoveShelfNeedsSamplingTransit) {
     if (node.kind != planner::PlanNode::Kind::kAction) continue;
     const ObjectSpec* o = sampled.scene().FindObject(node.arguments.at(0));
     ASSERT_NE(o, nullptr) << node.arguments.at(0);
-    const auto planned = sampled.PickMotion(0, o->type, o->X_WO);
-    const auto straight = direct.PickMotion(0, o->type, o->X_WO);
+    const auto planned = PickMotion(sampled, 0, o->type, o->X_WO);
+    const auto straight = PickMotion(direct, 0, o->type, o->X_WO);
     ASSERT_TRUE(planned && straight) << o->name;
-    EXPECT_FALSE(sampled.ExactMotionHitsStatics(*planned)) << o->name;
-    if (!direct.ExactMotionHitsStatics(*straight)) continue;
+    EXPECT_FALSE(MotionCollides(sampled, *planned, MotionCheckRequest::Statics().Exact()))
+        << o->name;
+    if (!MotionCollides(direct, *straight, MotionCheckRequest::Statics().Exact())) continue;
     ++from_sampler;
     EXPECT_GT(planned->waypoints.size(), straight->waypoints.size()) << o->name;
   }
@@ -93,7 +94,6 @@ TEST(ScenarioTest, RemoveShelfNeedsSamplingTransit) {
   options.validate = false;
   EXPECT_FALSE(RunScenario(Dir("remove_n"), options).solved());
 }
-
 
 // FORCE SENSING: the plan weighs each container after grasping it and branches on the
 // outcome (4 leaves for 2 containers); spillable ones are carried upright. Every branch
@@ -138,7 +138,6 @@ TEST(ScenarioTest, BartenderPlansHandoverAndValidates) {
   EXPECT_TRUE(handover) << text;
 }
 
-
 // STACKED n (n = 4): the mobile manipulator restacks g, b1, b2, b3 on the right in 12
 // actions (the shortest plan); every pick and place is reachable and collision-free.
 TEST(ScenarioTest, StackedPlansAndValidates) {
@@ -148,7 +147,6 @@ TEST(ScenarioTest, StackedPlansAndValidates) {
   ASSERT_TRUE(PlannedAndValidated(r));
   EXPECT_EQ(r.actions, 12u);
 }
-
 
 // STACKED n = 8 (the bench's tallest instance): every one of the 24 slots, up to 0.675 m
 // high, is reachable by the mobile manipulator (IK and the Cartesian approach and lift
@@ -179,7 +177,6 @@ TEST(ScenarioTest, BimanualAssemblyPlansWithBfsAndValidates) {
   EXPECT_NE(text.find("assemblePipeBearing"), std::string::npos) << text;
   EXPECT_NE(text.find("assemblePipeTree"), std::string::npos) << text;
 }
-
 
 // Handover emerges when only it reaches the goal: robot2 cannot pick bearing o2 itself, so
 // the plan picks it with robot1 and hands it over at a generated handover pose; the three

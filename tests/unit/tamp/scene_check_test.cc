@@ -1,20 +1,22 @@
 #include "kaboum/tamp/scene_check.h"
 
-#include <fstream>
-#include <sstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "kaboum/testing/data.h"
+#include <fstream>
+#include <sstream>
+
 #include "kaboum/tamp/world.h"
+#include "kaboum/testing/data.h"
 
 namespace kaboum::tamp {
 namespace {
 
 using ::testing::HasSubstr;
 
-std::filesystem::path ScenarioDir(const std::string& name) { return testing::SourceDir() / "scenarios" / name; }
+std::filesystem::path ScenarioDir(const std::string& name) {
+  return testing::SourceDir() / "scenarios" / name;
+}
 
 std::string Read(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -32,11 +34,13 @@ std::string Replace(std::string text, const std::string& from, const std::string
 
 // The 1-based line and column of the first occurrence of `needle` (the independent oracle:
 // a plain text search instead of the structural scan).
-std::pair<std::size_t, std::size_t> TextPosition(const std::string& text, const std::string& needle) {
+std::pair<std::size_t, std::size_t> TextPosition(const std::string& text,
+                                                 const std::string& needle) {
   const std::size_t at = text.find(needle);
   EXPECT_NE(at, std::string::npos) << needle;
   const std::size_t line_start = text.rfind('\n', at);
-  const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + at, '\n'));
+  const std::size_t line =
+      1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + at, '\n'));
   return {line, line_start == std::string::npos ? at + 1 : at - line_start};
 }
 
@@ -50,10 +54,11 @@ std::vector<SceneFinding> OfCheck(const std::vector<SceneFinding>& all, const st
 struct Bartender {
   std::string scene_text = Read(ScenarioDir("bartender") / "scene.json");
   std::string domain_text = Read(ScenarioDir("bartender") / "domain.kab");
-  planner::Task task = planner::ParseTask(domain_text, "domain.kab", Read(ScenarioDir("bartender") / "problem.kab"),
-                                          "problem.kab");
+  planner::Task task = planner::ParseTask(
+      domain_text, "domain.kab", Read(ScenarioDir("bartender") / "problem.kab"), "problem.kab");
   std::vector<SceneFinding> Bindings(const std::string& text) const {
-    return CheckActionBindings(ParseScene(text, ScenarioDir("bartender") / "scene.json"), text, *task.domain);
+    return CheckActionBindings(ParseScene(text, ScenarioDir("bartender") / "scene.json"), text,
+                               *task.domain);
   }
 };
 
@@ -83,14 +88,18 @@ TEST(SceneCheckTest, DidYouMeanRanksCaseThenEditDistance) {
 
 // The scenario folders as shipped have no binding or extern finding.
 TEST(SceneCheckTest, ShippedScenariosHaveNoSymbolicFinding) {
-  for (const char* name : {"bartender", "bimanual_assembly", "bimanual_assembly_geo", "stacked_n"}) {
-    const Scene scene = ParseScene(Read(ScenarioDir(name) / "scene.json"), ScenarioDir(name) / "scene.json");
+  for (const char* name :
+       {"bartender", "bimanual_assembly", "bimanual_assembly_geo", "stacked_n"}) {
+    const Scene scene =
+        ParseScene(Read(ScenarioDir(name) / "scene.json"), ScenarioDir(name) / "scene.json");
     const std::string domain_text = Read(ScenarioDir(name) / "domain.kab");
-    const planner::Task task =
-        planner::ParseTask(domain_text, "domain.kab", Read(ScenarioDir(name) / "problem.kab"), "problem.kab");
-    for (const auto& f : CheckActionBindings(scene, Read(ScenarioDir(name) / "scene.json"), *task.domain))
+    const planner::Task task = planner::ParseTask(
+        domain_text, "domain.kab", Read(ScenarioDir(name) / "problem.kab"), "problem.kab");
+    for (const auto& f :
+         CheckActionBindings(scene, Read(ScenarioDir(name) / "scene.json"), *task.domain))
       ADD_FAILURE() << name << ": " << ToString(f);
-    for (const auto& f : CheckExterns(*task.domain, domain_text, "domain.kab")) ADD_FAILURE() << name << ": " << ToString(f);
+    for (const auto& f : CheckExterns(*task.domain, domain_text, "domain.kab"))
+      ADD_FAILURE() << name << ": " << ToString(f);
   }
 }
 
@@ -102,11 +111,14 @@ TEST(SceneCheckTest, UnknownBindingNamesPointerPositionAndSuggestion) {
   const auto unknown = OfCheck(b.Bindings(text), "unknown_binding");
   ASSERT_EQ(unknown.size(), 1u);
   EXPECT_EQ(unknown[0].pointer, "/actions/pickup");
-  EXPECT_EQ(std::make_pair(unknown[0].where.line, unknown[0].where.column), TextPosition(text, "\"pickup\""));
+  EXPECT_EQ(std::make_pair(unknown[0].where.line, unknown[0].where.column),
+            TextPosition(text, "\"pickup\""));
   EXPECT_THAT(unknown[0].where.file, HasSubstr("scene.json"));
-  EXPECT_THAT(unknown[0].suggestion, HasSubstr("did you mean \"pickUp\"? rename the key to \"pickUp\""));
+  EXPECT_THAT(unknown[0].suggestion,
+              HasSubstr("did you mean \"pickUp\"? rename the key to \"pickUp\""));
   std::ostringstream prefix;
-  prefix << ':' << unknown[0].where.line << ':' << unknown[0].where.column << ": error: /actions/pickup: ";
+  prefix << ':' << unknown[0].where.line << ':' << unknown[0].where.column
+         << ": error: /actions/pickup: ";
   EXPECT_THAT(ToString(unknown[0]), HasSubstr(prefix.str()));
 }
 
@@ -118,7 +130,8 @@ TEST(SceneCheckTest, MissingBindingSuggestsRenamingTheCloseKey) {
   const auto missing = OfCheck(b.Bindings(text), "missing_binding");
   ASSERT_EQ(missing.size(), 1u);
   EXPECT_EQ(missing[0].pointer, "/actions");
-  EXPECT_EQ(std::make_pair(missing[0].where.line, missing[0].where.column), TextPosition(text, "{\n    \"pickup\""));
+  EXPECT_EQ(std::make_pair(missing[0].where.line, missing[0].where.column),
+            TextPosition(text, "{\n    \"pickup\""));
   EXPECT_THAT(missing[0].message, HasSubstr("action pickUp calls the geometric extern "));
   EXPECT_EQ(missing[0].suggestion, "rename the binding \"pickup\" to \"pickUp\"");
   // Without any close key the suggestion is to add one.
@@ -136,7 +149,8 @@ TEST(SceneCheckTest, BindingArgumentBeyondParameters) {
   ASSERT_EQ(bad.size(), 1u);
   EXPECT_EQ(bad[0].pointer, "/actions/putDown/location");
   auto [line, column] = TextPosition(text, "\"location\": 5");
-  EXPECT_EQ(std::make_pair(bad[0].where.line, bad[0].where.column), std::make_pair(line, column + 12));
+  EXPECT_EQ(std::make_pair(bad[0].where.line, bad[0].where.column),
+            std::make_pair(line, column + 12));
   EXPECT_THAT(bad[0].suggestion, HasSubstr("0 = r, 1 = o, 2 = l"));
 }
 
@@ -145,18 +159,21 @@ TEST(SceneCheckTest, BindingArgumentBeyondParameters) {
 TEST(SceneCheckTest, ExternTypoAndArity) {
   const Bartender b;
   std::string domain = b.domain_text;
-  for (std::size_t at = domain.find("isReachable("); at != std::string::npos; at = domain.find("isReachable("))
+  for (std::size_t at = domain.find("isReachable("); at != std::string::npos;
+       at = domain.find("isReachable("))
     domain.replace(at, 11, "isReachble");
-  const planner::Task task = planner::ParseTask(domain, "domain.kab", Read(ScenarioDir("bartender") / "problem.kab"),
-                                                "problem.kab");
+  const planner::Task task = planner::ParseTask(
+      domain, "domain.kab", Read(ScenarioDir("bartender") / "problem.kab"), "problem.kab");
   const auto found = CheckExterns(*task.domain, domain, "domain.kab");
   ASSERT_EQ(found.size(), 1u);
   EXPECT_EQ(found[0].check, "unknown_extern");
   EXPECT_EQ(found[0].pointer, "");
-  EXPECT_EQ(std::make_pair(found[0].where.line, found[0].where.column), TextPosition(domain, "isReachble(location"));
+  EXPECT_EQ(std::make_pair(found[0].where.line, found[0].where.column),
+            TextPosition(domain, "isReachble(location"));
   EXPECT_EQ(found[0].suggestion, "did you mean \"isReachable\"?");
 
-  const std::string arity = "domain d\n  types: object\n  externs: canTransfer(object) : bool\nend\n";
+  const std::string arity =
+      "domain d\n  types: object\n  externs: canTransfer(object) : bool\nend\n";
   const std::string problem = "problem p for d\n  objects: a : object\n  goal: true\nend\n";
   const planner::Task t2 = planner::ParseTask(arity, "d.kab", problem, "p.kab");
   const auto wrong = CheckExterns(*t2.domain, arity, "d.kab");
@@ -185,7 +202,8 @@ TEST(SceneCheckTest, ShippedBartenderHasNoGeometricFinding) {
 TEST(SceneCheckTest, HomePoseInCollision) {
   const Bartender b;
   const World plain(ParseScene(b.scene_text, ScenarioDir("bartender") / "scene.json"));
-  const Eigen::Vector3d p = plain.LinkPoses(0, plain.home(0))[plain.robot(0).tool_link() - 3].translation();
+  const Eigen::Vector3d p =
+      plain.LinkPoses(0, plain.home(0))[plain.robot(0).tool_link() - 3].translation();
   char post[200];
   std::snprintf(post, sizeof(post),
                 "\"static\": [\n    {\"name\": \"post\", \"shape\": {\"box\": [0.08, 0.08, 0.08]}, "
@@ -195,7 +213,8 @@ TEST(SceneCheckTest, HomePoseInCollision) {
   const auto found = Geometry(text, "home_collision");
   ASSERT_EQ(found.size(), 1u);
   EXPECT_EQ(found[0].pointer, "/robots/0/home");
-  EXPECT_EQ(std::make_pair(found[0].where.line, found[0].where.column), TextPosition(text, "[0.8, 0.2, 1.6"));
+  EXPECT_EQ(std::make_pair(found[0].where.line, found[0].where.column),
+            TextPosition(text, "[0.8, 0.2, 1.6"));
   EXPECT_THAT(found[0].message, HasSubstr("robot robotleft collides: link "));
   EXPECT_THAT(found[0].message, HasSubstr(" hits static post"));
   EXPECT_THAT(found[0].suggestion, HasSubstr("clear of static post"));
@@ -210,8 +229,10 @@ TEST(SceneCheckTest, InterpenetratingObjects) {
   const auto found = Geometry(text, "interpenetration");
   ASSERT_EQ(found.size(), 1u);
   EXPECT_EQ(found[0].pointer, "/objects/1/pose");
-  EXPECT_EQ(std::make_pair(found[0].where.line, found[0].where.column), TextPosition(text, "{\"xyz\": [0.55, 0.80"));
-  EXPECT_THAT(found[0].message, HasSubstr("object bottle1 and object bottle0 interpenetrate by about 0.04"));
+  EXPECT_EQ(std::make_pair(found[0].where.line, found[0].where.column),
+            TextPosition(text, "{\"xyz\": [0.55, 0.80"));
+  EXPECT_THAT(found[0].message,
+              HasSubstr("object bottle1 and object bottle0 interpenetrate by about 0.04"));
   EXPECT_THAT(found[0].suggestion, HasSubstr("move bottle1 at least 0.04"));
 }
 
@@ -224,10 +245,11 @@ TEST(SceneCheckTest, UnreachableObjectByPose) {
   const auto found = Geometry(text, "unreachable_object");
   ASSERT_EQ(found.size(), 1u);
   EXPECT_EQ(found[0].pointer, "/objects/3/pose");
-  EXPECT_EQ(std::make_pair(found[0].where.line, found[0].where.column), TextPosition(text, "{\"xyz\": [1.6, 0.5"));
+  EXPECT_EQ(std::make_pair(found[0].where.line, found[0].where.column),
+            TextPosition(text, "{\"xyz\": [1.6, 0.5"));
   EXPECT_THAT(found[0].message, HasSubstr("no robot can pick object bottle3: grasp: "));
   const World world(ParseScene(text, ScenarioDir("bartender") / "scene.json"));
-  const auto pick = world.PickMotion(0, "bottle", world.scene().objects[3].X_WO);
+  const auto pick = PickMotion(world, 0, "bottle", world.scene().objects[3].X_WO);
   ASSERT_FALSE(pick.has_value());
   char expected[64];
   std::snprintf(expected, sizeof(expected), "move bottle3 at least %.3f m towards robot robotleft",
@@ -244,7 +266,8 @@ TEST(SceneCheckTest, RegionTooSmallAfterTrimming) {
   ASSERT_EQ(found.size(), 4u);
   for (const auto& f : found) {
     EXPECT_EQ(f.pointer, "/regions/0/size");
-    EXPECT_EQ(std::make_pair(f.where.line, f.where.column), TextPosition(text, "[0.32, 0.26, 0.36]"));
+    EXPECT_EQ(std::make_pair(f.where.line, f.where.column),
+              TextPosition(text, "[0.32, 0.26, 0.36]"));
     EXPECT_THAT(f.message, HasSubstr("trimmed by epsilon = 0.010 m"));
     EXPECT_EQ(f.suggestion, "grow the region's faces (region frame): -z by 0.010 m");
   }

@@ -1,10 +1,9 @@
 #include "kaboum/tamp/transit.h"
 
-#include <fstream>
-#include <memory>
-
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "kaboum/common/error.h"
@@ -20,7 +19,9 @@ namespace {
 
 namespace g = kaboum::geometry;
 
-std::filesystem::path ScenePath() { return testing::SourceDir() / "tests" / "data" / "tamp" / "transit_wall.scene.json"; }
+std::filesystem::path ScenePath() {
+  return testing::SourceDir() / "tests" / "data" / "tamp" / "transit_wall.scene.json";
+}
 
 nlohmann::json SceneJson() {
   std::ifstream in(ScenePath());
@@ -38,8 +39,9 @@ Eigen::VectorXd Q(std::initializer_list<double> values) {
 const Eigen::VectorXd kStart = Q({1.3, 0.6, 1.4, 0.5, 0, 0});
 const Eigen::VectorXd kGoal = Q({-1.3, 0.6, 1.4, 0.5, 0, 0});
 
-TransitProblem Problem(const World& world, const Eigen::VectorXd& start, const Eigen::VectorXd& goal) {
-  return world.MakeTransitProblem(0, start, goal);
+TransitProblem Problem(const World& world, const Eigen::VectorXd& start,
+                       const Eigen::VectorXd& goal) {
+  return world.model().MakeTransitProblem(0, start, goal);
 }
 
 TransitOptions Options(unsigned seed = 3) {
@@ -82,8 +84,8 @@ std::unique_ptr<TransitPath> TransitTest::path_;
 // PlanTransit finds a path with more than one edge from exactly the start to the goal.
 TEST_F(TransitTest, FindsAPathWhereTheDirectMotionCollides) {
   const Motion direct = Through({kStart, kGoal});
-  EXPECT_TRUE(world_->MotionHitsEnvironment(direct));
-  EXPECT_TRUE(world_->ExactMotionHitsEnvironment(direct));
+  EXPECT_TRUE(MotionCollides(*world_, direct, MotionCheckRequest::Environment()));
+  EXPECT_TRUE(MotionCollides(*world_, direct, MotionCheckRequest::Environment().Exact()));
   ASSERT_GE(path_->waypoints.size(), 3u);
   EXPECT_EQ(path_->waypoints.front(), kStart);
   EXPECT_EQ(path_->waypoints.back(), kGoal);
@@ -102,7 +104,9 @@ TEST_F(TransitTest, EveryEdgeSweptVolumeIsFree) {
     }
   for (std::size_t i = 0; i + 1 < path_->waypoints.size(); ++i) {
     const Motion edge = Through({path_->waypoints[i], path_->waypoints[i + 1]});
-    EXPECT_FALSE(world_->SweepHitsEnvironment(edge, *world_->Sweep(edge))) << "edge " << i;
+    EXPECT_FALSE(CheckSweep(*world_, edge, *Sweep(*world_, edge), MotionCheckRequest::Environment())
+                     .collides)
+        << "edge " << i;
   }
 }
 
@@ -113,29 +117,33 @@ TEST_F(TransitTest, DenseExactReplayFindsNoCollision) {
   const g::RobotModel& model = world_->robot(0);
   const g::ExactRobot exact(model);
   std::vector<std::unique_ptr<g::ExactMesh>> statics;
-  for (const auto& s : world_->scene().statics) statics.push_back(std::make_unique<g::ExactMesh>(ShapeMesh(s.shape)));
+  for (const auto& s : world_->scene().statics)
+    statics.push_back(std::make_unique<g::ExactMesh>(ShapeMesh(s.shape)));
   const auto& w = path_->waypoints;
   const double length = JointPathLength(w);
   const int steps = std::max(2000, static_cast<int>(std::ceil(length / 0.002)));
   int replayed = 0;
   std::vector<Pose> poses;
   for (std::size_t i = 0; i + 1 < w.size(); ++i) {
-    const int n = std::max(1, static_cast<int>(std::ceil(steps * (w[i + 1] - w[i]).norm() / length)));
+    const int n =
+        std::max(1, static_cast<int>(std::ceil(steps * (w[i + 1] - w[i]).norm() / length)));
     for (int k = 0; k <= n; ++k) {
       const Eigen::VectorXd q = w[i] + (w[i + 1] - w[i]) * (static_cast<double>(k) / n);
-      g::ComputeLinkPoses(model, world_->base_pose(0), q, &poses);
+      g::ComputeLinkPoses(model, world_->model().robot_data(0).X_WB, q, &poses);
       ++replayed;
       for (std::size_t l = 0; l < poses.size(); ++l) {
         const g::ExactMesh* mesh = exact.link_mesh(static_cast<int>(l));
-        if (!mesh || world_->rigid_with_root(0)[l]) continue;
+        if (!mesh || world_->model().robot_data(0).rigid_with_root[l]) continue;
         for (std::size_t s = 0; s < statics.size(); ++s)
-          ASSERT_FALSE(g::ExactCollide(*mesh, poses[l], *statics[s], world_->scene().statics[s].X_WS))
-              << model.links()[l].name << " hits " << world_->scene().statics[s].name << " at edge " << i << " step " << k;
+          ASSERT_FALSE(
+              g::ExactCollide(*mesh, poses[l], *statics[s], world_->scene().statics[s].X_WS))
+              << model.links()[l].name << " hits " << world_->scene().statics[s].name << " at edge "
+              << i << " step " << k;
       }
     }
   }
   EXPECT_GE(replayed, 1000);
-  EXPECT_FALSE(world_->ExactMotionHitsEnvironment(Through(w)));
+  EXPECT_FALSE(MotionCollides(*world_, Through(w), MotionCheckRequest::Environment().Exact()));
 }
 
 // The same seed gives the same path (waypoint for waypoint), in a fresh World too.
@@ -144,7 +152,8 @@ TEST_F(TransitTest, SameSeedSamePath) {
   const auto second = PlanTransit(Problem(again, kStart, kGoal), Options());
   ASSERT_TRUE(second.has_value()) << second.error().reason;
   ASSERT_EQ(second->waypoints.size(), path_->waypoints.size());
-  for (std::size_t i = 0; i < path_->waypoints.size(); ++i) EXPECT_EQ(second->waypoints[i], path_->waypoints[i]) << i;
+  for (std::size_t i = 0; i < path_->waypoints.size(); ++i)
+    EXPECT_EQ(second->waypoints[i], path_->waypoints[i]) << i;
   EXPECT_EQ(second->stats.edge_checks, path_->stats.edge_checks);
 }
 
@@ -200,7 +209,8 @@ TEST_F(TransitTest, RrtAlsoFindsAFreePath) {
   o.planner = TransitPlanner::kRrt;
   const auto result = PlanTransit(Problem(*world_, kStart, kGoal), o);
   ASSERT_TRUE(result.has_value()) << result.error().reason;
-  EXPECT_FALSE(world_->MotionHitsEnvironment(Through(result->waypoints)));
+  EXPECT_FALSE(
+      MotionCollides(*world_, Through(result->waypoints), MotionCheckRequest::Environment()));
 }
 
 // The wall made tall and long and the arm kept leaning forward (shoulder lift ≥ 0.5 rad)
@@ -255,19 +265,19 @@ World WorldWithTransit(const std::string& mode) {
 TEST(TransitWorldTest, PickMotionPlansItsTransitsAroundTheWall) {
   const World sampling = WorldWithTransit("sampling");
   const ObjectSpec& can = sampling.scene().objects[0];
-  const auto planned = sampling.PickMotion(0, can.type, can.X_WO);
+  const auto planned = PickMotion(sampling, 0, can.type, can.X_WO);
   ASSERT_TRUE(planned.has_value());
-  EXPECT_FALSE(sampling.MotionHitsEnvironment(*planned));
-  EXPECT_FALSE(sampling.ExactMotionHitsEnvironment(*planned));
+  EXPECT_FALSE(MotionCollides(sampling, *planned, MotionCheckRequest::Environment()));
+  EXPECT_FALSE(MotionCollides(sampling, *planned, MotionCheckRequest::Environment().Exact()));
   EXPECT_EQ(sampling.stats().transit_plans, 2);  // home → pre-grasp, lifted → home (holding)
-  ASSERT_TRUE(sampling.PickMotion(0, can.type, can.X_WO).has_value());
+  ASSERT_TRUE(PickMotion(sampling, 0, can.type, can.X_WO).has_value());
   EXPECT_EQ(sampling.stats().transit_plans, 2);
   EXPECT_EQ(sampling.stats().transit_cache_hits, 2);
 
   const World direct = WorldWithTransit("direct");
-  const auto straight = direct.PickMotion(0, can.type, can.X_WO);
+  const auto straight = PickMotion(direct, 0, can.type, can.X_WO);
   ASSERT_TRUE(straight.has_value());
-  EXPECT_TRUE(direct.MotionHitsEnvironment(*straight));
+  EXPECT_TRUE(MotionCollides(direct, *straight, MotionCheckRequest::Environment()));
   EXPECT_GT(planned->waypoints.size(), straight->waypoints.size());
   EXPECT_EQ(direct.stats().transit_plans, 0);
 }
@@ -276,29 +286,33 @@ TEST(TransitWorldTest, PickMotionPlansItsTransitsAroundTheWall) {
 // standing where the object-free path's tool passes is missed by the new motion.
 TEST_F(TransitTest, PlanTransitMotionAvoidsListedObjects) {
   TransitQuery query{.robot = 0, .q_start = kStart, .q_goal = kGoal};
-  const auto free = world_->PlanTransitMotion(query);
+  const auto free = PlanTransitMotion(*world_, query);
   ASSERT_TRUE(free.has_value()) << free.error().reason;
   const Eigen::VectorXd& mid = free->waypoints[free->waypoints.size() / 2];
   const PlacedObject in_the_way{"can", world_->ToolPose(0, mid)};
-  ASSERT_TRUE(world_->MotionHitsObject(*free, in_the_way.type, in_the_way.X_WO));
+  ASSERT_TRUE(
+      MotionCollides(*world_, *free, MotionCheckRequest::Object(in_the_way.type, in_the_way.X_WO)));
   query.objects = {in_the_way};
-  const auto around = world_->PlanTransitMotion(query);
+  const auto around = PlanTransitMotion(*world_, query);
   ASSERT_TRUE(around.has_value()) << around.error().reason;
-  EXPECT_FALSE(world_->MotionHitsObject(*around, in_the_way.type, in_the_way.X_WO));
-  EXPECT_FALSE(world_->MotionHitsEnvironment(*around));
-  EXPECT_FALSE(world_->ExactMotionHitsObject(*around, in_the_way.type, in_the_way.X_WO));
+  EXPECT_FALSE(MotionCollides(*world_, *around,
+                              MotionCheckRequest::Object(in_the_way.type, in_the_way.X_WO)));
+  EXPECT_FALSE(MotionCollides(*world_, *around, MotionCheckRequest::Environment()));
+  EXPECT_FALSE(MotionCollides(
+      *world_, *around, MotionCheckRequest::Object(in_the_way.type, in_the_way.X_WO).Exact()));
   query.others = {RobotAt{.robot = 1, .q = kStart}};
-  EXPECT_THROW(world_->PlanTransitMotion(query), InvalidArgument);
+  EXPECT_THROW(PlanTransitMotion(*world_, query), InvalidArgument);
 }
 
 // Holding a can, the transit still finds a path whose swept volume (links and can) is free.
 TEST_F(TransitTest, HeldObjectIsPartOfTheCheckedSweep) {
   const Held can{"can", Pose(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()))};
-  const auto held = world_->PlanTransitMotion({.robot = 0, .q_start = kStart, .q_goal = kGoal, .held = can});
+  const auto held =
+      PlanTransitMotion(*world_, {.robot = 0, .q_start = kStart, .q_goal = kGoal, .held = can});
   ASSERT_TRUE(held.has_value()) << held.error().reason;
   EXPECT_TRUE(held->held.front().has_value());
-  EXPECT_FALSE(world_->MotionHitsEnvironment(*held));
-  EXPECT_FALSE(world_->ExactMotionHitsEnvironment(*held));
+  EXPECT_FALSE(MotionCollides(*world_, *held, MotionCheckRequest::Environment()));
+  EXPECT_FALSE(MotionCollides(*world_, *held, MotionCheckRequest::Environment().Exact()));
 }
 
 // Parts assembled into the held object are swept too: a part that rides with the can and
@@ -308,28 +322,29 @@ TEST_F(TransitTest, HeldObjectIsPartOfTheCheckedSweep) {
 TEST_F(TransitTest, CarriedPartsAreSweptWithTheHeldObject) {
   const Held can{"can", Pose(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()))};
   TransitQuery query{.robot = 0, .q_start = kStart, .q_goal = kGoal, .held = can};
-  ASSERT_TRUE(world_->PlanTransitMotion(query).has_value());
+  ASSERT_TRUE(PlanTransitMotion(*world_, query).has_value());
   const Pose X_WT = world_->ToolPose(0, kGoal);
   Pose X_WP = Pose::Identity();
   X_WP.translation() << X_WT.translation().x(), X_WT.translation().y(), 0.0;  // in the table
   query.carried = {Held{"can", X_WT.inverse() * X_WP}};
-  const auto blocked = world_->PlanTransitMotion(query);
+  const auto blocked = PlanTransitMotion(*world_, query);
   ASSERT_FALSE(blocked.has_value());
   EXPECT_TRUE(blocked.error().kind == TransitFailure::Kind::kInvalidGoal ||
               blocked.error().kind == TransitFailure::Kind::kInvalidStart);
-  EXPECT_NE(blocked.error().reason.find("held object"), std::string::npos) << blocked.error().reason;
+  EXPECT_NE(blocked.error().reason.find("held object"), std::string::npos)
+      << blocked.error().reason;
 
   const Held nested{"can", can.X_TO * Pose(Eigen::Translation3d(0, 0, 0.01))};
   query.carried = {nested};
-  const auto planned = world_->PlanTransitMotion(query);
+  const auto planned = PlanTransitMotion(*world_, query);
   ASSERT_TRUE(planned.has_value()) << planned.error().reason;
   Motion part = *planned;
   for (auto& h : part.held) h = nested;
-  EXPECT_FALSE(world_->MotionHitsEnvironment(part));
-  EXPECT_FALSE(world_->ExactMotionHitsEnvironment(part));
+  EXPECT_FALSE(MotionCollides(*world_, part, MotionCheckRequest::Environment()));
+  EXPECT_FALSE(MotionCollides(*world_, part, MotionCheckRequest::Environment().Exact()));
 
   query.held.reset();
-  EXPECT_THROW(world_->PlanTransitMotion(query), InvalidArgument);
+  EXPECT_THROW(PlanTransitMotion(*world_, query), InvalidArgument);
 }
 
 // The state map's move plans around the wall when sampling.transit is "sampling": from a
@@ -348,7 +363,8 @@ TEST(TransitStateMapTest, MovePlansAroundTheWallOnlyWhenSamplingIsOn) {
     const std::string g = states->Intern(right);
     int moved = 0;
     for (const std::string k : {"k1", "k2", "k3", "k4"}) {
-      const std::string to = registry.Call("move", std::vector<std::string>{g, "arm", k}, true).symbol;
+      const std::string to =
+          registry.Call("move", std::vector<std::string>{g, "arm", k}, true).symbol;
       if (mode == "direct") {
         EXPECT_EQ(to, "none") << k;
         continue;
@@ -361,9 +377,11 @@ TEST(TransitStateMapTest, MovePlansAroundTheWallOnlyWhenSamplingIsOn) {
       const Motion& m = t->steps[0].motion;
       EXPECT_GT(m.waypoints.size(), 2u) << k;
       EXPECT_EQ(m.waypoints.front(), kGoal);
-      EXPECT_FALSE(world->MotionHitsEnvironment(m)) << k;
-      EXPECT_FALSE(world->ExactMotionHitsEnvironment(m)) << k;
-      EXPECT_FALSE(world->ExactMotionHitsObject(m, "can", world->scene().objects[0].X_WO)) << k;
+      EXPECT_FALSE(MotionCollides(*world, m, MotionCheckRequest::Environment())) << k;
+      EXPECT_FALSE(MotionCollides(*world, m, MotionCheckRequest::Environment().Exact())) << k;
+      EXPECT_FALSE(MotionCollides(
+          *world, m, MotionCheckRequest::Object("can", world->scene().objects[0].X_WO).Exact()))
+          << k;
     }
     if (mode == "sampling") {
       EXPECT_GE(moved, 1);
@@ -378,9 +396,12 @@ TEST(TransitSceneTest, SamplingTransitOptionsParseAndBadValuesNameTheField) {
   EXPECT_EQ(scene.sampling.transit_time_limit, 5);
   EXPECT_EQ(scene.sampling.transit_max_states, 20000);
   EXPECT_EQ(ParseTransitPlanner(scene.sampling.transit_planner), TransitPlanner::kRrtConnect);
-  for (const auto& [field, value] : std::vector<std::pair<std::string, nlohmann::json>>{
-           {"transit", "teleport"}, {"transit_planner", "PRM"}, {"transit_time_limit", 0},
-           {"transit_max_states", 0}, {"transit_simplify", "yes"}}) {
+  for (const auto& [field, value] :
+       std::vector<std::pair<std::string, nlohmann::json>>{{"transit", "teleport"},
+                                                           {"transit_planner", "PRM"},
+                                                           {"transit_time_limit", 0},
+                                                           {"transit_max_states", 0},
+                                                           {"transit_simplify", "yes"}}) {
     nlohmann::json j = SceneJson();
     j["sampling"][field] = value;
     try {

@@ -1,13 +1,12 @@
 #include "kaboum/tamp/world.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
 #include <limits>
-#include <random>
-
-#include <gtest/gtest.h>
-
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "kaboum/testing/data.h"
 
@@ -29,11 +28,12 @@ Scene Scenario(const std::string& name) {
 TEST(WorldTest, RemoveScenePicksAreReachableAndClearOfTable) {
   const World world((Scenario("remove_n")));
   for (const auto& o : world.scene().objects) {
-    const auto m = world.PickMotion(0, o.type, o.X_WO);
+    const auto m = PickMotion(world, 0, o.type, o.X_WO);
     ASSERT_TRUE(m.has_value()) << o.name;
-    const auto sweep = world.Sweep(*m);
-    EXPECT_FALSE(world.SweepHitsEnvironment(*m, *sweep)) << o.name;
-    EXPECT_FALSE(world.ExactMotionHitsEnvironment(*m)) << o.name;
+    const auto sweep = Sweep(world, *m);
+    EXPECT_FALSE(CheckSweep(world, *m, *sweep, MotionCheckRequest::Environment()).collides)
+        << o.name;
+    EXPECT_FALSE(MotionCollides(world, *m, MotionCheckRequest::Environment().Exact())) << o.name;
   }
 }
 
@@ -51,14 +51,16 @@ TEST_P(ExactChecksTest, EqualBruteForceFcl) {
   const geometry::RobotModel& arm = world.robot(0);
   const geometry::ExactRobot exact0(arm), exact1(world.robot(1));
   std::vector<std::unique_ptr<geometry::ExactMesh>> statics;
-  for (const auto& s : world.scene().statics) statics.push_back(std::make_unique<geometry::ExactMesh>(ShapeMesh(s.shape)));
+  for (const auto& s : world.scene().statics)
+    statics.push_back(std::make_unique<geometry::ExactMesh>(ShapeMesh(s.shape)));
   const std::string type = world.scene().objects.front().type;
   const geometry::ExactMesh object(ShapeMesh(world.type(type).shape));
   std::mt19937 rng(2024);
   auto random_q = [&](const geometry::RobotModel& model) {
     Eigen::VectorXd q(model.num_dofs());
     for (int d = 0; d < model.num_dofs(); ++d)
-      q[d] = std::uniform_real_distribution<double>(model.lower_limits()[d], model.upper_limits()[d])(rng);
+      q[d] = std::uniform_real_distribution<double>(model.lower_limits()[d],
+                                                    model.upper_limits()[d])(rng);
     return q;
   };
   std::uniform_real_distribution<double> u(-0.2, 0.2);
@@ -72,22 +74,30 @@ TEST_P(ExactChecksTest, EqualBruteForceFcl) {
     still.support = {false};
     const std::vector<Pose> links0 = world.LinkPoses(0, q0), links1 = world.LinkPoses(1, q1);
     Pose X_WO = Pose::Identity();
-    X_WO.translation() = world.ToolPose(0, q0).translation() + Eigen::Vector3d(u(rng), u(rng), u(rng));
+    X_WO.translation() =
+        world.ToolPose(0, q0).translation() + Eigen::Vector3d(u(rng), u(rng), u(rng));
     bool statics_hit = false, robot_hit = false, object_hit = false;
     for (std::size_t l = 0; l < links0.size(); ++l) {
       const geometry::ExactMesh* mesh = exact0.link_mesh(static_cast<int>(l));
       if (!mesh) continue;
       if (!arm.dofs_moving(static_cast<int>(l)).empty())
         for (std::size_t s = 0; s < statics.size(); ++s)
-          statics_hit = statics_hit || geometry::ExactCollide(*mesh, links0[l], *statics[s], world.scene().statics[s].X_WS);
+          statics_hit = statics_hit || geometry::ExactCollide(*mesh, links0[l], *statics[s],
+                                                              world.scene().statics[s].X_WS);
       for (std::size_t k = 0; k < links1.size(); ++k)
         if (const geometry::ExactMesh* other = exact1.link_mesh(static_cast<int>(k)))
           robot_hit = robot_hit || geometry::ExactCollide(*mesh, links0[l], *other, links1[k]);
       object_hit = object_hit || geometry::ExactCollide(*mesh, links0[l], object, X_WO);
     }
-    EXPECT_EQ(world.ExactMotionHitsStatics(still), statics_hit) << i;
-    EXPECT_EQ(world.ExactMotionHitsRobotAt(still, 1, q1, std::nullopt), robot_hit) << i;
-    EXPECT_EQ(world.ExactMotionHitsObject(still, type, X_WO), object_hit) << i;
+    EXPECT_EQ(MotionCollides(world, still, MotionCheckRequest::Statics().Exact()), statics_hit)
+        << i;
+    EXPECT_EQ(
+        MotionCollides(world, still, MotionCheckRequest::RobotAt(1, q1, std::nullopt).Exact()),
+        robot_hit)
+        << i;
+    EXPECT_EQ(MotionCollides(world, still, MotionCheckRequest::Object(type, X_WO).Exact()),
+              object_hit)
+        << i;
     const bool answers[3] = {statics_hit, robot_hit, object_hit};
     for (int k = 0; k < 3; ++k) ++(answers[k] ? hits : misses)[k];
   }
@@ -108,14 +118,14 @@ TEST(WorldTest, MotionHitsStaticsSeesOnlyStatics) {
   exact_options.exact_predicates = true;
   const World exact(Scenario("remove_n"), exact_options);
   for (const auto& o : world.scene().objects) {
-    const auto m = world.PickMotion(0, o.type, o.X_WO);
+    const auto m = PickMotion(world, 0, o.type, o.X_WO);
     ASSERT_TRUE(m.has_value()) << o.name;
-    EXPECT_FALSE(world.MotionHitsStatics(*m)) << o.name;
-    EXPECT_FALSE(exact.MotionHitsStatics(*m)) << o.name;
+    EXPECT_FALSE(MotionCollides(world, *m, MotionCheckRequest::Statics())) << o.name;
+    EXPECT_FALSE(MotionCollides(exact, *m, MotionCheckRequest::Statics())) << o.name;
     Motion pressed = *m;
     pressed.support.assign(pressed.support.size(), false);
-    EXPECT_TRUE(world.MotionHitsStatics(pressed)) << o.name;
-    EXPECT_TRUE(world.MotionHitsEnvironment(pressed)) << o.name;
+    EXPECT_TRUE(MotionCollides(world, pressed, MotionCheckRequest::Statics())) << o.name;
+    EXPECT_TRUE(MotionCollides(world, pressed, MotionCheckRequest::Environment())) << o.name;
   }
 }
 
@@ -129,17 +139,18 @@ namespace {
 // randomly placed can (seeded), the bounded swept-volume predicate reports one too.
 void ExpectBoundedNeverMissesExact(const World& world) {
   const auto& target = world.scene().objects[2];
-  const auto m = world.PickMotion(0, target.type, target.X_WO);
+  const auto m = PickMotion(world, 0, target.type, target.X_WO);
   ASSERT_TRUE(m.has_value());
-  const auto sweep = world.Sweep(*m);
+  const auto sweep = Sweep(world, *m);
   std::mt19937 rng(1234);
   std::uniform_real_distribution<double> ux(0.3, 0.9), uy(-0.4, 0.4), uz(0.05, 0.6);
   int exact_hits = 0;
   for (int i = 0; i < 80; ++i) {
     Pose X = Pose::Identity();
     X.translation() = Eigen::Vector3d(ux(rng), uy(rng), uz(rng));
-    const bool exact = world.ExactMotionHitsObject(*m, "can", X);
-    const bool bounded = world.SweepHitsObject(*sweep, "can", X);
+    const bool exact = MotionCollides(world, *m, MotionCheckRequest::Object("can", X).Exact());
+    const bool bounded =
+        CheckSweep(world, *m, *sweep, MotionCheckRequest::Object("can", X)).collides;
     if (exact) {
       ++exact_hits;
       EXPECT_TRUE(bounded) << X.translation().transpose();
@@ -173,17 +184,19 @@ TEST(WorldTest, StationarySweepIsTheBoundedShape) {
   m.waypoints = {world.home(0), world.home(0)};
   m.held = {std::nullopt};
   m.support = {false};
-  const auto sweep = world.Sweep(*&m);
+  const auto sweep = Sweep(world, *&m);
   const Pose X_WT = world.ToolPose(0, world.home(0));
   // The hand box reaches 0.1 m behind the tool along -z_T and 0.065 m along ±y_T.
   Pose near = X_WT;
-  near.translation() += X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.03 - 0.5 * world.scene().epsilon, -0.08);
+  near.translation() +=
+      X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.03 - 0.5 * world.scene().epsilon, -0.08);
   Pose far = X_WT;
-  far.translation() += X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.0306 + 0.5 * world.scene().epsilon, -0.08);
-  EXPECT_TRUE(world.SweepHitsObject(*sweep, "can", near));
-  EXPECT_FALSE(world.SweepHitsObject(*sweep, "can", far));
-  EXPECT_EQ(world.predicate_margin(), 0.0);
-  EXPECT_DOUBLE_EQ(world.link_epsilon(), 0.5 * world.scene().epsilon);
+  far.translation() +=
+      X_WT.linear() * Eigen::Vector3d(0, 0.065 + 0.0306 + 0.5 * world.scene().epsilon, -0.08);
+  EXPECT_TRUE(CheckSweep(world, m, *sweep, MotionCheckRequest::Object("can", near)).collides);
+  EXPECT_FALSE(CheckSweep(world, m, *sweep, MotionCheckRequest::Object("can", far)).collides);
+  EXPECT_EQ(world.model().predicate_margin(), 0.0);
+  EXPECT_DOUBLE_EQ(world.model().link_epsilon(), 0.5 * world.scene().epsilon);
 }
 
 }  // namespace
@@ -203,14 +216,14 @@ TEST(WorldTest, Ur5LinkModelFromSceneEpsilonIsEpsilonPrecise) {
   const double eps = world.scene().epsilon;
   for (const auto& link : world.robot(0).links())
     if (!link.convex.empty() && std::isfinite(link.convex_error)) {
-      EXPECT_LE(link.convex_error, world.link_epsilon());
+      EXPECT_LE(link.convex_error, world.model().link_epsilon());
     }
   Motion still;
   still.robot = 0;
   still.waypoints = {world.home(0), world.home(0)};
   still.held = {std::nullopt};
   still.support = {false};
-  const auto sweep = world.Sweep(still);
+  const auto sweep = Sweep(world, still);
   const geometry::ExactRobot exact_robot(world.robot(0));
   const geometry::ExactMesh can(ShapeMesh(world.type("can").shape));
   const std::vector<Pose> links = world.LinkPoses(0, world.home(0));
@@ -227,10 +240,12 @@ TEST(WorldTest, Ur5LinkModelFromSceneEpsilonIsEpsilonPrecise) {
     balls.emplace_back(links[l].translation(), r);
   }
   double can_radius = 0;
-  for (const auto& p : ShapeMesh(world.type("can").shape).vertices) can_radius = std::max(can_radius, p.norm());
+  for (const auto& p : ShapeMesh(world.type("can").shape).vertices)
+    can_radius = std::max(can_radius, p.norm());
   auto distance_lower_bound = [&](const Pose& X) {
     double lower = std::numeric_limits<double>::infinity();
-    for (const auto& [c, r] : balls) lower = std::min(lower, (X.translation() - c).norm() - r - can_radius);
+    for (const auto& [c, r] : balls)
+      lower = std::min(lower, (X.translation() - c).norm() - r - can_radius);
     return lower;
   };
   std::mt19937 rng(4321);
@@ -239,7 +254,8 @@ TEST(WorldTest, Ur5LinkModelFromSceneEpsilonIsEpsilonPrecise) {
   for (int i = 0; i < 600; ++i) {
     Pose X = Pose::Identity();
     X.translation() = tool + Eigen::Vector3d(u(rng), u(rng), u(rng));
-    const bool bounded = world.SweepHitsObject(*sweep, "can", X);
+    const bool bounded =
+        CheckSweep(world, still, *sweep, MotionCheckRequest::Object("can", X)).collides;
     if (!bounded && distance_lower_bound(X) > 2 * eps) continue;
     const double d = geometry::ExactRobotDistance(exact_robot, links, {{&can, X}});
     if (d <= 0) {

@@ -23,11 +23,10 @@
 
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "kaboum/tamp/driver_parts.h"
 #include "kaboum/tamp/world.h"
@@ -65,7 +64,7 @@ TampScene LoadTampScene(const nlohmann::json& document,
                         const std::vector<std::filesystem::path>& scene_roots);
 
 /// The geometry counters as JSON (the paper's table columns, tamp::GeometryStats names).
-/// KnowledgeBackend reports one request's (tamp::World::StatsScope), not the World's.
+/// KnowledgeBackend reports one request's (its tamp::QueryContext), not the World's.
 nlohmann::json GeometryStatsToJson(const tamp::GeometryStats& stats);
 /// Adds the parts of `motions` (MotionsForPlan) to the steps of `branches`
 /// (protocol::SplitIntoBranches) as step["parts"], with step["moves"] = true (the follower

@@ -17,12 +17,14 @@
 /// |---|---|---|---|
 /// | pick | the object in the scene | PickMotion from its pose, ends home | held by the robot |
 /// | grasp | the object in the scene | GraspMotion, ends at the grasp | held by the robot |
-/// | place | the robot holds the object | PlaceMotion at the location, ends home | at the location |
-/// | transfer, transfer_upright | — | TransferMotion from its pose to the location | where the tool lets go of it |
-/// | return | the robot holds it | PlaceMotion at its initial pose | at its initial pose |
-/// | assemble | the robot holds it | AssembleMotion into the parent where it rests | assembled into the parent |
-/// | assemble_bimanual | robot holds the parent, robot2 the object | present, insert, present reversed | parent at the site (still held), object assembled into it |
-/// | handover | robot holds the object | present, robot2's approach (then it grips), robot's release, robot2's lift | held by robot2 |
+/// | place | the robot holds the object | PlaceMotion at the location, ends home | at the location
+/// | | transfer, transfer_upright | — | TransferMotion from its pose to the location | where the
+/// tool lets go of it | | return | the robot holds it | PlaceMotion at its initial pose | at its
+/// initial pose | | assemble | the robot holds it | AssembleMotion into the parent where it rests |
+/// assembled into the parent | | assemble_bimanual | robot holds the parent, robot2 the object |
+/// present, insert, present reversed | parent at the site (still held), object assembled into it |
+/// | handover | robot holds the object | present, robot2's approach (then it grips), robot's
+/// release, robot2's lift | held by robot2 |
 ///
 /// A "drop" binding's object leaves the scene after its motion. Binding actions start and
 /// end with every robot at home (a grasp ends at the grasp, and the transfer that follows
@@ -31,12 +33,11 @@
 ///
 /// Thread safety: as the World (safe); results are values.
 
+#include <Eigen/Core>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "kaboum/common/expected.h"
 #include "kaboum/tamp/failure.h"
@@ -58,7 +59,7 @@ struct NamedPlace {
 /// executor runs it, and what the exact replay checks it against.
 struct ActionMotion {
   Motion motion;
-  int object = -1;          ///< the object it grips, carries or lets go of (scene index), -1: none
+  int object = -1;  ///< the object it grips, carries or lets go of (scene index), -1: none
   /// Where a release inside the motion leaves `object`; an empty name: where it lies.
   NamedPlace release;
   /// Where the robot is when the motion ends; an empty name: where `object` lies (a grasp).
@@ -66,7 +67,8 @@ struct ActionMotion {
   bool drop = false;        ///< the motion ends by letting go of `object`, which leaves the scene
   bool grip_after = false;  ///< after the motion the robot grips `object` (a handover's taker)
   int assemble_into = -1;   ///< the release inserts `object` into this object (scene index)
-  Eigen::Vector3d assembled_offset = Eigen::Vector3d::Zero();  ///< object minus parent position (W, m)
+  Eigen::Vector3d assembled_offset =
+      Eigen::Vector3d::Zero();  ///< object minus parent position (W, m)
   /// The replay's checks, besides the statics and the other robots at home: every object
   /// of the state except these (and whatever is assembled with them, held or removed).
   std::vector<int> skip;
@@ -101,26 +103,31 @@ struct ActionFailure {
 /// with motion kNone has no motions and leaves the state as it is. Returns an ActionFailure
 /// when the action cannot be done in that state; throws InvalidArgument if the binding
 /// names an argument index the action does not have.
-Expected<ActionOutcome, ActionFailure> ActionMotions(const World& world, const GeometricState& state,
+Expected<ActionOutcome, ActionFailure> ActionMotions(const World& world,
+                                                     const GeometricState& state,
                                                      const ActionBindingSpec& binding,
                                                      std::span<const std::string> args);
 
 /// The World's motion of a one-robot primitive (pick, grasp, place, transfer,
 /// transfer_upright) for robot r and an object of `type` at X_WO (to X_to for place and
 /// transfers), or why there is none; not checked against the environment.
-MotionResult PrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r, const std::string& type,
-                             const Pose& X_WO, const std::optional<Pose>& X_to = std::nullopt);
+MotionResult PrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r,
+                             const std::string& type, const Pose& X_WO,
+                             const std::optional<Pose>& X_to = std::nullopt);
 
 /// PrimitiveMotion if it exists and is clear of the environment (statics, other robots at
-/// home), else nullopt: the robot choice of every binding and of the generic externs.
-std::optional<Motion> ClearPrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r,
-                                           const std::string& type, const Pose& X_WO,
-                                           const std::optional<Pose>& X_to = std::nullopt);
+/// home): the robot choice of every binding and of the generic externs. Otherwise
+/// PrimitiveMotion's failure, or for a motion that collides a kCollision failure without
+/// the costly explanation (CollisionFailure gives it).
+MotionResult ClearPrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r,
+                                  const std::string& type, const Pose& X_WO,
+                                  const std::optional<Pose>& X_to = std::nullopt);
 
 /// Checks one motion of an action densely against the exact meshes (FCL, no ε) in
 /// `before` (the state the action started in): statics and the other robots at home,
 /// the objects it does not skip, `links_clear_of` and `robot_at`. Returns "" or what it
 /// hits, as a sentence ("the motion collides with object o3 (exact replay)").
-std::string ExactActionMotionHit(const World& world, const GeometricState& before, const ActionMotion& motion);
+std::string ExactActionMotionHit(const World& world, const GeometricState& before,
+                                 const ActionMotion& motion);
 
 }  // namespace kaboum::tamp

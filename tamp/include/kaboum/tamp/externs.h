@@ -8,20 +8,30 @@
 ///
 /// | name | arguments | true when |
 /// |---|---|---|
-/// | isReachable | (location, robot) in any order | the robot can pick and place some grasped object type at the location (IK, motions clear of statics and other robots) |
-/// | isReachable | (object, robot) | the robot can pick the object at its initial pose |
-/// | isReachable | (robot, object, location) | pick and place of that object at that location |
-/// | graspMotionCollides | (object o, object p) | the pick motion of o (initial pose, first robot able to pick it) sweeps into p; (o, o) is true iff no robot can pick o |
-/// | graspMotionCollides | (location l, robot r, object o, object p, location lp) | r picking o at l sweeps into p standing at lp (false if p = o; true if r cannot pick o at l) |
-/// | placeMotionCollides | (location l, robot r, object o, object p, location lp) | r placing o at l sweeps into p standing at lp |
-/// | includes | (region, location) | every object type some robot grasps, placed at the location, lies in the ε-trimmed region |
-/// | includes | (region, object, location) | that object placed at the location lies in the ε-trimmed region |
-/// | canTransfer / canTransferUpright | (object, location) | the first robot able to grasp the object can carry it to the location (joint interpolation / Cartesian lines with the tool orientation fixed), clear of the environment |
-/// | transferCollides / transferUprightCollides | (object o, location l, object p) | that transfer of o to l sweeps into p at its initial pose (false if p = o) |
-/// | transferCollidesAt / transferUprightCollidesAt | (object o, location l, object p, location lp) | that transfer sweeps into p standing at lp |
-/// | canAssemble | (robot r, object c, object p) | r, holding c, can insert it into p at p's initial pose (scene `assemblies`: X_PC of c's type in p's type): place motion clear of the environment and other objects, r's links clear of p |
-/// | canAssembleBimanual | (robot h, object p, robot r, object c) | h presents p at the assembly's `site` and r inserts c into it there: motions clear of the environment and other objects, r's motion clear of h and p |
-/// | canHandover | (robot g, object o, robot t) | g can present o at a generated handover pose (midpoint of the bases, raised by `sampling.handover_height`, sampled yaw) where t can grasp it, each arm clear of the other |
+/// | isReachable | (location, robot) in any order | the robot can pick and place some grasped
+/// object type at the location (IK, motions clear of statics and other robots) | | isReachable |
+/// (object, robot) | the robot can pick the object at its initial pose | | isReachable | (robot,
+/// object, location) | pick and place of that object at that location | | graspMotionCollides |
+/// (object o, object p) | the pick motion of o (initial pose, first robot able to pick it) sweeps
+/// into p; (o, o) is true iff no robot can pick o | | graspMotionCollides | (location l, robot r,
+/// object o, object p, location lp) | r picking o at l sweeps into p standing at lp (false if p =
+/// o; true if r cannot pick o at l) | | placeMotionCollides | (location l, robot r, object o,
+/// object p, location lp) | r placing o at l sweeps into p standing at lp | | includes | (region,
+/// location) | every object type some robot grasps, placed at the location, lies in the ε-trimmed
+/// region | | includes | (region, object, location) | that object placed at the location lies in
+/// the ε-trimmed region | | canTransfer / canTransferUpright | (object, location) | the first robot
+/// able to grasp the object can carry it to the location (joint interpolation / Cartesian lines
+/// with the tool orientation fixed), clear of the environment | | transferCollides /
+/// transferUprightCollides | (object o, location l, object p) | that transfer of o to l sweeps into
+/// p at its initial pose (false if p = o) | | transferCollidesAt / transferUprightCollidesAt |
+/// (object o, location l, object p, location lp) | that transfer sweeps into p standing at lp | |
+/// canAssemble | (robot r, object c, object p) | r, holding c, can insert it into p at p's initial
+/// pose (scene `assemblies`: X_PC of c's type in p's type): place motion clear of the environment
+/// and other objects, r's links clear of p | | canAssembleBimanual | (robot h, object p, robot r,
+/// object c) | h presents p at the assembly's `site` and r inserts c into it there: motions clear
+/// of the environment and other objects, r's motion clear of h and p | | canHandover | (robot g,
+/// object o, robot t) | g can present o at a generated handover pose (midpoint of the bases, raised
+/// by `sampling.handover_height`, sampled yaw) where t can grasp it, each arm clear of the other |
 ///
 /// The language has no overloading, so a domain declares each name with one of its
 /// arities.
@@ -48,6 +58,10 @@ const std::vector<std::string>& GenericExternNames();
 /// that lives as long as the World, so registries sharing an extern* cache agree on the
 /// symbols; a cache persisted by an earlier process holds symbols a new map never issued
 /// (do not persist the stateful externs' entries).
-std::shared_ptr<StateMap> RegisterGenericExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world);
+/// With `context`, the geometry the externs ask is counted into it as well (one request's
+/// counters, QueryContext); it must outlive the registry's use.
+std::shared_ptr<StateMap> RegisterGenericExterns(planner::ExternRegistry& registry,
+                                                 std::shared_ptr<const World> world,
+                                                 QueryContext* context = nullptr);
 
 }  // namespace kaboum::tamp

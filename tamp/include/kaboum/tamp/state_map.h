@@ -9,9 +9,9 @@
 /// objects at their scene poses), later states get "g1", "g2", ... in the order they are
 /// first interned. Two states are the same when their canonical keys (QuantisedKey,
 /// quantised_key.h: joint values, positions and rotation entries as integers at 1e-9 rad /
-/// m, -0 = +0) are equal, plus the attachment and assembly relations. The order is deterministic for a given sequence of
-/// Intern() calls, hence for a given (single-threaded, deterministic) search; it is not
-/// the paper's lexicographic order, which needs every state up front.
+/// m, -0 = +0) are equal, plus the attachment and assembly relations. The order is deterministic
+/// for a given sequence of Intern() calls, hence for a given (single-threaded, deterministic)
+/// search; it is not the paper's lexicographic order, which needs every state up front.
 ///
 /// The stateful externs take a state symbol first and return the successor's symbol, or
 /// "none" when the action is geometrically impossible in that state. Each builds the action's
@@ -26,12 +26,18 @@
 ///
 /// | name | arguments | successor |
 /// |---|---|---|
-/// | pick | (g, robot r, object o) | r (holding nothing) picks o at its pose in g: pick motion from r's configuration, ends at home holding o |
-/// | place | (g, robot r, object o, sample k) | r places the held o at the k-th sampled pose of the placement region (seeded by r, o, k), returns home |
-/// | move | (g, robot r, sample k) | r moves (joint interpolation, holding what it holds; with sampling.transit "sampling" a World::PlanTransitMotion path around the statics, objects and other robots as g has them) to the k-th sampled configuration (home perturbed per joint, seeded by r, k) |
-/// | handover | (g, robot giver, object o, robot taker) | giver presents o at a handover pose (World::PlanHandover), taker approaches and grasps, giver releases and retreats home, taker lifts home |
-/// | assemble | (g, robot r, object c, object p) | r inserts the held c into p at p's pose in g (scene assembly X_PC), releases it, returns home |
-/// | assembleBimanual | (g, robot h, object p, robot r, object c) | h presents the held p at the assembly site, r inserts the held c into it there; h stays at the site holding p |
+/// | pick | (g, robot r, object o) | r (holding nothing) picks o at its pose in g: pick motion from
+/// r's configuration, ends at home holding o | | place | (g, robot r, object o, sample k) | r
+/// places the held o at the k-th sampled pose of the placement region (seeded by r, o, k), returns
+/// home | | move | (g, robot r, sample k) | r moves (joint interpolation, holding what it holds;
+/// with sampling.transit "sampling" a World::PlanTransitMotion path around the statics, objects and
+/// other robots as g has them) to the k-th sampled configuration (home perturbed per joint, seeded
+/// by r, k) | | handover | (g, robot giver, object o, robot taker) | giver presents o at a handover
+/// pose (World::PlanHandover), taker approaches and grasps, giver releases and retreats home, taker
+/// lifts home | | assemble | (g, robot r, object c, object p) | r inserts the held c into p at p's
+/// pose in g (scene assembly X_PC), releases it, returns home | | assembleBimanual | (g, robot h,
+/// object p, robot r, object c) | h presents the held p at the assembly site, r inserts the held c
+/// into it there; h stays at the site holding p |
 ///
 /// Objects an action grasps or releases (its target) are not checked against the motion that
 /// grasps or releases them; the parts already assembled into the parent of an insertion are
@@ -111,7 +117,8 @@ class StateMap {
   /// Keeps the motions of a transition (the first one recorded for a (from, to) pair wins).
   void RecordTransition(StateTransition transition);
   /// The transition from `from` to `to`, or nullopt.
-  std::optional<StateTransition> FindTransition(const std::string& from, const std::string& to) const;
+  std::optional<StateTransition> FindTransition(const std::string& from,
+                                                const std::string& to) const;
 
   std::size_t size() const;
   StateMapStats stats() const;
@@ -120,8 +127,9 @@ class StateMap {
  private:
   const World* world_;
   mutable std::mutex mutex_;
-  std::vector<GeometricState> states_;             // by symbol number
-  std::unordered_map<QuantisedKey, std::size_t, QuantisedKeyHash> by_key_;  // canonical key -> symbol number
+  std::vector<GeometricState> states_;  // by symbol number
+  std::unordered_map<QuantisedKey, std::size_t, QuantisedKeyHash>
+      by_key_;  // canonical key -> symbol number
   std::map<std::pair<std::string, std::string>, StateTransition> transitions_;
   std::size_t interned_ = 0;
 };
@@ -140,7 +148,7 @@ struct StateExternOptions {
 const std::vector<std::string>& StateExternNames();
 
 /// Binds the stateful externs on `registry`, answered by `world`, interning into `states`
-/// (which must be built on the same world). The extern* cache of `registry` is only valid
+/// (which must be built on the same WorldModel). The extern* cache of `registry` is only valid
 /// with this `states` map: do not share it with a registry bound to another map. Externs
 /// throw InvalidArgument for an unknown symbol, robot, object or sample argument.
 void RegisterStateExterns(planner::ExternRegistry& registry, std::shared_ptr<const World> world,
@@ -161,7 +169,8 @@ std::string InitialStateSymbol(const planner::Task& task);
 /// Throws InvalidArgument if the domain has no state-symbol function, and whatever
 /// planner::ProgressTask throws for a step that does not progress the task. Cost: one
 /// ProgressTask (one grounding) per step.
-std::vector<std::string> StateSymbolsAlong(const planner::Task& task, std::span<const planner::ExecutedStep> steps,
+std::vector<std::string> StateSymbolsAlong(const planner::Task& task,
+                                           std::span<const planner::ExecutedStep> steps,
                                            const planner::ExternRegistry& registry);
 
 /// Replays every branch of a plan of a stateful domain: ValidatePlan (with `registry`)
@@ -173,6 +182,7 @@ std::vector<std::string> StateSymbolsAlong(const planner::Task& task, std::span<
 /// other robots and objects as in its state. Never throws for an invalid plan (see
 /// ReplayResult::error).
 ReplayResult ReplayStatePlan(const World& world, const StateMap& states, const planner::Task& task,
-                             const planner::PlanTree& plan, const planner::ExternRegistry& registry);
+                             const planner::PlanTree& plan,
+                             const planner::ExternRegistry& registry);
 
 }  // namespace kaboum::tamp

@@ -9,13 +9,12 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "kaboum/testing/data.h"
 
@@ -28,7 +27,9 @@ struct TampInstance {
 };
 
 /// The committed scenario folder `scenarios/<name>`.
-inline std::filesystem::path ScenarioDir(const std::string& name) { return SourceDir() / "scenarios" / name; }
+inline std::filesystem::path ScenarioDir(const std::string& name) {
+  return SourceDir() / "scenarios" / name;
+}
 
 /// scenarios/<name>/scene.json parsed.
 inline nlohmann::json ScenarioSceneJson(const std::string& name) {
@@ -39,16 +40,17 @@ inline nlohmann::json ScenarioSceneJson(const std::string& name) {
 /// The remove_n scene with cans can0.. at `xy` (on the table; `face_base`: each can's x
 /// axis points away from the base, so the side grasp approaches radially; else along
 /// world x) and the matching problem.
-inline TampInstance RemoveCans(nlohmann::json scene, const std::vector<std::pair<double, double>>& xy,
-                               bool face_base) {
+inline TampInstance RemoveCans(nlohmann::json scene,
+                               const std::vector<std::pair<double, double>>& xy, bool face_base) {
   scene["objects"] = nlohmann::json::array();
   std::ostringstream objects, init;
   for (std::size_t i = 0; i < xy.size(); ++i) {
     const std::string name = "can" + std::to_string(i);
     const auto [x, y] = xy[i];
-    scene["objects"].push_back({{"name", name},
-                                {"type", "can"},
-                                {"pose", {{"xyz", {x, y, 0.07}}, {"rpy", {0, 0, face_base ? std::atan2(y, x) : 0.0}}}}});
+    scene["objects"].push_back(
+        {{"name", name},
+         {"type", "can"},
+         {"pose", {{"xyz", {x, y, 0.07}}, {"rpy", {0, 0, face_base ? std::atan2(y, x) : 0.0}}}}});
     objects << (i ? ", " : "") << name;
     init << (i ? ", " : "") << "add(Kf, !isRemoved(" << name << "))";
   }
@@ -84,9 +86,10 @@ inline TampInstance RemoveInstance(int n, bool line) {
       const double r = ur(rng);
       const double a = ua(rng);
       const std::pair<double, double> p(r * std::cos(a), r * std::sin(a));
-      bool ok = true;
-      for (const auto& q : xy) ok = ok && std::hypot(p.first - q.first, p.second - q.second) > 0.1;
-      if (ok) xy.push_back(p);
+      bool clear = true;
+      for (const auto& q : xy)
+        clear = clear && std::hypot(p.first - q.first, p.second - q.second) > 0.1;
+      if (clear) xy.push_back(p);
     }
   }
   return RemoveCans(std::move(scene), xy, /*face_base=*/true);
@@ -102,14 +105,16 @@ inline TampInstance RemoveInstance(int n, bool line) {
 /// false keeps "direct" (then only can0 can be picked).
 inline TampInstance RemoveShelfInstance(bool sampling) {
   nlohmann::json scene = ScenarioSceneJson("remove_n");
-  scene["description"] = "REMOVE with a shelf: two posts between the arm's home and the cans; transit needs sampling";
+  scene["description"] =
+      "REMOVE with a shelf: two posts between the arm's home and the cans; transit needs sampling";
   for (auto& robot : scene["robots"]) robot.erase("prefer");
   scene["sampling"]["transit"] = sampling ? "sampling" : "direct";
   for (const double y : {0.15, -0.15})
     scene["static"].push_back({{"name", y > 0 ? "post_left" : "post_right"},
                                {"shape", {{"box", {0.04, 0.04, 0.7}}}},
                                {"pose", {{"xyz", {0.6, y, 0.35}}}}});
-  return RemoveCans(std::move(scene), {{0.65, 0.0}, {0.55, 0.3}, {0.55, -0.3}, {0.72, 0.3}, {0.72, -0.3}},
+  return RemoveCans(std::move(scene),
+                    {{0.65, 0.0}, {0.55, 0.3}, {0.55, -0.3}, {0.72, 0.3}, {0.72, -0.3}},
                     /*face_base=*/false);
 }
 
@@ -120,7 +125,8 @@ inline TampInstance StackedInstance(int n) {
   nlohmann::json scene = ScenarioSceneJson("stacked_n");
   if (n > 6) scene["sampling"]["lift_height"] = 0.1;
   const double x = scene["locations"][0]["pose"]["xyz"][0];
-  const std::vector<std::pair<std::string, double>> stacks = {{"left", 0.45}, {"centre", 0.0}, {"right", -0.45}};
+  const std::vector<std::pair<std::string, double>> stacks = {
+      {"left", 0.45}, {"centre", 0.0}, {"right", -0.45}};
   scene["locations"] = nlohmann::json::array();
   std::ostringstream slots, init, goal, blocks;
   init << "add(Kf, handEmpty(mobile))";
@@ -129,7 +135,8 @@ inline TampInstance StackedInstance(int n) {
       std::ostringstream sn;
       sn << name << k;
       const std::string slot = sn.str();
-      scene["locations"].push_back({{"name", slot}, {"pose", {{"xyz", {x, y, 0.3 + 0.025 + 0.05 * (k - 1)}}}}});
+      scene["locations"].push_back(
+          {{"name", slot}, {"pose", {{"xyz", {x, y, 0.3 + 0.025 + 0.05 * (k - 1)}}}}});
       slots << (slots.tellp() > 0 ? ", " : "") << slot;
       if (k == 1) {
         init << ", add(Kf, ground(" << slot << "))";
@@ -154,9 +161,9 @@ inline TampInstance StackedInstance(int n) {
   scene["objects"].push_back({{"name", "g"}, {"type", "block"}, {"location", "centre1"}});
   init << ", add(Kf, getObjectLocation(g) = centre1)";
   std::ostringstream problem;
-  problem << "problem stackedGenerated for stacked\n  objects: " << blocks.str() << "g : block\n  mobile : robot\n  "
-          << slots.str() << " : slot\n  init: " << init.str() << "\n  goal: K(right1 = getObjectLocation(g))"
-          << goal.str() << "\nend\n";
+  problem << "problem stackedGenerated for stacked\n  objects: " << blocks.str()
+          << "g : block\n  mobile : robot\n  " << slots.str() << " : slot\n  init: " << init.str()
+          << "\n  goal: K(right1 = getObjectLocation(g))" << goal.str() << "\nend\n";
   TampInstance out;
   out.scene_text = scene.dump();
   out.problem_text = problem.str();
