@@ -45,7 +45,7 @@ std::string TampSceneDocument(const std::string& dir, const std::string& scene_t
 std::string SceneDocumentFor(const std::string& path, const std::string& tamp_dir) {
   std::error_code ec;
   const fs::path file = fs::is_directory(path, ec) ? fs::path(path) / "scene.json" : fs::path(path);
-  const std::string text = ReadFile(file.string());
+  std::string text = ReadFile(file.string());
   const json doc = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (!doc.is_object() || doc.value("format", "") != "kaboum-scene/1") return text;
   const std::string dir =

@@ -29,6 +29,10 @@ struct RobotCommandOptions {
   bool json = false;
 };
 
+// Whether a measured distance is over a link's bound by more than floating-point noise
+// (distances of points on the bound's own surface come out at about 1e-18 m, not 0).
+bool Exceeds(double distance, double bound) { return distance > bound + 1e-12 + 1e-9 * bound; }
+
 std::string Num(double v, const char* format = "%.6g") {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   char buf[64];
@@ -196,10 +200,10 @@ void PrintReport(const RobotCheckReport& r) {
       std::cout << Num(l.certified_hausdorff) << " m ("
                 << Num(r.link_epsilon > 0 ? l.certified_hausdorff / r.link_epsilon : 0, "%.2f")
                 << " eps_d)";
-      if (l.certified_hausdorff > l.bound) std::cout << " NOT WITHIN ITS BOUND";
+      if (Exceeds(l.certified_hausdorff, l.bound)) std::cout << " NOT WITHIN ITS BOUND";
     }
     std::cout << ", sampled " << Num(l.sampled_hausdorff) << " m";
-    if (l.sampled_hausdorff > l.bound) std::cout << " OVER ITS BOUND";
+    if (Exceeds(l.sampled_hausdorff, l.bound)) std::cout << " OVER ITS BOUND";
     if (l.vertices_outside > 0) std::cout << ", " << l.vertices_outside << " vertices OUTSIDE";
     std::cout << ", "
               << (l.decomposed   ? "decomposed in " + Num(l.seconds, "%.2f") + " s"

@@ -43,7 +43,7 @@ class HttpServerTest : public ::testing::Test {
     WriteFile(tmp_.path() / "secret.txt", "secret");
     fs::create_symlink(tmp_.path() / "secret.txt", page_ / "link.txt");
   }
-  int Serve(HttpOptions options = {}) {
+  int Serve(const HttpOptions& options = {}) {
     server_ = std::make_unique<HttpServer>(options);
     server_->Mount("/", page_);
     server_->Handle("/api/echo", [](const HttpRequest& r) -> std::optional<HttpReply> {
