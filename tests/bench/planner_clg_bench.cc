@@ -2,7 +2,7 @@
 // folder with d.pddl and p.pddl, and hidden*.pddl when present; skipped when the data is
 // absent) and generated sizes of the regular families (tests/support clg_generators.h:
 // bts-n, ebtcs-n, medpks-n, logistics, ctp chain-n, localize-n, unix-n, colorballs-n-k,
-// doors-n),
+// doors-n, wumpus-n, egrid-n),
 // planned with gbfs and the default
 // heuristic, or with --heuristic=relaxed|worlds given to this binary. Counters: solved
 // (0/1), cpu_s (process CPU seconds of one Plan()), actions (plan size), depth (worst-case
@@ -142,6 +142,10 @@ int main(int argc, char** argv) {
     RegisterGenerated(kt::ClgColorballs(3, 1));
     RegisterGenerated(kt::ClgColorballs(4, 1));  // CPOR's depth 38
     RegisterGenerated(kt::ClgColorballs(4, 2));
+    // wumpus-n: the wumpus of each of the n - 2 diagonal pairs is smelt before stepping
+    // next to it, one branch per pair and path; wumpus10 and beyond exceed the time limit.
+    for (int n : {5, 6, 7, 8, 9}) RegisterGenerated(kt::ClgWumpus(n));
+    for (int n : {2, 3, 4, 5}) RegisterGenerated(kt::ClgEgrid(n));
   }
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

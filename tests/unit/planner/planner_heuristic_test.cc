@@ -2,9 +2,14 @@
 // by cases over a oneof, Kx groups kept through world-conditional moves, conformant plans
 // where no sensing is needed, and the previous estimate still available.
 
+#include <cctype>
+#include <filesystem>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "kaboum/testing/clg_generators.h"
+#include "kaboum/testing/data.h"
 #include "planner_test_util.h"
 
 namespace kaboum::planner {
@@ -110,6 +115,52 @@ TEST(PlannerHeuristic, GeneratedUnixAndColorballsPlanAndValidate) {
     const PlanResult r = testing::PlanAndValidate(Generated(g), externs);
     ASSERT_EQ(r.status, PlanStatus::kSolved) << g.name;
     EXPECT_GT(r.plan.num_branches(), 0u) << g.name;
+  }
+}
+
+/// The tokens of a PDDL text, one a line (gtest shows a failed comparison as a diff):
+/// parentheses and the whitespace-separated words between them.
+std::string Tokens(const std::string& text) {
+  std::string out, word;
+  const auto flush = [&] {
+    if (!word.empty()) out += word + "\n";
+    word.clear();
+  };
+  for (const char ch : text) {
+    if (ch == '(' || ch == ')') {
+      flush();
+      out += std::string(1, ch) + "\n";
+    } else if (std::isspace(static_cast<unsigned char>(ch)) != 0) {
+      flush();
+    } else {
+      word += ch;
+    }
+  }
+  flush();
+  return out;
+}
+
+TEST(PlannerHeuristic, GeneratedWumpusAndEgridAreTheSharedInstances) {
+  // wumpus-5 and egrid-2 as generated are the shared wumpus05 and egrid2, token for token
+  // (whitespace aside), domain, problem and hidden file.
+  KABOUM_REQUIRE_SHARED_DATA("contingent/clg");
+  const auto dir = kaboum::testing::SharedData("contingent/clg");
+  for (const auto& g : {kaboum::testing::ClgWumpus(5), kaboum::testing::ClgEgrid(2)}) {
+    EXPECT_EQ(Tokens(g.domain), Tokens(testing::ReadText(dir / g.name / "d.pddl"))) << g.name;
+    EXPECT_EQ(Tokens(g.problem), Tokens(testing::ReadText(dir / g.name / "p.pddl"))) << g.name;
+    const auto hidden = dir / g.name / "hidden.pddl";
+    EXPECT_EQ(Tokens(g.hidden), std::filesystem::exists(hidden) ? Tokens(testing::ReadText(hidden)) : std::string())
+        << g.name;
+  }
+}
+
+TEST(PlannerHeuristic, GeneratedWumpusAndEgridPlanAndValidate) {
+  // wumpus-4 (two worlds: smell before stepping next to the wumpus) and egrid-3 (a seeded
+  // layout): solved and valid in every world.
+  const ExternRegistry externs;
+  for (const auto& g : {kaboum::testing::ClgWumpus(4), kaboum::testing::ClgEgrid(3)}) {
+    const PlanResult r = testing::PlanAndValidate(Generated(g), externs);
+    ASSERT_EQ(r.status, PlanStatus::kSolved) << g.name;
   }
 }
 

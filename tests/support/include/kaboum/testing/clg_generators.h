@@ -8,10 +8,13 @@
 /// (a chain of n steps, one of the two edges of each step traversable), localize-n (a robot
 /// in an unknown cell of a grid, sensing which sides are free), unix-n (a file in one leaf of
 /// a directory tree), colorballs-n-k (balls of unknown cells and colours on a grid), doors-n
-/// (one open door per even column of a grid). Data only;
+/// (one open door per even column of a grid), wumpus-n (a wumpus on one cell of each pair
+/// along the diagonal, stenches to smell), egrid-n (a grid of open and locked cells, each
+/// lock of an unknown shape, keys to carry). Data only;
 /// header-only. Each instance is {domain, problem, hidden}; hidden is empty when the
 /// suite's instance has no hidden-state file (validation then enumerates the worlds).
 
+#include <algorithm>
 #include <cstdio>
 #include <random>
 #include <sstream>
@@ -525,6 +528,275 @@ inline ClgInstance ClgDoors(int n) {
     if (x % 2 == 0) p << "     )\n";
   }
   p << "    )\n    )\n    (:goal (and (at " << GridCell(n, m) << "))\n))\n";
+  out.problem = p.str();
+  return out;
+}
+
+/// wumpus-n: the shared wumpus05 on an n x n grid pX-Y (X, Y from 1). The agent starts at
+/// p1-1, the gold is at pn-n; for k = 2..n-1 one cell of the pair pk-(k+1), p(k+1)-k holds
+/// the wumpus (oneof over their safe facts, clauses linking safe, wumpus-at and pit-at), and
+/// the stench (breeze) clauses tie each neighbour of an unsafe cell to the cells around it.
+/// Hidden: the 2^(n-2) worlds (wumpus-at the first cell of a pair first), written only while
+/// they are at most 256; beyond that validation enumerates or samples the worlds.
+inline ClgInstance ClgWumpus(int n) {
+  ClgInstance out;
+  char name[16];
+  std::snprintf(name, sizeof name, "wumpus%02d", n);
+  out.name = name;
+  const auto unknown = [n](int x, int y) { return x >= 2 && y >= 2 && x <= n && y <= n && (x - y == 1 || y - x == 1); };
+  std::ostringstream d;
+  d << "(define (domain wumpus)\n   (:requirements :strips :typing)\n   (:types pos )\n"
+    << "   (:predicates (adj ?i ?j - pos) (at ?i - pos) (safe ?i - pos)\n"
+    << "                (wumpus-at ?x - pos) (alive) (stench ?i - pos)\n"
+    << "                (gold-at ?i - pos) (got-the-treasure)\n"
+    << "                (breeze ?i - pos) (pit-at ?p - pos) )\n   (:constants\n";
+  for (int x = 1; x <= n; ++x)
+    for (int y = 1; y <= n; ++y) d << "    " << GridCell(x, y) << "\n";
+  d << "     - pos\n   )\n   (:action move\n      :parameters (?i - pos ?j - pos )\n"
+    << "      :precondition (and (adj ?i ?j) (at ?i) (alive) (safe ?j) )\n"
+    << "      :effect  (and (not (at ?i)) (at ?j))\n   )\n   (:action smell_wumpus\n"
+    << "     :parameters (?pos - pos )\n     :precondition (and (alive) (at ?pos) )\n"
+    << "     :observe (stench ?pos)\n   )\n   (:action feel-breeze\n     :parameters (?pos - pos )\n"
+    << "     :precondition (and (alive) (at ?pos) )\n     :observe (breeze ?pos)\n   )\n   (:action grab\n"
+    << "      :parameters ( ?i - pos)\n      :precondition (and (at ?i) (gold-at ?i) (alive))\n"
+    << "      :effect (and (got-the-treasure) (not (gold-at ?i)))\n   )\n)\n";
+  std::ostringstream p;
+  p << "(define (problem wumpus-" << n << ")\n(:domain wumpus)\n   (:init\n    (and\n     (at p1-1)\n     (alive)\n";
+  const auto adj = [&p](int x0, int y0, int x1, int y1) {
+    p << "     (adj " << GridCell(x0, y0) << " " << GridCell(x1, y1) << ")\n     (adj " << GridCell(x1, y1) << " "
+      << GridCell(x0, y0) << ")\n";
+  };
+  for (int x = 1; x < n; ++x)
+    for (int y = 1; y <= n; ++y) adj(x, y, x + 1, y);
+  for (int y = 1; y < n; ++y)
+    for (int x = 1; x <= n; ++x) adj(x, y, x, y + 1);
+  p << "     (gold-at " << GridCell(n, n) << ")\n";
+  for (int x = 1; x <= n; ++x) p << "     (safe " << GridCell(x, 1) << ")\n";
+  for (int y = 2; y <= n; ++y) p << "     (safe " << GridCell(1, y) << ")\n";
+  for (int x = 2; x <= n; ++x)
+    for (int y = 2; y <= n; ++y) {
+      if (!unknown(x, y))
+        p << "     (safe " << GridCell(x, y) << ")\n";
+      else if (x == y + 1)
+        p << "     (oneof\n       (safe " << GridCell(y, x) << ")\n       (safe " << GridCell(x, y) << ")\n     )\n";
+    }
+  p << " ;;; Safes\n";
+  for (int x = 2; x <= n; ++x)
+    for (int y = 2; y <= n; ++y)
+      if (unknown(x, y)) {
+        const std::string c = GridCell(x, y);
+        p << "(or (not (safe " << c << ")) (not (wumpus-at " << c << ")))\n(or (not (safe " << c << ")) (not (pit-at "
+          << c << ")) )\n(or (safe " << c << ") (wumpus-at " << c << ") (pit-at " << c << ") )\n";
+      }
+  // The cells next to an unsafe cell, diagonal x + y = 2k by diagonal, with the unsafe cells
+  // around each in the shared instance's order.
+  std::vector<std::pair<std::string, std::vector<std::string>>> sensed;
+  for (int k = 2; k <= n; ++k) {
+    const bool lower = k >= 3, upper = k <= n - 1;
+    std::vector<std::string> around;
+    if (k + 1 <= n) {
+      if (lower) around.push_back(GridCell(k - 1, k));
+      if (upper) around.push_back(GridCell(k, k + 1));
+      sensed.emplace_back(GridCell(k - 1, k + 1), around);
+      around.clear();
+      if (upper) around.push_back(GridCell(k + 1, k));
+      if (lower) around.push_back(GridCell(k, k - 1));
+      sensed.emplace_back(GridCell(k + 1, k - 1), around);
+      around.clear();
+    }
+    if (k == n) {
+      around = {GridCell(k - 1, k), GridCell(k, k - 1)};
+    } else {
+      if (upper) around.push_back(GridCell(k + 1, k));
+      if (lower) around.insert(around.end(), {GridCell(k, k - 1), GridCell(k - 1, k)});
+      if (upper) around.push_back(GridCell(k, k + 1));
+    }
+    sensed.emplace_back(GridCell(k, k), around);
+  }
+  for (const auto& [percept, hazard] : {std::pair<const char*, const char*>{"stench", "wumpus-at"}, {"breeze", "pit-at"}}) {
+    p << " ;;; " << (hazard[0] == 'w' ? "Wumpuses" : "Pits") << "\n";
+    for (const auto& [cell, around] : sensed) {
+      std::ostringstream some, none;  // percept => a hazard around; a hazard => percept
+      some << "(or (not (" << percept << " " << cell << "))";
+      for (const auto& a : around) some << " (" << hazard << " " << a << ")";
+      some << ")\n";
+      for (const auto& a : around) none << "(or (" << percept << " " << cell << ") (not (" << hazard << " " << a << ")))\n";
+      // A cell next to one unsafe cell has its clauses the other way round.
+      p << (around.size() == 1 ? none.str() + some.str() : some.str() + none.str());
+    }
+  }
+  p << "     )\n    )\n      (:goal (and (got-the-treasure) (alive)) )\n)\n";
+  out.domain = d.str();
+  out.problem = p.str();
+  const int pairs = n - 2;
+  if (pairs >= 1 && pairs <= 8) {
+    std::ostringstream h;
+    h << "(define (problem wumpus" << n << ")\n";
+    for (int world = 0; world < (1 << pairs); ++world) {
+      h << "    (:hidden";
+      for (int k = 2; k <= n - 1; ++k) {
+        const bool first = ((world >> (n - 1 - k)) & 1) == 0;
+        const int wx = first ? k : k + 1, wy = first ? k + 1 : k;
+        h << " (safe " << GridCell(wy, wx) << ") (wumpus-at " << GridCell(wx, wy) << ")";
+        const int neighbours[4][2] = {{wx - 1, wy}, {wx, wy - 1}, {wx, wy + 1}, {wx + 1, wy}};
+        for (const auto& c : neighbours)
+          if (c[0] >= 1 && c[1] >= 1 && c[0] <= n && c[1] <= n) h << " (stench " << GridCell(c[0], c[1]) << ")";
+        h << "\n            ";
+      }
+      h << ")\n";
+    }
+    h << ")\n";
+    out.hidden = h.str();
+  }
+  return out;
+}
+
+/// The cell fX-Yf of an egrid grid (X, Y from 0).
+inline std::string EgridCell(int x, int y) {
+  std::ostringstream name;
+  name << "f" << x << "-" << y << "f";
+  return name.str();
+}
+
+/// egrid-n: the shared egrid2 (grid-x3-y3-t2-k11-l22-p100) on an (n + 1) x (n + 1) grid with
+/// two key shapes, one key of each and n locks of each shape, every lock of an unknown shape
+/// (oneof over the shapes, sensed from a neighbouring cell) and every key with a goal place.
+/// n = 2 is the shared instance's layout; larger n a seeded layout (the same seed gives the
+/// same instance) where the robot starts on a key, keys and goals lie on open cells and the
+/// open cells stay connected, so every instance is solvable (as egrid2, without unlocking).
+inline ClgInstance ClgEgrid(int n, unsigned seed = 1) {
+  const int side = n + 1;
+  struct Layout {
+    std::vector<std::pair<int, int>> locks, keys, goals;
+  };
+  Layout layout;
+  if (n == 2) {
+    layout.locks = {{1, 2}, {0, 0}, {2, 0}, {2, 1}};
+    layout.keys = {{0, 2}, {1, 0}};
+    layout.goals = {{1, 0}, {0, 1}};
+  } else {
+    std::mt19937 rng(seed);
+    const auto pick = [&] { return std::pair<int, int>(static_cast<int>(rng() % side), static_cast<int>(rng() % side)); };
+    while (layout.keys.size() < 2) {
+      const auto c = pick();
+      if (std::find(layout.keys.begin(), layout.keys.end(), c) == layout.keys.end()) layout.keys.push_back(c);
+    }
+    while (layout.goals.size() < 2) layout.goals.push_back(pick());
+    std::vector<std::vector<bool>> locked(side, std::vector<bool>(side, false));
+    const auto connected = [&] {
+      std::vector<std::vector<bool>> seen(side, std::vector<bool>(side, false));
+      std::vector<std::pair<int, int>> stack{layout.keys[0]};
+      seen[layout.keys[0].first][layout.keys[0].second] = true;
+      int reached = 1;
+      while (!stack.empty()) {
+        const auto [x, y] = stack.back();
+        stack.pop_back();
+        for (const auto& [dx, dy] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+          const int u = x + dx, v = y + dy;
+          if (u < 0 || v < 0 || u >= side || v >= side || seen[u][v] || locked[u][v]) continue;
+          seen[u][v] = true;
+          ++reached;
+          stack.emplace_back(u, v);
+        }
+      }
+      int open = 0;
+      for (const auto& row : locked) open += static_cast<int>(std::count(row.begin(), row.end(), false));
+      return reached == open;
+    };
+    const auto needed = [&](std::pair<int, int> c) {
+      return std::find(layout.keys.begin(), layout.keys.end(), c) != layout.keys.end() ||
+             std::find(layout.goals.begin(), layout.goals.end(), c) != layout.goals.end();
+    };
+    for (int attempts = 0; static_cast<int>(layout.locks.size()) < 2 * n && attempts < 100 * side * side; ++attempts) {
+      const auto c = pick();
+      if (locked[c.first][c.second] || needed(c)) continue;
+      locked[c.first][c.second] = true;
+      if (connected())
+        layout.locks.push_back(c);
+      else
+        locked[c.first][c.second] = false;
+    }
+  }
+  const auto is_locked = [&](int x, int y) {
+    return std::find(layout.locks.begin(), layout.locks.end(), std::pair{x, y}) != layout.locks.end();
+  };
+  ClgInstance out;
+  out.name = "egrid" + std::to_string(n);
+  out.domain = R"((define (domain grid)
+(:requirements :strips)
+(:predicates (conn ?x ?y)
+             (key-shape ?k ?s)
+             (lock-shape ?x ?s)
+             (at ?r ?x )
+             (at-robot ?x)
+             (place ?p)
+             (key ?k)
+             (shape ?s)
+             (locked ?x)
+             (holding ?k)
+             (open ?x)
+             (arm-empty ))
+(:action observe-lock-shape
+ :parameters (?curpos ?lockpos ?shape)
+ :precondition (and (place ?curpos) (place ?lockpos) (shape ?shape)
+                    (conn ?curpos ?lockpos) (at-robot ?curpos))
+ :observe (lock-shape ?lockpos ?shape))
+(:action unlock
+:parameters (?curpos ?lockpos ?key ?shape)
+:precondition (and (place ?curpos) (place ?lockpos) (key ?key) (shape ?shape)
+          (conn ?curpos ?lockpos) (key-shape ?key ?shape)
+                   (at-robot ?curpos)
+                   (holding ?key) (lock-shape ?lockpos ?shape))
+:effect (and (open ?lockpos) (not (locked ?lockpos))))
+(:action move
+:parameters (?curpos ?nextpos)
+:precondition (and (place ?curpos) (place ?nextpos)
+               (at-robot ?curpos) (conn ?curpos ?nextpos) (open ?nextpos))
+:effect (and (at-robot ?nextpos) (not (at-robot ?curpos))))
+(:action pickup
+:parameters (?curpos ?key)
+:precondition (and (place ?curpos) (key ?key)
+                  (at-robot ?curpos) (at ?key ?curpos) (arm-empty ))
+:effect (and (holding ?key)
+   (not (at ?key ?curpos)) (not (arm-empty ))))
+(:action putdown
+:parameters (?curpos ?key)
+:precondition (and (place ?curpos) (key ?key)
+                  (at-robot ?curpos) (holding ?key))
+:effect (and (arm-empty ) (at ?key ?curpos) (not (holding ?key)))))
+)";
+  std::ostringstream p;
+  p << "(define (problem grid-x" << side << "-y" << side << "-t2-k11-l" << n << n << "-p100)\n(:domain grid)\n(:objects \n";
+  for (int y = 0; y < side; ++y) {
+    p << "       ";
+    for (int x = 0; x < side; ++x) p << " " << EgridCell(x, y);
+    p << " \n";
+  }
+  p << "        shape0 shape1 \n        key0-0 \n        key1-0 \n)\n(:init\n(arm-empty)\n";
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x) p << "(place " << EgridCell(x, y) << ")\n";
+  p << "(shape shape0)\n(shape shape1)\n(key key0-0)\n(key-shape key0-0 shape0)\n(key key1-0)\n(key-shape key1-0 shape1)\n";
+  for (const bool back : {false, true}) {
+    for (int y = 0; y < side; ++y)
+      for (int x = 0; x + 1 < side; ++x)
+        p << "(conn " << EgridCell(back ? x + 1 : x, y) << " " << EgridCell(back ? x : x + 1, y) << ")\n";
+    for (int y = 0; y + 1 < side; ++y)
+      for (int x = 0; x < side; ++x)
+        p << "(conn " << EgridCell(x, back ? y + 1 : y) << " " << EgridCell(x, back ? y : y + 1) << ")\n";
+  }
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x)
+      if (!is_locked(x, y)) p << "(open " << EgridCell(x, y) << ")\n";
+  for (const auto& [x, y] : layout.locks) {
+    const std::string c = EgridCell(x, y);
+    p << "(locked " << c << ")\n(unknown (lock-shape " << c << " shape0))\n(unknown (lock-shape " << c
+      << " shape1))\n(oneof\n(lock-shape " << c << " shape0)\n(lock-shape " << c << " shape1)\n)\n";
+  }
+  for (int k = 0; k < 2; ++k) p << "(at key" << k << "-0 " << EgridCell(layout.keys[k].first, layout.keys[k].second) << ")\n";
+  p << "(at-robot " << EgridCell(layout.keys[0].first, layout.keys[0].second) << ")\n)\n(:goal\n(and\n";
+  for (int k = 0; k < 2; ++k)
+    p << "(at key" << k << "-0 " << EgridCell(layout.goals[k].first, layout.goals[k].second) << ")\n";
+  p << ")\n)\n)\n";
   out.problem = p.str();
   return out;
 }
