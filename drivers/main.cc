@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
                             : kaboum::ToInt(kaboum::ExitCode::kBadInput);
   }
   try {
+    kaboum::ThrowIfInternalErrorTestHook();
     spdlog::set_default_logger(spdlog::default_logger()->clone("kaboum-exec"));
     spdlog::set_level(spdlog::level::from_str(level));
     kaboum::drivers::ExecutorOptions options;

@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
                             : kaboum::ToInt(kaboum::ExitCode::kBadInput);
   }
   try {
+    kaboum::ThrowIfInternalErrorTestHook();
     const kaboum::server::ServerConfig config = kaboum::server::BuildServerConfig(f);
     const auto caches = config.cache_dir.empty() ? config.state_dir : config.cache_dir;
     auto backend = std::make_unique<kaboum::server::KnowledgeBackend>(

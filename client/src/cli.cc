@@ -16,6 +16,7 @@ int RunCli(int argc, char** argv) {
   AddScenarioCommands(app, &exit_code);
   AddViewCommands(app, &exit_code);
   try {
+    ThrowIfInternalErrorTestHook();
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return ToInt(app.exit(e) == 0 ? ExitCode::kSuccess : ExitCode::kBadInput);

@@ -1,13 +1,15 @@
 // The documented exit codes (docs/cli.md, kaboum::ExitCode) as each binary returns them when
-// run as a process: usage errors and unreadable configuration of kaboumd and kaboum-exec, and
-// the `kaboum` client's verdicts against a real daemon (solved, proved unsolvable) and without
-// one (unreachable).
+// run as a process: usage errors and unreadable configuration of kaboumd and kaboum-exec, the
+// `kaboum` client's verdicts against a real daemon (solved, proved unsolvable, cancelled by
+// `kaboum cancel`) and without one (unreachable), and an internal error of each binary (the
+// KABOUM_TEST_INTERNAL_ERROR hook throws the exception a bug would).
 #include "kaboum/common/exit_code.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <fstream>
+#include <thread>
 
 #include "harness.h"
 #include "kaboum/client/client.h"
@@ -18,6 +20,9 @@ namespace {
 
 using namespace integration;
 using namespace std::chrono_literals;
+
+// The exit code in a waitpid status (128 + the signal if a signal ended it).
+int CodeOf(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status); }
 
 // Runs argv to completion with `env`; returns its exit code (-1 if it had to be killed).
 int ExitOf(const std::vector<std::string>& argv, const std::vector<std::string>& env,
@@ -31,7 +36,7 @@ int ExitOf(const std::vector<std::string>& argv, const std::vector<std::string>&
     p.Stop(SIGKILL, 1s);
     return -1;
   }
-  return WIFEXITED(*status) ? WEXITSTATUS(*status) : 128 + WTERMSIG(*status);
+  return CodeOf(*status);
 }
 
 std::string Bin(const char* path) { return (kaboum::testing::BinaryDir() / path).string(); }
@@ -89,6 +94,66 @@ TEST(ExitCodes, ClientVerdictsAgainstARealDaemon) {
                     "KABOUM_DDS_TAG=" + nobody.tag},
                    dir),
             ToInt(ExitCode::kUnreachable));
+}
+
+// `kaboum submit --watch` of a long planning request (breadth-first over 40 objects) that
+// `kaboum cancel` cancels while it plans: the cancel command exits 0 (the request ended
+// cancelled), the watching submit 5.
+TEST(ExitCodes, ClientWatchingACancelledRequest) {
+  kaboum::testing::TempDir dir;
+  const Submission slow = SlowSubmission({});
+  const std::string domain = (dir.path() / "domain.kab").string();
+  const std::string problem = (dir.path() / "slow.kab").string();
+  const std::string scene = (dir.path() / "scene.json").string();
+  std::ofstream(domain) << slow.domain;
+  std::ofstream(problem) << slow.problem;
+  std::ofstream(scene) << slow.scene_inline;
+  const std::string kaboum = Bin("client/kaboum");
+  System sys;
+  ChildProcess submit({kaboum, "submit", domain, problem, scene, "--search", "bfs", "--no-execute",
+                       "--id", "to-cancel", "--watch", "--timeout", "60"},
+                      sys.Env(), (dir.path() / "submit.log").string());
+  // The submitting process's client id, read from the daemon's list once the request plans.
+  Client lister(sys.Options());
+  ASSERT_TRUE(lister.WaitForDaemon(20s)) << sys.Logs();
+  std::string owner;
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (owner.empty() && std::chrono::steady_clock::now() < until) {
+    const auto reply = lister.Command("list", nullptr, 5s);
+    if (!reply.body_json.empty())
+      for (const auto& r : nlohmann::json::parse(reply.body_json))
+        if (r.value("request_id", "") == "to-cancel" && r.value("state", "") == "planning")
+          owner = r.value("client_id", "");
+    if (owner.empty()) std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_FALSE(owner.empty()) << ReadFile(submit.log_path()) << sys.Logs();
+  std::string log;
+  EXPECT_EQ(
+      ExitOf({kaboum, "cancel", owner + "/to-cancel", "--reason", "test"}, sys.Env(), dir, &log),
+      ToInt(ExitCode::kSuccess))
+      << log << sys.Logs();
+  const auto status = submit.Wait(30s);
+  ASSERT_TRUE(status.has_value()) << ReadFile(submit.log_path()) << sys.Logs();
+  EXPECT_EQ(CodeOf(*status), ToInt(ExitCode::kCancelled))
+      << ReadFile(submit.log_path()) << sys.Logs();
+}
+
+// An exception that is not a KABouM error reaching a binary's edge is an internal error (8),
+// for all three binaries; the message names the exception.
+TEST(ExitCodes, InternalErrorOfEachBinary) {
+  kaboum::testing::TempDir dir;
+  const std::vector<std::string> env = {"KABOUM_TEST_INTERNAL_ERROR=1"};
+  const std::vector<std::vector<std::string>> runs = {
+      {Bin("client/kaboum"), "plan", "--help"},
+      {Bin("server/kaboumd")},
+      {Bin("drivers/kaboum-exec")},
+  };
+  for (const auto& argv : runs) {
+    SCOPED_TRACE(argv[0]);
+    std::string log;
+    EXPECT_EQ(ExitOf(argv, env, dir, &log), ToInt(ExitCode::kInternalError)) << log;
+    EXPECT_NE(log.find("error: KABOUM_TEST_INTERNAL_ERROR is set"), std::string::npos) << log;
+  }
 }
 
 }  // namespace

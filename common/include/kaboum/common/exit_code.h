@@ -4,7 +4,9 @@
 /// table for all three so a script can tell "no plan exists" from "the daemon is not running"
 /// without parsing messages. docs/cli.md lists them; the values are stable.
 
+#include <cstdlib>
 #include <exception>
+#include <stdexcept>
 #include <string_view>
 
 #include "kaboum/common/error.h"
@@ -63,6 +65,15 @@ inline ExitCode ExitCodeForException(const std::exception& e) {
       dynamic_cast<const IoError*>(&e) != nullptr || dynamic_cast<const ParseError*>(&e) != nullptr)
     return ExitCode::kBadInput;
   return ExitCode::kInternalError;
+}
+
+/// Test hook: with the environment variable KABOUM_TEST_INTERNAL_ERROR set (non-empty),
+/// throws the std::logic_error a bug would throw, so a test can check that a binary maps an
+/// exception escaping to its edge to kInternalError. Each binary calls it inside its guard.
+inline void ThrowIfInternalErrorTestHook() {
+  const char* hook = std::getenv("KABOUM_TEST_INTERNAL_ERROR");
+  if (hook != nullptr && *hook != '\0')
+    throw std::logic_error("KABOUM_TEST_INTERNAL_ERROR is set (test hook for internal_error)");
 }
 
 }  // namespace kaboum
