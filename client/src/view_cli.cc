@@ -392,6 +392,11 @@ void AddViewCommands(CLI::App& app, int* exit_code) {
   cmd->add_flag("--no-plan", args->no_plan, "Show the scene only (do not plan the scenario)");
   cmd->callback([args, exit_code] {
     *exit_code = internal::RunGuarded("kaboum view", [&] {
+      view::HttpOptions options;
+      options.host = args->host;
+      options.port = args->port;
+      options.allow_remote = args->allow_remote;
+      view::CheckHttpOptions(options);  // a bad address is named before missing files
       const fs::path web = args->web.empty() ? fs::path(FindWebDir()) : fs::path(args->web);
       if (web.empty() || !fs::exists(web / "page" / "index.html")) {
         throw IoError(
@@ -413,10 +418,6 @@ void AddViewCommands(CLI::App& app, int* exit_code) {
       pthread_sigmask(SIG_BLOCK, &stop, nullptr);
 
       const auto model = std::make_shared<ViewModel>(args->target, !args->no_plan);
-      view::HttpOptions options;
-      options.host = args->host;
-      options.port = args->port;
-      options.allow_remote = args->allow_remote;
       view::HttpServer server(options);
       server.Mount("/", web / "page");
       server.Mount("/three/", web / "node_modules" / "three");

@@ -130,17 +130,21 @@ void HttpServer::Handle(const std::string& path, HttpHandler handler) {
                    [](const auto& a, const auto& b) { return a.first.size() > b.first.size(); });
 }
 
-int HttpServer::Start() {
-  if (impl_->started) throw InvalidArgument("HttpServer::Start: already started");
-  if (!IsLoopbackHost(options_.host) && !options_.allow_remote) {
+void CheckHttpOptions(const HttpOptions& options) {
+  if (!IsLoopbackHost(options.host) && !options.allow_remote) {
     throw InvalidArgument(
-        "HttpServer: '" + options_.host +
+        "HttpServer: '" + options.host +
         "' is not a loopback address; serving it needs the explicit allow-remote flag");
   }
-  if (options_.port < 0 || options_.port > 65535) {
-    throw InvalidArgument("HttpServer: port " + std::to_string(options_.port) +
+  if (options.port < 0 || options.port > 65535) {
+    throw InvalidArgument("HttpServer: port " + std::to_string(options.port) +
                           " is outside 0..65535");
   }
+}
+
+int HttpServer::Start() {
+  if (impl_->started) throw InvalidArgument("HttpServer::Start: already started");
+  CheckHttpOptions(options_);
   httplib::Server& server = impl_->server;
   Impl* impl = impl_.get();
   const HttpOptions limits = options_;

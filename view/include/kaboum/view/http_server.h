@@ -63,6 +63,10 @@ using HttpHandler = std::function<std::optional<HttpReply>(const HttpRequest&)>;
 /// True for 127.0.0.0/8, ::1 and "localhost".
 bool IsLoopbackHost(const std::string& host);
 
+/// Throws InvalidArgument for a non-loopback host without allow_remote or a port outside
+/// 0..65535 (what Start refuses), so a caller can refuse bad options before other work.
+void CheckHttpOptions(const HttpOptions& options);
+
 /// The Content-Type the server sends for a file name (by extension).
 std::string ContentTypeFor(const std::filesystem::path& file);
 
