@@ -80,8 +80,8 @@ void Run(benchmark::State& state, const std::function<Task()>& make) {
   if (!v.valid) state.SkipWithError(("invalid plan: " + v.error).c_str());
 }
 
-void Register(const std::string& name, std::function<Task()> make) {
-  benchmark::RegisterBenchmark(("BM_Clg/" + name).c_str(), Run, std::move(make))->Unit(benchmark::kMillisecond);
+void Register(const std::string& name, const std::function<Task()>& make) {
+  benchmark::RegisterBenchmark(("BM_Clg/" + name).c_str(), Run, make)->Unit(benchmark::kMillisecond);
 }
 
 void RegisterGenerated(const ClgInstance& g) {

@@ -224,7 +224,7 @@ int HttpServer::Start() {
                           std::to_string(limits.max_response_bytes));
       }
       res.status = reply->status;
-      res.set_content(std::move(reply->body), reply->content_type.c_str());
+      res.set_content(reply->body, reply->content_type.c_str());
       return;
     }
     for (const MountPoint& mount : impl->mounts) {
@@ -247,7 +247,7 @@ int HttpServer::Start() {
       if (!in.read(body.data(), static_cast<std::streamsize>(size))) {
         return Refuse(res, 500, "cannot read " + path);
       }
-      res.set_content(std::move(body), ContentTypeFor(canonical).c_str());
+      res.set_content(body, ContentTypeFor(canonical).c_str());
       return;
     }
     Refuse(res, 404, "not found: " + path);
