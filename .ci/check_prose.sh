@@ -11,7 +11,7 @@ cd "$root" || exit 2
 
 files=()
 while IFS= read -r -d '' f; do files+=("$f"); done < <(
-  git ls-files -z -- '*.cc' '*.h' '*.md' '*.sh' '*.cmake' 'CMakeLists.txt' '*/CMakeLists.txt' '.ci/*' 2>/dev/null)
+  git ls-files -z -- '*.cc' '*.h' '*.md' '*.sh' 'web/*.mjs' 'web/*.js' 'web/*.html' '*.cmake' 'CMakeLists.txt' '*/CMakeLists.txt' '.ci/*' 2>/dev/null)
 [ ${#files[@]} -gt 0 ] || { echo "prose check: no files (not a git checkout?)"; exit 2; }
 
 status=0

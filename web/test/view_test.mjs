@@ -131,7 +131,7 @@ for (let i = 0; i < 600 && summary === null; ++i) {
 console.log(elapsed() + 'page ready ' + JSON.stringify(summary && summary.timings));
 if (summary === null) { console.error(consoleLines.join('\n')); throw new Error('the page never became ready'); }
 
-// --- acceptance 1: the scene graph against independent sources -----------------------------------
+// --- the scene graph against independent sources ------------------------------------------------
 const sceneFile = path.join(scenario, 'scene.json');
 const sceneJson = JSON.parse(fs.readFileSync(sceneFile, 'utf8'));
 const apiScene = await (await fetch(url + 'api/scene')).json();
@@ -181,7 +181,7 @@ check(swept > 0 && (await evaluate('window.kaboumView.summary()')).swept.pieces 
 await screenshot('swept.png');
 await evaluate('window.kaboumView.showSwept(null)');
 
-// --- acceptance 2: the step animation -------------------------------------------------------------
+// --- the step animation --------------------------------------------------------------------------
 const step = await (await fetch(url + 'api/step?node=' + pick.id)).json();
 const result = await evaluate(`window.kaboumView.playStep(${pick.id}, {secondsPerWaypoint: 0.02})`);
 const motion = step.motions[step.motions.length - 1];
