@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_test_util.h"
 #include "kaboum/client/cli.h"
 #include "kaboum/client/client.h"
 #include "kaboum/protocol/messages.h"
@@ -17,17 +18,7 @@
 namespace kaboum::client {
 namespace {
 
-int RunKaboum(std::vector<std::string> args) {
-  args.insert(args.begin(), "kaboum");
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  ::testing::internal::CaptureStdout();
-  ::testing::internal::CaptureStderr();
-  const int code = RunCli(static_cast<int>(argv.size()), argv.data());
-  ::testing::internal::GetCapturedStdout();
-  ::testing::internal::GetCapturedStderr();
-  return code;
-}
+using kaboum::client::testing::RunKaboum;
 
 std::string Write(const kaboum::testing::TempDir& dir, const std::string& name,
                   const std::string& text) {
