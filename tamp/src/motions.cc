@@ -286,22 +286,31 @@ Expected<GraspSolution, MotionFailure> SolveGrasp(const World& world, int r,
 
 using internal::SolveGrasp;
 
+namespace {
+
+// From home, a transit to the grasp's pre-grasp pose, then its approach to the grasp,
+// nothing held.
+Motion Approaching(const World& world, int r, const GraspSolution& grasp) {
+  Motion m;
+  m.robot = r;
+  m.waypoints = {world.model().home(r)};
+  AppendTransit(world, m, grasp.approach.front(), std::nullopt);
+  Label(m, MotionStage::kTransit);
+  m.waypoints.insert(m.waypoints.end(), grasp.approach.begin() + 1, grasp.approach.end());
+  m.held.resize(m.waypoints.size() - 1, std::nullopt);
+  Label(m, MotionStage::kPreGrasp);
+  return m;
+}
+
+}  // namespace
+
 MotionResult PickMotion(const World& world, int r, const std::string& type, const Pose& X_WO) {
   const WorldModel& wm = world.model();
   const auto t0 = Clock::now();
   const auto grasp = SolveGrasp(world, r, type, X_WO);
   if (!grasp) return MakeUnexpected(grasp.error());
-  Motion m;
-  m.robot = r;
+  Motion m = Approaching(world, r, *grasp);
   const Held held{type, grasp->X_TO};
-  m.waypoints = {wm.home(r)};
-  AppendTransit(world, m, grasp->approach.front(), std::nullopt);
-  Label(m, MotionStage::kTransit);
-  for (std::size_t i = 1; i < grasp->approach.size(); ++i) {
-    m.waypoints.push_back(grasp->approach[i]);
-    m.held.push_back(std::nullopt);
-  }
-  Label(m, MotionStage::kPreGrasp);
   const std::size_t off_support = m.held.size();  // grasp → first lift sample
   for (std::size_t i = 1; i < grasp->lift.size(); ++i) {
     m.waypoints.push_back(grasp->lift[i]);
@@ -317,18 +326,10 @@ MotionResult PickMotion(const World& world, int r, const std::string& type, cons
 }
 
 MotionResult GraspMotion(const World& world, int r, const std::string& type, const Pose& X_WO) {
-  const WorldModel& wm = world.model();
   const auto t0 = Clock::now();
   const auto grasp = SolveGrasp(world, r, type, X_WO);
   if (!grasp) return MakeUnexpected(grasp.error());
-  Motion m;
-  m.robot = r;
-  m.waypoints = {wm.home(r)};
-  AppendTransit(world, m, grasp->approach.front(), std::nullopt);
-  Label(m, MotionStage::kTransit);
-  m.waypoints.insert(m.waypoints.end(), grasp->approach.begin() + 1, grasp->approach.end());
-  m.held.resize(m.waypoints.size() - 1, std::nullopt);
-  Label(m, MotionStage::kPreGrasp);
+  Motion m = Approaching(world, r, *grasp);
   m.support.assign(m.held.size(), false);
   CountPath(world, t0);
   return m;
