@@ -43,8 +43,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kaboum::ToInt(kaboum::ExitCode::kSuccess)
-                            : kaboum::ToInt(kaboum::ExitCode::kBadInput);
+    return kaboum::ToInt(kaboum::ExitCodeForUsage(app.exit(e)));
   }
   try {
     kaboum::ThrowIfInternalErrorTestHook();

@@ -19,7 +19,7 @@ int RunCli(int argc, char** argv) {
     ThrowIfInternalErrorTestHook();
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return ToInt(app.exit(e) == 0 ? ExitCode::kSuccess : ExitCode::kBadInput);
+    return ToInt(ExitCodeForUsage(app.exit(e)));
   } catch (const std::exception& e) {
     std::cerr << "kaboum: error: " << e.what() << "\n";
     return ToInt(ExitCodeForException(e));

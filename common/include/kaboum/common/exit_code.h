@@ -53,6 +53,13 @@ constexpr std::string_view ToString(ExitCode code) {
   return "internal_error";
 }
 
+/// The exit code of a command line the argument parser stopped on, from the status the
+/// parser itself would return: success when it only printed help or a version (status 0),
+/// bad_input for anything else (the parser's own codes are not part of the interface).
+constexpr ExitCode ExitCodeForUsage(int parser_status) {
+  return parser_status == 0 ? ExitCode::kSuccess : ExitCode::kBadInput;
+}
+
 /// The exit code for an exception that reached a binary's edge: bad input (ParseError,
 /// InvalidArgument, IoError) → kBadInput, LimitExceeded → kLimitReached, ResourceExhausted →
 /// kResourceExhausted, Unreachable → kUnreachable, anything else (InternalError,
