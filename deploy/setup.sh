@@ -25,8 +25,9 @@ PACKAGES=(
   systemd
   # fuzzing / sanitizer runtime
   clang libclang-rt-14-dev
-  # the 3D view: its HTTP server (cpp-httplib), headless Chromium for the page's browser test
-  libcpp-httplib-dev chromium
+  # the 3D view: its HTTP server (cpp-httplib), headless Chromium for the page's browser test,
+  # assimp's command line (the test reads the glTF export with `assimp info`)
+  libcpp-httplib-dev chromium assimp-utils
 )
 
 SUDO=""

@@ -7,7 +7,8 @@ set(three ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/three)
 if(EXISTS ${three}/build/three.module.min.js)
   install(FILES ${three}/build/three.module.min.js DESTINATION ${KABOUM_WEB_DEST}/node_modules/three/build)
   install(FILES ${three}/LICENSE ${three}/package.json DESTINATION ${KABOUM_WEB_DEST}/node_modules/three)
-  foreach(module controls/OrbitControls geometries/ConvexGeometry math/ConvexHull renderers/CSS2DRenderer)
+  foreach(module controls/OrbitControls geometries/ConvexGeometry math/ConvexHull renderers/CSS2DRenderer
+                 loaders/GLTFLoader utils/BufferGeometryUtils)
     get_filename_component(folder ${module} DIRECTORY)
     install(FILES ${three}/examples/jsm/${module}.js
             DESTINATION ${KABOUM_WEB_DEST}/node_modules/three/examples/jsm/${folder})

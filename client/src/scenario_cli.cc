@@ -10,6 +10,7 @@
 #include "exit_guard.h"
 #include "kaboum/client/cli.h"
 #include "kaboum/common/error.h"
+#include "kaboum/tamp/gltf_export.h"
 #include "kaboum/tamp/picture.h"
 #include "kaboum/tamp/scenario.h"
 #include "kaboum/tamp/scene_check.h"
@@ -58,6 +59,18 @@ int RunScenarioFolder(const std::string& dir, const std::string& search, bool js
     };
     write(outputs.trajectories, tamp::StepTrajectoriesToJson(report.trajectories).dump(1) + "\n");
     write(outputs.dot, tamp::PlanTreeToDotWithMotions(report.result.plan, report.trajectories));
+    if (!outputs.gltf.empty()) {
+      if (report.replayed.empty() && report.result.plan.num_actions() > 0) {
+        throw InvalidArgument("--gltf needs the replayed motions: drop --no-validate");
+      }
+      // The report keeps no World: the scene is loaded again.
+      const tamp::World world(tamp::LoadScene(std::filesystem::path(dir) / "scene.json"),
+                              options.world);
+      std::ofstream out(outputs.gltf, std::ios::binary);
+      if (!out) throw IoError("cannot write '" + outputs.gltf + "'");
+      out << tamp::PlanToGlb(world, report.result.plan, report.replayed);
+      if (!out.flush()) throw IoError("cannot write '" + outputs.gltf + "'");
+    }
     return ToInt((!options.validate || report.validated) ? ExitCode::kSuccess : ExitCode::kFailed);
   });
   return exit_code;
@@ -78,6 +91,8 @@ void AddScenarioCommands(CLI::App& app, int* exit_code) {
   run->add_option("--trajectories", args->outputs.trajectories,
                   "Write each replayed step's joint trajectory (robot, joint names, times, positions) as JSON");
   run->add_option("--dot", args->outputs.dot, "Write the plan tree as Graphviz DOT with each step's robot and motion");
+  run->add_option("--gltf", args->outputs.gltf,
+                  "Write the scene and plan as one glTF binary (.glb), one animation per branch");
   run->callback([args, exit_code] {
     *exit_code = RunScenarioFolder(args->dir, args->search, args->json, args->time_limit,
                                    args->exact, !args->no_validate, args->outputs);

@@ -1,11 +1,14 @@
 // The KABouM 3D view: the scene from /api/scene (robots' links with their collision meshes and
 // convex pieces, objects, statics, regions, locations), the plan tree from /api/plan, a step's
 // motion from /api/step (animated through its waypoints) and its bounding swept volume from
-// /api/swept. window.kaboumView is the page's hook for scripts and tests (see its fields).
+// /api/swept. A .glb opened in the panel (`kaboum scenario run DIR --gltf out.glb`) replaces the
+// drawn scene with its own, one animation per plan branch to play. window.kaboumView is the
+// page's hook for scripts and tests (see its fields).
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { ConvexGeometry } from 'three/addons/geometries/ConvexGeometry.js';
 import { CSS2DRenderer, CSS2DObject } from 'three/addons/renderers/CSS2DRenderer.js';
+import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 
 const moduleStart = performance.now();
 const viewport = document.getElementById('viewport');
@@ -374,6 +377,89 @@ async function selectStep(node) {
   return playStep(node);
 }
 
+// --- a glTF export ------------------------------------------------------------------------------
+// The file's scene goes under a group turning glTF's y-up back to the page's z-up; the drawn
+// scene is hidden while it shows. Its nodes keep their glTF names in userData.name
+// ("robot/link"; three.js sanitises Object3D.name).
+const gltf = { root: null, clips: [], mixer: null, action: null, playing: false, clock: new THREE.Clock(), loaded: null };
+function sceneParts() {
+  return scene.children.filter((o) => ['robot', 'object', 'static', 'region', 'location', 'swept'].includes(o.userData.kind));
+}
+async function loadGltf(buffer, name = 'glb') {
+  const parsed = await new GLTFLoader().parseAsync(buffer, '');
+  invalidate();
+  if (gltf.root) scene.remove(gltf.root);
+  const root = new THREE.Group();
+  root.name = 'gltf';
+  root.userData.kind = 'gltf';
+  root.rotation.x = Math.PI / 2;
+  root.add(parsed.scene);
+  scene.add(root);
+  for (const o of sceneParts()) o.visible = false;
+  labelsGroup.visible = false;
+  gltf.root = root;
+  gltf.clips = parsed.animations;
+  gltf.mixer = new THREE.AnimationMixer(parsed.scene);
+  gltf.action = null;
+  const select = document.getElementById('gltf-animation');
+  select.replaceChildren(...gltf.clips.map((c, i) => {
+    const option = document.createElement('option');
+    option.value = i;
+    option.textContent = c.name;
+    return option;
+  }));
+  select.disabled = gltf.clips.length === 0;
+  document.getElementById('gltf-play').disabled = gltf.clips.length === 0;
+  statusLine.textContent = `${name}: ${gltf.clips.length} animations`;
+  return gltfSummary();
+}
+function gltfSummary() {
+  if (!gltf.root) return null;
+  const nodes = [];
+  gltf.root.traverse((o) => { if (o.userData.name) nodes.push(o.userData.name); });
+  return { nodes, animations: gltf.clips.map((c) => ({ name: c.name, duration: c.duration, tracks: c.tracks.length })) };
+}
+function gltfSelect(index) {
+  gltf.mixer.stopAllAction();
+  gltf.action = gltf.mixer.clipAction(gltf.clips[index]);
+  gltf.action.setLoop(THREE.LoopOnce, 1);
+  gltf.action.clampWhenFinished = true;
+  gltf.action.play();
+  return gltf.action;
+}
+// Sets animation `index` at time t (s) and returns the world poses (page frame) of the
+// glTF's nodes by their glTF names.
+function gltfPosesAt(index, t) {
+  gltf.playing = false;
+  gltfSelect(index);
+  gltf.mixer.setTime(t);
+  invalidate();
+  scene.updateMatrixWorld(true);
+  const poses = {};
+  gltf.root.traverse((o) => {
+    if (!o.userData.name) return;
+    const p = new THREE.Vector3(), q = new THREE.Quaternion(), s = new THREE.Vector3();
+    o.matrixWorld.decompose(p, q, s);
+    poses[o.userData.name] = { p: [p.x, p.y, p.z], q: [q.x, q.y, q.z, q.w] };
+  });
+  return poses;
+}
+function gltfPlay(index) {
+  gltfSelect(index);
+  gltf.clock.getDelta();
+  gltf.playing = true;
+}
+document.getElementById('open-gltf').addEventListener('change', (e) => {
+  const file = e.target.files[0];
+  if (!file) return;
+  gltf.loaded = file.arrayBuffer().then((b) => loadGltf(b, file.name)).catch((err) => {
+    statusLine.textContent = 'error: ' + file.name + ': ' + err.message;
+    throw err;
+  });
+});
+document.getElementById('gltf-play').addEventListener('click', () =>
+  gltfPlay(Number(document.getElementById('gltf-animation').value)));
+
 // --- the hook -----------------------------------------------------------------------------------
 function summary() {
   const robots = [];
@@ -434,6 +520,9 @@ let readyResolve, readyReject;
 const ready = new Promise((res, rej) => { readyResolve = res; readyReject = rej; });
 window.kaboumView = {
   ready, summary, playStep, showSwept, selectStep, setPieces, setMeshes, setLabels, linkPoses,
+  loadGltf, gltfSummary, gltfPosesAt, gltfPlay,
+  // Resolves with gltfSummary() once the file chosen in the panel's input is loaded.
+  gltfLoaded: () => gltf.loaded,
   joints: (name) => state.joints[name].slice(),
   // Resolves after two frames have been drawn (for screenshots).
   drawn: () => { invalidate(); return new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))); },
@@ -455,6 +544,11 @@ function invalidate() { needsRender = true; }
 controls.addEventListener('change', invalidate);
 window.addEventListener('resize', invalidate);
 function loop() {
+  if (gltf.playing) {
+    gltf.mixer.update(gltf.clock.getDelta());
+    if (!gltf.action.isRunning()) gltf.playing = false;
+    invalidate();
+  }
   if (needsRender) {
     needsRender = false;
     renderer.render(scene, camera);

@@ -3,7 +3,10 @@
 // page's scene graph through window.kaboumView against independent sources (the URDF's links,
 // scene.json's objects, regions and statics), then the step animation of a pick step against
 // the step's waypoints (the page's final joints equal the plan's to 1e-6, its link poses equal
-// the server's forward kinematics there). Writes screenshots to --out.
+// the server's forward kinematics there), then the glTF export (`kaboum scenario run --gltf`):
+// one animation per plan branch, read by `assimp info` and opened in the page through its file
+// input, whose animated link and object nodes sit where the server's forward kinematics and
+// held poses put them at the step's waypoint times. Writes screenshots to --out.
 // Usage: node view_test.mjs --kaboum BIN --scenario DIR --out DIR
 // Exit 0 pass, 1 fail, 77 skipped (no Chromium, no WebSocket in this node, no three.js).
 import { spawn, spawnSync } from 'node:child_process';
@@ -211,6 +214,72 @@ let poseError = 0;
 fk.links.forEach((pose, i) => pose.p.forEach((v, k) => { poseError = Math.max(poseError, Math.abs(v - drawn[i].p[k])); }));
 check(poseError <= 1e-5, `the drawn links sit at the forward kinematics of the final joints (${poseError.toExponential(2)} m)`);
 await screenshot('step.png');
+
+// --- the glTF export -----------------------------------------------------------------------------
+const glbFile = path.resolve(out, 'bartender.glb');
+const exported = spawnSync(kaboum, ['scenario', 'run', scenario, '--gltf', glbFile], { encoding: 'utf8' });
+check(exported.status === 0 && fs.existsSync(glbFile),
+      `kaboum scenario run --gltf wrote ${path.basename(glbFile)} (exit ${exported.status}${exported.stderr ? ': ' + exported.stderr.trim() : ''})`);
+// The file's JSON chunk, read here (not by the page): the animations and their step times.
+const glb = fs.readFileSync(glbFile);
+check(glb.readUInt32LE(0) === 0x46546C67 && glb.readUInt32LE(8) === glb.length, 'a glTF binary of the right length');
+const gltfJson = JSON.parse(glb.subarray(20, 20 + glb.readUInt32LE(12)).toString('utf8'));
+const animations = gltfJson.animations || [];
+check(animations.length === plan.branches,
+      `one animation per plan branch (${animations.length} animations, ${plan.branches} branches)`);
+const assimp = ['/usr/bin/assimp', '/usr/local/bin/assimp'].find((p) => fs.existsSync(p));
+if (!assimp) {
+  console.log(elapsed() + 'skip assimp info: assimp is not installed (deploy/setup.sh installs assimp-utils)');
+} else {
+  const info = spawnSync(assimp, ['info', glbFile], { encoding: 'utf8' });
+  const count = Number((info.stdout.match(/^Animations:\s+(\d+)/m) || [])[1]);
+  const named = info.stdout.split('Named Animations:')[1] || '';
+  check(info.status === 0 && count === plan.branches && animations.every((a) => named.includes(`'${a.name}'`)),
+        `assimp info reads it: ${count} animations, each by name`);
+}
+const input = await send('Runtime.evaluate', { expression: 'document.getElementById("open-gltf")' });
+await send('DOM.enable');
+await send('DOM.setFileInputFiles', { files: [glbFile], objectId: input.result.objectId });
+const gltfSummary = await evaluate('window.kaboumView.gltfLoaded()');
+check(gltfSummary.animations.length === plan.branches &&
+      gltfSummary.animations.every((a, i) => {
+        const steps = animations[i].extras.steps;
+        return a.name === animations[i].name && Math.abs(a.duration - (steps.length ? steps[steps.length - 1].end : 0)) < 1e-3;
+      }), `the page opens it: ${gltfSummary.animations.length} animations, each as long as its branch's steps ` +
+      `(${gltfSummary.animations.map((a) => a.duration.toFixed(1)).join(' ')} s)`);
+const linkNames = summary.robots.flatMap((r) => r.links.map((l) => r.name + '/' + l));
+check(linkNames.every((n) => gltfSummary.nodes.includes(n)) && objectNames.every((n) => gltfSummary.nodes.includes(n)),
+      `its nodes hold every link (${linkNames.length}) and object`);
+// The pick step in the first branch that runs it: at each waypoint's time, every link node at
+// the forward kinematics of the waypoint and the held object at its held pose (float32: 1e-4).
+const branchIndex = animations.findIndex((a) => a.extras.steps.some((s) => s.node === pick.id));
+const pickTimes = animations[branchIndex].extras.steps.find((s) => s.node === pick.id);
+const moving = step.motions.filter((m) => m.waypoints.length > 0);
+let gltfError = 0, heldError = 0, heldChecked = 0, samples = 0;
+for (let k = 0; k < moving.length; ++k) {
+  const m = moving[k], times = pickTimes.motions[k].times;
+  const picks = [0, Math.floor(m.waypoints.length / 2), m.waypoints.length - 1];
+  m.held.forEach((h, i) => { if (h && !picks.includes(i)) picks.push(i); });
+  for (const i of picks.slice(0, 8)) {
+    const poses = await evaluate(`window.kaboumView.gltfPosesAt(${branchIndex}, ${times[i]})`);
+    const fkAt = await (await fetch(url + `api/pose?robot=${m.robot}&q=${m.waypoints[i].join(',')}`)).json();
+    const links = apiScene.robots.find((r) => r.name === m.robot).links;
+    fkAt.links.forEach((pose, l) => pose.p.forEach((v, c) => {
+      gltfError = Math.max(gltfError, Math.abs(v - poses[m.robot + '/' + links[l].name].p[c]));
+    }));
+    if (m.held[i]) {
+      ++heldChecked;
+      m.held[i].pose.p.forEach((v, c) => { heldError = Math.max(heldError, Math.abs(v - poses[m.held[i].object].p[c])); });
+    }
+    ++samples;
+  }
+}
+check(samples > 0 && gltfError <= 1e-4,
+      `animation ${branchIndex}: at ${samples} waypoint times of ${pick.text} every link node sits at the forward kinematics (${gltfError.toExponential(2)} m)`);
+check(heldChecked > 0 && heldError <= 1e-4,
+      `the held object follows the tool (${heldChecked} waypoints, ${heldError.toExponential(2)} m)`);
+await evaluate(`window.kaboumView.gltfPosesAt(${branchIndex}, ${pickTimes.motions[0].times[Math.floor(moving[0].waypoints.length / 2)]})`);
+await screenshot('gltf.png');
 
 if (consoleLines.length) console.log('page console:\n  ' + consoleLines.join('\n  '));
 clearTimeout(deadline);

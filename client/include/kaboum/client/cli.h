@@ -50,6 +50,7 @@ std::string FindWebDir();
 struct ScenarioOutputs {
   std::string trajectories;
   std::string dot;
+  std::string gltf;  ///< the scene and plan as one .glb, an animation per branch (gltf_export.h)
 };
 int RunScenarioFolder(const std::string& dir, const std::string& search, bool json,
                       double time_limit, bool exact = false, bool validate = true,
