@@ -82,8 +82,12 @@ int RelaxedHeuristic::WorldFact(int atom, bool positive) {
   return w;
 }
 
-RelaxedHeuristic::RelaxedHeuristic(Evaluator& eval, bool worlds)
-    : eval_(&eval), model_(&eval.model()), worlds_(worlds) {
+RelaxedHeuristic::~RelaxedHeuristic() {
+  if (memory_) *memory_ -= cache_bytes_;
+}
+
+RelaxedHeuristic::RelaxedHeuristic(Evaluator& eval, bool worlds, std::uint64_t* memory)
+    : eval_(&eval), model_(&eval.model()), worlds_(worlds), memory_(memory) {
   num_atoms_ = model_->num_atoms();
   num_facts_ = 2 * num_atoms_;
   world_fact_.assign(static_cast<std::size_t>(num_facts_), -1);
@@ -403,9 +407,12 @@ int RelaxedHeuristic::Evaluate(const KState& s, std::vector<int>* helpful) {
   const int h = Compute(s, &computed);
   if (cache_bytes_ > kCacheBytes) {
     cache_.clear();
+    if (memory_) *memory_ -= cache_bytes_;
     cache_bytes_ = 0;
   }
-  cache_bytes_ += s.bytes() + computed.size() * sizeof(int) + 64;
+  const std::size_t entry = s.bytes() + computed.size() * sizeof(int) + 64;
+  cache_bytes_ += entry;
+  if (memory_) *memory_ += entry;
   if (helpful) *helpful = computed;
   cache_.emplace(s, Cached{h, std::move(computed)});
   return h;

@@ -37,8 +37,14 @@ class RelaxedHeuristic {
   static constexpr int kMaxWorlds = 256;
   static constexpr int kMaxPlannedWorlds = 16;
 
-  /// `worlds`: the worlds mode above; otherwise the plain Kf relaxation.
-  explicit RelaxedHeuristic(Evaluator& eval, bool worlds = false);
+  /// `worlds`: the worlds mode above; otherwise the plain Kf relaxation. `memory`, when
+  /// given, is the search's count of bytes held: the estimate cache adds its size there
+  /// (and takes it back when it restarts or the heuristic is destroyed), so the search's
+  /// memory limit covers it.
+  explicit RelaxedHeuristic(Evaluator& eval, bool worlds = false, std::uint64_t* memory = nullptr);
+  ~RelaxedHeuristic();
+  RelaxedHeuristic(const RelaxedHeuristic&) = delete;
+  RelaxedHeuristic& operator=(const RelaxedHeuristic&) = delete;
   /// Heuristic value (kInfinity: dead end, only when the relaxation is a sound
   /// over-approximation). `helpful` receives relaxed-plan actions applicable now.
   int Evaluate(const KState& s, std::vector<int>* helpful);
@@ -119,7 +125,8 @@ class RelaxedHeuristic {
   std::vector<int> candidates_;
   int stamp_ = 0;
   // Estimates of the states evaluated so far (the search re-evaluates equal states: the
-  // same sensed outcome reached from different steps), up to kCacheBytes, then restarted.
+  // same sensed outcome reached from different steps), up to kCacheBytes, then restarted;
+  // its bytes count in the search's memory (memory_).
   struct Cached {
     int h;
     std::vector<int> helpful;
@@ -127,6 +134,7 @@ class RelaxedHeuristic {
   static constexpr std::size_t kCacheBytes = std::size_t{64} << 20;
   std::unordered_map<KState, Cached, KStateHash> cache_;
   std::size_t cache_bytes_ = 0;
+  std::uint64_t* memory_ = nullptr;
   int Compute(const KState& s, std::vector<int>* helpful);
 };
 

@@ -88,7 +88,7 @@ std::vector<Move> SearchEngine::Moves(const KState& s) {
 }
 
 RelaxedHeuristic& SearchEngine::Heuristic() {
-  if (!heuristic_) heuristic_ = std::make_unique<RelaxedHeuristic>(eval_, UseWorlds());
+  if (!heuristic_) heuristic_ = std::make_unique<RelaxedHeuristic>(eval_, UseWorlds(), &memory_);
   return *heuristic_;
 }
 

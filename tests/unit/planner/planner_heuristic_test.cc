@@ -1,6 +1,7 @@
 // The worlds heuristic (SearchOptions::heuristic) and the knowledge it relies on: reasoning
 // by cases over a oneof, Kx groups kept through world-conditional moves, conformant plans
-// where no sensing is needed, and the previous estimate still available.
+// where no sensing is needed, the previous estimate still available, and its cache counted
+// in the memory limit.
 
 #include <cctype>
 #include <filesystem>
@@ -31,6 +32,23 @@ TEST(PlannerHeuristic, BtsIsSolvedConformantlyByDunkingEveryPackage) {
     EXPECT_EQ(r.plan.num_actions(), static_cast<std::size_t>(n)) << n;
     EXPECT_LE(r.statistics.expansions, static_cast<std::uint64_t>(2 * n)) << n;
   }
+}
+
+TEST(PlannerHeuristic, EstimateCacheCountsTowardsTheMemoryLimit) {
+  // bts-1 is one dunk away: hill-climbing evaluates the initial state once and holds no
+  // other state before the goal, so only the cached estimate can exceed a one-byte limit.
+  const ExternRegistry externs;
+  const Task task = Generated(kaboum::testing::ClgBts(1));
+  SearchOptions options;
+  options.algorithm = SearchAlgorithm::kGreedyBestFirst;
+  options.max_memory_bytes = 1;
+  const PlanResult limited = Plan(task, externs, options);
+  EXPECT_EQ(limited.status, PlanStatus::kLimitReached);
+  EXPECT_EQ(limited.limit, "memory");
+  options.max_memory_bytes = 1 << 20;
+  const PlanResult r = testing::PlanAndValidate(task, externs, options);
+  ASSERT_EQ(r.status, PlanStatus::kSolved);
+  EXPECT_EQ(r.plan.num_actions(), 1u);
 }
 
 TEST(PlannerHeuristic, RelaxedHeuristicStaysAvailable) {

@@ -84,7 +84,8 @@ struct SearchOptions {
   double time_limit = std::numeric_limits<double>::infinity();
   /// Maximum number of expanded states (0 = none).
   std::uint64_t max_expansions = 0;
-  /// Approximate bound on the memory of stored states in bytes (0 = none).
+  /// Approximate bound on the memory of stored states and of the heuristic's cache of
+  /// estimates, in bytes (0 = none).
   std::uint64_t max_memory_bytes = 0;
   /// Weight of the heuristic in kAStar (f = g + weight * h, weight >= 1).
   double astar_weight = 1.0;
