@@ -12,6 +12,7 @@
 #include "kaboum/client/cli.h"
 #include "kaboum/common/error.h"
 #include "kaboum/planner/planner.h"
+#include "kaboum/common/file.h"
 
 namespace kaboum::client {
 
@@ -23,14 +24,6 @@ struct PlanCommandOptions {
   double time_limit = 60.0;
   std::uint64_t max_expansions = 0;
 };
-
-std::string ReadFileOrThrow(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot read '" + path + "'");
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
 
 using planner::PlanResult;
 using planner::PlanStatus;
@@ -84,10 +77,10 @@ int RunPlanCommand(const PlanCommandOptions& o) {
   return internal::RunGuarded("kaboum plan", [&] {
     const SearchAlgorithm algorithm = ParseSearchAlgorithm(o.search);
     Task task;
-    const std::string d = ReadFileOrThrow(o.domain);
-    const std::string p = ReadFileOrThrow(o.problem);
+    const std::string d = ReadFile(o.domain);
+    const std::string p = ReadFile(o.problem);
     if (d.find("(define") != std::string::npos) {
-      const std::string h = o.hidden.empty() ? std::string() : ReadFileOrThrow(o.hidden);
+      const std::string h = o.hidden.empty() ? std::string() : ReadFile(o.hidden);
       task = ParseContingentPddl(d, o.domain, p, o.problem, h, o.hidden);
     } else {
       task = ParseTask(d, o.domain, p, o.problem);

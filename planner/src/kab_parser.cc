@@ -5,6 +5,7 @@
 #include <unordered_map>
 
 #include "kaboum/planner/language.h"
+#include "kaboum/common/file.h"
 #include "lexer_internal.h"
 
 namespace kaboum::planner {
@@ -745,14 +746,6 @@ class KabParser {
   std::vector<VariableDecl>* vars_ = nullptr;
   std::vector<int> scope_;
 };
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot read '" + path + "'");
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
 
 }  // namespace
 

@@ -19,7 +19,6 @@ namespace g = kaboum::geometry;
 using internal::Clock;
 using internal::Count;
 using internal::Failure;
-using internal::Since;
 using internal::TablesOf;
 
 namespace {
@@ -99,7 +98,7 @@ void CountCheck(const World& world, bool hit, Clock::time_point t0) {
   std::lock_guard lock(TablesOf(world).mutex);
   Count(world, &GeometryStats::collision_checks, 1);
   if (hit) Count(world, &GeometryStats::positive_checks, 1);
-  Count(world, &GeometryStats::collision_seconds, Since(t0));
+  Count(world, &GeometryStats::collision_seconds, SecondsSince(t0));
 }
 
 // The cached answer (and *cached = true), or compute() stored.
@@ -236,7 +235,7 @@ std::shared_ptr<const SweptVolume> SweepWithKey(const World& world, const Motion
     begin = end;
   }
   std::lock_guard lock(TablesOf(world).mutex);
-  Count(world, &GeometryStats::sweep_seconds, Since(t0));
+  Count(world, &GeometryStats::sweep_seconds, SecondsSince(t0));
   Count(world, &GeometryStats::convex_bodies, static_cast<long>(sweep->all.size()));
   TablesOf(world).sweep[key] = sweep;
   return sweep;

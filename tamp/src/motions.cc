@@ -21,7 +21,6 @@ namespace g = kaboum::geometry;
 using internal::Clock;
 using internal::Count;
 using internal::GraspSolution;
-using internal::Since;
 using internal::TablesOf;
 
 namespace {
@@ -277,7 +276,7 @@ Expected<GraspSolution, MotionFailure> SolveGrasp(const World& world, int r,
   }
   std::lock_guard lock(TablesOf(world).mutex);
   Count(world, &GeometryStats::ik_calls, calls);
-  Count(world, &GeometryStats::ik_seconds, Since(t0));
+  Count(world, &GeometryStats::ik_seconds, SecondsSince(t0));
   TablesOf(world).grasp.insert_or_assign(key, result);
   return result;
 }
@@ -358,7 +357,7 @@ Motion Presenting(const World& world, int r, const std::string& type, const Gras
 void CountPath(const World& world, Clock::time_point t0) {
   std::lock_guard lock(TablesOf(world).mutex);
   Count(world, &GeometryStats::path_calls, 1);
-  Count(world, &GeometryStats::path_seconds, Since(t0));
+  Count(world, &GeometryStats::path_seconds, SecondsSince(t0));
 }
 
 }  // namespace
@@ -484,7 +483,7 @@ MotionResult TransferMotion(const World& world, int r, const std::string& type, 
   std::lock_guard lock(TablesOf(world).mutex);
   Count(world, &GeometryStats::ik_calls, calls);
   Count(world, &GeometryStats::path_calls, 1);
-  Count(world, &GeometryStats::path_seconds, Since(t0));
+  Count(world, &GeometryStats::path_seconds, SecondsSince(t0));
   return result;
 }
 

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "kaboum/common/error.h"
+#include "kaboum/common/file.h"
 #include "kaboum/tamp/action_motions.h"
 #include "kaboum/tamp/externs.h"
 
@@ -17,14 +18,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using M = ActionBindingSpec::Motion;
-
-std::string ReadFile(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  if (!in) throw IoError("cannot read " + p.string());
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // Walks every branch of the plan from the initial state; each bound action's motions are
 // the action-semantics core's (action_motions.h), each checked densely against the exact

@@ -9,6 +9,7 @@
 
 #include "kaboum/common/error.h"
 #include "kaboum/tamp/scene_check.h"
+#include "kaboum/common/file.h"
 
 namespace kaboum::tamp {
 namespace {
@@ -505,11 +506,7 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
 }
 
 Scene LoadScene(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw IoError("cannot read scene file " + path.string());
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return ParseScene(buffer.str(), path);
+  return ParseScene(ReadFile(path), path);
 }
 
 }  // namespace kaboum::tamp

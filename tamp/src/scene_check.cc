@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "kaboum/common/file.h"
 #include "kaboum/geometry/convex_hull.h"
 #include "kaboum/geometry/predicates.h"
 #include "kaboum/tamp/externs.h"
@@ -642,26 +643,14 @@ std::vector<SceneFinding> CheckSceneGeometry(const World& world, std::string_vie
   return out;
 }
 
-namespace {
-
-std::string ReadText(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  if (!in) throw IoError("cannot read " + p.string());
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-}  // namespace
-
 std::vector<SceneFinding> CheckScenario(const std::filesystem::path& dir) {
   const std::filesystem::path scene_path = dir / "scene.json", domain_path = dir / "domain.kab",
                               problem_path = dir / "problem.kab";
-  const std::string scene_text = ReadText(scene_path);
+  const std::string scene_text = ReadFile(scene_path);
   const Scene scene = ParseScene(scene_text, scene_path);
-  const std::string domain_text = ReadText(domain_path);
+  const std::string domain_text = ReadFile(domain_path);
   const planner::Task task = planner::ParseTask(domain_text, domain_path.string(),
-                                                ReadText(problem_path), problem_path.string());
+                                                ReadFile(problem_path), problem_path.string());
   std::vector<SceneFinding> out = CheckActionBindings(scene, scene_text, *task.domain);
   for (auto& f : CheckExterns(*task.domain, domain_text, domain_path)) out.push_back(std::move(f));
   const World world(scene);

@@ -21,6 +21,7 @@
 
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
+#include "kaboum/common/clock.h"
 
 namespace kaboum::tamp {
 
@@ -30,8 +31,7 @@ namespace og = ompl::geometric;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+using Clock = SteadyClock;
 
 // Seeds of the run's random sources: one stream per source, mixed from the user's seed.
 std::uint_fast32_t MixSeed(unsigned seed, unsigned stream) {
@@ -216,7 +216,7 @@ bool TransitChecker::SweepFree(const std::vector<Eigen::VectorXd>& path, bool co
   sweep_options.epsilon = problem_.epsilon;
   const g::SweptVolume sweep = g::ComputeSweptVolume(*problem_.robot, problem_.X_WB, path, sweep_options, held_);
   if (count_as_edge) {
-    stats_.sweep_seconds += Since(t0);
+    stats_.sweep_seconds += SecondsSince(t0);
     stats_.swept_pieces += static_cast<long>(sweep.size());
     t0 = Clock::now();
   }
@@ -233,7 +233,7 @@ bool TransitChecker::SweepFree(const std::vector<Eigen::VectorXd>& path, bool co
       hit = problem_.obstacles[k]->Collides(shape, center, radius, margin_);
     if (hit) break;
   }
-  stats_.collision_seconds += Since(t0);
+  stats_.collision_seconds += SecondsSince(t0);
   if (count_as_edge) {
     ++stats_.edge_checks;
     if (hit) ++stats_.edge_collisions;
@@ -303,7 +303,7 @@ Expected<TransitPath, TransitFailure> PlanTransit(const TransitProblem& problem,
 
   auto fail = [&](TransitFailure::Kind kind, std::string reason) {
     TransitFailure failure{kind, std::move(reason), checker.stats()};
-    failure.stats.total_seconds = Since(t_start);
+    failure.stats.total_seconds = SecondsSince(t_start);
     return MakeUnexpected(std::move(failure));
   };
 
@@ -329,7 +329,7 @@ Expected<TransitPath, TransitFailure> PlanTransit(const TransitProblem& problem,
   if (checker.EdgeFree(problem.q_start, problem.q_goal)) {
     TransitPath direct{{problem.q_start, problem.q_goal}, checker.stats()};
     direct.stats.raw_waypoints = 2;
-    direct.stats.total_seconds = Since(t_start);
+    direct.stats.total_seconds = SecondsSince(t_start);
     return direct;
   }
 
@@ -375,7 +375,7 @@ Expected<TransitPath, TransitFailure> PlanTransit(const TransitProblem& problem,
   const auto t_plan = Clock::now();
   const ob::PlannerStatus status = planner->solve(ob::PlannerTerminationCondition(
       [&] { return Clock::now() >= deadline || drawn >= options.max_states; }));
-  const double planning_seconds = Since(t_plan);
+  const double planning_seconds = SecondsSince(t_plan);
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
     const bool out_of_states = drawn >= options.max_states;
     auto failure = fail(out_of_states ? TransitFailure::Kind::kMaxStates : TransitFailure::Kind::kTimeLimit,
@@ -400,7 +400,7 @@ Expected<TransitPath, TransitFailure> PlanTransit(const TransitProblem& problem,
     SeededSimplifier simplifier(si, MixSeed(options.seed, 2));
     simplifier.simplify(path, ob::PlannerTerminationCondition([&] { return Clock::now() >= deadline; }));
     result = Waypoints(path, n);
-    simplify_seconds = Since(t_simplify);
+    simplify_seconds = SecondsSince(t_simplify);
   }
   // Both ends exactly as given; every edge certified once more by its swept volume (the
   // simplifier went through the same validator; this is the returned path's certificate).
@@ -421,7 +421,7 @@ Expected<TransitPath, TransitFailure> PlanTransit(const TransitProblem& problem,
   path.stats.planning_seconds = planning_seconds;
   path.stats.simplify_seconds = simplify_seconds;
   path.stats.raw_waypoints = raw_count;
-  path.stats.total_seconds = Since(t_start);
+  path.stats.total_seconds = SecondsSince(t_start);
   return path;
 }
 

@@ -6,7 +6,6 @@
 namespace kaboum::tamp {
 
 using internal::Clock;
-using internal::Since;
 
 void AddHeld(QuantisedKey& key, const std::optional<Held>& held) {
   if (!held) {
@@ -62,7 +61,7 @@ World::World(Scene scene, WorldOptions options) {
           "\" is unreachable by every robot (no grasp of any object type works there" + why + ")");
   }
   std::lock_guard lock(cache_->tables().mutex);
-  cache_->tables().stats.preprocessing_seconds = Since(t0);
+  cache_->tables().stats.preprocessing_seconds = SecondsSince(t0);
 }
 
 World::World(const World& shared, QueryContext& context)

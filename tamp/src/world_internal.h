@@ -8,14 +8,12 @@
 #include <unordered_map>
 #include <vector>
 
+#include "kaboum/common/clock.h"
 #include "kaboum/tamp/world.h"
 
 namespace kaboum::tamp::internal {
 
-using Clock = std::chrono::steady_clock;
-inline double Since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using Clock = SteadyClock;
 
 // A grasp's joint paths: approach q_pre … q_grasp, lift q_grasp … q_lift (dense Cartesian
 // lines), and the object in the tool frame.

@@ -23,6 +23,7 @@
 #include "kaboum/common/exit_code.h"
 #include "kaboum/client/cli.h"
 #include "kaboum/testing/contingent_suite.h"
+#include "kaboum/common/file.h"
 
 namespace kaboum::client {
 namespace {
@@ -77,13 +78,6 @@ std::vector<Sx> ReadSx(const std::string& text) {
   std::vector<Sx> out;
   while (pos < tokens.size()) out.push_back(read());
   return out;
-}
-
-std::string ReadFile(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
 }
 
 // ---- the instance's semantics ----

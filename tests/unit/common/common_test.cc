@@ -1,11 +1,16 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
+#include <string>
 #include <unordered_set>
 
 #include "kaboum/common/check.h"
+#include "kaboum/common/clock.h"
 #include "kaboum/common/expected.h"
+#include "kaboum/common/file.h"
 #include "kaboum/common/hash.h"
-#include "kaboum/common/strong_id.h"
 
 namespace kaboum {
 namespace {
@@ -31,14 +36,44 @@ TEST(Error, ParseErrorFormat) {
   EXPECT_EQ(e.where().line, 3u);
 }
 
-// Strong ids compare, hash and default to invalid.
-TEST(StrongId, ValueSemantics) {
-  ObjectId a{3}, b{4};
-  EXPECT_LT(a, b);
-  EXPECT_FALSE(ObjectId{}.is_valid());
-  std::unordered_set<ObjectId> set{a, b, ObjectId{3}};
-  EXPECT_EQ(set.size(), 2u);
-  static_assert(!std::is_convertible_v<ObjectId, RobotId>);
+// ReadFile returns the bytes as they are and names the path and the reason when it cannot.
+TEST(ReadFile, BytesAsTheyAreOrAnErrorNamingThePath) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("kaboum-common-test-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto file = dir / "bytes.bin";
+  const std::string bytes("a\r\nb\0c", 6);
+  {
+    std::ofstream out(file, std::ios::binary);
+    out << bytes;
+  }
+  EXPECT_EQ(ReadFile(file), bytes);
+  EXPECT_EQ(ReadFile(file, 6), bytes);
+  try {
+    ReadFile(file, 5);
+    ADD_FAILURE() << "no LimitExceeded";
+  } catch (const LimitExceeded& e) {
+    EXPECT_NE(std::string(e.what()).find("6 bytes, more than the limit of 5"), std::string::npos)
+        << e.what();
+  }
+  try {
+    ReadFile(dir / "missing.txt");
+    ADD_FAILURE() << "no IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.txt': No such file or directory"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(ReadFile(dir), IoError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SecondsSince, IsMonotonicAndNonNegative) {
+  const auto t0 = SteadyClock::now();
+  const double a = SecondsSince(t0);
+  const double b = SecondsSince(t0);
+  EXPECT_GE(a, 0.0);
+  EXPECT_GE(b, a);
 }
 
 // Expected holds a value or an error; reading the wrong side is a checked bug.

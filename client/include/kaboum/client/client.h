@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "kaboum/common/file.h"
 #include "kaboum/protocol/messages.h"
 #include "kaboum/protocol/topics.h"
 
@@ -148,8 +149,8 @@ std::string FindSibling(const std::string& name);
 /// Finds the project's data folder (containing demo/): $KABOUM_DATA_DIR, ./data, or a
 /// "data" folder above the running binary. Empty if not found.
 std::string FindDataDir();
-/// Reads a whole file. Throws IoError naming it.
-std::string ReadFile(const std::string& path);
+/// Reads a whole file (common/file.h). Throws IoError naming it.
+using kaboum::ReadFile;
 
 /// The files of one demo scenario (absolute paths).
 struct DemoScenario {
