@@ -151,8 +151,8 @@ bool AddCertificate(const CachedCertificate& c, double epsilon, std::vector<Row>
   return certified;
 }
 
-// The enclosure check (unless --no-check), the time row and the output; returns the exit
-// code (1 when an input vertex is outside).
+// The enclosure check of the result as written to the file (unless --no-check), the time
+// row and the output; returns the exit code (1 when an input vertex is outside).
 template <typename Approx>
 int FinishReport(const GeometryCommandOptions& o, const LoadedMesh& in, const Approx& approx,
                  bool check, std::chrono::steady_clock::time_point start,
@@ -196,7 +196,10 @@ int RunSimplify(const GeometryCommandOptions& o) {
         return m;
       },
       [&](PreprocessCache& c, const TriangleMesh& m) { c.StoreMesh(key, m, certificate); }, &hit);
-  SaveMesh(out, o.output);
+  // The file is what `kaboum geometry check` reads: its enclosure is checked on the mesh as
+  // written (float32 values for every format but .obj).
+  const TriangleMesh written =
+      o.inward ? SaveMesh(out, o.output) : SaveMesh(out, o.output, in.mesh);
   std::vector<Row> rows;
   nlohmann::json j;
   AddInputRows("simplify", o, in, rows, j);
@@ -216,7 +219,7 @@ int RunSimplify(const GeometryCommandOptions& o) {
     j["resimplifications"] = stats.resimplifications;
   }
   const bool certified = o.inward || AddCertificate(certificate, o.epsilon, rows, j);
-  const int code = FinishReport(o, in, out, !o.no_check && !o.inward, start, rows, j);
+  const int code = FinishReport(o, in, written, !o.no_check && !o.inward, start, rows, j);
   return code != 0 ? code : (certified ? 0 : 1);
 }
 
@@ -242,7 +245,7 @@ int RunDecompose(const GeometryCommandOptions& o) {
       },
       [&](PreprocessCache& c, const ConvexSet& p) { c.StoreConvexSet(key, p, certificate); },
       &hit);
-  SaveConvexSet(pieces, o.output);
+  const ConvexSet written = SaveConvexSet(pieces, o.output);
   std::size_t total = 0;
   for (const auto& p : pieces) total += p.num_vertices();
   std::vector<Row> rows;
@@ -263,7 +266,7 @@ int RunDecompose(const GeometryCommandOptions& o) {
     j["repair_rounds"] = stats.repair_rounds;
   }
   const bool certified = AddCertificate(certificate, o.epsilon, rows, j);
-  const int code = FinishReport(o, in, pieces, !o.no_check, start, rows, j);
+  const int code = FinishReport(o, in, written, !o.no_check, start, rows, j);
   return code != 0 ? code : (certified ? 0 : 1);
 }
 

@@ -166,7 +166,7 @@ void CheckMesh(const std::string& name, const TriangleMesh& input) {
                                       bounding_surface.WithinDistance(p, tol);
                              }),
               0u);
-    SaveMesh(bounding, dir.path() / "bounding.stl");
+    SaveMesh(bounding, dir.path() / "bounding.stl", input);
     EXPECT_EQ(FileVerticesOutside(input, dir.path() / "bounding.stl"), 0u);
 
     // Decomposition, certified.

@@ -172,8 +172,8 @@ TEST(MeshIoTest, FloatFilesEncloseWhatWasComputed) {
   BoundingMeshOptions simplify;
   simplify.epsilon = 0.01;
   const TriangleMesh bounding = ComputeBoundingMesh(input, simplify);
-  SaveMesh(bounding, dir.path() / "bounding.stl");
-  SaveMesh(bounding, dir.path() / "bounding.glb");
+  SaveMesh(bounding, dir.path() / "bounding.stl", input);
+  SaveMesh(bounding, dir.path() / "bounding.glb", input);
   MeshLoadOptions raw;
   raw.repair.orient_consistently = false;
   for (const char* name : {"pieces.glb", "bounding.stl", "bounding.glb"}) {
