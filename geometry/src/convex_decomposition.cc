@@ -158,29 +158,31 @@ class Decomposer {
     if (Trim(root, tris)) parts.push_back(std::move(root));
     std::vector<ConvexPolytope> out;
     // The bound of `hull`'s part of the boundary of its union with `near`, the accepted
-    // pieces, the open parts and `extra`, and where it is attained.
-    // Candidate cuts are only ranked, at a tolerance ten times coarser.
+    // pieces and the open parts, and where it is attained. Only `hull`'s surface is bounded
+    // (the other pieces only cover it), and only whether it is within ε is decided: a bound
+    // tightened below ε buys nothing here. Candidate cuts are ranked at a coarser tolerance.
     CertifyOptions rank = certify;
     rank.tolerance *= 10.0;
-    auto bound = [&](const ConvexPolytope& hull, const ConvexPolytope* extra,
-                     const CertifyOptions& how) {
+    rank.bounded = {false, true};
+    CertifyOptions rank_decide = rank;
+    rank_decide.tolerance = certify.tolerance;
+    rank_decide.decide = true;
+    CertifyOptions decide = certify;
+    decide.decide = true;
+    auto bound = [&](const ConvexPolytope& hull) {
       ConvexSet set = near;
       set.insert(set.end(), out.begin(), out.end());
       for (const auto& other : parts) set.push_back(other.hull);
-      if (extra != nullptr) set.push_back(*extra);
       set.push_back(hull);
-      const HausdorffCertificate c = certifier.Certify(set, how);
-      if (c.witness_piece + 1 == set.size() || c.piece_bounds.back() <= eps) {
-        return std::make_pair(c.piece_bounds.back(), c.witness);
-      }
-      // The union's witness lies on another piece: `hull`'s own, from it alone.
-      return std::make_pair(c.piece_bounds.back(),
-                            certifier.Certify(ConvexSet{hull}, how).witness);
+      decide.bounded.assign(set.size(), false);
+      decide.bounded.back() = true;
+      const HausdorffCertificate c = certifier.Certify(set, decide);
+      return std::make_pair(c.piece_bounds.back(), c.witness);
     };
     while (!parts.empty()) {
       Part part = std::move(parts.back());
       parts.pop_back();
-      const auto [error, witness] = bound(part.hull, nullptr, certify);
+      const auto [error, witness] = bound(part.hull);
       if (error <= eps || part.depth <= 0) {
         // Fewer vertices where the bound leaves room: a reduced hull encloses the trimmed
         // one and is kept when it is within ε too (the larger reduction first).
@@ -188,8 +190,7 @@ class Decomposer {
         for (double r : {reduce, 0.5 * room}) {
           if (!(r > 0.0) || r > reduce || part.hull.num_vertices() <= 8) continue;
           ConvexPolytope reduced = ReduceHull(part.hull, r);
-          if (reduced.num_vertices() < part.hull.num_vertices() &&
-              bound(reduced, nullptr, certify).first <= eps) {
+          if (reduced.num_vertices() < part.hull.num_vertices() && bound(reduced).first <= eps) {
             part.hull = std::move(reduced);
             break;
           }
@@ -199,16 +200,21 @@ class Decomposer {
       }
       // The cut through the witness, across each axis in turn: the one whose halves have
       // the fewest over ε, then the smallest larger bound.
+      // Ranked to a tenth of the part's own excess: far over ε, a tight bound of each
+      // half costs many evaluations and changes no choice.
+      rank.tolerance = std::max(10.0 * certify.tolerance, 0.1 * error);
       std::vector<Part> best;
       std::pair<int, double> best_score{std::numeric_limits<int>::max(), 0.0};
       for (int axis = 0; axis < 3; ++axis) {
         std::vector<Part> halves = CutPart(part, axis, witness[axis], pad);
         std::pair<int, double> score{0, 0.0};
         for (std::size_t k = 0; k < halves.size(); ++k) {
-          const ConvexPolytope* sibling = halves.size() == 2 ? &halves[1 - k].hull : nullptr;
-          ConvexSet pair = {halves[k].hull};
-          if (sibling != nullptr) pair.insert(pair.begin(), *sibling);
-          const double e = certifier.Certify(pair, rank).piece_bounds.back();
+          // The half, covered by its sibling (an empty polytope when there is none).
+          const ConvexSet pair = {halves.size() == 2 ? halves[1 - k].hull : ConvexPolytope{},
+                                  halves[k].hull};
+          // Whether the half is within ε is decided; only a half over it is measured.
+          double e = certifier.Certify(pair, rank_decide).piece_bounds.back();
+          if (e > eps) e = certifier.Certify(pair, rank).piece_bounds.back();
           score.first += e > eps ? 1 : 0;
           score.second = std::max(score.second, e);
         }
@@ -604,8 +610,10 @@ ConvexPolytope ReduceHull(const ConvexPolytope& hull, double eps3) {
 // exceeds ε where it is (Decomposer::Refine on the input itself, not on the bounding mesh,
 // whose own distance to the input is part of the excess): the piece is trimmed to the
 // input and, where that is not enough, cut through its witness; pieces within ε stay as
-// they are. Trimming a piece can uncover parts of its neighbours' surfaces, so the whole
-// result is certified again after each round.
+// they are. Removing a repaired piece uncovers surface only within its box: after each
+// round only the new pieces and the kept pieces whose boxes meet a repaired one's are
+// certified again. The others keep their bounds: only new pieces (numbered after them) can
+// meet them, and those only cover more of their surface.
 void Certify(const TriangleMesh& mesh, const DecompositionOptions& options, ConvexSet& pieces,
              DecompositionStats* stats) {
   const double cpu_start = internal::ThreadCpuSeconds();
@@ -620,34 +628,93 @@ void Certify(const TriangleMesh& mesh, const DecompositionOptions& options, Conv
     certify.tolerance *= 0.1;
     c = certifier.Certify(pieces, certify);
   }
+  std::vector<double> bounds = c.piece_bounds;
+  auto worst = [&] {
+    return bounds.empty() ? 0.0 : *std::max_element(bounds.begin(), bounds.end());
+  };
   std::unique_ptr<Decomposer> from_input;
   const double reduce = (1.0 - options.simplify_share - options.concavity_share) * eps;
-  for (int round = 0; round < options.repair_rounds && c.certified_hausdorff > eps; ++round) {
+  // Above the certifier's plane tolerance (1e-9 of the pieces' diagonal).
+  const double pad = 1e-6 * BoundingBoxDiagonal(mesh);
+  for (int round = 0; round < options.repair_rounds && worst() > eps; ++round) {
     if (!from_input) from_input = std::make_unique<Decomposer>(mesh, options, eps);
     ConvexSet next;
+    std::vector<double> next_bounds;
     std::vector<std::size_t> over;
+    std::size_t witness_at = std::numeric_limits<std::size_t>::max();
     for (std::size_t i = 0; i < pieces.size(); ++i) {
-      if (c.piece_bounds[i] <= eps) {
+      if (bounds[i] <= eps) {
+        if (i == c.witness_piece) witness_at = next.size();
         next.push_back(std::move(pieces[i]));
+        next_bounds.push_back(bounds[i]);
       } else {
         over.push_back(i);
       }
     }
-    for (std::size_t i : over) {
+    const std::size_t kept = next.size();
+    std::vector<Eigen::Vector3d> repaired_lo;
+    std::vector<Eigen::Vector3d> repaired_hi;
+    for (std::size_t k = 0; k < over.size(); ++k) {
+      const std::size_t i = over[k];
       ++stats->repaired_pieces;
+      Eigen::Vector3d lo;
+      Eigen::Vector3d hi;
+      internal::Bounds(pieces[i].vertices, &lo, &hi);
+      repaired_lo.push_back(lo);
+      repaired_hi.push_back(hi);
       for (auto& piece : from_input->Refine(pieces[i], next, certifier, certify, eps, reduce,
                                             options.max_depth)) {
         next.push_back(std::move(piece));
       }
+      if (options.progress) {
+        RepairProgress progress;
+        progress.round = round + 1;
+        progress.repaired = k + 1;
+        progress.over = over.size();
+        progress.pieces = next.size() + (over.size() - k - 1);
+        progress.seconds = internal::ThreadCpuSeconds() - cpu_start;
+        options.progress(progress);
+      }
     }
     pieces = std::move(next);
+    next_bounds.resize(pieces.size(), 0.0);
     ++stats->repair_rounds;
-    c = certifier.Certify(pieces, certify);
+    // Certify the new pieces and the kept ones near a repaired piece.
+    CertifyOptions again = certify;
+    again.bounded.assign(pieces.size(), false);
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      if (i >= kept) {
+        again.bounded[i] = true;
+        continue;
+      }
+      Eigen::Vector3d lo;
+      Eigen::Vector3d hi;
+      internal::Bounds(pieces[i].vertices, &lo, &hi);
+      for (std::size_t k = 0; k < repaired_lo.size() && !again.bounded[i]; ++k) {
+        again.bounded[i] = ((lo - repaired_hi[k]).array() <= pad).all() &&
+                           ((repaired_lo[k] - hi).array() <= pad).all();
+      }
+    }
+    const HausdorffCertificate local = certifier.Certify(pieces, again);
+    for (std::size_t i = 0; i < pieces.size(); ++i) {
+      if (again.bounded[i]) next_bounds[i] = local.piece_bounds[i];
+    }
+    bounds = std::move(next_bounds);
+    // The witness: the new one where it is farther or the old one's piece was certified
+    // again (or is gone).
+    const bool old_valid = witness_at < pieces.size() && !again.bounded[witness_at];
+    if (!old_valid || local.lower_bound >= c.lower_bound) {
+      c.lower_bound = local.lower_bound;
+      c.witness = local.witness;
+      c.witness_piece = local.witness_piece;
+    } else {
+      c.witness_piece = witness_at;
+    }
   }
-  stats->certified_hausdorff = c.certified_hausdorff;
-  stats->hausdorff_lower_bound = c.lower_bound;
+  stats->certified_hausdorff = worst();
+  stats->hausdorff_lower_bound = std::min(c.lower_bound, stats->certified_hausdorff);
   stats->witness = c.witness;
-  stats->certified = c.certified_hausdorff <= eps;
+  stats->certified = stats->certified_hausdorff <= eps;
   stats->certify_seconds = internal::ThreadCpuSeconds() - cpu_start;
 }
 

@@ -90,8 +90,13 @@ HausdorffCertificate HausdorffCertifier::Certify(const ConvexSet& pieces,
   for (std::size_t i = 0; i < pieces.size(); ++i) {
     internal::Bounds(pieces[i].vertices, &lo[i], &hi[i]);
   }
+  if (!options.bounded.empty() && options.bounded.size() != pieces.size()) {
+    throw InvalidArgument("HausdorffCertifier::Certify: " + std::to_string(options.bounded.size()) +
+                          " bounded flags for " + std::to_string(pieces.size()) + " pieces");
+  }
   f.corners.resize(pieces.size());
   for (std::size_t i = 0; i < pieces.size(); ++i) {
+    if (!options.bounded.empty() && !options.bounded[i]) continue;
     const TriangleMesh surface =
         pieces[i].faces.empty() && pieces[i].vertices.size() >= 4
             ? ConvexToMesh(ComputeConvexHull(pieces[i].vertices))
@@ -115,6 +120,12 @@ HausdorffCertificate HausdorffCertifier::Certify(const ConvexSet& pieces,
       facet.cover_count = static_cast<std::uint32_t>(f.covers.size()) - facet.first_cover;
       f.facets.push_back(facet);
     }
+  }
+  if (f.facets.empty() && !options.bounded.empty()) {
+    HausdorffCertificate none;  // nothing bounded: no boundary to measure
+    none.input_closed = winding_.closed();
+    none.piece_bounds.assign(pieces.size(), 0.0);
+    return none;
   }
   return Run(f, pieces.size(), options);
 }
@@ -146,6 +157,10 @@ HausdorffCertificate HausdorffCertifier::Run(const Facets& f, std::size_t piece_
                           std::to_string(options.tolerance) + ", expected a finite value >= 0 (m)");
   }
   const double cpu_start = internal::ThreadCpuSeconds();
+  if (options.decide && !std::isfinite(options.budget)) {
+    throw InvalidArgument("HausdorffCertifier::Certify: decide needs a finite budget, got " +
+                          std::to_string(options.budget));
+  }
   const double tol = options.tolerance > 0.0 ? options.tolerance : 1e-3 * diagonal_;
   const bool closed = winding_.closed();
   HausdorffCertificate out;
@@ -174,6 +189,10 @@ HausdorffCertificate HausdorffCertifier::Run(const Facets& f, std::size_t piece_
   };
   // The stopping level of a piece (see CertifyOptions::budget).
   auto threshold = [&](std::size_t piece) {
+    if (options.decide) {
+      return lower[piece] >= options.budget - tol ? std::numeric_limits<double>::infinity()
+                                                  : options.budget;
+    }
     return std::max(lower[piece] + tol, std::min(global_lower + tol, options.budget));
   };
   // Whether p is in the interior of a piece other than `piece` among the facet's covers

@@ -8,8 +8,9 @@
 // input as `kaboum geometry check` tests it. Per-mesh figures are test properties.
 //
 // CI runs ε = 1 % on the generated set (a few seconds); KABOUM_FULL_CORPUS=1 runs every
-// mesh, generated and real, at ε = 0.5 %, 1 % and 3 %. KABOUM_CORPUS_ONLY=NAME runs one
-// generated mesh.
+// mesh, generated and real, at ε = 0.5 %, 1 % and 3 %. KABOUM_CORPUS_ONLY=NAME runs the
+// generated mesh NAME and the files whose path contains NAME (or one of NAME,NAME,…);
+// KABOUM_CORPUS_SHARE=S runs ε = S × the diagonal only.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -45,6 +46,7 @@ bool FullSweep() {
 }
 
 std::vector<double> Shares() {
+  if (const char* share = std::getenv("KABOUM_CORPUS_SHARE")) return {std::atof(share)};
   return FullSweep() ? std::vector<double>{0.005, 0.01, 0.03} : std::vector<double>{0.01};
 }
 
@@ -189,14 +191,16 @@ void CheckMesh(const std::string& name, const TriangleMesh& input) {
     char line[256];
     std::snprintf(line, sizeof(line),
                   "%seps %.3g%%: simplify %.3f (sampled %.3f), decompose %.3f (sampled %.3f), "
-                  "%zu pieces, %zu repaired",
+                  "%zu pieces, %zu repaired, %.2f s",
                   figures.empty() ? "" : "; ", 100 * share, sstats.certified_hausdorff / eps,
                   sr.hausdorff / eps, dstats.certified_hausdorff / eps, dr.hausdorff / eps,
-                  pieces.size(), dstats.repaired_pieces);
+                  pieces.size(), dstats.repaired_pieces, dstats.seconds);
     figures += line;
   }
   (void)certifier;
   ::testing::Test::RecordProperty(name, figures);
+  std::printf("%s: %s\n", name.c_str(), figures.c_str());  // progress of the long sweeps
+  std::fflush(stdout);
 }
 
 std::vector<std::filesystem::path> Files(const std::filesystem::path& root) {
@@ -211,8 +215,22 @@ std::vector<std::filesystem::path> Files(const std::filesystem::path& root) {
   return files;
 }
 
-void CheckFiles(const std::vector<std::filesystem::path>& files, const std::filesystem::path& root) {
+void CheckFiles(const std::vector<std::filesystem::path>& files,
+                const std::filesystem::path& root) {
+  const char* only = std::getenv("KABOUM_CORPUS_ONLY");
+  auto chosen = [&](const std::string& path) {
+    if (only == nullptr) return true;
+    const std::string names = only;
+    for (std::size_t at = 0; at <= names.size();) {
+      const std::size_t comma = std::min(names.find(',', at), names.size());
+      const std::string name = names.substr(at, comma - at);
+      if (!name.empty() && path.find(name) != std::string::npos) return true;
+      at = comma + 1;
+    }
+    return false;
+  };
   for (const auto& path : files) {
+    if (!chosen(path.string())) continue;
     LoadedMesh in;
     try {
       in = LoadMesh(path);

@@ -123,10 +123,17 @@ TEST(DecompositionTest, RepairReplacesOnlyThePiecesOverEpsilon) {
   ASSERT_GT(before.certified_hausdorff, eps) << "the case no longer needs a repair";
 
   options.certify = true;
+  std::vector<RepairProgress> progress;
+  options.progress = [&](const RepairProgress& p) { progress.push_back(p); };
   DecompositionStats stats;
   const ConvexSet pieces = ComputeBoundingConvexDecomposition(mesh, options, &stats);
   EXPECT_TRUE(stats.certified);
   EXPECT_LE(stats.certified_hausdorff, eps);
+  // One report per repaired piece, in order, the last one with the result's piece count.
+  ASSERT_EQ(progress.size(), stats.repaired_pieces);
+  EXPECT_EQ(progress.back().round, stats.repair_rounds);
+  EXPECT_EQ(progress.back().repaired, progress.back().over);
+  EXPECT_EQ(progress.back().pieces, pieces.size());
   std::size_t over = 0;
   for (std::size_t i = 0; i < uncertified.size(); ++i) {
     if (before.piece_bounds[i] > eps) {

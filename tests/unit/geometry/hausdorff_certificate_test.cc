@@ -1,11 +1,12 @@
 #include "kaboum/geometry/hausdorff_certificate.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/convex_hull.h"
@@ -119,6 +120,55 @@ TEST(HausdorffCertificateTest, FacetsInsideAnotherPieceAreNotOnTheBoundary) {
   const HausdorffCertificate once = ball_certifier.Certify(ConvexSet{cube});
   EXPECT_GE(twice.certified_hausdorff, std::sqrt(3.0) - 1.0);
   EXPECT_NEAR(twice.certified_hausdorff, once.certified_hausdorff, 1e-12);
+}
+
+TEST(HausdorffCertificateTest, BoundsOnlyTheChosenPiecesAndDecidesAgainstTheBudget) {
+  // A unit ball covered by the cube [-1, 1]³ (worst point a corner, √3 − 1 from the ball)
+  // and a box beyond it. Bounding only one piece gives that piece's bound of the full
+  // certification (the other still covers); a piece inside another bounds to 0; deciding
+  // against a budget says which side of it each piece is, without tightening.
+  const TriangleMesh ball = MakeIcosphere(1.0, 3);
+  const HausdorffCertifier certifier(ball);
+  const double corner = std::sqrt(3.0) - 1.0;
+  const ConvexSet pieces = {Box({-1, -1, -1}, {1, 1, 1}), Box({1.5, -0.1, -0.1}, {1.7, 0.1, 0.1})};
+  CertifyOptions tight;
+  tight.tolerance = 1e-4;
+  const HausdorffCertificate all = certifier.Certify(pieces, tight);
+  // The worst points: a cube corner and the far corners of the box (the icosphere lies in
+  // the unit ball, so they are at least that far from it).
+  const std::array<double, 2> worst = {corner, std::sqrt(1.7 * 1.7 + 0.02) - 1.0};
+  for (const std::size_t which : {0u, 1u}) {
+    CertifyOptions one = tight;
+    one.bounded = {which == 0, which == 1};
+    const HausdorffCertificate c = certifier.Certify(pieces, one);
+    // Alone it is tightened to the tolerance; among all, only the worst piece is.
+    EXPECT_GE(c.piece_bounds[which], worst[which]) << which;
+    EXPECT_LE(c.piece_bounds[which], all.piece_bounds[which] + 1e-4) << which;
+    EXPECT_LE(c.piece_bounds[which], c.lower_bound + 1e-4) << which;
+    EXPECT_EQ(c.piece_bounds[1 - which], 0.0) << which;
+    EXPECT_EQ(c.witness_piece, which);
+  }
+  EXPECT_NEAR(all.piece_bounds[0], all.certified_hausdorff, 0.0);
+  CertifyOptions inner = tight;
+  inner.bounded = {false, true};
+  const ConvexSet nested = {pieces[0], Box({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5})};
+  EXPECT_EQ(certifier.Certify(nested, inner).piece_bounds[1], 0.0);
+
+  CertifyOptions decide;
+  decide.tolerance = 1e-3;
+  decide.decide = true;
+  decide.bounded = {true, false};
+  decide.budget = corner + 0.01;
+  EXPECT_LE(certifier.Certify(pieces, decide).piece_bounds[0], decide.budget);
+  decide.budget = corner - 0.01;
+  EXPECT_GT(certifier.Certify(pieces, decide).piece_bounds[0], decide.budget);
+
+  CertifyOptions bad = tight;
+  bad.bounded = {true};
+  EXPECT_THROW(certifier.Certify(pieces, bad), InvalidArgument);
+  bad.bounded.clear();
+  bad.decide = true;  // no finite budget
+  EXPECT_THROW(certifier.Certify(pieces, bad), InvalidArgument);
 }
 
 TEST(HausdorffCertificateTest, AnEnclosingMeshOfItselfIsWithinTolerance) {

@@ -17,6 +17,7 @@
 /// are checked by sampling).
 
 #include <cstddef>
+#include <functional>
 #include <limits>
 
 #include <Eigen/Core>
@@ -25,6 +26,15 @@
 #include "kaboum/geometry/mesh.h"
 
 namespace kaboum::geometry {
+
+/// Where a certified repair is (DecompositionOptions::progress), after each repaired piece.
+struct RepairProgress {
+  int round = 0;             ///< 1-based repair round
+  std::size_t repaired = 0;  ///< pieces of this round repaired so far
+  std::size_t over = 0;      ///< pieces of this round over ε
+  std::size_t pieces = 0;    ///< pieces of the result so far
+  double seconds = 0.0;      ///< thread CPU time since the certification started
+};
 
 /// Options of ComputeBoundingConvexDecomposition.
 struct DecompositionOptions {
@@ -58,6 +68,8 @@ struct DecompositionOptions {
   /// Certification tolerance as a fraction of ε: the bound is within this of the witness's
   /// distance. Range (0, 1); default 0.02.
   double certify_tolerance = 0.02;
+  /// (with certify) Called after each repaired piece; empty (default): not called.
+  std::function<void(const RepairProgress&)> progress;
 };
 
 /// Counts of one decomposition.

@@ -47,6 +47,16 @@ struct CertifyOptions {
   /// Cap on distance evaluations (0 = none). When reached, the bound stays valid (the
   /// largest remaining upper bound), only looser.
   std::size_t max_evaluations = 20'000'000;
+  /// Decide, do not measure: a piece stops as soon as all of its upper bounds are at or
+  /// below `budget` (then `piece_bounds[i] ≤ budget`, not tightened further) or some
+  /// boundary point of it is at `budget − tolerance` or farther (then `piece_bounds[i] >
+  /// budget`, a valid but loose bound). A piece within `tolerance` under the budget may be
+  /// judged over it. Needs a finite budget. Default false.
+  bool decide = false;
+  /// (pieces only) Which pieces' surfaces are bounded; the others only cover (a point of
+  /// a bounded piece inside them is not on ∂A) and get piece_bounds 0. Empty (default):
+  /// every piece. Otherwise one entry per piece.
+  std::vector<bool> bounded;
 };
 
 /// The result of one certification.
