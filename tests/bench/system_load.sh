@@ -5,14 +5,17 @@
 #   facts       planning only, fact-table REMOVE 5 (data/demo)
 #   tamp        planning only, BARTENDER with real geometry on a cached scene (scenarios/)
 #   facts-exec  the fact-table REMOVE 5 planned and executed (simulated robot, time scale 0)
+#   tamp-exec   BARTENDER with real geometry planned and executed (simulated robot, time
+#               scale 0; the daemon checks the goal on the world the executor reports)
 # One table row per (workload, N): throughput (requests / wall time from the first launch
 # to the last exit), client latency (process start -> verdict printed, what a script
 # sees) p50/p90/p99, the daemon's request latency (accepted -> verdict, stats.total_s)
 # p50/p90/p99, its queue wait p50/p99, the ideal queueing time (N x median plan time /
 # workers: all N arriving at once), the daemon's CPU seconds during the row and its peak
-# RSS (VmHWM), and how many requests succeeded / were refused queue_full / failed.
+# RSS (VmHWM), and how many requests succeeded / were refused queue_full / failed. After
+# each 100-client row a line compares the p99 latencies with twice the ideal queueing time.
 #
-#   tests/bench/system_load.sh [BUILD_DIR=build/release] [CLIENTS="1 10 100 300"] [WORKLOADS="facts tamp facts-exec"]
+#   tests/bench/system_load.sh [BUILD_DIR=build/release] [CLIENTS="1 10 100 300"] [WORKLOADS="facts tamp facts-exec tamp-exec"]
 #
 # Not in CI (minutes on two cores); run it niced on a quiet machine. Needs only bash, awk
 # and the built kaboumd, kaboum-exec and kaboum.
@@ -20,7 +23,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build=$(cd "${1:-$root/build/release}" && pwd)
 clients=${2:-"1 10 100 300"}
-workloads=${3:-"facts tamp facts-exec"}
+workloads=${3:-"facts tamp facts-exec tamp-exec"}
 workers=2
 work=$(mktemp -d /tmp/kaboum-load.XXXXXX)
 export KABOUM_DDS_DOMAIN=$(( 100 + $$ % 100 ))
@@ -63,6 +66,9 @@ for w in $workloads; do
     facts-exec) hidden="$root/data/demo/remove_5.hidden.json"
                 args=("$root/data/domains/remove_n.kab" "$root/data/demo/remove_5.kab"
                       "$root/data/demo/remove_5.scene.json") ;;
+    tamp-exec) hidden="$root/data/demo/bartender_tamp.hidden.json"
+               args=("$root/scenarios/bartender/domain.kab" "$root/scenarios/bartender/problem.kab"
+                     "$root/scenarios/bartender/scene.json" --tamp-dir bartender) ;;
     *) echo "unknown workload $w" >&2; exit 2 ;;
   esac
   start "$hidden"
@@ -109,6 +115,12 @@ for w in $workloads; do
       "$(pct 0.5 < "$work/total.txt")" "$(pct 0.9 < "$work/total.txt")" "$(pct 0.99 < "$work/total.txt")" \
       "$(pct 0.5 < "$work/queue.txt")" "$(pct 0.99 < "$work/queue.txt")" "$ideal" \
       "$(awk -v a="$cpu0" -v b="$cpu1" 'BEGIN {print b - a}')" "$(hwm_mb)" "$ok" "$full" "$failed"
+    if [ "$n" -eq 100 ]; then
+      awk -v w="$w" -v c="$(pct 0.99 < "$work/client.txt")" -v d="$(pct 0.99 < "$work/total.txt")" \
+          -v i="$ideal" 'BEGIN {
+        printf "  %s, 100 clients: p99 client %.3f s, daemon %.3f s; 2 x ideal %.3f s: client %s, daemon %s\n",
+          w, c, d, 2 * i, (c <= 2 * i ? "within" : "over"), (d <= 2 * i ? "within" : "over") }'
+    fi
     if [ "$failed" -gt 0 ]; then
       echo "  failed clients' errors:" >&2
       cat "$work"/run/*.err | sort | uniq -c | head -5 >&2
