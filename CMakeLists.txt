@@ -19,6 +19,11 @@ option(KABOUM_BUILD_BENCHMARKS "Build Google Benchmarks under tests/bench" ON)
 option(KABOUM_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 option(KABOUM_WERROR "Treat warnings as errors" OFF)
 option(KABOUM_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+option(KABOUM_TSAN "Build with ThreadSanitizer (not with KABOUM_SANITIZE)" OFF)
+if(KABOUM_SANITIZE AND KABOUM_TSAN)
+  message(FATAL_ERROR "KABOUM_SANITIZE (ASan + UBSan) and KABOUM_TSAN cannot be combined: "
+                      "configure one preset each (asan, tsan)")
+endif()
 
 find_program(KABOUM_CCACHE ccache)
 if(KABOUM_CCACHE)

@@ -10,6 +10,13 @@ if(KABOUM_SANITIZE)
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(kaboum_options INTERFACE -fsanitize=address,undefined)
 endif()
+# ThreadSanitizer: every KABouM target is instrumented; third-party libraries (Cyclone DDS,
+# OMPL, FCL, ...) are not, so races inside them are not seen, and synchronisation they do
+# with their own atomics is invisible (tests/tsan.supp names the few reports that causes).
+if(KABOUM_TSAN)
+  target_compile_options(kaboum_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(kaboum_options INTERFACE -fsanitize=thread)
+endif()
 
 # kaboum_add_library(<target> [DEPS_PUBLIC ...] [DEPS_PRIVATE ...])
 # Builds <folder>/src/*.cc into <target> with public headers in <folder>/include.

@@ -7,6 +7,13 @@ set(KABOUM_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
 
 add_subdirectory(support)
 
+# ThreadSanitizer writes the reports of every process a test starts (kaboumd, kaboum-exec,
+# kaboum included) into this folder (log_path in the tsan test preset); .ci/run fails when
+# it is not empty after the run.
+if(KABOUM_TSAN)
+  file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/tsan_reports)
+endif()
+
 # `cmake --build ... --target kaboum_unit_tests` builds every unit-test executable (the
 # sanitizer run in .ci/run uses it).
 add_custom_target(kaboum_unit_tests)
