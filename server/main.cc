@@ -16,6 +16,7 @@
 #include "kaboum/server/daemon.h"
 #include "kaboum/server/knowledge_backend.h"
 #include "kaboum/server/systemd_notify.h"
+#include "kaboum/view/live_feed.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -51,6 +52,9 @@ int main(int argc, char** argv) {
   app.add_option("--executor-lost-timeout", f.executor_lost_timeout_s,
                  "seconds an executing request waits for a lost executor before it fails");
   app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
+  app.add_option("--http", f.http, "serve the live view on HOST:PORT (e.g. 127.0.0.1:8090)");
+  app.add_flag("--http-allow-remote", f.http_allow_remote,
+               "permit a non-loopback --http host (no authentication: trusted networks only)");
   kaboum::protocol::AddDdsOptions(app, f.dds);
   try {
     app.parse(argc, argv);
@@ -64,6 +68,16 @@ int main(int argc, char** argv) {
     auto backend = std::make_unique<kaboum::server::KnowledgeBackend>(
         caches.empty() ? std::filesystem::path{} : caches / "externs");
     kaboum::server::Daemon daemon(config, std::move(backend));
+    // The live view: a DDS client of the daemon's status topics (view/live_feed.h).
+    std::unique_ptr<kaboum::view::LiveFeed> live;
+    if (!config.http.empty()) {
+      kaboum::view::LiveFeedOptions lo;
+      kaboum::view::ParseHttpAddress(config.http, &lo.http);
+      lo.http.allow_remote = config.http_allow_remote;
+      lo.dds = config.dds;
+      live = std::make_unique<kaboum::view::LiveFeed>(std::move(lo));
+      std::cout << "kaboumd: live view at http://" << config.http << "/live.html" << std::endl;
+    }
     std::signal(SIGTERM, OnSignal);
     std::signal(SIGINT, OnSignal);
     std::signal(SIGHUP, OnHup);

@@ -137,6 +137,13 @@ endif()
 if(TARGET kaboum)
   set_tests_properties(view_browser PROPERTIES LABELS "integration;view" SKIP_RETURN_CODE 77 TIMEOUT 240)
 endif()
+# The live view: kaboumd --http + kaboum-exec + Chromium (web/test/live_test.mjs).
+if(TARGET kaboum AND TARGET kaboumd AND TARGET kaboum-exec AND KABOUM_NODE)
+  add_test(NAME view_live_browser
+           COMMAND ${KABOUM_NODE} ${PROJECT_SOURCE_DIR}/web/test/live_test.mjs --kaboum $<TARGET_FILE:kaboum>
+                   --kaboumd $<TARGET_FILE:kaboumd> --exec $<TARGET_FILE:kaboum-exec> --root ${PROJECT_SOURCE_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/view_artefacts)
+  set_tests_properties(view_live_browser PROPERTIES LABELS "integration;view" SKIP_RETURN_CODE 77 TIMEOUT 180)
+endif()
 
 # systemd units: generated with installed paths, verified against this build's binaries.
 add_test(NAME systemd_units_verify

@@ -29,6 +29,7 @@
 #include "kaboum/planner/language.h"
 #include "kaboum/tamp/scenario.h"
 #include "kaboum/view/http_server.h"
+#include "kaboum/view/web_dir.h"
 
 namespace kaboum::client {
 
@@ -358,23 +359,6 @@ struct ViewArgs {
 
 }  // namespace
 
-std::string FindWebDir() {
-  std::error_code ec;
-  const auto has_page = [&](const fs::path& dir) {
-    return fs::exists(dir / "page" / "index.html", ec);
-  };
-  if (const char* env = std::getenv("KABOUM_WEB_DIR"); env && has_page(env)) return env;
-  fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
-  for (int i = 0; i < 6 && !dir.empty(); ++i) {
-    if (has_page(dir / "web")) return (dir / "web").string();
-    if (has_page(dir / "share" / "kaboum" / "web"))
-      return (dir / "share" / "kaboum" / "web").string();
-    if (dir == dir.parent_path()) break;
-    dir = dir.parent_path();
-  }
-  return "";
-}
-
 void AddViewCommands(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<ViewArgs>();
   CLI::App* cmd =
@@ -397,7 +381,7 @@ void AddViewCommands(CLI::App& app, int* exit_code) {
       options.port = args->port;
       options.allow_remote = args->allow_remote;
       view::CheckHttpOptions(options);  // a bad address is named before missing files
-      const fs::path web = args->web.empty() ? fs::path(FindWebDir()) : fs::path(args->web);
+      const fs::path web = args->web.empty() ? fs::path(view::FindWebDir()) : fs::path(args->web);
       if (web.empty() || !fs::exists(web / "page" / "index.html")) {
         throw IoError(
             "the view's page (web/page/index.html) was not found" +

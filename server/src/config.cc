@@ -57,6 +57,7 @@ std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerC
   if (a.max_memory_scenes != b.max_memory_scenes) out.push_back("max_memory_scenes");
   if (a.journal_compact_bytes != b.journal_compact_bytes) out.push_back("journal_compact_bytes");
   if (a.dds != b.dds) out.push_back("dds");
+  if (a.http != b.http || a.http_allow_remote != b.http_allow_remote) out.push_back("http");
   // Every field outside `limits` must be listed above: a new one that is not would be
   // silently ignored by Reload.
   ServerConfig b_with_a_limits = b;
@@ -74,6 +75,8 @@ ServerConfig BuildServerConfig(const ServerFlags& f) {
   if (!f.scene_roots.empty()) c.scene_roots = f.scene_roots;
   if (f.max_memory_scenes > 0) c.max_memory_scenes = f.max_memory_scenes;
   if (f.journal_compact_bytes > 0) c.journal_compact_bytes = f.journal_compact_bytes;
+  if (!f.http.empty()) c.http = f.http;
+  if (f.http_allow_remote) c.http_allow_remote = true;
   if (!f.log_level.empty()) c.limits.log_level = f.log_level;
   if (f.workers > 0) c.workers = f.workers;
   if (f.queue_capacity > 0) c.limits.queue_capacity = f.queue_capacity;
@@ -111,7 +114,7 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
   if (!j.is_object()) throw InvalidArgument("kaboumd configuration '" + path.string() + "': expected an object");
   static const std::set<std::string> kKeys = {
       "workers", "queue_capacity", "finished_retention", "max_payload_bytes", "max_scene_bytes", "max_memory_bytes", "default_time_limit_s",
-      "max_time_limit_s", "executor_lost_timeout_s", "state_dir", "cache_dir", "scene_roots", "max_memory_scenes", "journal_compact_bytes", "log_level", "dds_domain", "dds_tag", "dds_xml"};
+      "max_time_limit_s", "executor_lost_timeout_s", "state_dir", "cache_dir", "scene_roots", "max_memory_scenes", "journal_compact_bytes", "log_level", "dds_domain", "dds_tag", "dds_xml", "http", "http_allow_remote"};
   for (const auto& [key, value] : j.items()) {
     if (!kKeys.count(key) && key.rfind('_', 0) != 0) {  // "_comment" etc. are comments
       throw InvalidArgument("kaboumd configuration '" + path.string() + "': unknown key '" + key + "'");
@@ -141,6 +144,8 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
     c.max_memory_scenes = j.value("max_memory_scenes", c.max_memory_scenes);
     c.journal_compact_bytes = j.value("journal_compact_bytes", c.journal_compact_bytes);
     c.limits.log_level = j.value("log_level", c.limits.log_level);
+    c.http = j.value("http", c.http);
+    c.http_allow_remote = j.value("http_allow_remote", c.http_allow_remote);
     if (j.contains("dds_domain")) c.dds.domain_id = j["dds_domain"].get<std::uint32_t>();
     if (j.contains("dds_tag")) c.dds.xml = protocol::LoopbackXml(j["dds_tag"].get<std::string>());
     if (j.contains("dds_xml") && !j["dds_xml"].get<std::string>().empty()) {

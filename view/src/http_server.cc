@@ -5,10 +5,13 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <utility>
@@ -94,6 +97,13 @@ struct HttpServer::Impl {
   httplib::Server server;
   std::vector<MountPoint> mounts;
   std::vector<std::pair<std::string, HttpHandler>> handlers;  // longest first
+  struct Stream {
+    StreamHandler handler;
+    std::size_t max = 0;
+    std::size_t open = 0;  // guarded by mutex
+  };
+  std::map<std::string, std::shared_ptr<Stream>> streams;
+  std::atomic<bool> stopping{false};
   std::thread thread;
   std::mutex mutex;
   std::condition_variable stopped_cv;
@@ -129,6 +139,39 @@ void HttpServer::Handle(const std::string& path, HttpHandler handler) {
   std::stable_sort(impl_->handlers.begin(), impl_->handlers.end(),
                    [](const auto& a, const auto& b) { return a.first.size() > b.first.size(); });
 }
+
+void HttpServer::HandleStream(const std::string& path, StreamHandler handler,
+                              std::size_t max_streams) {
+  if (path.empty() || path.front() != '/') {
+    throw InvalidArgument("HttpServer::HandleStream: path '" + path + "' must start with '/'");
+  }
+  auto stream = std::make_shared<Impl::Stream>();
+  stream->handler = std::move(handler);
+  stream->max = max_streams;
+  impl_->streams[path] = std::move(stream);
+}
+
+namespace {
+
+// An event stream over cpp-httplib's chunked content provider's sink.
+class SinkStream : public EventStream {
+ public:
+  SinkStream(httplib::DataSink& sink, const std::atomic<bool>& stopping)
+      : sink_(sink), stopping_(stopping) {}
+  bool Write(std::string_view bytes) override {
+    if (!open()) return false;
+    if (!sink_.write(bytes.data(), bytes.size())) failed_ = true;
+    return !failed_;
+  }
+  bool open() const override { return !failed_ && !stopping_ && sink_.is_writable(); }
+
+ private:
+  httplib::DataSink& sink_;
+  const std::atomic<bool>& stopping_;
+  bool failed_ = false;
+};
+
+}  // namespace
 
 void CheckHttpOptions(const HttpOptions& options) {
   if (!IsLoopbackHost(options.host) && !options.allow_remote) {
@@ -201,6 +244,40 @@ int HttpServer::Start() {
   server.Get(".*", [impl, limits](const httplib::Request& req, httplib::Response& res) {
     const std::string& path = req.path;
     if (SuspiciousPath(path)) return Refuse(res, 403, "path refused: " + path);
+    if (const auto it = impl->streams.find(path); it != impl->streams.end()) {
+      const std::shared_ptr<Impl::Stream> stream = it->second;
+      {
+        std::lock_guard lock(impl->mutex);
+        if (stream->open >= stream->max) {
+          return Refuse(res, 503,
+                        "too many open streams on " + path + " (at most " +
+                            std::to_string(stream->max) + ")");
+        }
+        ++stream->open;
+      }
+      // The slot is given back when the last copy of the provider goes (cpp-httplib copies
+      // responses, so its resource releaser may run before the stream ends).
+      const std::shared_ptr<void> slot(nullptr, [impl, stream](void*) {
+        std::lock_guard lock(impl->mutex);
+        --stream->open;
+      });
+      HttpRequest request{path, {}};
+      for (const auto& [k, v] : req.params) request.params.emplace(k, v);
+      res.set_header("X-Accel-Buffering", "no");
+      res.set_chunked_content_provider(
+          // Exactly this type: cpp-httplib compresses (and so buffers) any other text/ type.
+          "text/event-stream", [impl, stream, request, slot](std::size_t, httplib::DataSink& sink) {
+            SinkStream out(sink, impl->stopping);
+            try {
+              stream->handler(request, out);
+            } catch (const std::exception&) {
+              // The stream ends; the client reconnects.
+            }
+            sink.done();
+            return true;
+          });
+      return;
+    }
     for (const auto& [prefix, handler] : impl->handlers) {
       const bool match = prefix.back() == '/' ? path.rfind(prefix, 0) == 0 : path == prefix;
       if (!match) continue;
@@ -274,6 +351,7 @@ int HttpServer::Start() {
 
 void HttpServer::Stop() {
   if (!impl_ || !impl_->started) return;
+  impl_->stopping = true;  // event streams return, so their workers can be joined
   // stop() only acts once the listening loop runs: repeat it until the thread is done.
   {
     std::unique_lock lock(impl_->mutex);

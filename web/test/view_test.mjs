@@ -11,118 +11,28 @@
 // Exit 0 pass, 1 fail, 77 skipped (no Chromium, no WebSocket in this node, no three.js).
 import { spawn, spawnSync } from 'node:child_process';
 import fs from 'node:fs';
-import os from 'node:os';
 import path from 'node:path';
-import readline from 'node:readline';
+import { check, deadline, elapsed, finish, launchChromium, needBrowser, parseArgs, skip, track, waitLine } from './browser.mjs';
 
-const SKIP = 77;
-const args = Object.fromEntries(process.argv.slice(2).reduce((acc, a, i, all) => {
-  if (a.startsWith('--')) acc.push([a.slice(2), all[i + 1]]);
-  return acc;
-}, []));
+const args = parseArgs();
 const kaboum = args.kaboum, scenario = args.scenario, out = args.out || 'view_artefacts';
 const webDir = args.web || path.join(path.dirname(new URL(import.meta.url).pathname), '..');
-function skip(why) { console.log('SKIPPED: ' + why); process.exit(SKIP); }
-const chromium = process.env.CHROMIUM || ['/usr/bin/chromium', '/usr/bin/chromium-browser'].find((p) => fs.existsSync(p));
-if (!chromium) skip('no Chromium (install Debian\'s chromium: deploy/setup.sh), or set CHROMIUM');
-if (typeof WebSocket === 'undefined') {
-  // node 20.10+ has WebSocket behind a flag: run again with it.
-  const [major, minor] = process.versions.node.split('.').map(Number);
-  if (major < 20 || (major === 20 && minor < 10) || process.execArgv.includes('--experimental-websocket')) {
-    skip('node ' + process.versions.node + ' has no WebSocket (needs node >= 20.10)');
-  }
-  const again = spawnSync(process.execPath, ['--experimental-websocket', '--no-warnings', ...process.argv.slice(1)],
-                          { stdio: 'inherit' });
-  process.exit(again.status ?? 1);
-}
+const chromium = needBrowser();
 if (!fs.existsSync(path.join(webDir, 'node_modules', 'three', 'build', 'three.module.min.js'))) {
   skip('three.js is not installed in ' + webDir + '/node_modules (run deploy/setup.sh: npm ci in web/)');
 }
 if (!kaboum || !scenario) { console.error('usage: --kaboum BIN --scenario DIR --out DIR'); process.exit(1); }
 fs.mkdirSync(out, { recursive: true });
-
-const failures = [];
-const started = Date.now();
-const elapsed = () => ((Date.now() - started) / 1000).toFixed(1).padStart(5) + ' s ';
-function check(ok, what) {
-  if (!ok) failures.push(what);
-  console.log(elapsed() + (ok ? 'ok   ' : 'FAIL ') + what);
-}
-const children = [];
-function cleanup() { for (const c of children) { try { c.kill('SIGTERM'); } catch (e) { /* gone */ } } }
-process.on('exit', cleanup);
-const deadline = setTimeout(() => { console.error('FAIL: timed out after 150 s'); cleanup(); process.exit(1); }, 150000);
-
-// A line of a child's output matching `re`, within `ms`.
-function waitLine(stream, re, ms, what) {
-  return new Promise((resolve, reject) => {
-    const rl = readline.createInterface({ input: stream });
-    const timer = setTimeout(() => reject(new Error('no ' + what + ' within ' + ms + ' ms')), ms);
-    rl.on('line', (line) => {
-      const m = line.match(re);
-      if (m) { clearTimeout(timer); resolve(m); }
-    });
-  });
-}
+const timer = deadline(150);
 
 // --- the server and the browser ---------------------------------------------------------------
-const view = spawn(kaboum, ['view', scenario, '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
-children.push(view);
+const view = track(spawn(kaboum, ['view', scenario, '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] }));
 const url = (await waitLine(view.stdout, /serving (http:\/\/\S+)/, 60000, 'kaboum view URL'))[1];
 console.log(elapsed() + 'kaboum view at ' + url);
+const page = await launchChromium(chromium, out);
+const { send, evaluate, consoleLines } = page;
+const screenshot = (name) => page.screenshot(name, 'window.kaboumView.drawn()');
 
-const profile = fs.mkdtempSync(path.join(os.tmpdir(), 'kaboum-chromium-'));
-const browser = spawn(chromium, [
-  '--headless=new', '--no-sandbox', '--disable-gpu-sandbox', '--no-first-run', '--no-default-browser-check',
-  '--no-proxy-server', '--enable-unsafe-swiftshader', '--use-angle=swiftshader', '--window-size=1100,700',
-  '--force-device-scale-factor=1',
-  '--remote-debugging-port=0', '--user-data-dir=' + profile, 'about:blank'], { stdio: ['ignore', 'ignore', 'pipe'] });
-children.push(browser);
-process.on('exit', () => { try { fs.rmSync(profile, { recursive: true, force: true }); } catch (e) { /* busy */ } });
-const wsBrowser = (await waitLine(browser.stderr, /DevTools listening on (ws:\/\/\S+)/, 30000, 'DevTools URL'))[1];
-const devtools = new URL(wsBrowser);
-const targets = await (await fetch(`http://${devtools.host}/json/list`)).json();
-const pageTarget = targets.find((t) => t.type === 'page');
-console.log(elapsed() + 'Chromium ' + devtools.host);
-
-const ws = new WebSocket(pageTarget.webSocketDebuggerUrl);
-await new Promise((resolve, reject) => { ws.onopen = resolve; ws.onerror = reject; });
-let nextId = 1;
-const pending = new Map();
-const consoleLines = [];
-ws.onmessage = (event) => {
-  const msg = JSON.parse(event.data);
-  if (msg.id && pending.has(msg.id)) {
-    const { resolve, reject } = pending.get(msg.id);
-    pending.delete(msg.id);
-    if (msg.error) reject(new Error(msg.error.message)); else resolve(msg.result);
-  } else if (msg.method === 'Runtime.exceptionThrown') {
-    consoleLines.push('exception: ' + JSON.stringify(msg.params.exceptionDetails.exception?.description ?? msg.params));
-  } else if (msg.method === 'Runtime.consoleAPICalled') {
-    consoleLines.push(msg.params.type + ': ' + msg.params.args.map((a) => a.value ?? a.description).join(' '));
-  }
-};
-function send(method, params = {}) {
-  const id = nextId++;
-  ws.send(JSON.stringify({ id, method, params }));
-  return new Promise((resolve, reject) => pending.set(id, { resolve, reject }));
-}
-// Evaluates `expression` in the page (awaiting a promise) and returns its value.
-async function evaluate(expression) {
-  const r = await send('Runtime.evaluate', { expression, awaitPromise: true, returnByValue: true });
-  if (r.exceptionDetails) throw new Error('page: ' + (r.exceptionDetails.exception?.description ?? r.exceptionDetails.text));
-  return r.result.value;
-}
-async function screenshot(name) {
-  await evaluate('window.kaboumView.drawn()');
-  const shot = await send('Page.captureScreenshot', { format: 'png' });
-  const file = path.join(out, name);
-  fs.writeFileSync(file, Buffer.from(shot.data, 'base64'));
-  console.log(elapsed() + 'screenshot ' + file);
-}
-
-await send('Runtime.enable');
-await send('Page.enable');
 await send('Page.navigate', { url });
 let summary = null;
 for (let i = 0; i < 600 && summary === null; ++i) {
@@ -281,10 +191,5 @@ check(heldChecked > 0 && heldError <= 1e-4,
 await evaluate(`window.kaboumView.gltfPosesAt(${branchIndex}, ${pickTimes.motions[0].times[Math.floor(moving[0].waypoints.length / 2)]})`);
 await screenshot('gltf.png');
 
-if (consoleLines.length) console.log('page console:\n  ' + consoleLines.join('\n  '));
-clearTimeout(deadline);
-ws.close();
-cleanup();
-if (failures.length) { console.log(failures.length + ' check(s) failed'); process.exit(1); }
-console.log('all checks passed');
-process.exit(0);
+clearTimeout(timer);
+finish(page);

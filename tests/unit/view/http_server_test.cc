@@ -5,8 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "kaboum/common/error.h"
@@ -188,6 +191,57 @@ TEST(HttpServer, BindsLoopbackOnlyUnlessAllowed) {
   HttpServer server;
   EXPECT_THROW(server.Mount("nope", "/"), InvalidArgument);
   EXPECT_THROW(server.Mount("/x/", "/definitely/not/a/folder"), InvalidArgument);
+}
+
+// An event stream: its bytes arrive as written (text/event-stream, not compressed), at most
+// max_streams are open at once (503 beyond), and Stop ends one that is still open.
+TEST(HttpServerStreamTest, StreamsLimitsOpenStreamsAndStopsThem) {
+  HttpServer server;
+  std::atomic<bool> release{false};
+  std::atomic<int> entered{0};
+  server.HandleStream(
+      "/events",
+      [&](const HttpRequest& r, EventStream& out) {
+        out.Write("data: " + r.param("x").value_or("") + "\n\n");
+        ++entered;
+        while (out.open() && !release) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      },
+      1);
+  const int port = server.Start();
+  std::string first, third;
+  const auto wait_entered = [&](int n) {
+    for (int i = 0; i < 1000 && entered < n; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return entered >= n;
+  };
+  std::thread a([&] { first = Get(port, "/events?x=1"); });
+  if (!wait_entered(1)) {
+    release = true;
+    a.join();
+    FAIL() << "the first stream never started: " << first;
+  }
+  const std::string second = Get(port, "/events?x=busy");
+  EXPECT_EQ(Status(second), 503) << second;
+  release = true;
+  a.join();
+  EXPECT_EQ(Status(first), 200) << first;
+  EXPECT_NE(first.find("Content-Type: text/event-stream\r\n"), std::string::npos) << first;
+  EXPECT_NE(first.find("data: 1"), std::string::npos) << first;
+
+  release = false;
+  // The first stream's slot is given back once its connection is done, just after its client
+  // read the end: a client that comes right then may still be refused.
+  std::thread b([&] {
+    for (int i = 0; i < 200; ++i) {
+      third = Get(port, "/events?x=2");
+      if (Status(third) != 503) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  EXPECT_TRUE(wait_entered(2));
+  server.Stop();
+  b.join();
+  EXPECT_NE(third.find("data: 2"), std::string::npos) << third;
 }
 
 }  // namespace

@@ -36,10 +36,6 @@ void AddScenarioCommands(CLI::App& app, int* exit_code);
 /// HTTP server (client/src/view_cli.cc; the server: kaboum::view).
 void AddViewCommands(CLI::App& app, int* exit_code);
 
-/// The view's web folder (with page/index.html and node_modules/three): KABOUM_WEB_DIR, else
-/// `web/` or `share/kaboum/web/` in a folder above the executable; "" if none is found.
-std::string FindWebDir();
-
 /// Plans, validates and reports one scenario folder (domain.kab, problem.kab, scene.json)
 /// offline; shared by `kaboum scenario run DIR` and `kaboum plan --scenario DIR`.
 /// Returns the exit code (kSuccess solved and validated, kFailed invalid plan, kUnsolvable,

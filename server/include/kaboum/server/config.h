@@ -78,6 +78,12 @@ struct ServerConfig {
   /// this many bytes and twice its pending requests' records (journal.h), >= 1024, so it
   /// stays below max(journal_compact_bytes, 2 x pending). Default 1 MiB. Restart-only.
   std::uint64_t journal_compact_bytes = std::uint64_t{1} << 20;
+  /// The live view's HTTP address "HOST:PORT" (view/live_feed.h: the request list and each
+  /// request's steps as server-sent events); empty (default): none. A non-loopback HOST
+  /// needs http_allow_remote. Restart-only.
+  std::string http;
+  /// Permits a non-loopback `http` host (no authentication: trusted networks only).
+  bool http_allow_remote = false;
 
   bool operator==(const ServerConfig&) const = default;
 };
@@ -107,6 +113,8 @@ struct ServerFlags {
   double default_time_limit_s = -1;   ///< --default-time-limit
   double max_time_limit_s = -1;       ///< --max-time-limit
   double executor_lost_timeout_s = -1;  ///< --executor-lost-timeout
+  std::string http;                   ///< --http HOST:PORT
+  bool http_allow_remote = false;     ///< --http-allow-remote
   protocol::DdsFlags dds;             ///< --domain, --dds-tag, --dds-xml
 };
 

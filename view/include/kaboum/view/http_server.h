@@ -22,6 +22,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 namespace kaboum::view {
 
@@ -56,6 +57,21 @@ struct HttpReply {
   std::string body;
 };
 
+/// The open connection of an event stream (HttpServer::HandleStream).
+class EventStream {
+ public:
+  virtual ~EventStream() = default;
+  /// Sends `bytes` now; false once the client went away or the server stops.
+  virtual bool Write(std::string_view bytes) = 0;
+  /// False once the server stops (or a write failed): the handler should return.
+  virtual bool open() const = 0;
+};
+
+/// A streaming endpoint: runs on the connection's worker thread for as long as it writes
+/// (a server-sent event stream, `text/event-stream`), returning when it is done or the
+/// stream closed. The response limit does not apply to it.
+using StreamHandler = std::function<void(const HttpRequest&, EventStream&)>;
+
 /// An endpoint: nullopt answers 404. An exception answers 400 (kaboum::InvalidArgument,
 /// kaboum::ParseError) or 500 (anything else) with its message.
 using HttpHandler = std::function<std::optional<HttpReply>(const HttpRequest&)>;
@@ -85,6 +101,10 @@ class HttpServer {
   /// Answers paths equal to `path`, or starting with it when it ends with '/', with
   /// `handler` (checked before the mounts, longest match first). Call before Start.
   void Handle(const std::string& path, HttpHandler handler);
+  /// Answers GET `path` (exactly) with an event stream written by `handler`; at most
+  /// `max_streams` at once (more: 503), since each holds one of the server's 16 workers.
+  /// Call before Start.
+  void HandleStream(const std::string& path, StreamHandler handler, std::size_t max_streams = 8);
 
   /// Binds and serves on a background thread; returns the port. Throws InvalidArgument for
   /// a non-loopback host without allow_remote or a port outside 0..65535, IoError when the

@@ -16,10 +16,15 @@
 namespace kaboum::testing {
 
 /// The length of a complete answer at the start of `answer` (headers and a body of its
-/// Content-Length; none for HEAD), or 0 while incomplete.
+/// Content-Length, or chunks up to the last one; none for HEAD), or 0 while incomplete.
 inline std::size_t HttpAnswerLength(const std::string& answer, bool head) {
   const std::size_t end = answer.find("\r\n\r\n");
   if (end == std::string::npos) return 0;
+  const std::size_t chunked = answer.find("\r\nTransfer-Encoding: chunked\r\n");
+  if (chunked != std::string::npos && chunked < end && !head) {
+    const std::size_t last = answer.find("\r\n0\r\n\r\n", end);
+    return last == std::string::npos ? 0 : last + 7;
+  }
   std::size_t length = 0;
   const std::string key = "\r\nContent-Length: ";
   const std::size_t at = answer.find(key);

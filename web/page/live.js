@@ -1,0 +1,134 @@
+// The live page of `kaboumd --http` (view/live_feed.h): the daemon's requests and, for the
+// selected one, its plan tree with each step's state and the executor's events, as they
+// come (server-sent events from /events). Every connection starts with a snapshot of the
+// current state, so after the daemon restarts the page shows it again. window.kaboumLive
+// is the page's hook for scripts and tests.
+const state = { connected: false, connections: 0, snapshots: 0, requests: new Map(), selected: null, received: [] };
+const key = (m) => m.client_id + '/' + m.request_id;
+function request(m) {
+  const k = key(m);
+  if (!state.requests.has(k)) {
+    state.requests.set(k, { client_id: m.client_id, request_id: m.request_id, status: null, plan: null, steps: [] });
+  }
+  return state.requests.get(k);
+}
+
+let source = null;
+function connect() {
+  source = new EventSource('/events');
+  source.onopen = () => { state.connected = true; state.connections++; render(); };
+  source.onerror = () => {
+    state.connected = false;
+    render();
+    // The browser retries a dropped connection itself; one it gave up on (an HTTP error)
+    // is opened again here.
+    if (source.readyState === EventSource.CLOSED) setTimeout(connect, 1000);
+  };
+  source.addEventListener('snapshot', (e) => {
+    const snapshot = JSON.parse(e.data);
+    state.snapshots++;
+    state.requests = new Map(snapshot.requests.map((r) => [key(r), r]));
+    if (state.selected === null && snapshot.requests.length) state.selected = key(snapshot.requests[snapshot.requests.length - 1]);
+    render();
+  });
+  for (const type of ['status', 'plan', 'step']) {
+    source.addEventListener(type, (e) => {
+      const m = JSON.parse(e.data);
+      const r = request(m);
+      if (type === 'status') r.status = m.status;
+      if (type === 'plan') r.plan = m.plan;
+      if (type === 'step') r.steps.push(m.step);
+      state.received.push({ id: Number(e.lastEventId), type, request: key(m), ...(m.step || {}), status: m.status?.state });
+      if (state.selected === null) state.selected = key(m);
+      render();
+    });
+  }
+}
+
+// The latest state of each node among a request's steps.
+function stepStates(r) {
+  const out = new Map();
+  for (const s of r.steps) out.set(s.node_id, s.state);
+  return out;
+}
+
+function renderPlan(node, states) {
+  const ul = document.createElement('ul');
+  let n = node;
+  while (n) {
+    const li = document.createElement('li');
+    const span = document.createElement('span');
+    span.dataset.node = n.id;
+    span.textContent = n.kind === 'goal' ? '(goal)' : `${n.action}(${(n.args || []).join(', ')})`;
+    const s = states.get(n.id);
+    if (s) span.className = s;
+    li.appendChild(span);
+    ul.appendChild(li);
+    if (n.kind === 'sense') {
+      for (const [outcome, child] of Object.entries(n.branches || {})) {
+        const bi = document.createElement('li');
+        const o = document.createElement('span');
+        o.className = 'outcome';
+        o.textContent = `? ${n.sensed} = ${outcome}`;
+        bi.appendChild(o);
+        bi.appendChild(renderPlan(child, states));
+        ul.appendChild(bi);
+      }
+      break;
+    }
+    n = n.next;
+  }
+  return ul;
+}
+
+function render() {
+  const connection = document.getElementById('connection');
+  connection.textContent = state.connected ? 'connected' : 'disconnected: reconnecting…';
+  connection.className = state.connected ? 'up' : 'down';
+  const body = document.querySelector('#requests tbody');
+  body.replaceChildren(...[...state.requests.values()].map((r) => {
+    const tr = document.createElement('tr');
+    const k = key(r);
+    if (k === state.selected) tr.className = 'selected';
+    const st = r.status || {};
+    for (const text of [k, st.state || '?', st.phase || '', [st.reason, st.message].filter(Boolean).join(': '),
+                        String(new Set(r.steps.filter((s) => s.node_id !== '__end__').map((s) => s.node_id)).size)]) {
+      const td = document.createElement('td');
+      td.textContent = text;
+      tr.appendChild(td);
+    }
+    tr.addEventListener('click', () => { state.selected = k; render(); });
+    return tr;
+  }));
+  const r = state.requests.get(state.selected);
+  const plan = document.getElementById('plan'), events = document.getElementById('events');
+  const outcome = document.getElementById('outcome');
+  if (!r) return;
+  document.getElementById('detail-title').textContent = 'request ' + key(r);
+  const st = r.status || {};
+  outcome.textContent = st.state ? st.state + (st.message ? ': ' + st.message : '') : '';
+  outcome.className = st.state || '';
+  plan.replaceChildren(r.plan ? renderPlan(r.plan, stepStates(r)) : document.createTextNode('(no plan yet)'));
+  events.replaceChildren(...r.steps.filter((s) => !(s.state === 'running' && s.progress > 0)).map((s) => {
+    const li = document.createElement('li');
+    li.textContent = `${s.node_id} ${s.action || ''} ${s.state}${s.message ? ': ' + s.message : ''}`;
+    return li;
+  }));
+}
+
+window.kaboumLive = {
+  get state() { return state; },
+  summary: () => ({
+    connected: state.connected, connections: state.connections, snapshots: state.snapshots,
+    selected: state.selected,
+    outcome: document.getElementById('outcome').textContent,
+    running: [...document.querySelectorAll('#plan .running')].map((s) => s.dataset.node),
+    requests: [...state.requests.values()].map((r) => ({
+      client_id: r.client_id, request_id: r.request_id, status: r.status, plan: !!r.plan,
+      steps: r.steps.map((s) => ({ node_id: s.node_id, state: s.state, progress: s.progress })),
+    })),
+  }),
+  select: (k) => { state.selected = k; render(); },
+};
+connect();
+render();

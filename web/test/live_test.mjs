@@ -1,0 +1,119 @@
+// Browser test of the live view: starts kaboumd with --http on a private DDS domain and a
+// simulated kaboum-exec, opens the live page (/live.html) in headless Chromium, submits the
+// real-geometry BARTENDER with `kaboum submit --watch --json`, and checks that the page
+// received every executed step's running and succeeded events in the order the CLI saw them
+// (its own DDS watch: an independent reader) and shows the daemon's verified outcome; then
+// restarts kaboumd on the same port and checks that the page reconnects and shows the
+// request again from a fresh snapshot. Writes screenshots to --out.
+// Usage: node live_test.mjs --kaboum BIN --kaboumd BIN --exec BIN --root SOURCE_DIR --out DIR
+// Exit 0 pass, 1 fail, 77 skipped (no Chromium, no WebSocket in this node).
+import { spawn, spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import os from 'node:os';
+import path from 'node:path';
+import { check, deadline, elapsed, finish, launchChromium, needBrowser, parseArgs, sleep, track, waitLine } from './browser.mjs';
+
+const args = parseArgs();
+const root = args.root, out = args.out || 'view_artefacts';
+const chromium = needBrowser();
+if (!args.kaboum || !args.kaboumd || !args.exec || !root) {
+  console.error('usage: --kaboum BIN --kaboumd BIN --exec BIN --root SOURCE_DIR --out DIR');
+  process.exit(1);
+}
+fs.mkdirSync(out, { recursive: true });
+const timer = deadline(120);
+
+// A private loopback DDS domain and discovery tag, a free TCP port, a state folder.
+const env = { ...process.env, KABOUM_DDS_DOMAIN: String(150 + (process.pid % 70)),
+              KABOUM_DDS_TAG: 'kaboum-live-test-' + process.pid, KABOUM_DDS_XML: '' };
+const port = await new Promise((resolve) => {
+  const s = net.createServer().listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => resolve(p)); });
+});
+const work = fs.mkdtempSync(path.join(os.tmpdir(), 'kaboum-live-'));
+process.on('exit', () => { try { fs.rmSync(work, { recursive: true, force: true }); } catch (e) { /* busy */ } });
+const daemonArgs = ['--state-dir', path.join(work, 'state'), '--scene-root', path.join(root, 'scenarios'),
+                    '--http', '127.0.0.1:' + port];
+async function startDaemon() {
+  const d = track(spawn(args.kaboumd, daemonArgs, { env, stdio: ['ignore', 'pipe', 'inherit'] }));
+  await waitLine(d.stdout, /live view at (http:\/\/\S+)/, 30000, 'kaboumd live view URL');
+  return d;
+}
+let daemon = await startDaemon();
+console.log(elapsed() + 'kaboumd --http 127.0.0.1:' + port);
+track(spawn(args.exec, ['--time-scale', '40', '--hidden-world',
+                                            path.join(root, 'data/demo/bartender_tamp.hidden.json')],
+            { env, stdio: ['ignore', 'ignore', 'inherit'] }));
+
+const page = await launchChromium(chromium, out);
+const { send, evaluate } = page;
+const summary = () => evaluate('window.kaboumLive.summary()');
+async function until(what, ok, ms) {
+  const end = Date.now() + ms;
+  let s = null;
+  while (Date.now() < end) {
+    s = await summary().catch(() => null);
+    if (s && ok(s)) return s;
+    await sleep(100);
+  }
+  check(false, what + ' (timed out: ' + JSON.stringify(s).slice(0, 400) + ')');
+  return s;
+}
+await send('Page.navigate', { url: `http://127.0.0.1:${port}/live.html` });
+await until('the page connects', (s) => s.connected && s.snapshots === 1, 20000);
+check(true, 'the page connected to the live feed');
+
+// --- one executed request --------------------------------------------------------------------
+const bartender = path.join(root, 'scenarios', 'bartender');
+const submit = spawnSync(args.kaboum, ['submit', path.join(bartender, 'domain.kab'), path.join(bartender, 'problem.kab'),
+                                                     path.join(bartender, 'scene.json'), '--tamp-dir', 'bartender', '--watch', '--json'],
+                         { env, encoding: 'utf8', timeout: 90000 });
+let watched = null;
+try { watched = JSON.parse(submit.stdout); } catch (e) { /* checked below */ }
+check(submit.status === 0 && watched && watched.state === 'succeeded',
+      `kaboum submit --watch: ${watched ? watched.state + ' (' + watched.message + ')' : 'no JSON: ' + submit.stderr}`);
+const id = watched.client_id + '/' + watched.request_id;
+// The CLI's executed steps in order (without progress updates and the end marker).
+const cliSteps = watched.steps.filter((s) => s.node !== '__end__').map((s) => s.node + ' ' + s.state);
+const final = await until('the page shows the request\'s verdict and its end step',
+                          (s) => s.requests.some((r) => r.client_id + '/' + r.request_id === id && r.status &&
+                                                 r.status.state === 'succeeded' && r.steps.some((x) => x.node_id === '__end__')), 20000);
+const received = final.requests.find((r) => r.client_id + '/' + r.request_id === id);
+const pageSteps = received.steps.filter((s) => s.node_id !== '__end__' && !(s.state === 'running' && s.progress > 0))
+                                .map((s) => s.node_id + ' ' + s.state);
+const nodes = [...new Set(cliSteps.map((s) => s.split(' ')[0]))];
+// A step that runs and ends at once (sensing) may reach any reader as succeeded only: the
+// status topic keeps the last value per step (protocol/topics.h), so the CLI sees the same.
+const ran = nodes.filter((n) => pageSteps.includes(n + ' running'));
+check(nodes.length > 0 && nodes.every((n) => pageSteps.includes(n + ' succeeded')) &&
+      ran.every((n) => pageSteps.indexOf(n + ' running') < pageSteps.indexOf(n + ' succeeded')),
+      `every one of the ${nodes.length} executed steps reached the page as succeeded, ${ran.length} of them ` +
+      `after their running event (${pageSteps.join(', ')})`);
+// The steps in the order they finished, as the page and the CLI saw them; and the page's
+// events never go back to an earlier step.
+const finished = (list) => list.filter((s) => s.endsWith(' succeeded')).map((s) => s.split(' ')[0]);
+const order = finished(pageSteps);
+const rank = pageSteps.map((s) => order.indexOf(s.split(' ')[0]));
+check(JSON.stringify(order) === JSON.stringify(finished(cliSteps)) && rank.every((r, i) => i === 0 || r >= rank[i - 1]),
+      `the page's steps finished in the order the CLI saw (${order.join(' ')}), its ${pageSteps.length} events in execution order`);
+await evaluate(`window.kaboumLive.select(${JSON.stringify(id)})`);
+const shown = await summary();
+check(shown.outcome === 'succeeded: goal verified', `the page shows the verified outcome ("${shown.outcome}")`);
+await page.screenshot('live.png');
+
+// --- kaboumd restarts ------------------------------------------------------------------------
+daemon.kill('SIGTERM');
+await new Promise((r) => daemon.once('exit', r));
+await until('the page notices the daemon is gone', (s) => !s.connected, 10000);
+check(true, 'the page noticed that kaboumd stopped');
+daemon = await startDaemon();
+const again = await until('the page reconnects with a fresh snapshot', (s) => s.connected && s.connections >= 2 && s.snapshots >= 2, 20000);
+check(again.connected && again.snapshots >= 2, `after the restart the page reconnected (${again.connections} connections, ${again.snapshots} snapshots)`);
+const back = await until('the restarted daemon\'s snapshot holds the request\'s executed steps',
+                         (s) => s.requests.some((r) => r.client_id + '/' + r.request_id === id &&
+                                                r.steps.some((x) => x.node_id === '__end__')), 10000);
+check(!!back, 'the request and its executed steps are on the page again');
+await page.screenshot('live_reconnected.png');
+
+clearTimeout(timer);
+finish(page);
