@@ -1,21 +1,18 @@
-// kaboumd: the KABouM planning daemon (see server/include/kaboum/server/daemon.h).
-// Signals: SIGTERM/SIGINT stop (requests in flight stay journaled and resume on restart);
-// SIGHUP re-reads the configuration (file + the same flags), validates it and applies the
-// live part (limits, queue, time limits, retention, log level); a bad file is rejected with a
-// log line and the running configuration stays.
+// kaboumd: the KABouM planning daemon (see server/include/kaboum/server/daemon.h): parses the
+// command line and runs server::RunDaemon (run_daemon.h). Signals: SIGTERM/SIGINT stop
+// (requests in flight stay journaled and resume on restart); SIGHUP re-reads the
+// configuration (file + the same flags), validates it and applies the live part (limits,
+// queue, time limits, retention, log level); a bad file is rejected with a log line and the
+// running configuration stays.
 #include <malloc.h>
 
+#include <CLI/CLI.hpp>
 #include <csignal>
 #include <iostream>
-#include <thread>
-
-#include <CLI/CLI.hpp>
 
 #include "kaboum/common/exit_code.h"
 #include "kaboum/protocol/dds_options.h"
-#include "kaboum/server/daemon.h"
-#include "kaboum/server/knowledge_backend.h"
-#include "kaboum/server/systemd_notify.h"
+#include "kaboum/server/run_daemon.h"
 #include "kaboum/view/live_feed.h"
 
 namespace {
@@ -37,8 +34,10 @@ int main(int argc, char** argv) {
   app.add_option("--state-dir", f.state_dir, "journal folder (empty: nothing survives a restart)");
   app.add_option("--cache-dir", f.cache_dir, "scene and extern* caches (default: the state dir)");
   app.add_option("--scene-root", f.scene_roots,
-                 "folder TAMP scenes may read robot files from (repeatable; the first is the base of a scene's dir)");
-  app.add_option("--max-memory-scenes", f.max_memory_scenes, "preprocessed scenes kept in memory (LRU)");
+                 "folder TAMP scenes may read robot files from (repeatable; the first is the base "
+                 "of a scene's dir)");
+  app.add_option("--max-memory-scenes", f.max_memory_scenes,
+                 "preprocessed scenes kept in memory (LRU)");
   app.add_option("--journal-compact-bytes", f.journal_compact_bytes,
                  "compact the journal while running beyond this size (and 2x its pending records)");
   app.add_option("--workers", f.workers, "planning worker threads");
@@ -47,8 +46,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-payload-bytes", f.max_payload_bytes, "largest PlanRequest");
   app.add_option("--max-scene-bytes", f.max_scene_bytes, "largest scene (inline or uploaded)");
   app.add_option("--max-memory-bytes", f.max_memory_bytes, "planner state memory per request");
-  app.add_option("--default-time-limit", f.default_time_limit_s, "seconds when a request gives none");
-  app.add_option("--max-time-limit", f.max_time_limit_s, "upper bound on a request's time limit (s)");
+  app.add_option("--default-time-limit", f.default_time_limit_s,
+                 "seconds when a request gives none");
+  app.add_option("--max-time-limit", f.max_time_limit_s,
+                 "upper bound on a request's time limit (s)");
   app.add_option("--executor-lost-timeout", f.executor_lost_timeout_s,
                  "seconds an executing request waits for a lost executor before it fails");
   app.add_option("--log-level", f.log_level, "trace|debug|info|warn|error|off");
@@ -63,50 +64,25 @@ int main(int argc, char** argv) {
   }
   try {
     kaboum::ThrowIfInternalErrorTestHook();
-    const kaboum::server::ServerConfig config = kaboum::server::BuildServerConfig(f);
-    const auto caches = config.cache_dir.empty() ? config.state_dir : config.cache_dir;
-    auto backend = std::make_unique<kaboum::server::KnowledgeBackend>(
-        caches.empty() ? std::filesystem::path{} : caches / "externs");
-    kaboum::server::Daemon daemon(config, std::move(backend));
+    kaboum::server::DaemonControl control;
+    control.stop = &g_stop;
+    control.reload = &g_hup;
     // The live view: a DDS client of the daemon's status topics (view/live_feed.h).
     std::unique_ptr<kaboum::view::LiveFeed> live;
-    if (!config.http.empty()) {
-      kaboum::view::LiveFeedOptions lo;
-      kaboum::view::ParseHttpAddress(config.http, &lo.http);
-      lo.http.allow_remote = config.http_allow_remote;
-      lo.dds = config.dds;
-      live = std::make_unique<kaboum::view::LiveFeed>(std::move(lo));
-      std::cout << "kaboumd: live view at http://" << config.http << "/live.html" << std::endl;
-    }
-    std::signal(SIGTERM, OnSignal);
-    std::signal(SIGINT, OnSignal);
-    std::signal(SIGHUP, OnHup);
-    std::atomic<bool> done{false};
-    // systemd: READY once serving, WATCHDOG at half the unit's period, RELOADING on SIGHUP.
-    std::thread notify([&] {
-      using kaboum::server::SystemdNotifier;
-      if (!daemon.WaitReady(std::chrono::seconds(60))) return;
-      SystemdNotifier::Ready("serving");
-      const auto period = SystemdNotifier::watchdog_interval();
-      auto next = std::chrono::steady_clock::now();
-      while (!done) {
-        if (g_hup.exchange(false)) {
-          SystemdNotifier::Reloading();
-          const auto r = daemon.Reload([&] { return kaboum::server::BuildServerConfig(f); });
-          SystemdNotifier::Ready(r.applied ? "serving (configuration reloaded)"
-                                           : "serving (configuration reload rejected)");
-        }
-        if (period && std::chrono::steady_clock::now() >= next) {
-          SystemdNotifier::Watchdog();
-          next = std::chrono::steady_clock::now() + *period / 2;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    control.on_started = [&live](const kaboum::server::ServerConfig& config) {
+      if (!config.http.empty()) {
+        kaboum::view::LiveFeedOptions lo;
+        kaboum::view::ParseHttpAddress(config.http, &lo.http);
+        lo.http.allow_remote = config.http_allow_remote;
+        lo.dds = config.dds;
+        live = std::make_unique<kaboum::view::LiveFeed>(std::move(lo));
+        std::cout << "kaboumd: live view at http://" << config.http << "/live.html" << std::endl;
       }
-    });
-    daemon.Run(g_stop);
-    done = true;
-    kaboum::server::SystemdNotifier::Stopping("stopped");
-    notify.join();
+      std::signal(SIGTERM, OnSignal);
+      std::signal(SIGINT, OnSignal);
+      std::signal(SIGHUP, OnHup);
+    };
+    kaboum::server::RunDaemon(f, control);
     return kaboum::ToInt(kaboum::ExitCode::kSuccess);
   } catch (const std::exception& e) {
     std::cerr << "kaboumd: error: " << e.what() << "\n";

@@ -25,15 +25,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   config.default_time_limit_s = 0.2;
   config.max_time_limit_s = 0.2;
   const server::RequestCheck check = server::CheckPlanRequest(request, config);
-  if (!check.ok) {
-    fuzz::Require(!check.reason.empty() && !check.message.empty());
+  if (!check) {
+    fuzz::Require(!check.error().kind.empty() && !check.error().message.empty());
     return 0;
   }
   server::PlanJob job;
   job.domain = request.domain;
   job.problem = request.problem;
-  job.options = check.options;
-  job.options.time_limit_s = check.time_limit_s;
+  job.options = check->options;
+  job.options.time_limit_s = check->time_limit_s;
   if (job.options.max_expansions == 0 || job.options.max_expansions > 200) {
     job.options.max_expansions = 200;
   }

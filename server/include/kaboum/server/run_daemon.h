@@ -1,0 +1,35 @@
+#pragma once
+/// @file
+/// kaboumd's body, apart from its command line and signal handlers: the configuration
+/// from the flags (file, then flags), the knowledge backend with its extern cache, the
+/// Daemon serving until `stop`, the systemd notifications (READY once serving, WATCHDOG at
+/// half the unit's period, RELOADING / READY around a reload, STOPPING at the end) and the
+/// configuration reload whenever `reload` is set (SIGHUP): the file and the same flags are
+/// read again and the live part applied (Daemon::Reload; a bad file is logged and the
+/// running configuration stays).
+
+#include <atomic>
+#include <functional>
+
+#include "kaboum/server/config.h"
+
+namespace kaboum::server {
+
+/// What drives RunDaemon from outside (kaboumd's signal handlers set both flags).
+struct DaemonControl {
+  /// Serving ends once this is true (SIGTERM, SIGINT).
+  const std::atomic<bool>* stop = nullptr;
+  /// Set to reload the configuration (SIGHUP); RunDaemon clears it when it reloads.
+  std::atomic<bool>* reload = nullptr;
+  /// Called with the configuration once the daemon has joined DDS and opened its state,
+  /// before it serves (kaboumd starts its live view and installs its signal handlers
+  /// there, so a signal before that kills it).
+  std::function<void(const ServerConfig&)> on_started;
+};
+
+/// Runs kaboumd until `*control.stop`. Requests in flight stay journaled and resume on the
+/// next start. Throws what BuildServerConfig and the Daemon's constructor throw (a bad
+/// configuration, an unwritable state folder, DDS that cannot start).
+void RunDaemon(const ServerFlags& flags, const DaemonControl& control);
+
+}  // namespace kaboum::server
