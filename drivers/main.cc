@@ -1,20 +1,16 @@
-// kaboum-exec: the executor process (see drivers/include/kaboum/drivers/executor_service.h).
+// kaboum-exec: the executor process (see drivers/include/kaboum/drivers/executor_service.h):
+// parses the command line, adds the systemd notifications and runs drivers::RunExecutor.
 // Signals: SIGTERM/SIGINT stop the robot safely and exit.
 #include <malloc.h>
+#include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
 
+#include <CLI/CLI.hpp>
 #include <csignal>
-#include <cstdlib>
-#include <filesystem>
 #include <iostream>
 
-#include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
-
-#include "kaboum/common/error.h"
 #include "kaboum/common/exit_code.h"
 #include "kaboum/drivers/executor_service.h"
-#include "kaboum/protocol/dds.h"
 #include "kaboum/protocol/dds_options.h"
 
 namespace {
@@ -31,14 +27,16 @@ int main(int argc, char** argv) {
   // not a concern.
   ::mallopt(M_ARENA_MAX, 1);
   CLI::App app{"kaboum-exec: follows KABouM plan trees on the robot drivers"};
-  std::string config, hidden, level = "info", state_dir;
-  kaboum::protocol::DdsFlags dds;
-  double time_scale = -1.0;
-  app.add_option("-c,--config", config, "JSON configuration (deploy/config/kaboum-exec.json)");
-  app.add_option("--hidden-world", hidden, "hidden-world JSON answering sensing (simulation)");
-  app.add_option("--time-scale", time_scale, "simulated seconds per second (0 = instant)");
-  app.add_option("--state-dir", state_dir, "folder of the execution journal (executions.jsonl)");
-  kaboum::protocol::AddDdsOptions(app, dds);
+  kaboum::drivers::ExecutorFlags flags;
+  std::string level = "info";
+  app.add_option("-c,--config", flags.config_path,
+                 "JSON configuration (deploy/config/kaboum-exec.json)");
+  app.add_option("--hidden-world", flags.hidden_world,
+                 "hidden-world JSON answering sensing (simulation)");
+  app.add_option("--time-scale", flags.time_scale, "simulated seconds per second (0 = instant)");
+  app.add_option("--state-dir", flags.state_dir,
+                 "folder of the execution journal (executions.jsonl)");
+  kaboum::protocol::AddDdsOptions(app, flags.dds);
   app.add_option("--log-level", level, "trace|debug|info|warn|error");
   try {
     app.parse(argc, argv);
@@ -49,16 +47,7 @@ int main(int argc, char** argv) {
     kaboum::ThrowIfInternalErrorTestHook();
     spdlog::set_default_logger(spdlog::default_logger()->clone("kaboum-exec"));
     spdlog::set_level(spdlog::level::from_str(level));
-    kaboum::drivers::ExecutorOptions options;
-    options.dds = kaboum::protocol::DefaultDdsConfig(kaboum::protocol::DdsRole::kService);
-    if (!config.empty()) options = kaboum::drivers::LoadExecutorOptions(config, options);
-    if (!hidden.empty()) options.hidden_world = kaboum::drivers::LoadHiddenWorld(hidden);
-    if (time_scale >= 0.0) options.simulation.time_scale = time_scale;
-    dds.ApplyTo(options.dds, kaboum::protocol::DdsRole::kService);
-    if (!state_dir.empty()) {
-      std::filesystem::create_directories(state_dir);
-      options.state_dir = state_dir;
-    }
+    kaboum::drivers::ExecutorOptions options = kaboum::drivers::BuildExecutorOptions(flags);
     // systemd (Type=notify, WatchdogSec=): no-ops when not started by systemd.
     std::uint64_t watchdog_usec = 0;
     const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;

@@ -3,6 +3,7 @@
 #include <malloc.h>
 
 #include <deque>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -10,6 +11,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
 #include "kaboum/drivers/plan_follower.h"
 #include "kaboum/protocol/dds.h"
@@ -369,10 +371,15 @@ class Service {
     ++stats_.requests_run;
     AppendJournal({{"op", "started"}, {"client_id", key.first}, {"request_id", key.second}});
     spdlog::info("request {}/{}: executing", key.first, key.second);
-    std::unique_ptr<SimulatedDriver> driver;
+    std::unique_ptr<Driver> driver;
     try {
-      driver = std::make_unique<SimulatedDriver>(run.context.value("world", json::object()),
-                                                 options_.hidden_world, options_.simulation);
+      const json world = run.context.value("world", json::object());
+      if (options_.make_driver) {
+        driver = options_.make_driver(world, options_);
+        KABOUM_DEMAND(driver != nullptr);
+      } else {
+        driver = std::make_unique<SimulatedDriver>(world, options_.hidden_world, options_.simulation);
+      }
     } catch (const Error& e) {
       Finish(key, false, std::string("bad execution context: ") + e.what(), json::object());
       finished_.insert(key);
@@ -494,6 +501,20 @@ ExecutionJournal ReadExecutionJournal(const std::string& path) {
 }
 
 json LoadHiddenWorld(const std::string& path) { return ReadJsonFile(path, "hidden world"); }
+
+ExecutorOptions BuildExecutorOptions(const ExecutorFlags& flags) {
+  ExecutorOptions options;
+  options.dds = protocol::DefaultDdsConfig(protocol::DdsRole::kService);
+  if (!flags.config_path.empty()) options = LoadExecutorOptions(flags.config_path, options);
+  if (!flags.hidden_world.empty()) options.hidden_world = LoadHiddenWorld(flags.hidden_world);
+  if (flags.time_scale >= 0.0) options.simulation.time_scale = flags.time_scale;
+  flags.dds.ApplyTo(options.dds, protocol::DdsRole::kService);
+  if (!flags.state_dir.empty()) {
+    std::filesystem::create_directories(flags.state_dir);
+    options.state_dir = flags.state_dir;
+  }
+  return options;
+}
 
 ExecutorOptions LoadExecutorOptions(const std::string& path, ExecutorOptions o) {
   const json j = ReadJsonFile(path, "executor configuration");

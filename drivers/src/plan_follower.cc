@@ -66,7 +66,7 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
     report(r);
     return message;
   };
-  if (auto begin = driver_.BeginStep(r.label); !begin.ok) return fail(begin.message);
+  if (auto begin = driver_.BeginStep(r.label); !begin) return fail(begin.error().message);
   const std::string action = step.value("action", "");
   const json args = step.value("args", json::array());
   json templates = actions_.contains(action) ? actions_[action] : json::object();
@@ -147,9 +147,9 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
         }
       };
       auto res = driver_.ExecuteTrajectory(robot, traj, target, progress, should_stop);
-      if (!res.ok) {
+      if (!res) {
         if (should_stop && should_stop()) *stopped = true;
-        return fail(res.message);
+        return fail(res.error().message);
       }
     }
     if (const std::string grip = field("grip"); !grip.empty()) {
@@ -157,7 +157,7 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
         return fail("template of '" + action + "': grip is '" + grip + "', expected open/close");
       }
       auto res = driver_.Gripper(robot, grip == "close", field("object"));
-      if (!res.ok) return fail(res.message);
+      if (!res) return fail(res.error().message);
     }
     if (const std::string parent = field("assemble_into"); !parent.empty()) {
       if (field("grip") != "open") return fail("part of '" + action + "' assembles into " + parent + " but does not open the gripper");
@@ -168,16 +168,16 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
         return fail("part 'assembled_offset' of '" + action + "' is not [x, y, z]: " + e.what());
       }
       auto res = driver_.Assemble(field("object"), parent, offset);
-      if (!res.ok) return fail(res.message);
+      if (!res) return fail(res.error().message);
     }
   }
   if (sensing) {
     if (literal.empty()) literal = step.value("sensed", "");
     if (literal.empty()) return fail("sensing step '" + r.label + "' names nothing to sense");
     const SenseResult s = driver_.Sense(literal);
-    if (!s.ok) return fail(s.message);
-    *sensed = s.value;
-    r.message = literal + " = " + (s.value ? "true" : "false") + " (" + s.message + ")";
+    if (!s) return fail(s.error().message);
+    *sensed = s->value;
+    r.message = literal + " = " + (s->value ? "true" : "false") + " (" + s->message + ")";
   }
   r.state = protocol::StepState::kSucceeded;
   r.progress = 1.0;

@@ -132,14 +132,14 @@ SimulatedDriver::Robot& SimulatedDriver::RobotOrThrow(const std::string& name) {
 DriverResult SimulatedDriver::Start() {
   std::lock_guard lock(mutex_);
   started_ = true;
-  return DriverResult::Ok();
+  return Done{};
 }
 
 DriverResult SimulatedDriver::BeginStep(const std::string& label) {
-  if (fail_.count(label)) return DriverResult::Fail("hidden world: step " + label + " fails");
+  if (fail_.count(label)) return DriverFailure("hidden world: step " + label + " fails");
   std::lock_guard lock(mutex_);
-  if (fail_once_.erase(label)) return DriverResult::Fail("hidden world: step " + label + " fails (once)");
-  return DriverResult::Ok();
+  if (fail_once_.erase(label)) return DriverFailure("hidden world: step " + label + " fails (once)");
+  return Done{};
 }
 
 void SimulatedDriver::Stop() {
@@ -189,10 +189,10 @@ DriverResult SimulatedDriver::ExecuteTrajectory(const std::string& robot_name,
   std::string held;
   {
     std::lock_guard lock(mutex_);
-    if (!started_) return DriverResult::Fail("simulated driver not started");
+    if (!started_) return DriverFailure("simulated driver not started");
     Robot& robot = RobotOrThrow(robot_name);
     if (trajectory.num_joints() != robot.joints.size()) {
-      return DriverResult::Fail("trajectory has " + std::to_string(trajectory.num_joints()) +
+      return DriverFailure("trajectory has " + std::to_string(trajectory.num_joints()) +
                                 " joints, robot '" + robot_name + "' has " +
                                 std::to_string(robot.joints.size()));
     }
@@ -201,7 +201,7 @@ DriverResult SimulatedDriver::ExecuteTrajectory(const std::string& robot_name,
     to = from;
     if (!target.empty()) {
       auto l = locations_.find(target);
-      if (l == locations_.end()) return DriverResult::Fail("unknown location '" + target + "'");
+      if (l == locations_.end()) return DriverFailure("unknown location '" + target + "'");
       to = l->second;
     }
   }
@@ -211,7 +211,7 @@ DriverResult SimulatedDriver::ExecuteTrajectory(const std::string& robot_name,
   for (double t = 0.0;; t = std::min(total, t + dt)) {
     if (should_stop && should_stop()) {
       Stop();
-      return DriverResult::Fail("motion stopped at t = " + std::to_string(t) + " s");
+      return DriverFailure("motion stopped at t = " + std::to_string(t) + " s");
     }
     {
       std::lock_guard lock(mutex_);
@@ -239,86 +239,86 @@ DriverResult SimulatedDriver::ExecuteTrajectory(const std::string& robot_name,
     objects_[held].location.clear();
     MoveAssembledParts(held, &kNowhere);
   }
-  return DriverResult::Ok();
+  return Done{};
 }
 
 DriverResult SimulatedDriver::Gripper(const std::string& robot_name, bool close,
                                       const std::string& object) {
   std::lock_guard lock(mutex_);
-  if (!started_) return DriverResult::Fail("simulated driver not started");
+  if (!started_) return DriverFailure("simulated driver not started");
   Robot& robot = RobotOrThrow(robot_name);
   auto o = objects_.find(object);
-  if (o == objects_.end()) return DriverResult::Fail("unknown object '" + object + "'");
+  if (o == objects_.end()) return DriverFailure("unknown object '" + object + "'");
   if (close) {
     if (!robot.holding.empty()) {
-      return DriverResult::Fail(robot_name + " already holds " + robot.holding);
+      return DriverFailure(robot_name + " already holds " + robot.holding);
     }
     if (!o->second.held_by.empty()) {
       // A handover: the other robot lets go where this one grips.
       auto giver = robots_.find(o->second.held_by);
       if (giver == robots_.end() || giver->second.at != robot.at || robot.at.empty()) {
-        return DriverResult::Fail(object + " is held by " + o->second.held_by);
+        return DriverFailure(object + " is held by " + o->second.held_by);
       }
       giver->second.holding.clear();
       robot.holding = object;
       o->second.held_by = robot_name;
-      return DriverResult::Ok();
+      return Done{};
     }
     if (!o->second.assembled_into.empty()) {
-      return DriverResult::Fail(object + " is assembled into " + o->second.assembled_into);
+      return DriverFailure(object + " is assembled into " + o->second.assembled_into);
     }
     if (o->second.location != robot.at) {
-      return DriverResult::Fail(robot_name + " is at '" + robot.at + "' but " + object +
+      return DriverFailure(robot_name + " is at '" + robot.at + "' but " + object +
                                 " is at '" + o->second.location + "'");
     }
     if (slip_.count(object)) {  // the gripper closes, the object slips out and stays
       robot.slipped = object;
-      return DriverResult::Ok();
+      return Done{};
     }
     robot.holding = object;
     o->second.held_by = robot_name;
-    return DriverResult::Ok();
+    return Done{};
   }
   if (robot.holding.empty() && robot.slipped == object) {  // it slipped out when gripped
     robot.slipped.clear();
-    return DriverResult::Ok();
+    return Done{};
   }
   if (robot.holding != object) {
-    return DriverResult::Fail(robot_name + " does not hold " + object);
+    return DriverFailure(robot_name + " does not hold " + object);
   }
   robot.holding.clear();
   o->second.held_by.clear();
   o->second.location = robot.at;
   if (auto l = locations_.find(robot.at); l != locations_.end()) o->second.position = l->second;
   MoveAssembledParts(object, nullptr);
-  return DriverResult::Ok();
+  return Done{};
 }
 
 DriverResult SimulatedDriver::Assemble(const std::string& object, const std::string& parent,
                                        const std::array<double, 3>& p_PO_W) {
   std::lock_guard lock(mutex_);
   auto o = objects_.find(object);
-  if (o == objects_.end()) return DriverResult::Fail("cannot assemble unknown object '" + object + "'");
+  if (o == objects_.end()) return DriverFailure("cannot assemble unknown object '" + object + "'");
   if (!objects_.count(parent)) {
-    return DriverResult::Fail("cannot assemble " + object + " into unknown object '" + parent + "'");
+    return DriverFailure("cannot assemble " + object + " into unknown object '" + parent + "'");
   }
   if (!o->second.held_by.empty()) {
-    return DriverResult::Fail("cannot assemble " + object + ": " + o->second.held_by + " holds it");
+    return DriverFailure("cannot assemble " + object + ": " + o->second.held_by + " holds it");
   }
   if (!o->second.assembled_into.empty()) {
-    return DriverResult::Fail(object + " is already assembled into " + o->second.assembled_into);
+    return DriverFailure(object + " is already assembled into " + o->second.assembled_into);
   }
   // The parent must not be the object or one of its parts (a cycle would never move).
   for (std::string p = parent; !p.empty(); p = objects_.at(p).assembled_into) {
-    if (p == object) return DriverResult::Fail("cannot assemble " + object + " into its own part " + parent);
+    if (p == object) return DriverFailure("cannot assemble " + object + " into its own part " + parent);
   }
   for (double v : p_PO_W) {
-    if (!std::isfinite(v)) return DriverResult::Fail("assembly offset of " + object + " is not finite");
+    if (!std::isfinite(v)) return DriverFailure("assembly offset of " + object + " is not finite");
   }
   o->second.assembled_into = parent;
   o->second.offset = p_PO_W;
   MoveAssembledParts(parent, nullptr);
-  return DriverResult::Ok();
+  return Done{};
 }
 
 void SimulatedDriver::MoveAssembledParts(const std::string& name, const std::string* location) {
@@ -336,9 +336,9 @@ SenseResult SimulatedDriver::Sense(const std::string& literal) {
   std::lock_guard lock(mutex_);
   if (facts_.contains(literal)) {
     if (!facts_[literal].is_boolean()) {
-      return {false, false, "hidden fact " + literal + " is not a boolean"};
+      return DriverFailure("hidden fact " + literal + " is not a boolean");
     }
-    return {true, facts_[literal].get<bool>(), "hidden world: " + literal};
+    return Sensed{facts_[literal].get<bool>(), "hidden world: " + literal};
   }
   const auto open = literal.find('(');
   const auto close = literal.rfind(')');
@@ -347,15 +347,15 @@ SenseResult SimulatedDriver::Sense(const std::string& literal) {
     const std::string arg = literal.substr(open + 1, close - open - 1);
     if (sensors_.contains(pred) && sensors_[pred].contains("weight_above")) {
       if (!weights_.contains(arg) || !weights_[arg].is_number()) {
-        return {false, false, "hidden world has no weight for '" + arg + "'"};
+        return DriverFailure("hidden world has no weight for '" + arg + "'");
       }
       const double w = weights_[arg].get<double>();
       const double limit = sensors_[pred]["weight_above"].get<double>();
-      return {true, w > limit,
-              "weight " + std::to_string(w) + " kg vs " + std::to_string(limit) + " kg"};
+      return Sensed{w > limit,
+                    "weight " + std::to_string(w) + " kg vs " + std::to_string(limit) + " kg"};
     }
   }
-  return {false, false, "no hidden answer for " + literal};
+  return DriverFailure("no hidden answer for " + literal);
 }
 
 json SimulatedDriver::WorldJson() const {

@@ -82,19 +82,19 @@ TEST(QuinticTrajectory, RejectsBadInput) {
 // A grasped object moves with the hand and stays where it is released.
 TEST(SimulatedDriver, GraspedObjectMovesWithTheHand) {
   SimulatedDriver sim(World(), Hidden(), {0.0, 100.0});
-  ASSERT_TRUE(sim.Start().ok);
+  ASSERT_TRUE(sim.Start().has_value());
   const auto limits = sim.Limits("left");
   auto go = [&](const std::string& loc) {
     const auto traj = QuinticTrajectory::Plan({sim.ReadState().joints["left"], *sim.ConfigAt("left", loc)}, limits);
     return sim.ExecuteTrajectory("left", traj, loc, nullptr, nullptr);
   };
-  EXPECT_FALSE(sim.Gripper("left", true, "b0").ok);  // not at loc0 yet
-  ASSERT_TRUE(go("loc0").ok);
+  EXPECT_FALSE(sim.Gripper("left", true, "b0").has_value());  // not at loc0 yet
+  ASSERT_TRUE(go("loc0").has_value());
   EXPECT_EQ(sim.ReadState().joints["left"], (std::vector<double>{0.5, 0.2}));
-  ASSERT_TRUE(sim.Gripper("left", true, "b0").ok);
-  ASSERT_TRUE(go("dw").ok);
+  ASSERT_TRUE(sim.Gripper("left", true, "b0").has_value());
+  ASSERT_TRUE(go("dw").has_value());
   EXPECT_NEAR(sim.ReadState().objects["b0"][1], 1.0, 1e-9);
-  ASSERT_TRUE(sim.Gripper("left", false, "b0").ok);
+  ASSERT_TRUE(sim.Gripper("left", false, "b0").has_value());
   const json world = sim.WorldJson();
   EXPECT_EQ(world["regions"]["dishwasher"], json::array({"b0"}));
   EXPECT_EQ(world["objects"]["b0"]["location"], "dw");
@@ -106,16 +106,16 @@ TEST(SimulatedDriver, SlippingObjectStaysWhereItLay) {
   json hidden = Hidden();
   hidden["slip"] = {"b0"};
   SimulatedDriver sim(World(), hidden, {0.0, 100.0});
-  ASSERT_TRUE(sim.Start().ok);
+  ASSERT_TRUE(sim.Start().has_value());
   const auto limits = sim.Limits("left");
   auto go = [&](const std::string& loc) {
     const auto traj = QuinticTrajectory::Plan({sim.ReadState().joints["left"], *sim.ConfigAt("left", loc)}, limits);
     return sim.ExecuteTrajectory("left", traj, loc, nullptr, nullptr);
   };
-  ASSERT_TRUE(go("loc0").ok);
-  ASSERT_TRUE(sim.Gripper("left", true, "b0").ok);
-  ASSERT_TRUE(go("dw").ok);
-  ASSERT_TRUE(sim.Gripper("left", false, "b0").ok);
+  ASSERT_TRUE(go("loc0").has_value());
+  ASSERT_TRUE(sim.Gripper("left", true, "b0").has_value());
+  ASSERT_TRUE(go("dw").has_value());
+  ASSERT_TRUE(sim.Gripper("left", false, "b0").has_value());
   const json world = sim.WorldJson();
   EXPECT_EQ(world["objects"]["b0"]["location"], "loc0");
   EXPECT_EQ(world["regions"]["dishwasher"], json::array());
@@ -126,9 +126,9 @@ TEST(SimulatedDriver, SlippingObjectStaysWhereItLay) {
 // Sensing answers come from the hidden world: direct facts and weight thresholds.
 TEST(SimulatedDriver, SensesFromTheHiddenWorld) {
   SimulatedDriver sim(World(), Hidden(), {0.0, 100.0});
-  EXPECT_TRUE(sim.Sense("isEmpty(b0)").value);
-  EXPECT_TRUE(sim.Sense("isHeavy(b0)").value);
-  EXPECT_FALSE(sim.Sense("isEmpty(b9)").ok);
+  EXPECT_TRUE(sim.Sense("isEmpty(b0)")->value);
+  EXPECT_TRUE(sim.Sense("isHeavy(b0)")->value);
+  EXPECT_FALSE(sim.Sense("isEmpty(b9)").has_value());
 }
 
 // A stop request aborts a running motion and the driver reports the failure.
@@ -138,7 +138,7 @@ TEST(SimulatedDriver, StopAbortsMotion) {
   const auto traj = QuinticTrajectory::Plan({{0, 0}, {0.5, 0.2}}, sim.Limits("left"));
   int ticks = 0;
   const auto res = sim.ExecuteTrajectory("left", traj, "loc0", nullptr, [&] { return ++ticks > 3; });
-  EXPECT_FALSE(res.ok);
+  EXPECT_FALSE(res.has_value());
   EXPECT_LT(sim.ReadState().joints["left"][0], 0.5);
 }
 
@@ -326,10 +326,10 @@ TEST(PlanFollower, AssembledPartsMoveWithTheirParent) {
   out = run(json::parse(R"J([{"robot": "left", "path": [[0.5, 0.1]], "move_to": "pipe@tree", "grip": "close", "object": "pipe"}])J"));
   EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
   EXPECT_NE(out.message.find("pipe is assembled into tree"), std::string::npos) << out.message;
-  EXPECT_FALSE(sim.Assemble("tree", "bearing", {0, 0, 0}).ok);  // the tree's own part
-  EXPECT_FALSE(sim.Assemble("tree", "nothing", {0, 0, 0}).ok);
-  EXPECT_FALSE(sim.Assemble("bearing", "tree", {0, 0, 0}).ok);  // already assembled
-  EXPECT_FALSE(sim.Assemble("tree", "pipe", {0, std::nan(""), 0}).ok);
+  EXPECT_FALSE(sim.Assemble("tree", "bearing", {0, 0, 0}).has_value());  // the tree's own part
+  EXPECT_FALSE(sim.Assemble("tree", "nothing", {0, 0, 0}).has_value());
+  EXPECT_FALSE(sim.Assemble("bearing", "tree", {0, 0, 0}).has_value());  // already assembled
+  EXPECT_FALSE(sim.Assemble("tree", "pipe", {0, std::nan(""), 0}).has_value());
   out = run(json::parse(R"J([{"robot": "left", "path": [[0.5, 0.2]], "move_to": "t0", "assemble_into": "pipe", "assembled_offset": [0, 0, 0]}])J"));
   EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
   EXPECT_NE(out.message.find("does not open the gripper"), std::string::npos) << out.message;

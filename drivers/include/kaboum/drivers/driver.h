@@ -11,38 +11,42 @@
 #include <array>
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "kaboum/common/expected.h"
+#include "kaboum/common/failure.h"
 #include "kaboum/drivers/trajectory.h"
 
 namespace kaboum::drivers {
 
 /// The observable state of the robots and (for simulators) the world.
 struct DriverState {
-  std::map<std::string, std::vector<double>> joints;  ///< robot -> joint positions
-  std::map<std::string, std::string> holding;         ///< robot -> held object ("" = none)
+  std::map<std::string, std::vector<double>> joints;     ///< robot -> joint positions
+  std::map<std::string, std::string> holding;            ///< robot -> held object ("" = none)
   std::map<std::string, std::array<double, 3>> objects;  ///< object -> position in W (m)
 };
 
-/// Outcome of a driver command: ok, or a failure with a message (not an exception: a robot
-/// refusing a motion is an expected outcome).
-struct DriverResult {
-  bool ok = true;
-  std::string message;
-  static DriverResult Ok() { return {}; }
-  static DriverResult Fail(std::string m) { return {false, std::move(m)}; }
-};
+/// A driver command that was carried out (the value side of DriverResult).
+struct Done {};
+/// Outcome of a driver command: Done, or a Failure of kind "driver" with a message (not an
+/// exception: a robot refusing a motion is an expected outcome).
+using DriverResult = Expected<Done, Failure>;
+/// The failure side of a DriverResult or SenseResult: `return DriverFailure("...")`.
+inline Unexpected<Failure> DriverFailure(std::string message) {
+  return MakeFailure("driver", std::move(message));
+}
 
-/// Outcome of a sensing query.
-struct SenseResult {
-  bool ok = true;          ///< false: the sensor could not answer (message says why)
-  bool value = false;      ///< the sensed truth value
-  std::string message;     ///< e.g. "weight 0.02 kg <= 0.10 kg"
+/// A sensing query's answer.
+struct Sensed {
+  bool value = false;   ///< the sensed truth value
+  std::string message;  ///< how it was sensed, e.g. "weight 0.02 kg vs 0.10 kg"
 };
+/// Outcome of a sensing query: the answer, or why the sensor could not answer.
+using SenseResult = Expected<Sensed, Failure>;
 
 /// Called during a motion with progress in [0, 1].
 using ProgressFn = std::function<void(double)>;
@@ -56,7 +60,7 @@ class Driver {
   virtual DriverResult Start() = 0;
   /// Announces the plan step about to run ("pickUp(b0,left,loc0)"); a driver may refuse it
   /// (robot in fault, step known to fail in a simulation). Default: accept.
-  virtual DriverResult BeginStep(const std::string& /*label*/) { return DriverResult::Ok(); }
+  virtual DriverResult BeginStep(const std::string& /*label*/) { return Done{}; }
   /// Brings every robot to a safe stop. Idempotent; safe to call from a fault path.
   virtual void Stop() = 0;
   virtual DriverState ReadState() const = 0;
@@ -79,17 +83,23 @@ class Driver {
   /// Names a location at `position` (metres, world frame) for later `target`s (a daemon
   /// part's release or handover pose, plan_follower.h "at"); redefining a name moves it.
   /// Default: ignored (a real cell tracks no symbolic locations).
-  virtual void DefineLocation(const std::string& /*name*/, const std::array<double, 3>& /*position*/) {}
+  virtual void DefineLocation(const std::string& /*name*/,
+                              const std::array<double, 3>& /*position*/) {}
   /// Records that `object`, just released, is assembled into `parent` with its position at
   /// `p_PO_W` from the parent's (metres, world frame): a simulator moves it with `parent`
   /// from then on, transitively (a real cell's parts move by themselves). Default: accepted
   /// and ignored.
   virtual DriverResult Assemble(const std::string& /*object*/, const std::string& /*parent*/,
                                 const std::array<double, 3>& /*p_PO_W*/) {
-    return DriverResult::Ok();
+    return Done{};
   }
   /// Joint limits of `robot` (for trajectory planning). Throws InvalidArgument if unknown.
   virtual JointLimits Limits(const std::string& robot) const = 0;
+  /// The world after a run, as the daemon checks the task's goal in it (the executor's
+  /// "__end__" step): {"objects": {name: {"location", "held_by", ...}}, "robots": {...},
+  /// "regions": {...}} as SimulatedDriver::WorldJson. Default: an empty object (a cell that
+  /// reports no world; the daemon then verifies only goals that need none).
+  virtual nlohmann::json WorldJson() const { return nlohmann::json::object(); }
 };
 
 }  // namespace kaboum::drivers

@@ -1,22 +1,25 @@
 #pragma once
 /// @file
 /// kaboum-exec's DDS service: receives PlanBranch samples from kaboumd, runs each request's
-/// plan on a fresh SimulatedDriver (world from the request's execution context, sensing from
-/// the hidden world), reports ExecutionStatus for every step, sends SensingUpdate after each
-/// sensing step (or "failed" after a failed step) and follows the branch the daemon answers
-/// with. Requests run one at a time in arrival order. It stops the robot when the request is
+/// plan on a fresh driver (ExecutorOptions::make_driver; by default a SimulatedDriver with
+/// the world of the request's execution context and sensing from the hidden world), reports
+/// ExecutionStatus for every step, sends SensingUpdate after each sensing step (or "failed"
+/// after a failed step) and follows the branch the daemon answers with. Requests run one at a time in arrival order. It stops the robot when the request is
 /// cancelled or when the daemon's liveliness is lost.
 
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "kaboum/drivers/driver.h"
 #include "kaboum/drivers/simulated_driver.h"
+#include "kaboum/protocol/dds_options.h"
 #include "kaboum/protocol/topics.h"
 
 namespace kaboum::drivers {
@@ -38,6 +41,12 @@ struct ExecutorOptions {
   std::function<void()> heartbeat;
   /// Called once the DDS endpoints are up (systemd READY).
   std::function<void()> on_ready;
+  /// Makes the driver that runs one request, from the "world" of its execution context
+  /// (the scene's, as the daemon sends it with the root branch) and these options. Empty:
+  /// a SimulatedDriver over `hidden_world` with `simulation`. A kaboum::Error it throws
+  /// fails the request ("bad execution context: ...") and the executor goes on.
+  std::function<std::unique_ptr<Driver>(const nlohmann::json& world, const ExecutorOptions&)>
+      make_driver;
 };
 
 /// Loads an ExecutorOptions JSON file ({"executor_id", "hidden_world" (path),
@@ -46,6 +55,21 @@ struct ExecutorOptions {
 ExecutorOptions LoadExecutorOptions(const std::string& path, ExecutorOptions defaults = {});
 /// Reads a hidden-world JSON file. Throws IoError / ParseError.
 nlohmann::json LoadHiddenWorld(const std::string& path);
+
+/// kaboum-exec's command line (kaboum-exec --help); empty / negative = not given.
+struct ExecutorFlags {
+  std::string config_path;   ///< --config: JSON file over the defaults
+  std::string hidden_world;  ///< --hidden-world: JSON file answering sensing (simulation)
+  double time_scale = -1.0;  ///< --time-scale: simulated seconds per second (0 = instant)
+  std::string state_dir;     ///< --state-dir: folder of executions.jsonl (created)
+  protocol::DdsFlags dds;    ///< --domain, --dds-tag, --dds-xml
+};
+
+/// kaboum-exec's options: the defaults (protocol::DefaultDdsConfig of a service), the
+/// configuration file, then the flags. Creates the state folder. Throws what
+/// LoadExecutorOptions and LoadHiddenWorld throw, std::filesystem::filesystem_error if the
+/// folder cannot be created.
+ExecutorOptions BuildExecutorOptions(const ExecutorFlags& flags);
 
 /// (client id, request id) of one request.
 using RequestKey = std::pair<std::string, std::string>;

@@ -77,7 +77,7 @@ class SimulatedDriver final : public Driver {
   /// The world as JSON: {"objects": {name: {"position": [..], "location": "..",
   /// "held_by": "..", "assembled_into": ".."}}, "robots": {name: {"joints": [..], "at": ".."}},
   /// "regions": {name: [objects whose position is inside, held or not]}}.
-  nlohmann::json WorldJson() const;
+  nlohmann::json WorldJson() const override;
   /// Steps marked to fail (always) in the hidden world.
   const std::set<std::string>& failing_steps() const { return fail_; }
 
