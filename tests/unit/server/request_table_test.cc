@@ -59,7 +59,7 @@ json Tree() {
 
 struct Fixture {
   explicit Fixture(ServerLimits limits = {}, std::filesystem::path journal_path = {})
-      : journal(std::move(journal_path)), table(journal, sink, limits, "test") {}
+      : journal(std::move(journal_path)), table(journal, sink, std::move(limits), "test") {}
   // Accepts, takes from the queue and plans `id`: the entry, in kPlanning.
   std::shared_ptr<RequestEntry> Planning(const std::string& id) {
     EXPECT_EQ(table.Accept(Request(id), Checked(), false), RequestTable::Admission::kQueued);
