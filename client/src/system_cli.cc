@@ -216,6 +216,37 @@ void ProgressPrinter::Summary(const WatchResult& r) {
   out_.flush();
 }
 
+namespace {
+
+// Moves the "trajectories" of every node of a TAMP plan tree (tamp::AttachTrajectories)
+// out of it, in depth-first order, each entry with its node id: one per step and robot
+// that moves, as `kaboum scenario run --json`'s "steps".
+json TakeTrajectories(json& tree) {
+  json out = json::array();
+  std::vector<json*> stack = {&tree};
+  while (!stack.empty()) {
+    json& node = *stack.back();
+    stack.pop_back();
+    if (!node.is_object()) continue;
+    if (node.contains("trajectories") && node["trajectories"].is_array()) {
+      for (json& t : node["trajectories"]) {
+        t["node"] = node.value("id", "");
+        out.push_back(std::move(t));
+      }
+      node.erase("trajectories");
+    }
+    if (node.contains("branches") && node["branches"].is_object()) {
+      std::vector<json*> children;
+      for (auto& [outcome, child] : node["branches"].items()) children.push_back(&child);
+      for (auto it = children.rbegin(); it != children.rend(); ++it) stack.push_back(*it);
+    }
+    if (node.contains("next")) stack.push_back(&node["next"]);
+  }
+  return out;
+}
+
+}  // namespace
+
 json WatchResultToJson(const WatchResult& r) {
   const auto& s = r.final_status;
   json out = {{"client_id", s.client_id},
@@ -228,7 +259,10 @@ json WatchResultToJson(const WatchResult& r) {
     out["stats"] = s.stats_json.empty() ? json::object() : json::parse(s.stats_json);
     // Why there is no plan, as the geometry tells it (tamp/failure.h objects, unchanged).
     if (out["stats"].contains("failures")) out["failures"] = out["stats"]["failures"];
-    if (r.result) out["plan"] = json::parse(r.result->plan_json);
+    if (r.result) {
+      out["plan"] = json::parse(r.result->plan_json);
+      out["trajectories"] = TakeTrajectories(out["plan"]);
+    }
   } catch (const json::exception&) {
   }
   json steps = json::array();

@@ -148,6 +148,13 @@ void ExternRegistry::Register(std::string name, ExternProcedure procedure) {
   procedures_.insert_or_assign(std::move(name), std::move(procedure));
 }
 
+void ExternRegistry::SetCacheHitHook(
+    std::string name, std::function<void(std::span<const std::string>, const ExternValue&)> hook) {
+  if (name.empty()) throw InvalidArgument("ExternRegistry::SetCacheHitHook: empty extern name");
+  if (!hook) throw InvalidArgument("ExternRegistry::SetCacheHitHook: empty hook for '" + name + "'");
+  cache_hit_hooks_.insert_or_assign(std::move(name), std::move(hook));
+}
+
 void ExternRegistry::RegisterPredicate(
     std::string name, std::function<bool(std::span<const std::string>)> procedure) {
   if (!procedure)
@@ -185,9 +192,14 @@ ExternValue ExternRegistry::Call(std::string_view name, std::span<const std::str
   if (cached) {
     ExternValue value;
     if (cache_->Lookup(name, args, &value)) {
-      std::lock_guard lock(stats_mutex_);
-      ++stats_[std::string(name)].cache_hits;
+      {
+        std::lock_guard lock(stats_mutex_);
+        ++stats_[std::string(name)].cache_hits;
+      }
       if (cache_hit) *cache_hit = true;
+      if (!cache_hit_hooks_.empty())
+        if (auto hook = cache_hit_hooks_.find(name); hook != cache_hit_hooks_.end())
+          hook->second(args, value);
       return value;
     }
   }

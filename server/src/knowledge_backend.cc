@@ -323,7 +323,7 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
       // A TAMP task: say what the geometry rules out (from the initial state only: after a
       // replan, objects are no longer where the scene puts them).
       if (world && !history) {
-        const tamp::NoPlanExplanation why = tamp::ExplainNoPlan(*world);
+        const tamp::NoPlanExplanation why = tamp::ExplainNoPlan(*world, bound.geometry.get());
         for (const auto& f : why.failures)
           out.failures.push_back(json::parse(tamp::MotionFailureToJson(f)));
         if (!why.failures.empty()) {
@@ -369,12 +369,14 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
   out.status = PlanOutcome::Status::kSolved;
   out.tree = PlanTreeToProtocol(result.plan);
   out.stats["plan_text"] = planner::PlanTreeToText(result.plan);
+  json trajectories;  // each moving step's timed joint waypoints, by node id
   if (world && state_function.empty()) {
-    out.motions = tamp::MotionsForPlan(*world, out.tree, prefix);
+    out.motions = tamp::MotionsForPlan(*world, out.tree, prefix, &trajectories);
   } else if (world) {
     if (!job.options.validate)
       trace = planner::ValidatePlan(task, result.plan, externs, validate_options).trace;
-    out.motions = tamp::StateMotionsForPlan(*world, *states, out.tree, trace, prefix_states);
+    out.motions =
+        tamp::StateMotionsForPlan(*world, *states, out.tree, trace, prefix_states, &trajectories);
   }
   if (world) {
     // A step that must move and has no motion would report success while nothing moved.
@@ -390,6 +392,8 @@ PlanOutcome KnowledgeBackend::Run(const PlanJob& job, const std::vector<Executed
           "internal error: plan step(s) bound to geometry have no motion, not dispatched: " + list;
       return out;
     }
+    // The plan result the clients receive carries each step's trajectories (watch --json).
+    tamp::AttachTrajectories(out.tree, trajectories);
   }
   return out;
 }

@@ -49,7 +49,7 @@ class Semantics {
       case M::kHandover:
         return Handover();
     }
-    return Fail(MotionStage::kUnknown, "unknown motion binding");
+    return Fail(StageOf(b_.motion), "unknown motion binding");
   }
 
  private:
@@ -124,11 +124,11 @@ class Semantics {
   // Pick, grasp, place and transfers.
   Outcome Simple() {
     const int o = ObjectArg(b_.object_arg);
-    if (o < 0) return Fail(MotionStage::kUnknown, failure_);
+    if (o < 0) return Fail(StageOf(b_.motion), failure_);
     std::vector<int> robots;
     if (b_.robot_arg >= 0) {
       const int r = RobotArg(b_.robot_arg);
-      if (r < 0) return Fail(MotionStage::kUnknown, failure_, -1, o);
+      if (r < 0) return Fail(StageOf(b_.motion), failure_, -1, o);
       robots.push_back(r);
     } else if (Holder(o) >= 0) {
       robots.push_back(Holder(o));
@@ -140,13 +140,13 @@ class Semantics {
     if (b_.location_arg >= 0) {
       to = Arg(b_.location_arg);
       const LocationSpec* l = scene_.FindLocation(to);
-      if (!l) return Fail(MotionStage::kPlace, "'" + to + "' is not a placement location", -1, o);
+      if (!l) return Fail(StageOf(b_.motion), "'" + to + "' is not a placement location", -1, o);
       X_to = l->X_WL;
     }
     const bool place = b_.motion == M::kPlace;
     const bool transfer = b_.motion == M::kTransfer || b_.motion == M::kTransferUpright;
     if ((place || transfer) && !X_to)
-      return Fail(MotionStage::kPlace, "the binding names no destination", -1, o);
+      return Fail(StageOf(b_.motion), "the binding names no destination", -1, o);
     const MotionStage stage = place      ? MotionStage::kPlace
                               : transfer ? MotionStage::kTransfer
                                          : MotionStage::kGrasp;
@@ -208,7 +208,7 @@ class Semantics {
   // initial pose or inside the parent.
   Outcome OneArmRelease() {
     const int o = ObjectArg(b_.object_arg);
-    if (o < 0) return Fail(MotionStage::kUnknown, failure_);
+    if (o < 0) return Fail(StageOf(b_.motion), failure_);
     const bool assemble = b_.motion == M::kAssemble;
     const MotionStage stage = assemble ? MotionStage::kAssemble : MotionStage::kPlace;
     int r = Holder(o);
@@ -260,7 +260,7 @@ class Semantics {
   // certified waypoints: every binding action starts and ends at home).
   Outcome Bimanual() {
     const int o = ObjectArg(b_.object_arg);
-    if (o < 0) return Fail(MotionStage::kUnknown, failure_);
+    if (o < 0) return Fail(StageOf(b_.motion), failure_);
     const int r1 = RobotArg(b_.robot_arg);
     if (r1 < 0) return Fail(MotionStage::kAssemble, failure_, -1, o);
     const int r2 = RobotArg(b_.robot2_arg);
@@ -316,7 +316,7 @@ class Semantics {
   // (taking the object over), the giver retreats free, the taker lifts home holding it.
   Outcome Handover() {
     const int o = ObjectArg(b_.object_arg);
-    if (o < 0) return Fail(MotionStage::kUnknown, failure_);
+    if (o < 0) return Fail(StageOf(b_.motion), failure_);
     const int r1 = RobotArg(b_.robot_arg);
     if (r1 < 0) return Fail(MotionStage::kHandover, failure_, -1, o);
     const int r2 = RobotArg(b_.robot2_arg);
@@ -420,18 +420,43 @@ MotionResult PrimitiveMotion(const World& world, ActionBindingSpec::Motion primi
 
 MotionResult ClearPrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r,
                                   const std::string& type, const Pose& X_WO,
-                                  const std::optional<Pose>& X_to) {
+                                  const std::optional<Pose>& X_to,
+                                  std::optional<Motion>* collided) {
   MotionResult m = PrimitiveMotion(world, primitive, r, type, X_WO, X_to);
   if (m && MotionCollides(world, *m, MotionCheckRequest::Environment())) {
     MotionFailure f;
+    f.stage = StageOf(primitive);
     f.kind = MotionFailure::Kind::kCollision;
     f.robot = world.scene().robots[static_cast<std::size_t>(r)].name;
     f.object = type;
     f.message =
         "the motion of robot " + f.robot + " collides with a static obstacle or another robot";
+    if (collided) *collided = std::move(*m);
     return MakeUnexpected(std::move(f));
   }
   return m;
+}
+
+MotionStage StageOf(ActionBindingSpec::Motion motion) {
+  switch (motion) {
+    case M::kPick:
+    case M::kGrasp:
+      return MotionStage::kGrasp;
+    case M::kPlace:
+    case M::kReturn:
+      return MotionStage::kPlace;
+    case M::kTransfer:
+    case M::kTransferUpright:
+      return MotionStage::kTransfer;
+    case M::kAssemble:
+    case M::kAssembleBimanual:
+      return MotionStage::kAssemble;
+    case M::kHandover:
+      return MotionStage::kHandover;
+    case M::kNone:
+      break;
+  }
+  return MotionStage::kUnknown;
 }
 
 Expected<ActionOutcome, ActionFailure> ActionMotions(const World& world,

@@ -112,7 +112,9 @@ class BoundParts {
   explicit BoundParts(const World& world) : world_(world) {}
 
   // Applies one step; returns its parts, or null for a symbolic step (or a broken view).
-  json Step(DriverView& v, GeometricState& state, const std::string& action, const std::vector<std::string>& args) const {
+  // With `motions`, sets it to the step's motions in execution order.
+  json Step(DriverView& v, GeometricState& state, const std::string& action, const std::vector<std::string>& args,
+            std::vector<Motion>* motions = nullptr) const {
     const ActionBindingSpec* b = world_.scene().FindAction(action);
     if (!b || b->motion == M::kNone || v.broken) return nullptr;
     std::optional<Expected<ActionOutcome, ActionFailure>> outcome;
@@ -149,6 +151,10 @@ class BoundParts {
       v.broken = true;
       return nullptr;
     }
+    if (motions) {
+      motions->clear();
+      for (const ActionMotion& am : (*outcome)->motions) motions->push_back(am.motion);
+    }
     state = std::move((*outcome)->after);
     return parts;
   }
@@ -157,19 +163,43 @@ class BoundParts {
   const World& world_;
 };
 
-void Walk(const BoundParts& replay, const json& node, DriverView v, GeometricState state, json& out, int depth) {
+// "pickUp(bottle0, robotleft)", as planner::PlanNode::ActionText.
+std::string ActionText(const json& node) {
+  std::string text = node.value("action", "") + "(";
+  const auto args = node.value("args", std::vector<std::string>{});
+  for (std::size_t i = 0; i < args.size(); ++i) text += (i ? ", " : "") + args[i];
+  return text + ")";
+}
+
+// trajectories[id] of a step's motions (MotionsForPlan's `trajectories`).
+void AddTrajectories(json* trajectories, const World& world, const json& node, const std::vector<Motion>& motions) {
+  if (!trajectories) return;
+  json entries = json::array();
+  for (const StepTrajectory& s : StepTrajectoriesOf(world, 0, ActionText(node), motions))
+    entries.push_back(StepTrajectoryToJson(s));
+  (*trajectories)[node["id"].get<std::string>()] = std::move(entries);
+}
+
+void Walk(const World& world, const BoundParts& replay, const json& node, DriverView v, GeometricState state, json& out,
+          json* trajectories, int depth) {
   if (depth > 10000) return;
   const std::string kind = node.value("kind", "");
   if (kind == "goal" || !node.contains("id")) return;
   const std::string id = node["id"];
   if (kind == "action" || kind == "sense") {
-    json parts = replay.Step(v, state, node.value("action", ""), node.value("args", std::vector<std::string>{}));
-    if (!parts.is_null()) out[id] = std::move(parts);
+    std::vector<Motion> motions;
+    json parts = replay.Step(v, state, node.value("action", ""), node.value("args", std::vector<std::string>{}),
+                             trajectories ? &motions : nullptr);
+    if (!parts.is_null()) {
+      out[id] = std::move(parts);
+      AddTrajectories(trajectories, world, node, motions);
+    }
   }
   if (kind == "action" && node.contains("next")) {
-    Walk(replay, node["next"], std::move(v), std::move(state), out, depth + 1);
+    Walk(world, replay, node["next"], std::move(v), std::move(state), out, trajectories, depth + 1);
   } else if (kind == "sense" && node.contains("branches")) {
-    for (const auto& [outcome, child] : node["branches"].items()) Walk(replay, child, v, state, out, depth + 1);
+    for (const auto& [outcome, child] : node["branches"].items())
+      Walk(world, replay, child, v, state, out, trajectories, depth + 1);
   }
 }
 
@@ -181,15 +211,17 @@ class StateParts {
       : world_(world), states_(states), trace_(trace) {}
 
   // The parts of plan node `index` (the transition its state symbol takes), or null.
-  json Step(DriverView& v, std::size_t index) const {
+  json Step(DriverView& v, std::size_t index, std::vector<Motion>* motions = nullptr) const {
     if (v.broken || index >= trace_.size() || !trace_[index].visited || trace_[index].before.empty() ||
         trace_[index].after.empty())
       return nullptr;
-    return Transition(v, trace_[index].before.front(), trace_[index].after.front());
+    return Transition(v, trace_[index].before.front(), trace_[index].after.front(), motions);
   }
 
-  // The parts of the transition from symbol `from` to `to`, or null (no change, or broken).
-  json Transition(DriverView& v, const std::string& from, const std::string& to) const {
+  // The parts of the transition from symbol `from` to `to`, or null (no change, or broken);
+  // with `motions`, sets it to the transition's motions.
+  json Transition(DriverView& v, const std::string& from, const std::string& to,
+                  std::vector<Motion>* motions = nullptr) const {
     if (v.broken || from == to) return nullptr;
     const auto transition = states_.FindTransition(from, to);
     if (!transition || !states_.Contains(to)) {
@@ -199,9 +231,11 @@ class StateParts {
     const GeometricState after = states_.state(to);
     const auto& objects = world_.scene().objects;
     json parts = json::array();
+    if (motions) motions->clear();
     for (std::size_t i = 0; i < transition->steps.size(); ++i) {
       const StateStep& step = transition->steps[i];
       const Motion& m = step.motion;
+      if (motions) motions->push_back(m);
       const int held = step.during.HeldBy(m.robot);
       const int object = held >= 0 ? held : step.target;
       const std::string name = object >= 0 ? objects[static_cast<std::size_t>(object)].name : "";
@@ -263,44 +297,68 @@ std::optional<std::size_t> NodeIndex(const std::string& id) {
   return index;
 }
 
-void WalkStates(const StateParts& replay, const json& node, DriverView v, json& out, int depth) {
+void WalkStates(const World& world, const StateParts& replay, const json& node, DriverView v, json& out,
+                json* trajectories, int depth) {
   if (depth > 10000) return;
   const std::string kind = node.value("kind", "");
   if (kind == "goal" || !node.contains("id")) return;
   const std::string id = node["id"];
   if ((kind == "action" || kind == "sense") && node.value("action", "") != "observe") {
     if (const auto index = NodeIndex(id)) {
-      json parts = replay.Step(v, *index);
-      if (!parts.is_null()) out[id] = std::move(parts);
+      std::vector<Motion> motions;
+      json parts = replay.Step(v, *index, trajectories ? &motions : nullptr);
+      if (!parts.is_null()) {
+        out[id] = std::move(parts);
+        AddTrajectories(trajectories, world, node, motions);
+      }
     }
   }
   if (kind == "action" && node.contains("next")) {
-    WalkStates(replay, node["next"], std::move(v), out, depth + 1);
+    WalkStates(world, replay, node["next"], std::move(v), out, trajectories, depth + 1);
   } else if (kind == "sense" && node.contains("branches")) {
-    for (const auto& [outcome, child] : node["branches"].items()) WalkStates(replay, child, v, out, depth + 1);
+    for (const auto& [outcome, child] : node["branches"].items())
+      WalkStates(world, replay, child, v, out, trajectories, depth + 1);
   }
 }
 
 }  // namespace
 
-json MotionsForPlan(const World& world, const json& tree, std::span<const ExecutedAction> prefix) {
+json MotionsForPlan(const World& world, const json& tree, std::span<const ExecutedAction> prefix, json* trajectories) {
   const BoundParts replay(world);
   DriverView v(world);
   GeometricState state = InitialState(world);
   for (const auto& step : prefix) replay.Step(v, state, step.action, step.args);
   json out = json::object();
-  Walk(replay, tree, std::move(v), std::move(state), out, 0);
+  if (trajectories) *trajectories = json::object();
+  Walk(world, replay, tree, std::move(v), std::move(state), out, trajectories, 0);
   return out;
 }
 
 json StateMotionsForPlan(const World& world, const StateMap& states, const json& tree,
-                         const std::vector<planner::NodeTrace>& trace, std::span<const std::string> prefix_states) {
+                         const std::vector<planner::NodeTrace>& trace, std::span<const std::string> prefix_states,
+                         json* trajectories) {
   const StateParts replay(world, states, trace);
   DriverView v(world);
   for (std::size_t i = 1; i < prefix_states.size(); ++i) replay.Transition(v, prefix_states[i - 1], prefix_states[i]);
   json out = json::object();
-  WalkStates(replay, tree, std::move(v), out, 0);
+  if (trajectories) *trajectories = json::object();
+  WalkStates(world, replay, tree, std::move(v), out, trajectories, 0);
   return out;
+}
+
+void AttachTrajectories(json& tree, const json& trajectories) {
+  if (!trajectories.is_object() || trajectories.empty()) return;
+  std::vector<json*> stack = {&tree};
+  while (!stack.empty()) {
+    json& node = *stack.back();
+    stack.pop_back();
+    if (!node.is_object()) continue;
+    if (const std::string id = node.value("id", ""); !id.empty() && trajectories.contains(id))
+      node["trajectories"] = trajectories[id];
+    if (node.contains("next")) stack.push_back(&node["next"]);
+    if (node.contains("branches") && node["branches"].is_object())
+      for (auto& [outcome, child] : node["branches"].items()) stack.push_back(&child);
+  }
 }
 
 std::vector<std::string> MissingMotions(const World& world, const json& tree, const json& motions,

@@ -69,6 +69,14 @@ MotionFailure Restage(MotionFailure f, MotionStage grasp_as, MotionStage pre_gra
   return f;
 }
 
+// A failure of the place motion an insertion is made of: its placement (IK at the
+// inserted pose, the descent) is the insertion's.
+MotionFailure AsInsertion(MotionFailure f) {
+  if (f.stage == MotionStage::kPlace || f.stage == MotionStage::kGrasp)
+    f.stage = MotionStage::kAssemble;
+  return f;
+}
+
 void AppendTransit(const World& world, Motion& m, const Eigen::VectorXd& to,
                    const std::optional<Held>& held);
 void CountPath(const World& world, Clock::time_point t0);
@@ -627,55 +635,77 @@ Expected<HandoverMotions, MotionFailure> PlanHandover(const World& world, int gi
       0.5 * (wm.robot_data(giver).X_WB.translation() + wm.robot_data(taker).X_WB.translation());
   X.translation().z() += wm.scene().sampling.handover_height;
   std::string last;
+  // The last candidate's structured reason, when a motion could not be made (a collision
+  // is only named: explaining each candidate's would cost more than the search).
+  std::optional<MotionFailure> last_failure;
+  const auto failed = [&](const MotionFailure& f) {
+    last = Describe(f);
+    last_failure = f;
+  };
+  const auto collides = [&](const char* what) {
+    last = what;
+    last_failure.reset();
+  };
   for (int k = 0; k < wm.scene().sampling.handover_samples; ++k) {
     X.linear() = Eigen::AngleAxisd(2.0 * M_PI * k / wm.scene().sampling.handover_samples,
                                    Eigen::Vector3d::UnitZ())
                      .toRotationMatrix();
     auto present = PresentMotion(world, giver, type, X);
     if (!present) {
-      last = Describe(present.error());
+      failed(present.error());
       continue;
     }
     if (MotionCollides(world, *present, MotionCheckRequest::Environment())) {
-      last = "the giver's presentation collides";
+      collides("the giver's presentation collides");
       continue;
     }
     auto take = PickMotion(world, taker, type, X);
     const auto approach = GraspMotion(world, taker, type, X);
     if (!take || !approach) {
-      last = Describe(!take ? take.error() : approach.error());
+      failed(!take ? take.error() : approach.error());
       continue;
     }
     if (MotionCollides(world, *take, MotionCheckRequest::Environment()) ||
         MotionCollides(
             world, *approach,
             MotionCheckRequest::RobotAt(giver, present->waypoints.back(), std::nullopt))) {
-      last = "the taker's grasp collides with the environment or the giver";
+      collides("the taker's grasp collides with the environment or the giver");
       continue;
     }
     auto release = GraspMotion(world, giver, type, X);
     if (!release) {
-      last = Describe(release.error());
+      failed(release.error());
       continue;
     }
     if (MotionCollides(world, *release, MotionCheckRequest::Environment()) ||
         MotionCollides(
             world, *release,
             MotionCheckRequest::RobotAt(taker, approach->waypoints.back(), std::nullopt))) {
-      last = "the giver's release collides with the environment or the taker";
+      collides("the giver's release collides with the environment or the taker");
       continue;
     }
     std::reverse(release->waypoints.begin(), release->waypoints.end());
     std::reverse(release->stages.begin(), release->stages.end());
     return HandoverMotions{X, std::move(*present), std::move(*take), std::move(*release)};
   }
-  return MakeUnexpected(
+  MotionFailure f =
       Failure(MotionStage::kHandover, MotionFailure::Kind::kNoCandidate,
               wm.scene().robots[giver].name, type,
               "no handover pose of " + type + " from " + wm.scene().robots[giver].name + " to " +
                   wm.scene().robots[taker].name + " among " +
                   std::to_string(wm.scene().sampling.handover_samples) +
-                  " (sampling.handover_samples, handover_height); last: " + last));
+                  " (sampling.handover_samples, handover_height); last: " + last);
+  if (last_failure) {
+    // What the last candidate ran into: which robot, how far beyond its workspace, which
+    // joint at its limit.
+    f.robot = last_failure->robot;
+    f.distance_m = last_failure->distance_m;
+    f.joint = last_failure->joint;
+    f.link = last_failure->link;
+    f.body = last_failure->body;
+    f.waypoint = last_failure->waypoint;
+  }
+  return MakeUnexpected(std::move(f));
 }
 
 Expected<BimanualMotions, MotionFailure> PlanBimanualAssembly(const World& world, int holder,
@@ -698,8 +728,7 @@ Expected<BimanualMotions, MotionFailure> PlanBimanualAssembly(const World& world
     return MakeUnexpected(
         CollisionFailure(world, *present, "the holder's presentation of " + parent_type));
   auto insert = PlaceMotion(world, inserter, child_type, X_site * spec->X_PC);
-  if (!insert)
-    return MakeUnexpected(Restage(insert.error(), MotionStage::kAssemble, MotionStage::kRetreat));
+  if (!insert) return MakeUnexpected(AsInsertion(insert.error()));
   if (MotionCollides(world, *insert, MotionCheckRequest::Environment()))
     return MakeUnexpected(CollisionFailure(world, *insert, "the insertion of " + child_type));
   if (MotionCollides(
@@ -722,7 +751,7 @@ MotionResult AssembleMotion(const World& world, int r, const std::string& child_
                                   "the scene has no assembly of " + child_type + " into " +
                                       parent_type + " (add one under /assemblies)"));
   auto m = PlaceMotion(world, r, child_type, X_parent * spec->X_PC);
-  if (!m) return MakeUnexpected(Restage(m.error(), MotionStage::kAssemble, MotionStage::kRetreat));
+  if (!m) return MakeUnexpected(AsInsertion(m.error()));
   if (MotionCollides(world, *m, MotionCheckRequest::Environment()))
     return MakeUnexpected(CollisionFailure(world, *m, "the insertion of " + child_type));
   if (MotionCollides(world, *m, MotionCheckRequest::ObjectLinks(parent_type, X_parent))) {

@@ -101,10 +101,15 @@ ReplayResult ReplayPlan(const World& world, const planner::Task& /*task*/,
   return replayer.Run();
 }
 
-NoPlanExplanation ExplainNoPlan(const World& world) {
+NoPlanExplanation ExplainNoPlan(const World& world, QueryContext* context) {
   NoPlanExplanation out;
   std::string unpickable;
+  std::set<std::string> grasped;
+  for (const auto& r : world.scene().robots)
+    for (const auto& g : r.grasps) grasped.insert(g.object_type);
   for (const auto& o : world.scene().objects) {
+    // An object of a type no robot grasps is a fixture (an assembly base), never picked.
+    if (!grasped.count(o.type)) continue;
     bool any = false;
     std::vector<MotionFailure> why;
     for (int r = 0; r < world.num_robots() && !any; ++r) {
@@ -120,7 +125,28 @@ NoPlanExplanation ExplainNoPlan(const World& world) {
       out.failures.push_back(std::move(f));
     }
   }
-  if (unpickable.empty()) return out;
+  // What the request's externs found, in the order they were asked, each failure once.
+  std::vector<std::string> ruled_out;
+  if (context) {
+    ResolveExternFailures(world, *context);
+    for (const FailureRecord::Call& call : context->failures.calls()) {
+      for (const RecordedFailure& r : call.failures) {
+        if (out.failures.size() >= kMaxNoPlanFailures) break;
+        MotionFailure f = r.failure;
+        if (r.collided) {
+          f = CollisionFailure(world, *r.collided, "the motion of " + r.failure.object, r.objects);
+          f.object = r.failure.object;
+          if (f.stage == MotionStage::kUnknown) f.stage = r.failure.stage;
+        }
+        if (std::find(out.failures.begin(), out.failures.end(), f) != out.failures.end()) continue;
+        const std::string what = std::string(ToString(f.stage)) + " of " + f.object;
+        if (std::find(ruled_out.begin(), ruled_out.end(), what) == ruled_out.end())
+          ruled_out.push_back(what);
+        out.failures.push_back(std::move(f));
+      }
+    }
+  }
+  if (out.failures.empty()) return out;
   // The most informative first: a collision that names what was hit, then a reach with
   // its distance or joint, then the rest (stable, so robots keep the scene's order).
   const auto rank = [](const MotionFailure& f) {
@@ -131,7 +157,15 @@ NoPlanExplanation ExplainNoPlan(const World& world) {
   std::stable_sort(
       out.failures.begin(), out.failures.end(),
       [&](const MotionFailure& a, const MotionFailure& b) { return rank(a) < rank(b); });
-  out.summary = "no robot can pick: " + unpickable;
+  if (!unpickable.empty()) {
+    out.summary = "no robot can pick: " + unpickable;
+  } else {
+    out.summary = "the geometry rules out ";
+    for (std::size_t i = 0; i < ruled_out.size() && i < 4; ++i)
+      out.summary += (i ? ", " : "") + ruled_out[i];
+    if (ruled_out.size() > 4)
+      out.summary += " and " + std::to_string(ruled_out.size() - 4) + " more";
+  }
   return out;
 }
 
@@ -158,7 +192,8 @@ ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptio
   planner::Task task = planner::ParseTask(domain_text, (dir / "domain.kab").string(), problem_text,
                                           (dir / "problem.kab").string());
   planner::ExternRegistry registry;
-  const std::shared_ptr<StateMap> states = RegisterGenericExterns(registry, world);
+  QueryContext context;  // the externs' failure record, for a run without a plan
+  const std::shared_ptr<StateMap> states = RegisterGenericExterns(registry, world, &context);
   const bool stateful = UsesStateExterns(task);
 
   const auto t1 = Clock::now();
@@ -175,7 +210,7 @@ ScenarioReport RunScenario(const std::filesystem::path& dir, const ScenarioOptio
   if (!report.solved()) {
     std::string reason = "no plan: " + std::string(planner::ToString(report.result.status));
     if (!report.result.limit.empty()) reason += " (limit: " + report.result.limit + ")";
-    NoPlanExplanation why = ExplainNoPlan(*world);
+    NoPlanExplanation why = ExplainNoPlan(*world, &context);
     report.no_plan_failures = std::move(why.failures);
     if (!why.summary.empty()) reason += "; " + why.summary;
     report.no_plan_reason = reason;

@@ -25,6 +25,11 @@ class Reader {
   // The error names the field's line and column, or its nearest enclosing value's (a
   // missing field's object).
   [[noreturn]] void Fail(const std::string& pointer, const std::string& message) const {
+    throw ParseError(Locate(pointer), (pointer.empty() ? std::string("/") : pointer) + ": " + message);
+  }
+
+  // The file:line:column of the value at `pointer`, or of its nearest enclosing value.
+  SourceLocation Locate(const std::string& pointer) const {
     SourceLocation where{source_.string(), 0, 0};
     for (std::string at = pointer;; at = at.substr(0, at.rfind('/'))) {
       if (const auto lc = LocateJsonPointer(text_, at)) {
@@ -33,7 +38,7 @@ class Reader {
       }
       if (at.empty()) break;
     }
-    throw ParseError(where, (pointer.empty() ? std::string("/") : pointer) + ": " + message);
+    return where;
   }
 
   static std::string Dump(const json& j) {
@@ -391,6 +396,8 @@ Scene ParseScene(const std::string& json_text, const std::filesystem::path& sour
     l.name = r.Name(r.Member(j, at, "name"), at + "/name");
     Unique(r, names, l.name, at + "/name");
     l.X_WL = r.ReadPose(r.Member(j, at, "pose"), at + "/pose");
+    l.field = at + "/pose";
+    l.where = r.Locate(l.field);
     scene.locations.push_back(l);
   });
 

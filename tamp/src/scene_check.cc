@@ -283,6 +283,11 @@ std::size_t FindDeclaration(std::string_view text, std::string_view name, std::s
 
 }  // namespace
 
+UnreachableLocation::UnreachableLocation(SceneFinding finding, std::vector<MotionFailure> failures)
+    : InvalidArgument(ToString(finding)),
+      finding_(std::move(finding)),
+      failures_(std::move(failures)) {}
+
 std::string ToString(const SceneFinding& f) {
   std::string out = f.where.ToString() + ": error: ";
   if (!f.pointer.empty()) out += f.pointer + ": ";
@@ -563,6 +568,7 @@ std::vector<SceneFinding> CheckSceneGeometry(const World& world, std::string_vie
     SceneFinding f{
         "unreachable_object", pointer, at(pointer),
         "no robot can pick object " + o.name + (why ? ": " + Describe(*why) : std::string()), ""};
+    f.failure = why;
     if (why && why->distance_m && *why->distance_m > 0)
       f.suggestion = "move " + o.name + " at least " + Metres(*why->distance_m) +
                      " m towards robot " + why->robot;
@@ -653,8 +659,15 @@ std::vector<SceneFinding> CheckScenario(const std::filesystem::path& dir) {
                                                 ReadFile(problem_path), problem_path.string());
   std::vector<SceneFinding> out = CheckActionBindings(scene, scene_text, *task.domain);
   for (auto& f : CheckExterns(*task.domain, domain_text, domain_path)) out.push_back(std::move(f));
-  const World world(scene);
-  for (auto& f : CheckSceneGeometry(world, scene_text)) out.push_back(std::move(f));
+  std::optional<World> world;
+  try {
+    world.emplace(scene);
+  } catch (const UnreachableLocation& e) {
+    // The World refuses the scene: its other geometric checks cannot run.
+    out.push_back(e.finding());
+    return out;
+  }
+  for (auto& f : CheckSceneGeometry(*world, scene_text)) out.push_back(std::move(f));
   return out;
 }
 

@@ -37,50 +37,65 @@ std::vector<double> WaypointTimes(const World& world, const Motion& m) {
   return times;
 }
 
+std::vector<StepTrajectory> StepTrajectoriesOf(const World& world, std::size_t node,
+                                               const std::string& action,
+                                               const std::vector<Motion>& motions) {
+  std::vector<StepTrajectory> out;
+  std::map<int, std::size_t> entry;  // robot -> index in out
+  double t0 = 0.0;
+  for (const Motion& m : motions) {
+    if (m.empty() || m.robot < 0) continue;
+    auto it = entry.find(m.robot);
+    if (it == entry.end()) {
+      StepTrajectory s;
+      s.node = node;
+      s.action = action;
+      s.robot = world.scene().robots[static_cast<std::size_t>(m.robot)].name;
+      const auto& model = world.robot(m.robot);
+      for (int d = 0; d < model.num_dofs(); ++d)
+        s.joints.push_back(model.joints()[static_cast<std::size_t>(model.joint_of_dof(d))].name);
+      out.push_back(std::move(s));
+      it = entry.emplace(m.robot, out.size() - 1).first;
+    }
+    StepTrajectory& s = out[it->second];
+    const std::vector<double> t = WaypointTimes(world, m);
+    for (std::size_t i = 0; i < m.waypoints.size(); ++i) {
+      s.times.push_back(t0 + t[i]);
+      s.positions.push_back(m.waypoints[i]);
+    }
+    t0 += t.back();
+  }
+  return out;
+}
+
 std::vector<StepTrajectory> StepTrajectories(const World& world, const planner::PlanTree& plan,
                                              const std::vector<ReplayedAction>& replayed) {
   std::vector<StepTrajectory> out;
   for (const ReplayedAction& a : replayed) {
-    std::map<int, std::size_t> entry;  // robot -> index in out
-    double t0 = 0.0;
-    for (const Motion& m : a.motions) {
-      if (m.empty() || m.robot < 0) continue;
-      auto it = entry.find(m.robot);
-      if (it == entry.end()) {
-        StepTrajectory s;
-        s.node = a.node;
-        s.action = a.node < plan.nodes.size() ? plan.nodes[a.node].ActionText() : "";
-        s.robot = world.scene().robots[static_cast<std::size_t>(m.robot)].name;
-        const auto& model = world.robot(m.robot);
-        for (int d = 0; d < model.num_dofs(); ++d)
-          s.joints.push_back(model.joints()[static_cast<std::size_t>(model.joint_of_dof(d))].name);
-        out.push_back(std::move(s));
-        it = entry.emplace(m.robot, out.size() - 1).first;
-      }
-      StepTrajectory& s = out[it->second];
-      const std::vector<double> t = WaypointTimes(world, m);
-      for (std::size_t i = 0; i < m.waypoints.size(); ++i) {
-        s.times.push_back(t0 + t[i]);
-        s.positions.push_back(m.waypoints[i]);
-      }
-      t0 += t.back();
-    }
+    const std::string action = a.node < plan.nodes.size() ? plan.nodes[a.node].ActionText() : "";
+    for (StepTrajectory& s : StepTrajectoriesOf(world, a.node, action, a.motions))
+      out.push_back(std::move(s));
   }
   return out;
+}
+
+nlohmann::json StepTrajectoryToJson(const StepTrajectory& s) {
+  nlohmann::json positions = nlohmann::json::array();
+  for (const auto& q : s.positions)
+    positions.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  return {{"action", s.action},
+          {"robot", s.robot},
+          {"joints", s.joints},
+          {"times", s.times},
+          {"positions", std::move(positions)}};
 }
 
 nlohmann::json StepTrajectoriesToJson(const std::vector<StepTrajectory>& steps) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& s : steps) {
-    nlohmann::json positions = nlohmann::json::array();
-    for (const auto& q : s.positions)
-      positions.push_back(std::vector<double>(q.data(), q.data() + q.size()));
-    out.push_back({{"node", s.node},
-                   {"action", s.action},
-                   {"robot", s.robot},
-                   {"joints", s.joints},
-                   {"times", s.times},
-                   {"positions", std::move(positions)}});
+    nlohmann::json j = StepTrajectoryToJson(s);
+    j["node"] = s.node;
+    out.push_back(std::move(j));
   }
   return out;
 }

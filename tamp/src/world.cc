@@ -1,6 +1,9 @@
 #include "kaboum/tamp/world.h"
 
+#include <cstdio>
+
 #include "kaboum/common/error.h"
+#include "kaboum/tamp/scene_check.h"
 #include "world_internal.h"
 
 namespace kaboum::tamp {
@@ -37,28 +40,54 @@ std::size_t WorldCache::num_geometric_states() const {
 
 World::World(Scene scene, WorldOptions options) {
   const auto t0 = Clock::now();
-  const std::string file = scene.source.string() + ": error: ";
   model_ = std::make_shared<const WorldModel>(std::move(scene), options);
   cache_ = std::make_shared<WorldCache>();
   const Scene& s = model_->scene();
   // Every location must be reachable by some robot with some grasp of some object type.
   for (std::size_t i = 0; i < s.locations.size(); ++i) {
+    const LocationSpec& l = s.locations[i];
     bool reachable = false;
-    std::string why;
+    std::vector<MotionFailure> failures;
     for (int r = 0; r < num_robots() && !reachable; ++r) {
       for (const auto& grasp : s.robots[r].grasps) {
-        const auto solved = internal::SolveGrasp(*this, r, grasp.object_type, s.locations[i].X_WL);
+        const auto solved = internal::SolveGrasp(*this, r, grasp.object_type, l.X_WL);
         if (solved) {
           reachable = true;
           break;
         }
-        why += "; " + Describe(solved.error());
+        failures.push_back(solved.error());
       }
     }
-    if (!reachable)
-      throw InvalidArgument(
-          file + "/locations/" + std::to_string(i) + ": location \"" + s.locations[i].name +
-          "\" is unreachable by every robot (no grasp of any object type works there" + why + ")");
+    if (reachable) continue;
+    // The grasp that came nearest says how far to move the location.
+    const MotionFailure* nearest = nullptr;
+    std::string why;
+    for (const auto& f : failures) {
+      why += "; " + Describe(f);
+      if (f.distance_m &&
+          (!nearest || !nearest->distance_m || *f.distance_m < *nearest->distance_m))
+        nearest = &f;
+    }
+    if (!nearest && !failures.empty()) nearest = &failures.front();
+    SceneFinding finding;
+    finding.check = "unreachable_location";
+    finding.pointer = l.field.empty() ? "/locations/" + std::to_string(i) : l.field;
+    finding.where = l.where;
+    if (finding.where.file.empty()) finding.where.file = s.source.string();
+    finding.message = "location \"" + l.name +
+                      "\" is unreachable by every robot (no grasp of any object type works there" +
+                      why + ")";
+    if (nearest && nearest->distance_m && *nearest->distance_m > 0) {
+      char metres[32];
+      std::snprintf(metres, sizeof(metres), "%.3f", *nearest->distance_m);
+      finding.suggestion =
+          "move " + l.name + " at least " + metres + " m towards robot " + nearest->robot;
+    } else {
+      finding.suggestion =
+          "move " + l.name + " within reach of a robot or add a grasp that works there";
+    }
+    if (nearest) finding.failure = *nearest;
+    throw UnreachableLocation(std::move(finding), std::move(failures));
   }
   std::lock_guard lock(cache_->tables().mutex);
   cache_->tables().stats.preprocessing_seconds = SecondsSince(t0);

@@ -577,5 +577,76 @@ TEST(TampDaemon, PartThatSlipsEndsExecutionFailedWithTheUnmetGoal) {
   EXPECT_EQ(world["objects"]["bottle2"]["location"], "loc2") << world.dump(2);
 }
 
+// The trajectories of `watch --json` (the daemon's plan result) against the offline replay's
+// export (`kaboum scenario run --json` "steps"): one entry per moving step and robot, with
+// the same action, robot and joint names, and times and positions equal to 1e-9. The
+// offline export has each plan node once; the daemon's tree numbers a node reached again
+// "n<index>_<visit>", and its first visit "n<index>" is the offline one.
+void ExpectSameTrajectories(const json& daemon, const json& offline) {
+  ASSERT_TRUE(daemon.is_array()) << daemon.dump().substr(0, 300);
+  ASSERT_FALSE(offline.empty());
+  std::map<std::pair<std::string, std::string>, const json*> by_step;
+  for (const json& d : daemon)
+    if (d["node"].get<std::string>().find('_') == std::string::npos)
+      by_step[{d["node"].get<std::string>(), d["robot"].get<std::string>()}] = &d;
+  EXPECT_EQ(by_step.size(), offline.size());
+  for (const json& o : offline) {
+    const std::string node = "n" + std::to_string(o["node"].get<std::size_t>());
+    SCOPED_TRACE(node + " " + o["action"].get<std::string>() + " " + o["robot"].get<std::string>());
+    const auto it = by_step.find({node, o["robot"].get<std::string>()});
+    ASSERT_NE(it, by_step.end());
+    const json& d = *it->second;
+    EXPECT_EQ(d["action"], o["action"]);
+    EXPECT_EQ(d["joints"], o["joints"]);
+    EXPECT_FALSE(o["joints"].empty());
+    ASSERT_EQ(d["times"].size(), o["times"].size());
+    ASSERT_EQ(d["positions"].size(), o["positions"].size());
+    ASSERT_GE(o["times"].size(), 2u);
+    for (std::size_t k = 0; k < o["times"].size(); ++k) {
+      EXPECT_NEAR(d["times"][k].get<double>(), o["times"][k].get<double>(), 1e-9) << k;
+      ASSERT_EQ(d["positions"][k].size(), o["joints"].size()) << k;
+      for (std::size_t j = 0; j < o["joints"].size(); ++j)
+        EXPECT_NEAR(d["positions"][k][j].get<double>(), o["positions"][k][j].get<double>(), 1e-9)
+            << k << " " << j;
+    }
+    EXPECT_GT(o["times"].back().get<double>(), 0.0);
+  }
+}
+
+// `watch --json` and `kaboum submit --watch --json` of a TAMP request (BARTENDER, planning
+// only) carry each step's robot, joint names, times and positions, as the offline replay's
+// export gives them (the same action-semantics core's motions, timed alike).
+TEST(TampDaemon, WatchJsonCarriesEachStepsJointTrajectoryAsOffline) {
+  const tamp::ScenarioReport report = tamp::RunScenario(ScenariosDir() / "bartender");
+  ASSERT_TRUE(report.validated) << report.replay.error << report.validation_error;
+  const json offline = json::parse(tamp::ScenarioReportToJson(report))["steps"];
+
+  System sys(TampSetup(""));
+  Client client(sys.Options());
+  ASSERT_TRUE(client.WaitForDaemon(20s)) << sys.Logs();
+  const WatchResult r =
+      client.Watch(client.Submit(ScenarioSubmission("bartender", {{"execute", false}})), {}, 120s);
+  ASSERT_EQ(r.final_status.state, RequestState::kSucceeded) << r.final_status.message << sys.Logs();
+  const json watched = WatchResultToJson(r);
+  ASSERT_TRUE(watched.contains("trajectories")) << watched.dump().substr(0, 500);
+  ExpectSameTrajectories(watched["trajectories"], offline);
+  EXPECT_FALSE(watched["plan"].dump().find("\"trajectories\"") != std::string::npos)
+      << "the printed plan keeps its trajectories";
+
+  // The CLI process: its JSON is the same document.
+  testing::TempDir tmp("kaboum-tamp-json");
+  const fs::path log = tmp.path() / "submit.log";
+  const fs::path dir = ScenariosDir() / "bartender";
+  ChildProcess submit({(testing::BinaryDir() / "client/kaboum").string(), "submit",
+                       (dir / "domain.kab").string(), (dir / "problem.kab").string(),
+                       (dir / "scene.json").string(), "--no-execute", "--watch", "--json",
+                       "--timeout", "120"},
+                      sys.Env(), log.string());
+  ASSERT_TRUE(submit.Wait(150s).has_value()) << ReadFile(log.string()) << sys.Logs();
+  const std::string text = ReadFile(log.string());
+  const json cli = json::parse(text.substr(text.find('{'), text.rfind('}') - text.find('{') + 1));
+  ExpectSameTrajectories(cli["trajectories"], offline);
+}
+
 }  // namespace
 }  // namespace kaboum::client

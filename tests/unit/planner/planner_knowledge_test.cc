@@ -202,6 +202,28 @@ TEST(PlannerKnowledge, ExternCacheIsSharedAndPersisted) {
   EXPECT_THROW(one.Call("nope", args, false), InvalidArgument);
 }
 
+TEST(PlannerKnowledge, CacheHitHookSeesEveryAnswerTheCacheGives) {
+  // A cache-hit hook is called with the arguments and value of each call the cache answers
+  // (another registry's answer included), never for a call the procedure itself answers.
+  auto cache = std::make_shared<ExternCache>();
+  ExternRegistry one(cache), two(cache);
+  const auto proc = [](std::span<const std::string> a) { return ExternValue::Truth(a[0] == "x"); };
+  one.Register("p", proc);
+  two.Register("p", proc);
+  std::vector<std::pair<std::string, bool>> hits;
+  two.SetCacheHitHook("p", [&](std::span<const std::string> a, const ExternValue& v) {
+    hits.emplace_back(a[0], v.truth);
+  });
+  const std::vector<std::string> x{"x"}, y{"y"};
+  one.Call("p", x, true);
+  two.Call("p", x, true);  // answered by the cache: one's answer
+  two.Call("p", y, true);  // runs the procedure
+  two.Call("p", y, true);
+  two.Call("p", y, false);  // not cached: runs
+  EXPECT_EQ(hits, (std::vector<std::pair<std::string, bool>>{{"x", true}, {"y", false}}));
+  EXPECT_THROW(two.SetCacheHitHook("p", nullptr), InvalidArgument);
+}
+
 TEST(PlannerKnowledge, FunctionAssignedFromExtern) {
   // add(Kf, c(?x) = extern(paint(?x))) stores the extern's term as the function's value.
   const std::string domain = std::string("domain k") + kTypes +

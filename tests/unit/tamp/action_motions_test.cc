@@ -45,5 +45,35 @@ TEST(ActionMotions, PickThenPlaceAndPlacingWhatIsNotHeldFails) {
   EXPECT_EQ(placed->motions[0].end.name, "robotright@home");
 }
 
+// Every binding that can fail names its stage: an object argument that is not in the scene
+// fails under the binding's own stage (never "unknown"), for each motion kind.
+TEST(ActionMotions, EveryFailingBindingNamesItsStage) {
+  using M = ActionBindingSpec::Motion;
+  const World world(LoadScene(Dir("bartender") / "scene.json"));
+  const GeometricState s0 = InitialState(world);
+  const std::vector<std::string> args = {"robotleft", "nosuch", "loc0", "robotright"};
+  for (const M motion : {M::kPick, M::kGrasp, M::kPlace, M::kTransfer, M::kTransferUpright,
+                         M::kReturn, M::kAssemble, M::kAssembleBimanual, M::kHandover}) {
+    ActionBindingSpec b;
+    b.action = "act";
+    b.motion = motion;
+    b.robot_arg = 0;
+    b.object_arg = 1;
+    b.location_arg = 2;
+    b.parent_arg = 1;
+    b.robot2_arg = 3;
+    const auto failed = ActionMotions(world, s0, b, args);
+    ASSERT_FALSE(failed.has_value());
+    EXPECT_NE(failed.error().stage, MotionStage::kUnknown) << failed.error().what;
+    EXPECT_EQ(failed.error().stage, StageOf(motion)) << failed.error().what;
+    EXPECT_EQ(failed.error().what, "'nosuch' is not an object of the scene");
+  }
+  EXPECT_EQ(StageOf(M::kPick), MotionStage::kGrasp);
+  EXPECT_EQ(StageOf(M::kPlace), MotionStage::kPlace);
+  EXPECT_EQ(StageOf(M::kTransferUpright), MotionStage::kTransfer);
+  EXPECT_EQ(StageOf(M::kAssembleBimanual), MotionStage::kAssemble);
+  EXPECT_EQ(StageOf(M::kHandover), MotionStage::kHandover);
+}
+
 }  // namespace
 }  // namespace kaboum::tamp

@@ -167,6 +167,10 @@ TEST(MotionFailureStageTest, HandoverAndAssembleReasons) {
   EXPECT_EQ(h.error().stage, MotionStage::kHandover);
   EXPECT_EQ(h.error().kind, MotionFailure::Kind::kNoCandidate);
   EXPECT_THAT(h.error().message, HasSubstr("m beyond the workspace"));
+  // The last candidate's reach, as data.
+  ASSERT_TRUE(h.error().distance_m.has_value());
+  EXPECT_GT(*h.error().distance_m, 0.0);
+  EXPECT_FALSE(h.error().robot.empty());
   const auto a = AssembleMotion(world, 0, "bottle", "bottle", At(0.75, 0.5, 0.1));
   ASSERT_FALSE(a.has_value());
   EXPECT_EQ(a.error().stage, MotionStage::kAssemble);

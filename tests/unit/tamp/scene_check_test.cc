@@ -257,6 +257,37 @@ TEST(SceneCheckTest, UnreachableObjectByPose) {
   EXPECT_EQ(found[0].suggestion, expected);
 }
 
+// A location out of every robot's reach: CheckScenario reports what World refuses as a
+// finding with the location's pointer, the position of its pose, the nearest grasp's
+// distance beyond the workspace and how far to move it.
+TEST(SceneCheckTest, UnreachableLocation) {
+  const Bartender b;
+  // In a folder of its own: the robots' URDFs by absolute path.
+  std::string text =
+      Replace(b.scene_text, "{\"xyz\": [0.78, -0.3, 0.1]}", "{\"xyz\": [3.0, -0.3, 0.1]}");
+  const std::string robots = ScenarioDir("robots").string() + "/";
+  for (std::size_t at; (at = text.find("\"../robots/")) != std::string::npos;)
+    text.replace(at + 1, 10, robots);
+  const testing::TempDir dir;
+  std::ofstream(dir.path() / "scene.json") << text;
+  std::ofstream(dir.path() / "domain.kab") << b.domain_text;
+  std::ofstream(dir.path() / "problem.kab") << Read(ScenarioDir("bartender") / "problem.kab");
+  const auto found = OfCheck(CheckScenario(dir.path()), "unreachable_location");
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0].pointer, "/locations/3/pose");
+  EXPECT_EQ(found[0].where.file, (dir.path() / "scene.json").string());
+  EXPECT_EQ(std::make_pair(found[0].where.line, found[0].where.column),
+            TextPosition(text, "{\"xyz\": [3.0, -0.3"));
+  EXPECT_THAT(found[0].message, HasSubstr("location \"loc3\" is unreachable by every robot"));
+  ASSERT_TRUE(found[0].failure.has_value());
+  ASSERT_TRUE(found[0].failure->distance_m.has_value());
+  EXPECT_GT(*found[0].failure->distance_m, 1.0);
+  char expected[96];
+  std::snprintf(expected, sizeof(expected), "move loc3 at least %.3f m towards robot %s",
+                *found[0].failure->distance_m, found[0].failure->robot.c_str());
+  EXPECT_EQ(found[0].suggestion, expected);
+}
+
 // A region flush with the bar top: every dishwasher location's bottle sticks out of the
 // ε-trimmed region by ε at the bottom, and the finding says to grow the -z face by 0.010 m.
 TEST(SceneCheckTest, RegionTooSmallAfterTrimming) {

@@ -1,4 +1,5 @@
 #include "kaboum/tamp/scene.h"
+#include "kaboum/tamp/scene_check.h"
 
 #include <algorithm>
 #include <fstream>
@@ -181,17 +182,37 @@ TEST(SceneTest, MissingUrdfIsIoError) {
   }
 }
 
-// A location no robot can reach fails preprocessing naming the location.
-TEST(SceneTest, UnreachableLocationNamesLocation) {
+// A location no robot can reach fails preprocessing with a structured finding: the
+// location's JSON pointer, the file:line:column of its pose, the nearest grasp's distance
+// beyond the workspace and how far to move it.
+TEST(SceneTest, UnreachableLocationIsAFindingWithPositionAndDistance) {
   json j = Base();
   j["locations"] = json::array({{{"name", "near"}, {"pose", {{"xyz", {0.5, 0.1, 0.07}}}}},
                                 {{"name", "moon"}, {"pose", {{"xyz", {5.0, 0, 0.07}}}}}});
-  Scene s = ParseScene(j.dump(), RemoveScene());
+  const std::string text = j.dump(2);
+  Scene s = ParseScene(text, RemoveScene());
   try {
     World w(std::move(s));
     FAIL() << "accepted an unreachable location";
-  } catch (const InvalidArgument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("/locations/1: location \"moon\" is unreachable by every robot"));
+  } catch (const UnreachableLocation& e) {
+    const SceneFinding& f = e.finding();
+    EXPECT_EQ(f.check, "unreachable_location");
+    EXPECT_EQ(f.pointer, "/locations/1/pose");
+    const auto at = LocateJsonPointer(text, "/locations/1/pose");
+    ASSERT_TRUE(at.has_value());
+    EXPECT_EQ(f.where.file, RemoveScene().string());
+    EXPECT_EQ(f.where.line, at->first);
+    EXPECT_EQ(f.where.column, at->second);
+    EXPECT_GT(f.where.line, 1u);
+    ASSERT_TRUE(f.failure.has_value());
+    ASSERT_TRUE(f.failure->distance_m.has_value()) << Describe(*f.failure);
+    EXPECT_GT(*f.failure->distance_m, 3.0);
+    EXPECT_LT(*f.failure->distance_m, 5.0);
+    EXPECT_FALSE(f.failure->robot.empty());
+    EXPECT_THAT(f.message, HasSubstr("location \"moon\" is unreachable by every robot"));
+    EXPECT_THAT(f.suggestion, HasSubstr("move moon at least "));
+    EXPECT_FALSE(e.failures().empty());
+    EXPECT_EQ(std::string(e.what()), ToString(f));
   }
 }
 

@@ -206,7 +206,9 @@ class ProgressPrinter {
 };
 
 /// A WatchResult as JSON (for `--json`): request, state, reason, message, stats, plan,
-/// steps.
+/// steps, and for a TAMP plan "trajectories": each moving step's timed joint waypoints, one
+/// entry per step and robot {"node", "action", "robot", "joints", "times", "positions"}
+/// (tamp/trajectory_export.h; the plan result carries them, the "plan" printed without).
 nlohmann::json WatchResultToJson(const WatchResult& result);
 /// The exit code (kaboum::ExitCode) of a watched request: its verdict and reason (no plan →
 /// kUnsolvable, a limit or a full queue → kLimitReached, …; docs/cli.md), kUnreachable when

@@ -90,6 +90,14 @@ class ExternRegistry {
   void RegisterFunction(std::string name,
                         std::function<std::string(std::span<const std::string>)> procedure);
 
+  /// Called with the arguments and the value of every extern* call of `name` that the
+  /// cache answers (the procedure does not run): for a layer that keeps per-request records
+  /// of what its procedures found (the TAMP externs' failure record) when the answer was
+  /// computed by an earlier plan sharing the cache. Register before planning; replaces an
+  /// earlier hook of `name`.
+  void SetCacheHitHook(std::string name,
+                       std::function<void(std::span<const std::string>, const ExternValue&)> hook);
+
   bool Contains(std::string_view name) const;
   std::vector<std::string> names() const;
 
@@ -110,6 +118,10 @@ class ExternRegistry {
 
  private:
   std::map<std::string, ExternProcedure, std::less<>> procedures_;
+  std::map<std::string,
+           std::function<void(std::span<const std::string>, const ExternValue&)>,
+           std::less<>>
+      cache_hit_hooks_;
   std::shared_ptr<ExternCache> cache_;
   mutable std::mutex stats_mutex_;
   mutable std::map<std::string, ExternStats, std::less<>> stats_;

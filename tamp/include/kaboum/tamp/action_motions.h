@@ -108,6 +108,12 @@ Expected<ActionOutcome, ActionFailure> ActionMotions(const World& world,
                                                      const ActionBindingSpec& binding,
                                                      std::span<const std::string> args);
 
+/// The stage a binding's failure is reported under when no motion primitive says more (an
+/// argument that is not in the scene, an object the robot does not hold): pick and grasp
+/// kGrasp, place and return kPlace, transfers kTransfer, assemblies kAssemble, handover
+/// kHandover; kUnknown only for kNone, which cannot fail.
+MotionStage StageOf(ActionBindingSpec::Motion motion);
+
 /// The World's motion of a one-robot primitive (pick, grasp, place, transfer,
 /// transfer_upright) for robot r and an object of `type` at X_WO (to X_to for place and
 /// transfers), or why there is none; not checked against the environment.
@@ -118,10 +124,12 @@ MotionResult PrimitiveMotion(const World& world, ActionBindingSpec::Motion primi
 /// PrimitiveMotion if it exists and is clear of the environment (statics, other robots at
 /// home): the robot choice of every binding and of the generic externs. Otherwise
 /// PrimitiveMotion's failure, or for a motion that collides a kCollision failure without
-/// the costly explanation (CollisionFailure gives it).
+/// the costly explanation (CollisionFailure gives it; with `collided`, the motion is moved
+/// there for it).
 MotionResult ClearPrimitiveMotion(const World& world, ActionBindingSpec::Motion primitive, int r,
                                   const std::string& type, const Pose& X_WO,
-                                  const std::optional<Pose>& X_to = std::nullopt);
+                                  const std::optional<Pose>& X_to = std::nullopt,
+                                  std::optional<Motion>* collided = nullptr);
 
 /// Checks one motion of an action densely against the exact meshes (FCL, no ε) in
 /// `before` (the state the action started in): statics and the other robots at home,

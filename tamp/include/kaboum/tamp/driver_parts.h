@@ -28,6 +28,7 @@
 
 #include "kaboum/planner/validate.h"
 #include "kaboum/tamp/state_map.h"
+#include "kaboum/tamp/trajectory_export.h"
 #include "kaboum/tamp/world.h"
 
 namespace kaboum::tamp {
@@ -45,7 +46,13 @@ struct ExecutedAction {
 /// executed). Steps whose action has no motion binding get none (symbolic); once a motion
 /// cannot be made or written the rest of that branch gets none (MissingMotions finds them).
 /// Never throws for an unreplayable plan.
-nlohmann::json MotionsForPlan(const World& world, const nlohmann::json& tree, std::span<const ExecutedAction> prefix = {});
+///
+/// With `trajectories`, also sets trajectories[id] for every step given parts: the step's
+/// motions as timed joint trajectories, one StepTrajectoryToJson object per robot that moves
+/// (trajectory_export.h; the same motions, so the same times and positions as the offline
+/// replay's export).
+nlohmann::json MotionsForPlan(const World& world, const nlohmann::json& tree, std::span<const ExecutedAction> prefix = {},
+                              nlohmann::json* trajectories = nullptr);
 
 /// The same for a plan of a stateful domain (state_map.h): `trace` is planner::ValidatePlan's
 /// trace of the state-symbol function (StateSymbolFunction) indexed like the plan's nodes,
@@ -55,9 +62,15 @@ nlohmann::json MotionsForPlan(const World& world, const nlohmann::json& tree, st
 /// gives `prefix_states`, the symbols the executed prefix went through (StateSymbolsAlong):
 /// their transitions are replayed first so that the driver's view (where each object lies,
 /// who holds it, each robot's last location) is the one the executor is in.
+/// `trajectories` as for MotionsForPlan (the transition's motions).
 nlohmann::json StateMotionsForPlan(const World& world, const StateMap& states, const nlohmann::json& tree,
                                    const std::vector<planner::NodeTrace>& trace,
-                                   std::span<const std::string> prefix_states = {});
+                                   std::span<const std::string> prefix_states = {},
+                                   nlohmann::json* trajectories = nullptr);
+
+/// Moves trajectories[id] (MotionsForPlan's) into the node of `tree` with that id, as its
+/// "trajectories" array: the plan the clients receive then says how each step moves.
+void AttachTrajectories(nlohmann::json& tree, const nlohmann::json& trajectories);
 
 /// The ids and actions of the steps of `tree` that must move and have no parts in
 /// `motions`: a bound domain's steps whose binding has a motion; a stateful domain's steps

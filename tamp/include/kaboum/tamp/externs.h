@@ -59,9 +59,20 @@ const std::vector<std::string>& GenericExternNames();
 /// symbols; a cache persisted by an earlier process holds symbols a new map never issued
 /// (do not persist the stateful externs' entries).
 /// With `context`, the geometry the externs ask is counted into it as well (one request's
-/// counters, QueryContext); it must outlive the registry's use.
+/// counters, QueryContext), and every answer that says a motion cannot be made records why
+/// in its failure record (QueryContext::failures): the stage, robot, object, and the link,
+/// body and waypoint of a collision or the distance beyond the workspace or the joint at
+/// its limit (failure.h). An answer the extern* cache gives that may mean such a failure
+/// (isReachable, can* false; *Collides true) is noted for ResolveExternFailures. `context`
+/// must outlive the registry's use.
 std::shared_ptr<StateMap> RegisterGenericExterns(planner::ExternRegistry& registry,
                                                  std::shared_ptr<const World> world,
                                                  QueryContext* context = nullptr);
+
+/// Asks the externs again for every call `context`'s failure record noted unresolved (an
+/// answer from the extern* cache), recording what they find: afterwards the record is what
+/// the request's calls found, as if each had run in it. Adds the geometry it asks to
+/// `context`'s counters.
+void ResolveExternFailures(const World& world, QueryContext& context);
 
 }  // namespace kaboum::tamp

@@ -49,20 +49,32 @@ ReplayResult ReplayPlan(const World& world, const planner::Task& task, const pla
 
 /// What the geometry says about a task without a plan.
 struct NoPlanExplanation {
-  /// "no robot can pick: part0, part1", or empty when every object can be picked.
+  /// "no robot can pick: part0, part1" when some object cannot be picked at all, else
+  /// "the geometry rules out transfer of bottle0, place of can1" (the stages and objects of
+  /// the failures the externs recorded), or empty when the geometry says nothing.
   std::string summary;
-  /// For every object no robot can pick at its initial pose, each robot's failure
-  /// (`object` is the object's name), the most informative first: a collision naming the
-  /// body it hits, then a reach with its distance or joint, then the rest.
+  /// For every object no robot can pick at its initial pose, each robot's failure, then
+  /// each failure the request's externs recorded (QueryContext::failures, each once, at most
+  /// kMaxNoPlanFailures in all); `object` is the object's name. The most informative first:
+  /// a collision naming the body it hits, then a reach with its distance or joint, then
+  /// the rest.
   std::vector<MotionFailure> failures;
 };
 
-/// Why no plan exists, as far as the geometry can tell without the search: the objects
-/// that no robot can pick at its initial pose (the pick motion exists and is clear of the
-/// statics and the other robots at home, as the externs' robot choice) and each robot's
-/// reason. The offline run (ScenarioReport::no_plan_failures) and the daemon's status
-/// both report it. Cost: one pick motion and its collision check per object and robot.
-NoPlanExplanation ExplainNoPlan(const World& world);
+/// Bound on NoPlanExplanation::failures (each collision among them is explained by dense
+/// replay).
+inline constexpr std::size_t kMaxNoPlanFailures = 32;
+
+/// Why no plan exists, as far as the geometry can tell: the objects that no robot can pick
+/// at its initial pose (the pick motion exists and is clear of the statics and the other
+/// robots at home, as the externs' robot choice) and each robot's reason, then, with the
+/// request's `context`, every failure its externs recorded (grasp, pre-grasp, lift,
+/// transit, place, retreat, transfer, present, handover, assemble; answers from the
+/// extern* cache are asked again, ResolveExternFailures), collisions explained by link,
+/// body and waypoint. The offline run (ScenarioReport::no_plan_failures) and the daemon's
+/// status both report it. Cost: one pick motion and its collision check per object and
+/// robot, and the explanation of each recorded collision.
+NoPlanExplanation ExplainNoPlan(const World& world, QueryContext* context = nullptr);
 
 /// Options of RunScenario.
 struct ScenarioOptions {

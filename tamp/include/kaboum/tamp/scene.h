@@ -19,6 +19,8 @@
 
 #include <Eigen/Geometry>
 
+#include "kaboum/common/error.h"
+
 namespace kaboum::tamp {
 
 /// A rigid pose X_AB (maps B coordinates to A); metres and radians.
@@ -82,6 +84,10 @@ struct ObjectSpec {
 struct LocationSpec {
   std::string name;
   Pose X_WL = Pose::Identity();
+  /// The JSON pointer of its pose ("/locations/i/pose") and that value's file:line:column
+  /// (0:0 for a scene built in code), for findings about it.
+  std::string field;
+  SourceLocation where;
 };
 
 /// An axis-aligned box in its own frame (X_WR at its centre), used for inclusion tests.

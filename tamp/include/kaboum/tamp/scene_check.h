@@ -15,6 +15,7 @@
 /// | unreachable_object | an object placed by pose (no "location") that no robot can pick, with the failure's stage and distance |
 /// | interpenetration | two objects, or an object and a static obstacle, overlapping by more than kContactTolerance (with the depth) |
 /// | home_collision | a robot's home configuration hitting a static obstacle, another robot at home or an object (which link hits which body) |
+/// | unreachable_location | a location no robot can reach with any of its grasps (World throws UnreachableLocation; CheckScenario reports it), with the nearest grasp's stage and distance |
 /// | region_too_small | a region that cannot contain an object type some robot grasps once trimmed by ε (by how much it must grow, per axis) |
 ///
 /// The geometric checks need a World (the scene's robots loaded); the symbolic ones only
@@ -29,6 +30,7 @@
 
 #include "kaboum/common/error.h"
 #include "kaboum/planner/language.h"
+#include "kaboum/tamp/failure.h"
 #include "kaboum/tamp/scene.h"
 
 namespace kaboum::tamp {
@@ -42,6 +44,25 @@ struct SceneFinding {
   SourceLocation where;    ///< file:line:column of the value (of the member name for a binding)
   std::string message;     ///< what is wrong
   std::string suggestion;  ///< the change that fixes it, e.g. "rename \"pickup\" to \"pickUp\""
+  /// The geometric checks: the motion failure behind the finding (its stage, robot, the
+  /// distance beyond the workspace or the link and body of a collision), if one is.
+  std::optional<MotionFailure> failure;
+};
+
+/// What World's constructor throws for a location no robot can reach with any of its
+/// grasps: an InvalidArgument whose what() is ToString(finding()), with the finding as
+/// data (check "unreachable_location", the pointer "/locations/i/pose", its file:line:column,
+/// the failure of the grasp that came nearest, with its distance beyond the workspace).
+class UnreachableLocation : public InvalidArgument {
+ public:
+  UnreachableLocation(SceneFinding finding, std::vector<MotionFailure> failures);
+  const SceneFinding& finding() const { return finding_; }
+  /// Every robot's and grasp's failure there, in scene order.
+  const std::vector<MotionFailure>& failures() const { return failures_; }
+
+ private:
+  SceneFinding finding_;
+  std::vector<MotionFailure> failures_;
 };
 
 /// "file:line:col: error: /pointer: message (suggestion)".

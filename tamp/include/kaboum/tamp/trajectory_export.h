@@ -47,13 +47,21 @@ struct StepTrajectory {
   double duration() const { return times.empty() ? 0.0 : times.back() - times.front(); }
 };
 
+/// The trajectories of one step whose motions run in the order given: one entry per robot
+/// that moves (in the order they first move), each with `node` and `action` as given.
+std::vector<StepTrajectory> StepTrajectoriesOf(const World& world, std::size_t node,
+                                               const std::string& action,
+                                               const std::vector<Motion>& motions);
+
 /// The trajectories of `replayed` (ReplayPlan's record: each bound plan node once, in
-/// depth-first order), one entry per node and robot that moves.
+/// depth-first order), one entry per node and robot that moves (StepTrajectoriesOf).
 std::vector<StepTrajectory> StepTrajectories(const World& world, const planner::PlanTree& plan,
                                              const std::vector<ReplayedAction>& replayed);
 
 /// [{"node", "action", "robot", "joints": [...], "times": [...], "positions": [[...]...]}].
 nlohmann::json StepTrajectoriesToJson(const std::vector<StepTrajectory>& steps);
+/// One entry of StepTrajectoriesToJson without "node" (for a plan tree node that carries it).
+nlohmann::json StepTrajectoryToJson(const StepTrajectory& step);
 
 /// Graphviz DOT of `plan` (boxes for actions, diamonds for branches with outcome edges,
 /// double circles for goals) whose action boxes also say, per robot that moves in the

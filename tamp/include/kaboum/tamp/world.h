@@ -31,8 +31,10 @@ namespace kaboum::tamp {
 class World {
  public:
   /// Preprocesses the scene (WorldModel's constructor, its errors) with a new cache, and
-  /// checks that every location is reachable: throws InvalidArgument ("/locations/3") for a
-  /// location no robot can reach with any of its grasps.
+  /// checks that every location is reachable: throws UnreachableLocation (scene_check.h, an
+  /// InvalidArgument whose finding names "/locations/3/pose", its file:line:column and the
+  /// nearest grasp's distance beyond the workspace) for a location no robot can reach with
+  /// any of its grasps.
   explicit World(Scene scene, WorldOptions options = {});
   /// The same model and cache as `shared`, counting the geometry it is asked into
   /// `context` as well (which must outlive this World).
