@@ -5,9 +5,9 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <random>
 #include <thread>
 
@@ -99,12 +99,14 @@ std::string RlimitText(int resource) {
 // descriptors are checked before a domain is created.
 std::optional<DdsShortage> FileDescriptorShortage() {
   rlimit limit{};
-  if (::getrlimit(RLIMIT_NOFILE, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return std::nullopt;
+  if (::getrlimit(RLIMIT_NOFILE, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY)
+    return std::nullopt;
   // Cyclone takes the lowest free descriptors: count those in use below the limit.
   long open = 0;
   if (DIR* dir = ::opendir("/proc/self/fd")) {
     while (const dirent* entry = ::readdir(dir)) {
-      if (entry->d_name[0] != '.' && std::strtoul(entry->d_name, nullptr, 10) < limit.rlim_cur) ++open;
+      if (entry->d_name[0] != '.' && std::strtoul(entry->d_name, nullptr, 10) < limit.rlim_cur)
+        ++open;
     }
     ::closedir(dir);
     --open;  // the directory's own descriptor
@@ -117,8 +119,9 @@ std::optional<DdsShortage> FileDescriptorShortage() {
   if (free >= kDdsDomainFileDescriptors) return std::nullopt;
   return DdsShortage{"file descriptors",
                      "RLIMIT_NOFILE " + std::to_string(limit.rlim_cur) + " with " +
-                         std::to_string(open) + " open leaves " + std::to_string(std::max(0L, free)) +
-                         " free, a DDS domain needs " + std::to_string(kDdsDomainFileDescriptors),
+                         std::to_string(open) + " open leaves " +
+                         std::to_string(std::max(0L, free)) + " free, a DDS domain needs " +
+                         std::to_string(kDdsDomainFileDescriptors),
                      "ulimit -n (LimitNOFILE= in a systemd unit)"};
 }
 
@@ -155,20 +158,22 @@ std::optional<DdsShortage> DiagnoseDdsFailure(int return_code,
                                               const std::vector<std::string>& messages,
                                               const std::string& xml) {
   const auto logged = [&](std::string_view needle) {
-    return std::any_of(messages.begin(), messages.end(), [&](const std::string& m) {
-      return m.find(needle) != std::string::npos;
-    });
+    return std::any_of(messages.begin(), messages.end(),
+                       [&](const std::string& m) { return m.find(needle) != std::string::npos; });
   };
   if (logged("free participant index")) {
     const int max = ConfiguredMaxAutoIndex(xml);
     return DdsShortage{
         "DDS participant indices",
-        (max >= 0 ? std::to_string(max) + " per host and domain (Discovery/MaxAutoParticipantIndex " +
-                        std::to_string(max) + ")"
-                  : std::string("Discovery/MaxAutoParticipantIndex of the configuration per host and domain")) +
+        (max >= 0
+             ? std::to_string(max) + " per host and domain (Discovery/MaxAutoParticipantIndex " +
+                   std::to_string(max) + ")"
+             : std::string(
+                   "Discovery/MaxAutoParticipantIndex of the configuration per host and domain")) +
             ", all taken by other kaboumd / kaboum-exec processes",
         "Discovery/MaxAutoParticipantIndex of the Cyclone XML (at most 119; the built-in "
-        "configuration has " + std::to_string(kMaxServiceProcesses) +
+        "configuration has " +
+            std::to_string(kMaxServiceProcesses) +
             " indices), or another domain id ($KABOUM_DDS_DOMAIN); clients take no index"};
   }
   if (logged("Too many open files") || logged("can't allocate sock")) {
@@ -194,24 +199,36 @@ bool IsTerminal(RequestState state) {
 
 std::string_view ToString(RequestState state) {
   switch (state) {
-    case RequestState::kAccepted: return "accepted";
-    case RequestState::kPreprocessing: return "preprocessing";
-    case RequestState::kPlanning: return "planning";
-    case RequestState::kExecuting: return "executing";
-    case RequestState::kSucceeded: return "succeeded";
-    case RequestState::kFailed: return "failed";
-    case RequestState::kCancelled: return "cancelled";
-    case RequestState::kRejected: return "rejected";
+    case RequestState::kAccepted:
+      return "accepted";
+    case RequestState::kPreprocessing:
+      return "preprocessing";
+    case RequestState::kPlanning:
+      return "planning";
+    case RequestState::kExecuting:
+      return "executing";
+    case RequestState::kSucceeded:
+      return "succeeded";
+    case RequestState::kFailed:
+      return "failed";
+    case RequestState::kCancelled:
+      return "cancelled";
+    case RequestState::kRejected:
+      return "rejected";
   }
   return "unknown";
 }
 
 std::string_view ToString(StepState state) {
   switch (state) {
-    case StepState::kPending: return "pending";
-    case StepState::kRunning: return "running";
-    case StepState::kSucceeded: return "succeeded";
-    case StepState::kFailed: return "failed";
+    case StepState::kPending:
+      return "pending";
+    case StepState::kRunning:
+      return "running";
+    case StepState::kSucceeded:
+      return "succeeded";
+    case StepState::kFailed:
+      return "failed";
   }
   return "unknown";
 }
@@ -235,15 +252,15 @@ std::int64_t SteadyNowNs() {
 // borrows the C++ strings (no copies); reading copies out of the loaned sample.
 namespace internal {
 
-#define KABOUM_CODEC(Msg, Topic, Profile)                                         \
-  template <>                                                                     \
-  struct Codec<Msg> {                                                             \
-    using Wire = kaboum_wire_##Msg;                                               \
+#define KABOUM_CODEC(Msg, Topic, Profile)                                             \
+  template <>                                                                         \
+  struct Codec<Msg> {                                                                 \
+    using Wire = kaboum_wire_##Msg;                                                   \
     static const dds_topic_descriptor_t* desc() { return &kaboum_wire_##Msg##_desc; } \
-    static constexpr const char* kTopic = Topic;                                  \
-    static constexpr QosProfile kProfile = Profile;                               \
-    static Wire ToWire(const Msg& m);                                             \
-    static Msg FromWire(const Wire& w);                                           \
+    static constexpr const char* kTopic = Topic;                                      \
+    static constexpr QosProfile kProfile = Profile;                                   \
+    static Wire ToWire(const Msg& m);                                                 \
+    static Msg FromWire(const Wire& w);                                               \
   };
 
 KABOUM_CODEC(PlanRequest, topic::kPlanRequest, QosProfile::kCommand)
@@ -259,7 +276,7 @@ KABOUM_CODEC(Reply, topic::kReply, QosProfile::kStream)
 #undef KABOUM_CODEC
 
 kaboum_wire_PlanRequest Codec<PlanRequest>::ToWire(const PlanRequest& m) {
-  return {S(m.client_id), S(m.request_id), S(m.domain),      S(m.problem),
+  return {S(m.client_id),  S(m.request_id),   S(m.domain),      S(m.problem),
           S(m.scene_hash), S(m.scene_inline), S(m.options_json)};
 }
 PlanRequest Codec<PlanRequest>::FromWire(const Wire& w) {
@@ -267,48 +284,57 @@ PlanRequest Codec<PlanRequest>::FromWire(const Wire& w) {
           F(w.scene_hash), F(w.scene_inline), F(w.options_json)};
 }
 kaboum_wire_PlanStatus Codec<PlanStatus>::ToWire(const PlanStatus& m) {
-  return {S(m.source),    m.slot,          S(m.client_id), S(m.request_id),
-          static_cast<int32_t>(m.state),   S(m.phase),     m.progress,
-          S(m.reason),    S(m.message),    S(m.stats_json), m.stamp_ns};
+  return {S(m.source), m.slot,     S(m.client_id), S(m.request_id), static_cast<int32_t>(m.state),
+          S(m.phase),  m.progress, S(m.reason),    S(m.message),    S(m.stats_json),
+          m.stamp_ns};
 }
 PlanStatus Codec<PlanStatus>::FromWire(const Wire& w) {
-  return {F(w.client_id), F(w.request_id), static_cast<RequestState>(w.state), F(w.phase),
-          w.progress,     F(w.reason),     F(w.message),                       F(w.stats_json),
-          w.stamp_ns,     F(w.source),     w.slot};
-}
-kaboum_wire_PlanResult Codec<PlanResult>::ToWire(const PlanResult& m) {
-  return {S(m.source),   m.slot,          S(m.client_id), S(m.request_id),
-          m.found,       S(m.plan_json),  S(m.stats_json)};
-}
-PlanResult Codec<PlanResult>::FromWire(const Wire& w) {
-  return {F(w.client_id), F(w.request_id), w.found, F(w.plan_json), F(w.stats_json),
+  return {F(w.client_id), F(w.request_id), static_cast<RequestState>(w.state),
+          F(w.phase),     w.progress,      F(w.reason),
+          F(w.message),   F(w.stats_json), w.stamp_ns,
           F(w.source),    w.slot};
 }
+kaboum_wire_PlanResult Codec<PlanResult>::ToWire(const PlanResult& m) {
+  return {S(m.source), m.slot,         S(m.client_id), S(m.request_id),
+          m.found,     S(m.plan_json), S(m.stats_json)};
+}
+PlanResult Codec<PlanResult>::FromWire(const Wire& w) {
+  return {F(w.client_id),  F(w.request_id), w.found, F(w.plan_json),
+          F(w.stats_json), F(w.source),     w.slot};
+}
 kaboum_wire_PlanBranch Codec<PlanBranch>::ToWire(const PlanBranch& m) {
-  return {S(m.source),    m.slot,          S(m.client_id),   S(m.request_id),
-          m.branch_id,    m.epoch,         S(m.branch_json), S(m.context_json)};
+  return {S(m.source), m.slot,  S(m.client_id),   S(m.request_id),
+          m.branch_id, m.epoch, S(m.branch_json), S(m.context_json)};
 }
 PlanBranch Codec<PlanBranch>::FromWire(const Wire& w) {
-  return {F(w.client_id), F(w.request_id),  w.branch_id,    w.epoch,
+  return {F(w.client_id),   F(w.request_id),   w.branch_id, w.epoch,
           F(w.branch_json), F(w.context_json), F(w.source), w.slot};
 }
 kaboum_wire_SensingUpdate Codec<SensingUpdate>::ToWire(const SensingUpdate& m) {
-  return {S(m.source),  S(m.client_id), S(m.request_id), S(m.node_id),
-          S(m.executor_id), S(m.outcome), m.epoch,        S(m.knowledge_json)};
+  return {S(m.source),      S(m.client_id), S(m.request_id), S(m.node_id),
+          S(m.executor_id), S(m.outcome),   m.epoch,         S(m.knowledge_json)};
 }
 SensingUpdate Codec<SensingUpdate>::FromWire(const Wire& w) {
-  return {F(w.client_id), F(w.request_id), F(w.node_id),       F(w.executor_id),
+  return {F(w.client_id), F(w.request_id), F(w.node_id),        F(w.executor_id),
           F(w.outcome),   w.epoch,         F(w.knowledge_json), F(w.source)};
 }
 kaboum_wire_ExecutionStatus Codec<ExecutionStatus>::ToWire(const ExecutionStatus& m) {
-  return {S(m.source),    m.slot,          m.step,          S(m.client_id),
-          S(m.request_id), S(m.node_id),   S(m.action),     static_cast<int32_t>(m.state),
-          m.progress,     S(m.message),    S(m.world_json), m.stamp_ns};
+  return {S(m.source),     m.slot,       m.step,          S(m.client_id),
+          S(m.request_id), S(m.node_id), S(m.action),     static_cast<int32_t>(m.state),
+          m.progress,      S(m.message), S(m.world_json), m.stamp_ns};
 }
 ExecutionStatus Codec<ExecutionStatus>::FromWire(const Wire& w) {
-  return {F(w.client_id), F(w.request_id), F(w.node_id),    F(w.action),
-          static_cast<StepState>(w.state), w.progress,      F(w.message),
-          F(w.world_json), w.stamp_ns,     F(w.source),     w.slot,
+  return {F(w.client_id),
+          F(w.request_id),
+          F(w.node_id),
+          F(w.action),
+          static_cast<StepState>(w.state),
+          w.progress,
+          F(w.message),
+          F(w.world_json),
+          w.stamp_ns,
+          F(w.source),
+          w.slot,
           w.step};
 }
 kaboum_wire_Cancel Codec<Cancel>::ToWire(const Cancel& m) {
@@ -330,12 +356,10 @@ Command Codec<Command>::FromWire(const Wire& w) {
   return {F(w.client_id), F(w.command_id), F(w.verb), F(w.args_json)};
 }
 kaboum_wire_Reply Codec<Reply>::ToWire(const Reply& m) {
-  return {S(m.source), m.slot, S(m.client_id), S(m.command_id), m.ok, S(m.message),
-          S(m.body_json)};
+  return {S(m.source), m.slot, S(m.client_id), S(m.command_id), m.ok, S(m.message), S(m.body_json)};
 }
 Reply Codec<Reply>::FromWire(const Wire& w) {
-  return {F(w.client_id), F(w.command_id), w.ok, F(w.message), F(w.body_json), F(w.source),
-          w.slot};
+  return {F(w.client_id), F(w.command_id), w.ok, F(w.message), F(w.body_json), F(w.source), w.slot};
 }
 
 dds_qos_t* MakeQos(QosProfile profile) {
@@ -412,7 +436,8 @@ Participant::Participant(const DdsConfig& config) : domain_id_(config.domain_id)
         reg.domains.erase(it);
       }
     }
-    FailCreating("dds_create_participant(" + std::to_string(domain_id_) + ")", rc, capture, config.xml);
+    FailCreating("dds_create_participant(" + std::to_string(domain_id_) + ")", rc, capture,
+                 config.xml);
   }
 }
 
@@ -432,9 +457,8 @@ dds_entity_t Participant::Topic(const dds_topic_descriptor_t* descriptor, const 
   std::lock_guard lock(mutex_);
   auto it = topics_.find(name);
   if (it != topics_.end()) return it->second;
-  const dds_entity_t t =
-      Check(dds_create_topic(participant_, descriptor, name, nullptr, nullptr),
-            std::string("dds_create_topic(") + name + ")");
+  const dds_entity_t t = Check(dds_create_topic(participant_, descriptor, name, nullptr, nullptr),
+                               std::string("dds_create_topic(") + name + ")");
   topics_[name] = t;
   return t;
 }
@@ -443,8 +467,8 @@ template <typename M>
 Writer<M>::Writer(Participant& participant) {
   using C = internal::Codec<M>;
   dds_qos_t* qos = internal::MakeQos(C::kProfile);
-  writer_ = dds_create_writer(participant.handle(), participant.Topic(C::desc(), C::kTopic),
-                              qos, nullptr);
+  writer_ = dds_create_writer(participant.handle(), participant.Topic(C::desc(), C::kTopic), qos,
+                              nullptr);
   dds_delete_qos(qos);
   Check(writer_, std::string("dds_create_writer(") + C::kTopic + ")");
 }
@@ -509,11 +533,12 @@ bool Writer<M>::WaitForReaders(std::size_t count, std::chrono::milliseconds time
 }
 
 template <typename M>
-Reader<M>::Reader(Participant& participant) {
+Reader<M>::Reader(Participant& participant, std::uint32_t keep_last) {
   using C = internal::Codec<M>;
   dds_qos_t* qos = internal::MakeQos(C::kProfile);
-  reader_ = dds_create_reader(participant.handle(), participant.Topic(C::desc(), C::kTopic),
-                              qos, nullptr);
+  if (keep_last > 0) dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, static_cast<int32_t>(keep_last));
+  reader_ = dds_create_reader(participant.handle(), participant.Topic(C::desc(), C::kTopic), qos,
+                              nullptr);
   dds_delete_qos(qos);
   Check(reader_, std::string("dds_create_reader(") + C::kTopic + ")");
   condition_ = Check(dds_create_readcondition(reader_, DDS_ANY_STATE), "dds_create_readcondition");
@@ -540,7 +565,8 @@ std::vector<M> Reader<M>::Take(std::size_t max_samples) {
   out.reserve(static_cast<std::size_t>(n));
   for (dds_return_t i = 0; i < n; ++i) {
     if (infos[static_cast<std::size_t>(i)].valid_data) {
-      out.push_back(C::FromWire(*static_cast<const typename C::Wire*>(samples[static_cast<std::size_t>(i)])));
+      out.push_back(
+          C::FromWire(*static_cast<const typename C::Wire*>(samples[static_cast<std::size_t>(i)])));
     }
   }
   if (n > 0) dds_return_loan(reader_, samples.data(), n);

@@ -4,9 +4,12 @@
 
 #include "kaboum/view/live_feed.h"
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <deque>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -29,6 +32,11 @@ using Key = std::pair<std::string, std::string>;  // client id, request id
 // Events kept for streams that fall behind (a stream further behind ends; its page
 // reconnects and starts from a snapshot).
 constexpr std::size_t kEventLog = 4096;
+// Samples kept per step instance between two takes (running, its progress updates and the
+// outcome); the reader takes every 200 ms at most.
+constexpr std::uint32_t kStepHistory = 64;
+// Step samples folded at most per round, so statuses and plans are not held back.
+constexpr std::size_t kStepBatch = 8192;
 
 json ParseOrText(const std::string& text) {
   if (text.empty()) return nullptr;
@@ -46,7 +54,9 @@ struct LiveFeed::Impl {
   protocol::Participant participant;
   protocol::Reader<protocol::PlanStatus> statuses{participant};
   protocol::Reader<protocol::PlanResult> results{participant};
-  protocol::Reader<protocol::ExecutionStatus> steps{participant};
+  // Every state of every step (a step that starts and ends between two takes still shows
+  // its running state): the topic keeps the last value per step, this reader a history.
+  protocol::Reader<protocol::ExecutionStatus> steps{participant, kStepHistory};
   protocol::WaitSet waitset{participant};
   HttpServer server;
 
@@ -103,7 +113,18 @@ struct LiveFeed::Impl {
       waitset.Wait(std::chrono::milliseconds(200));
       std::vector<protocol::PlanStatus> s = statuses.Take(256);
       std::vector<protocol::PlanResult> r = results.Take(64);
-      std::vector<protocol::ExecutionStatus> e = steps.Take(256);
+      std::vector<protocol::ExecutionStatus> e = steps.Take(1024);
+      while (e.size() < kStepBatch) {
+        std::vector<protocol::ExecutionStatus> more = steps.Take(1024);
+        if (more.empty()) break;
+        e.insert(e.end(), std::make_move_iterator(more.begin()),
+                 std::make_move_iterator(more.end()));
+      }
+      // A take returns the samples instance by instance; the executor stamps each from one
+      // steady clock, so its samples in execution order are the stamps' order.
+      std::stable_sort(e.begin(), e.end(), [](const auto& a, const auto& b) {
+        return a.source != b.source ? a.source < b.source : a.stamp_ns < b.stamp_ns;
+      });
       if (s.empty() && r.empty() && e.empty()) continue;
       std::lock_guard lock(mutex);
       for (const protocol::PlanStatus& x : s) {

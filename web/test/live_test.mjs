@@ -1,8 +1,9 @@
 // Browser test of the live view: starts kaboumd with --http on a private DDS domain and a
-// simulated kaboum-exec, opens the live page (/live.html) in headless Chromium, submits the
-// real-geometry BARTENDER with `kaboum submit --watch --json`, and checks that the page
-// received every executed step's running and succeeded events in the order the CLI saw them
-// (its own DDS watch: an independent reader) and shows the daemon's verified outcome; then
+// simulated kaboum-exec at time scale 0 (every step starts and ends at once), opens the live
+// page (/live.html) in headless Chromium, submits the real-geometry BARTENDER with
+// `kaboum submit --watch --json`, and checks that the page received exactly each executed
+// step's running and succeeded events, the steps in the order the CLI saw them finish (its
+// own DDS watch: an independent reader), and shows the daemon's verified outcome; then
 // restarts kaboumd on the same port and checks that the page reconnects and shows the
 // request again from a fresh snapshot. Writes screenshots to --out.
 // Usage: node live_test.mjs --kaboum BIN --kaboumd BIN --exec BIN --root SOURCE_DIR --out DIR
@@ -41,7 +42,7 @@ async function startDaemon() {
 }
 let daemon = await startDaemon();
 console.log(elapsed() + 'kaboumd --http 127.0.0.1:' + port);
-track(spawn(args.exec, ['--time-scale', '40', '--hidden-world',
+track(spawn(args.exec, ['--time-scale', '0', '--hidden-world',
                                             path.join(root, 'data/demo/bartender_tamp.hidden.json')],
             { env, stdio: ['ignore', 'ignore', 'inherit'] }));
 
@@ -82,20 +83,17 @@ const received = final.requests.find((r) => r.client_id + '/' + r.request_id ===
 const pageSteps = received.steps.filter((s) => s.node_id !== '__end__' && !(s.state === 'running' && s.progress > 0))
                                 .map((s) => s.node_id + ' ' + s.state);
 const nodes = [...new Set(cliSteps.map((s) => s.split(' ')[0]))];
-// A step that runs and ends at once (sensing) may reach any reader as succeeded only: the
-// status topic keeps the last value per step (protocol/topics.h), so the CLI sees the same.
-const ran = nodes.filter((n) => pageSteps.includes(n + ' running'));
-check(nodes.length > 0 && nodes.every((n) => pageSteps.includes(n + ' succeeded')) &&
-      ran.every((n) => pageSteps.indexOf(n + ' running') < pageSteps.indexOf(n + ' succeeded')),
-      `every one of the ${nodes.length} executed steps reached the page as succeeded, ${ran.length} of them ` +
-      `after their running event (${pageSteps.join(', ')})`);
-// The steps in the order they finished, as the page and the CLI saw them; and the page's
-// events never go back to an earlier step.
+// The executor runs at time scale 0: every motion takes no time, so a step's running and
+// succeeded states are written back to back. The page must still receive both for every
+// step, and all of a step's events before the next step's: execution order is the order
+// the steps finished on the CLI's own watch (an independent DDS reader).
+const expected = nodes.flatMap((n) => [n + ' running', n + ' succeeded']);
+check(nodes.length > 0 && JSON.stringify(pageSteps) === JSON.stringify(expected),
+      `the page received each of the ${nodes.length} executed steps' running and succeeded events, in execution order ` +
+      `(${pageSteps.join(', ')})`);
 const finished = (list) => list.filter((s) => s.endsWith(' succeeded')).map((s) => s.split(' ')[0]);
-const order = finished(pageSteps);
-const rank = pageSteps.map((s) => order.indexOf(s.split(' ')[0]));
-check(JSON.stringify(order) === JSON.stringify(finished(cliSteps)) && rank.every((r, i) => i === 0 || r >= rank[i - 1]),
-      `the page's steps finished in the order the CLI saw (${order.join(' ')}), its ${pageSteps.length} events in execution order`);
+check(JSON.stringify(finished(pageSteps)) === JSON.stringify(finished(cliSteps)),
+      `the page's steps finished in the order the CLI saw (${finished(pageSteps).join(' ')})`);
 await evaluate(`window.kaboumLive.select(${JSON.stringify(id)})`);
 const shown = await summary();
 check(shown.outcome === 'succeeded: goal verified', `the page shows the verified outcome ("${shown.outcome}")`);

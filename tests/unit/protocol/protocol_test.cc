@@ -1,10 +1,10 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <random>
 #include <set>
 #include <thread>
-#include <unistd.h>
 
 #include "kaboum/common/error.h"
 #include "kaboum/protocol/dds.h"
@@ -72,6 +72,40 @@ TEST(Dds, StatusIsDurableForLateJoiners) {
   EXPECT_DOUBLE_EQ(out[0].progress, 0.5);
 }
 
+// A reader with a keep_last history sees every state a step instance went through, written
+// back to back before it takes, in order; a reader with the profile's history only the last.
+TEST(Dds, KeepLastReaderSeesEveryValueOfAnInstance) {
+  Participant p(PrivateDomain());
+  Writer<ExecutionStatus> w(p);
+  Reader<ExecutionStatus> every(p, 8);
+  Reader<ExecutionStatus> last(p);
+  ASSERT_TRUE(w.WaitForReaders(2, 5s));
+  ExecutionStatus s;
+  s.source = "exec#1";
+  s.slot = 1;
+  s.step = 3;
+  s.client_id = "c";
+  s.request_id = "r";
+  s.node_id = "n3";
+  for (const StepState state : {StepState::kRunning, StepState::kSucceeded}) {
+    s.state = state;
+    w.Write(s);
+  }
+  std::vector<ExecutionStatus> seen;
+  for (int i = 0; i < 50 && seen.size() < 2; ++i) {
+    every.WaitForData(100ms);
+    for (auto& x : every.Take()) seen.push_back(std::move(x));
+  }
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0].state, StepState::kRunning);
+  EXPECT_EQ(seen[1].state, StepState::kSucceeded);
+  ASSERT_TRUE(last.WaitForData(5s));
+  std::this_thread::sleep_for(50ms);  // both samples have arrived (the other reader has them)
+  const auto latest = last.Take();
+  ASSERT_EQ(latest.size(), 1u);
+  EXPECT_EQ(latest[0].state, StepState::kSucceeded);
+}
+
 // WaitForReaders times out (returns false) when nobody listens, and a WaitSet wakes on Wake.
 TEST(Dds, WaitsTimeOutAndWake) {
   Participant p(PrivateDomain());
@@ -100,7 +134,8 @@ TEST(Topics, LoopbackXmlIsLoopbackOnly) {
   const std::string client = LoopbackXml("t-1", DdsRole::kClient, 4);
   EXPECT_NE(client.find("<ParticipantIndex>none</ParticipantIndex><MaxAutoParticipantIndex>4<"),
             std::string::npos);
-  EXPECT_NE(ClientDiscoveryXml().find("<ParticipantIndex>none</ParticipantIndex>"), std::string::npos);
+  EXPECT_NE(ClientDiscoveryXml().find("<ParticipantIndex>none</ParticipantIndex>"),
+            std::string::npos);
   EXPECT_THROW(LoopbackXml("bad tag<"), InvalidArgument);
   EXPECT_THROW(LoopbackXml("", DdsRole::kService, 0), InvalidArgument);
   EXPECT_THROW(LoopbackXml("", DdsRole::kClient, 120), InvalidArgument);
@@ -109,14 +144,15 @@ TEST(Topics, LoopbackXmlIsLoopbackOnly) {
 // Cyclone's logged causes map to the resource, its limit (from the configuration) and the
 // setting that raises it; other failures are not shortages.
 TEST(Topics, DiagnoseDdsFailureNamesTheResource) {
-  const auto index = DiagnoseDdsFailure(
-      DDS_RETCODE_ERROR, {"Failed to find a free participant index for domain 91"},
-      LoopbackXml("t", DdsRole::kService, 4));
+  const auto index = DiagnoseDdsFailure(DDS_RETCODE_ERROR,
+                                        {"Failed to find a free participant index for domain 91"},
+                                        LoopbackXml("t", DdsRole::kService, 4));
   ASSERT_TRUE(index.has_value());
   EXPECT_EQ(index->resource, "DDS participant indices");
   EXPECT_NE(index->limit.find("4 per host and domain"), std::string::npos) << index->limit;
   EXPECT_NE(index->setting.find("Discovery/MaxAutoParticipantIndex"), std::string::npos);
-  const auto fds = DiagnoseDdsFailure(DDS_RETCODE_ERROR, {"rtps_init: can't allocate sock waitset"}, "");
+  const auto fds =
+      DiagnoseDdsFailure(DDS_RETCODE_ERROR, {"rtps_init: can't allocate sock waitset"}, "");
   ASSERT_TRUE(fds.has_value());
   EXPECT_EQ(fds->resource, "file descriptors");
   EXPECT_NE(fds->setting.find("ulimit -n"), std::string::npos);
@@ -155,8 +191,11 @@ TEST(PlanTree, RandomTreesSplitIntoDisjointCover) {
       const std::string id = "n" + std::to_string(next_id++);
       const int pick = depth > 6 ? 0 : static_cast<int>(rng() % 3);
       if (pick == 0) return {{"id", id}, {"kind", "goal"}};
-      if (pick == 1) return {{"id", id}, {"kind", "action"}, {"action", "a"}, {"next", make(depth + 1)}};
-      return {{"id", id}, {"kind", "sense"}, {"action", "s"},
+      if (pick == 1)
+        return {{"id", id}, {"kind", "action"}, {"action", "a"}, {"next", make(depth + 1)}};
+      return {{"id", id},
+              {"kind", "sense"},
+              {"action", "s"},
               {"branches", {{"true", make(depth + 1)}, {"false", make(depth + 1)}}}};
     };
     const json tree = make(0);

@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -21,7 +22,6 @@
 #include <vector>
 
 #include "kaboum/common/error.h"
-
 #include "kaboum/protocol/messages.h"
 #include "kaboum/protocol/topics.h"
 
@@ -124,7 +124,11 @@ class Writer {
 template <typename M>
 class Reader {
  public:
-  explicit Reader(Participant& participant);
+  /// keep_last > 0 replaces the profile's reader history by KEEP_LAST keep_last per
+  /// instance: a reader of a last-value topic (kState, kStateLive) that must see every
+  /// value an instance took, not only the latest when it takes (history is not matched
+  /// against the writers', and late joiners still get the writers' durable last values).
+  explicit Reader(Participant& participant, std::uint32_t keep_last = 0);
   ~Reader();
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
