@@ -1,9 +1,9 @@
-#include "heuristic_internal.h"
-
 #include <algorithm>
 #include <functional>
 #include <queue>
 #include <unordered_map>
+
+#include "heuristic_internal.h"
 
 namespace kaboum::planner::internal {
 
@@ -127,17 +127,19 @@ RelaxedHeuristic::RelaxedHeuristic(Evaluator& eval, bool worlds, std::uint64_t* 
         RAction c;
         c.pre = a.pre;
         for (int lit : e->condition_literals)
-          c.pre.push_back(in_world ? WorldFact(lit / 2, (lit & 1) == 0) : Fact(lit / 2, (lit & 1) == 0));
+          c.pre.push_back(in_world ? WorldFact(lit / 2, (lit & 1) == 0)
+                                   : Fact(lit / 2, (lit & 1) == 0));
         AddEffects(e->children, &c);
         std::sort(c.pre.begin(), c.pre.end());
         c.pre.erase(std::unique(c.pre.begin(), c.pre.end()), c.pre.end());
         c.owner = a.owner;
         // A move (when m: !m, L) keeps the group (Evaluator::ApplyEffects).
-        const bool move = e->condition_literals.size() == 1 && (e->condition_literals[0] & 1) == 0 &&
-                          e->children.size() == 2 &&
-                          std::any_of(e->children.begin(), e->children.end(), [&](const GEffect& x) {
-                            return x.add && !x.positive && x.index * 2 == e->condition_literals[0];
-                          });
+        const bool move =
+            e->condition_literals.size() == 1 && (e->condition_literals[0] & 1) == 0 &&
+            e->children.size() == 2 &&
+            std::any_of(e->children.begin(), e->children.end(), [&](const GEffect& x) {
+              return x.add && !x.positive && x.index * 2 == e->condition_literals[0];
+            });
         if (in_world && !move)
           for (const auto& child : e->children) c.touches.push_back(child.index);
         conditional_actions.push_back(std::move(c));
@@ -177,14 +179,18 @@ RelaxedHeuristic::RelaxedHeuristic(Evaluator& eval, bool worlds, std::uint64_t* 
   for (std::size_t i = 0; i < actions_.size(); ++i) {
     if (disabled_[i]) continue;
     if (actions_[i].pre.empty()) no_pre_actions_.push_back(static_cast<int>(i));
-    for (int f : actions_[i].pre) pre_of_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
-    for (int f : actions_[i].add) achievers_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
+    for (int f : actions_[i].pre)
+      pre_of_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
+    for (int f : actions_[i].add)
+      achievers_[static_cast<std::size_t>(f)].push_back(static_cast<int>(i));
     for (int atom : actions_[i].sense)
-      for (bool v : {true, false}) achievers_[static_cast<std::size_t>(Fact(atom, v))].push_back(static_cast<int>(i));
+      for (bool v : {true, false})
+        achievers_[static_cast<std::size_t>(Fact(atom, v))].push_back(static_cast<int>(i));
   }
   owner_seen_.assign(model_->actions().size(), -1);
   known_of_world_fact_.assign(static_cast<std::size_t>(num_facts_), -1);
-  for (int k : world_known_) known_of_world_fact_[static_cast<std::size_t>(world_fact_[static_cast<std::size_t>(k)])] = k;
+  for (int k : world_known_)
+    known_of_world_fact_[static_cast<std::size_t>(world_fact_[static_cast<std::size_t>(k)])] = k;
   cost_.resize(static_cast<std::size_t>(num_facts_));
   supporter_.resize(static_cast<std::size_t>(num_facts_));
   in_state_.resize(static_cast<std::size_t>(num_facts_));
@@ -199,14 +205,16 @@ int RelaxedHeuristic::FormulaCost(const GFormula& f, const KState& s) {
     case GFormula::Kind::kFalse:
       return kInfinity;
     case GFormula::Kind::kLit:
-      if (goal_in_world_ && world_value_[static_cast<std::size_t>(f.index)] == (f.positive ? 1 : 0)) return 0;
+      if (goal_in_world_ && world_value_[static_cast<std::size_t>(f.index)] == (f.positive ? 1 : 0))
+        return 0;
       return cost_[static_cast<std::size_t>(Fact(f.index, f.positive))];
     case GFormula::Kind::kKw:
       if (eval_->InKw(s, f.index)) return 0;
       return std::min(cost_[static_cast<std::size_t>(Fact(f.index, true))],
                       cost_[static_cast<std::size_t>(Fact(f.index, false))]);
     case GFormula::Kind::kEq:
-      if (f.positive && f.args[0].kind == GTerm::Kind::kFTerm && f.args[1].kind == GTerm::Kind::kConst) {
+      if (f.positive && f.args[0].kind == GTerm::Kind::kFTerm &&
+          f.args[1].kind == GTerm::Kind::kConst) {
         auto it = pair_index_.find({f.args[0].index, f.args[1].index});
         return it == pair_index_.end() ? kInfinity : cost_[static_cast<std::size_t>(it->second)];
       }
@@ -284,17 +292,20 @@ const RelaxedHeuristic::ExternOptions& RelaxedHeuristic::OptionsOf(const GFormul
 void RelaxedHeuristic::MarkFormula(const GFormula& f, const KState& s, std::vector<int>* marked) {
   switch (f.kind) {
     case GFormula::Kind::kLit:
-      if (goal_in_world_ && world_value_[static_cast<std::size_t>(f.index)] == (f.positive ? 1 : 0)) return;
+      if (goal_in_world_ && world_value_[static_cast<std::size_t>(f.index)] == (f.positive ? 1 : 0))
+        return;
       marked->push_back(Fact(f.index, f.positive));
       return;
     case GFormula::Kind::kKw: {
       if (eval_->InKw(s, f.index)) return;
       const int t = Fact(f.index, true), n = Fact(f.index, false);
-      marked->push_back(cost_[static_cast<std::size_t>(t)] <= cost_[static_cast<std::size_t>(n)] ? t : n);
+      marked->push_back(
+          cost_[static_cast<std::size_t>(t)] <= cost_[static_cast<std::size_t>(n)] ? t : n);
       return;
     }
     case GFormula::Kind::kEq:
-      if (f.positive && f.args[0].kind == GTerm::Kind::kFTerm && f.args[1].kind == GTerm::Kind::kConst) {
+      if (f.positive && f.args[0].kind == GTerm::Kind::kFTerm &&
+          f.args[1].kind == GTerm::Kind::kConst) {
         auto it = pair_index_.find({f.args[0].index, f.args[1].index});
         if (it != pair_index_.end()) marked->push_back(it->second);
       }
@@ -326,7 +337,8 @@ void RelaxedHeuristic::MarkFormula(const GFormula& f, const KState& s, std::vect
   }
 }
 
-bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<int>>& open, int j) {
+bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<int>>& open,
+                                 int j) {
   std::size_t widest = 0;
   for (const auto& g : open) widest = std::max(widest, g.size());
   const std::size_t worlds = std::min<std::size_t>(kMaxWorlds, widest);
@@ -352,7 +364,8 @@ bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<
         if (n_true > 1 || (n_true == 0 && n_open == 0)) return false;
         if (n_true == 1 && n_open > 0) {
           for (int m : g)
-            if (world_value_[static_cast<std::size_t>(m)] < 0) world_value_[static_cast<std::size_t>(m)] = 0;
+            if (world_value_[static_cast<std::size_t>(m)] < 0)
+              world_value_[static_cast<std::size_t>(m)] = 0;
           changed = true;
         } else if (n_true == 0 && n_open == 1) {
           world_value_[static_cast<std::size_t>(last)] = 1;
@@ -380,6 +393,16 @@ bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<
     }
     return true;
   };
+  // The other groups' choices follow the identity of the widest group's member (not its
+  // position), so removing one member of the widest group (a case sensed away) leaves the
+  // other worlds as they were.
+  std::size_t key = pick, wide = open.size();
+  for (std::size_t g = 0; g < open.size(); ++g)
+    if (open[g].size() == widest) {
+      wide = g;
+      key = static_cast<std::size_t>(open[g][pick % widest]) * 2654435761U >> 7;
+      break;
+    }
   auto& candidates = candidates_;
   bool settled = false;  // propagated since the last choice
   for (std::size_t g = 0; g < open.size(); ++g) {
@@ -391,7 +414,8 @@ bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<
       if (v < 0) candidates.push_back(m);
     }
     if (decided || candidates.empty()) continue;
-    world_value_[static_cast<std::size_t>(candidates[pick % candidates.size()])] = 1;
+    world_value_[static_cast<std::size_t>(
+        candidates[(g == wide ? pick : key) % candidates.size()])] = 1;
     if (!propagate()) return false;
     settled = true;
   }
@@ -480,7 +504,8 @@ int RelaxedHeuristic::Compute(const KState& s, std::vector<int>* helpful) {
     }
     any = true;
     for (int a : plan) {
-      int& seen = owner_seen_[static_cast<std::size_t>(actions_[static_cast<std::size_t>(a)].owner)];
+      int& seen =
+          owner_seen_[static_cast<std::size_t>(actions_[static_cast<std::size_t>(a)].owner)];
       if (seen != stamp_) seen = stamp_, ++actions;
     }
     extra_max = std::max(extra_max, extra);
@@ -522,8 +547,9 @@ bool RelaxedHeuristic::GoalHoldsInWorld(const GFormula& f, const KState& s) {
   }
 }
 
-bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_rules, std::vector<int>* plan_out,
-                                   int* extra, std::vector<int>* helpful) {
+bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_rules,
+                                   std::vector<int>* plan_out, int* extra,
+                                   std::vector<int>* helpful) {
   if (helpful) helpful->clear();
   plan_out->clear();
   *extra = 0;
@@ -545,15 +571,17 @@ bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_
     if (eval_->KnownFalse(s, a)) in_state_[static_cast<std::size_t>(Fact(a, false))] = 1;
   }
   for (const auto& [key, pf] : pair_index_)
-    if (s.values[static_cast<std::size_t>(key.first)] == key.second) in_state_[static_cast<std::size_t>(pf)] = 1;
+    if (s.values[static_cast<std::size_t>(key.first)] == key.second)
+      in_state_[static_cast<std::size_t>(pf)] = 1;
   // A condition literal holds in the world if the world (or the knowledge) says so; it is
   // also reached whenever its literal becomes known (supporter kFromKnown).
   constexpr int kFromKnown = -1000000000;
   for (std::size_t w = 0; w < world_known_.size(); ++w) {
     const int lit = world_atom_[w];
     const int f = world_fact_[static_cast<std::size_t>(world_known_[w])];
-    const bool holds = in_state_[static_cast<std::size_t>(world_known_[w])] ||
-                       (in_world && world_value_[static_cast<std::size_t>(lit / 2)] == ((lit & 1) ? 0 : 1));
+    const bool holds =
+        in_state_[static_cast<std::size_t>(world_known_[w])] ||
+        (in_world && world_value_[static_cast<std::size_t>(lit / 2)] == ((lit & 1) ? 0 : 1));
     in_state_[static_cast<std::size_t>(f)] = holds ? 1 : 0;
   }
   for (int f = 0; f < num_facts_; ++f)
@@ -643,7 +671,8 @@ bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_
     for (int a : pre_of_[static_cast<std::size_t>(f)]) {
       auto& rem = remaining_[static_cast<std::size_t>(a)];
       if (rem <= 0) continue;
-      sum_[static_cast<std::size_t>(a)] = std::min(kInfinity, sum_[static_cast<std::size_t>(a)] + c);
+      sum_[static_cast<std::size_t>(a)] =
+          std::min(kInfinity, sum_[static_cast<std::size_t>(a)] + c);
       if (--rem == 0) {
         fire(a, std::min(kInfinity - 1, 1 + sum_[static_cast<std::size_t>(a)]));
       }
@@ -699,13 +728,16 @@ bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_
     auto& deleted = deleted_;
     deleted.assign(static_cast<std::size_t>(num_facts_), 0);
     for (int a : plan)
-      for (int d : actions_[static_cast<std::size_t>(a)].del) deleted[static_cast<std::size_t>(d)] = 1;
+      for (int d : actions_[static_cast<std::size_t>(a)].del)
+        deleted[static_cast<std::size_t>(d)] = 1;
     for (int g : goal_facts_) {
-      if (!in_state_[static_cast<std::size_t>(g)] || !deleted[static_cast<std::size_t>(g)]) continue;
+      if (!in_state_[static_cast<std::size_t>(g)] || !deleted[static_cast<std::size_t>(g)])
+        continue;
       int best = kInfinity;
       for (int a : achievers_[static_cast<std::size_t>(g)]) {
         int unmet = 0;
-        for (int p : actions_[static_cast<std::size_t>(a)].pre) unmet += !in_state_[static_cast<std::size_t>(p)];
+        for (int p : actions_[static_cast<std::size_t>(a)].pre)
+          unmet += !in_state_[static_cast<std::size_t>(p)];
         best = std::min(best, 1 + unmet);
       }
       if (best < kInfinity) h += best;
@@ -730,7 +762,8 @@ bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_
         adds.push_back(Fact(atom, false));
       }
       for (int f : adds) {
-        if (in_state_[static_cast<std::size_t>(f)] || !fact_done[static_cast<std::size_t>(f)]) continue;
+        if (in_state_[static_cast<std::size_t>(f)] || !fact_done[static_cast<std::size_t>(f)])
+          continue;
         for (int b : achievers_[static_cast<std::size_t>(f)]) {
           const int owner = actions_[static_cast<std::size_t>(b)].owner;
           if (seen[static_cast<std::size_t>(owner)]) continue;
@@ -761,14 +794,16 @@ bool RelaxedHeuristic::RelaxedPlan(const KState& s, bool in_world, bool rebuild_
     }
     std::stable_partition(helpful->begin(), helpful->end(), [&](int b) {
       for (int d : actions_[static_cast<std::size_t>(b)].del)
-        if (in_state_[static_cast<std::size_t>(d)] && needed_later[static_cast<std::size_t>(d)]) return false;
+        if (in_state_[static_cast<std::size_t>(d)] && needed_later[static_cast<std::size_t>(d)])
+          return false;
       return true;
     });
   }
   // Worlds mode counts distinct ground actions (the caller's union); here, one plan.
   if (worlds_) {
     std::sort(plan.begin(), plan.end(), [&](int x, int y) {
-      return actions_[static_cast<std::size_t>(x)].owner < actions_[static_cast<std::size_t>(y)].owner;
+      return actions_[static_cast<std::size_t>(x)].owner <
+             actions_[static_cast<std::size_t>(y)].owner;
     });
     plan.erase(std::unique(plan.begin(), plan.end(),
                            [&](int x, int y) {

@@ -24,9 +24,11 @@
 // relaxed plans: the cost of a plan that works in all of them without knowing which one
 // holds (conformant achievement: dunk every package), while sensing one case away removes
 // that world (the branch that knows it needs only its own actions). Worlds are chosen to
-// cover every open member of every group (world j takes member j of each group), at most
-// kMaxWorlds of them; worlds where the goal holds already are skipped, and of the others at
-// most kMaxPlannedWorlds, spread evenly, get a relaxed plan, their union scaled to all.
+// cover every open member of the widest group (world j takes its member j; the other
+// groups' members follow that member's identity, so sensing one case away leaves the other
+// worlds unchanged), at most kMaxWorlds of them; worlds where the goal holds already are skipped,
+// and of the others at most kMaxPlannedWorlds, spread evenly, get a relaxed plan, their union
+// scaled to all.
 
 namespace kaboum::planner::internal {
 
@@ -53,8 +55,8 @@ class RelaxedHeuristic {
  private:
   struct RAction {
     std::vector<int> pre, add, del;
-    std::vector<int> sense;  // atoms sensed (Kw): both polarities, if unknown in the state
-    int owner = -1;          // the ground action (a world-conditional effect's own action)
+    std::vector<int> sense;    // atoms sensed (Kw): both polarities, if unknown in the state
+    int owner = -1;            // the ground action (a world-conditional effect's own action)
     std::vector<int> touches;  // a world-conditional effect's atoms (world variant only)
     // Worlds mode, while building: the action's world-conditional effects.
     std::vector<const GEffect*> conditional;
@@ -69,8 +71,8 @@ class RelaxedHeuristic {
   // `plan`, the extra restore costs in `*extra`; false if the goal is unreachable.
   // `rebuild_rules`: the state's Kx / clause rules are built anew (else those of the last
   // call on the same state and mode are reused).
-  bool RelaxedPlan(const KState& s, bool in_world, bool rebuild_rules, std::vector<int>* plan, int* extra,
-                   std::vector<int>* helpful);
+  bool RelaxedPlan(const KState& s, bool in_world, bool rebuild_rules, std::vector<int>* plan,
+                   int* extra, std::vector<int>* helpful);
   struct Rule {
     std::vector<int> pre;
     int add;
@@ -99,23 +101,23 @@ class RelaxedHeuristic {
   std::vector<std::vector<int>> pairs_of_fterm_;
   int num_facts_ = 0;
   std::vector<RAction> actions_;
-  std::vector<std::vector<int>> pre_of_;      // fact -> actions having it as precondition
-  std::vector<std::vector<int>> achievers_;   // fact -> actions adding it
+  std::vector<std::vector<int>> pre_of_;     // fact -> actions having it as precondition
+  std::vector<std::vector<int>> achievers_;  // fact -> actions adding it
   std::vector<int> no_pre_actions_;
   std::vector<int> goal_facts_;
   bool sound_ = true;
   std::unordered_map<const GFormula*, ExternOptions> extern_options_;
   std::vector<char> disabled_;  // actions whose memoised extern precondition never holds
   bool worlds_ = false;
-  bool goal_in_world_ = false;  // goal literals true in the current world cost nothing
-  std::vector<int> world_fact_;   // [2 * atoms]: K fact -> its world fact, or -1
-  std::vector<int> world_known_;  // the K facts that have a world fact, in creation order
-  std::vector<int> world_atom_;   // world fact -> literal (atom * 2 + negated)
+  bool goal_in_world_ = false;            // goal literals true in the current world cost nothing
+  std::vector<int> world_fact_;           // [2 * atoms]: K fact -> its world fact, or -1
+  std::vector<int> world_known_;          // the K facts that have a world fact, in creation order
+  std::vector<int> world_atom_;           // world fact -> literal (atom * 2 + negated)
   std::vector<int> known_of_world_fact_;  // [facts]: world fact -> its K fact, else -1
   // Workspace.
   std::vector<int> cost_, supporter_, remaining_, sum_;
   std::vector<char> in_state_;
-  std::vector<char> kx_member_;            // per atom: in a Kx group of the evaluated state
+  std::vector<char> kx_member_;           // per atom: in a Kx group of the evaluated state
   std::vector<signed char> world_value_;  // per atom in the current world: -1 open, 0, 1
   std::vector<int> owner_seen_;
   std::vector<Rule> rules_;

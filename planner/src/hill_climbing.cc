@@ -74,6 +74,7 @@ long HillClimbing::Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int gua
     // outcome. Among the layer's branches, the one whose hardest outcome has the largest
     // h: work done near the root is copied into fewer branches.
     int branching = -1, branching_worst = 0, branch_candidates = 0;
+    int plain = -1, plain_h = 0;
     // This step's states are freed when it ends: so is their share of the memory limit.
     struct Release {
       std::uint64_t* memory;
@@ -93,6 +94,7 @@ long HillClimbing::Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int gua
       const std::vector<int> help = std::move(items[q].helpful);
       for (int a : help) {
         const GroundAction& act = model_.actions()[static_cast<std::size_t>(a)];
+        if (plain >= 0 && !Senses(act)) continue;
         if (!eval_.Applicable(act, items[q].state)) continue;
         KState y = eval_.Apply(act, items[q].state);
         if (y.inconsistent) continue;
@@ -110,6 +112,7 @@ long HillClimbing::Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int gua
         // not evaluated (a wide fan-out of sensing actions, one per unknown case, would
         // otherwise cost three evaluations each at every step).
         if (pending && branch_candidates >= kMaxBranchCandidates) continue;
+        if (plain >= 0 && !pending && !goal) continue;
         ++stats_.generated;
         std::vector<int> yh;
         int hy = 0;
@@ -125,9 +128,19 @@ long HillClimbing::Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int gua
         step_bytes.bytes += items.back().state.bytes();
         // A state that branches on a sensed outcome counts as progress unless it is
         // worse: branching only adds knowledge.
-        if (goal || (hy < h0 && !pending)) {
+        if (goal) {
           found = static_cast<int>(items.size()) - 1;
           break;
+        }
+        // A strictly better state without a branch is taken once the rest of this
+        // expansion's sensing moves are weighed: one whose hardest outcome is no worse
+        // than it and that the non-branching move would make inapplicable is taken
+        // instead (the case is told apart where the plan stands, not left behind and come
+        // back to); the other non-branching moves are not evaluated.
+        if (hy < h0 && !pending) {
+          plain = static_cast<int>(items.size()) - 1;
+          plain_h = hy;
+          continue;
         }
         if (pending && hy <= h0) {
           ++branch_candidates;
@@ -145,12 +158,16 @@ long HillClimbing::Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int gua
           // Every outcome strictly better: sensing now is progress on each branch, and
           // acting first would repeat (or waste) the actions on the branches where they do
           // not help (moving towards one colour's can before knowing the colour).
-          if (worst < h0) {
+          if (worst < h0 &&
+              (plain < 0 ||
+               (worst <= plain_h &&
+                !eval_.Applicable(act, items[static_cast<std::size_t>(plain)].state)))) {
             found = branching = static_cast<int>(items.size()) - 1;
             break;
           }
         }
       }
+      if (found < 0 && plain >= 0) found = plain;
     }
     if (found < 0 && branching >= 0) {
       // Only a branch makes progress over the helpful actions (the relaxation may point

@@ -1,6 +1,7 @@
 // The state shared by the search engines: successor moves (actions and pending sensing
 // branches), goal test, limits and the lazily built heuristic.
 
+#include <algorithm>
 #include <functional>
 
 #include "search_internal.h"
@@ -107,6 +108,12 @@ bool SearchEngine::UseWorlds() const {
   for (const auto& a : model_.actions())
     if (world_conditional(a.effects)) return true;
   return false;
+}
+
+bool SearchEngine::Senses(const GroundAction& a) {
+  return std::any_of(a.effects.begin(), a.effects.end(), [](const GEffect& e) {
+    return e.kind == GEffect::Kind::kKw || e.kind == GEffect::Kind::kKv;
+  });
 }
 
 void SearchEngine::SetAction(const GroundAction& a, PlanNode* node) const {

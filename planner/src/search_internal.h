@@ -73,6 +73,8 @@ class SearchEngine {
   /// Makes `node` the plan node of ground action `a` (schema name and object names).
   void SetAction(const GroundAction& a, PlanNode* node) const;
   bool UseWorlds() const;
+  /// Whether `a` senses (a Kw or Kv effect of its own, not under a condition).
+  static bool Senses(const GroundAction& a);
 
   const Model& model_;
   Evaluator& eval_;
