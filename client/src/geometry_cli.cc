@@ -6,13 +6,12 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "exit_guard.h"
 #include "kaboum/client/cli.h"
@@ -70,8 +69,9 @@ void CheckEpsilon(double epsilon) {
 
 std::unique_ptr<PreprocessCache> OpenCache(const GeometryCommandOptions& o) {
   if (o.no_cache) return nullptr;
-  return std::make_unique<PreprocessCache>(o.cache_dir.empty() ? PreprocessCache::DefaultDirectory()
-                                                               : std::filesystem::path(o.cache_dir));
+  return std::make_unique<PreprocessCache>(o.cache_dir.empty()
+                                               ? PreprocessCache::DefaultDirectory()
+                                               : std::filesystem::path(o.cache_dir));
 }
 
 MeasureOptions Measure(const GeometryCommandOptions& o) {
@@ -85,7 +85,8 @@ MeasureOptions Measure(const GeometryCommandOptions& o) {
 void AddReport(const ApproximationReport& r, std::vector<Row>& rows, nlohmann::json& j) {
   rows.emplace_back("vertices tested", std::to_string(r.vertices_tested));
   rows.emplace_back("vertices outside", std::to_string(r.vertices_outside));
-  rows.emplace_back("  of which input inverted (w<=0)", std::to_string(r.vertices_outside_inverted));
+  rows.emplace_back("  of which input inverted (w<=0)",
+                    std::to_string(r.vertices_outside_inverted));
   rows.emplace_back("max outside distance [m]", Num(r.max_outside_distance));
   rows.emplace_back("one-sided Hausdorff [m]", Num(r.hausdorff));
   rows.emplace_back("surface samples", std::to_string(r.samples));
@@ -100,8 +101,7 @@ void AddReport(const ApproximationReport& r, std::vector<Row>& rows, nlohmann::j
 // Cache lookup shared by simplify and decompose: `load` returns std::optional<T> for the
 // key, `compute` builds the value on a miss (then stored).
 template <typename T, typename Load, typename Compute, typename Store>
-T LoadOrCompute(PreprocessCache* cache, Load&& load, Compute&& compute, Store&& store,
-                bool* hit) {
+T LoadOrCompute(PreprocessCache* cache, Load&& load, Compute&& compute, Store&& store, bool* hit) {
   *hit = false;
   if (cache != nullptr) {
     if (auto cached = load(*cache)) {
@@ -122,8 +122,12 @@ void AddInputRows(const char* command, const GeometryCommandOptions& o, const Lo
           {"input vertices", std::to_string(in.mesh.num_vertices())},
           {"input triangles", std::to_string(in.mesh.num_triangles())},
           {"output", o.output}};
-  j = {{"command", command}, {"input", o.input}, {"output", o.output}, {"epsilon", o.epsilon},
-       {"input_vertices", in.mesh.num_vertices()}, {"input_triangles", in.mesh.num_triangles()}};
+  j = {{"command", command},
+       {"input", o.input},
+       {"output", o.output},
+       {"epsilon", o.epsilon},
+       {"input_vertices", in.mesh.num_vertices()},
+       {"input_triangles", in.mesh.num_triangles()}};
 }
 
 void AddCacheRows(bool hit, const PreprocessCache* cache, const GeometryCommandOptions& o,
@@ -155,8 +159,8 @@ bool AddCertificate(const CachedCertificate& c, double epsilon, std::vector<Row>
 // row and the output; returns the exit code (1 when an input vertex is outside).
 template <typename Approx>
 int FinishReport(const GeometryCommandOptions& o, const LoadedMesh& in, const Approx& approx,
-                 bool check, std::chrono::steady_clock::time_point start,
-                 std::vector<Row>& rows, nlohmann::json& j) {
+                 bool check, std::chrono::steady_clock::time_point start, std::vector<Row>& rows,
+                 nlohmann::json& j) {
   // The time reported is the command's own work (load, compute, save), not the check.
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -181,8 +185,8 @@ int RunSimplify(const GeometryCommandOptions& o) {
   options.target_vertices = o.target_vertices;
   options.direction = o.inward ? BoundingDirection::kInward : BoundingDirection::kOutward;
   auto cache = OpenCache(o);
-  const CacheKey key = MakeCacheKey(in.mesh, "simplify eps=" + Num(o.epsilon) + " target=" +
-                                                 std::to_string(o.target_vertices) +
+  const CacheKey key = MakeCacheKey(in.mesh, "simplify eps=" + Num(o.epsilon) +
+                                                 " target=" + std::to_string(o.target_vertices) +
                                                  (o.inward ? " inward" : " outward certified"));
   options.certify = !o.inward;
   BoundingMeshStats stats;
@@ -231,8 +235,8 @@ int RunDecompose(const GeometryCommandOptions& o) {
   options.epsilon = o.epsilon;
   auto cache = OpenCache(o);
   const CacheKey key = MakeCacheKey(
-      in.mesh, "decompose eps=" + Num(o.epsilon) + " shares=" + Num(options.simplify_share) +
-                   "/" + Num(options.concavity_share) + " depth=" + std::to_string(options.max_depth));
+      in.mesh, "decompose eps=" + Num(o.epsilon) + " shares=" + Num(options.simplify_share) + "/" +
+                   Num(options.concavity_share) + " depth=" + std::to_string(options.max_depth));
   DecompositionStats stats;
   CachedCertificate certificate;
   bool hit = false;
@@ -243,8 +247,7 @@ int RunDecompose(const GeometryCommandOptions& o) {
         certificate = {stats.certified_hausdorff, stats.hausdorff_lower_bound, stats.witness};
         return p;
       },
-      [&](PreprocessCache& c, const ConvexSet& p) { c.StoreConvexSet(key, p, certificate); },
-      &hit);
+      [&](PreprocessCache& c, const ConvexSet& p) { c.StoreConvexSet(key, p, certificate); }, &hit);
   const ConvexSet written = SaveConvexSet(pieces, o.output);
   std::size_t total = 0;
   for (const auto& p : pieces) total += p.num_vertices();
@@ -264,6 +267,16 @@ int RunDecompose(const GeometryCommandOptions& o) {
     rows.emplace_back("repaired pieces", std::to_string(stats.repaired_pieces));
     j["repaired_pieces"] = stats.repaired_pieces;
     j["repair_rounds"] = stats.repair_rounds;
+    if (stats.largest_opening > 0.0) {
+      std::ostringstream opening;
+      opening << stats.largest_opening << " m"
+              << (stats.surface_only
+                      ? " (wider than eps/2: the pieces enclose the surface, not a solid)"
+                      : "");
+      rows.emplace_back("largest opening", opening.str());
+    }
+    j["largest_opening"] = stats.largest_opening;
+    j["surface_only"] = stats.surface_only;
   }
   const bool certified = AddCertificate(certificate, o.epsilon, rows, j);
   const int code = FinishReport(o, in, written, !o.no_check, start, rows, j);
@@ -287,7 +300,9 @@ int RunCheck(const GeometryCommandOptions& o) {
                            {"approximation vertices", std::to_string(approx.mesh.num_vertices())},
                            {"approximation solids", std::to_string(approx.solids)},
                            {"tolerance [m]", Num(o.tolerance * r.diagonal)}};
-  nlohmann::json j = {{"command", "check"}, {"original", o.input}, {"approximation", o.approx},
+  nlohmann::json j = {{"command", "check"},
+                      {"original", o.input},
+                      {"approximation", o.approx},
                       {"original_vertices", original.mesh.num_vertices()},
                       {"approximation_vertices", approx.mesh.num_vertices()},
                       {"tolerance", o.tolerance * r.diagonal}};
@@ -325,15 +340,15 @@ void AddGeometryCommands(CLI::App& app, int* exit_code) {
   auto o = std::make_shared<GeometryCommandOptions>();
 
   auto* simplify = geometry->add_subcommand("simplify", "Bounding mesh simplification");
-  simplify->add_option("input", o->input, "Input mesh (STL, OBJ, PLY, DAE, glTF, ...)")
-      ->required();
+  simplify->add_option("input", o->input, "Input mesh (STL, OBJ, PLY, DAE, glTF, ...)")->required();
   simplify->add_option("-e,--epsilon", o->epsilon, "Error bound in metres (> 0)")->required();
   simplify->add_option("-o,--output", o->output, "Output mesh (.stl .ply .obj .gltf .glb)")
       ->required();
   simplify->add_flag("--inward", o->inward, "Inward variant (result enclosed by the input)");
   simplify->add_option("--target-vertices", o->target_vertices, "Also stop at this many vertices");
   simplify->add_flag("--no-cache", o->no_cache, "Do not read or write the preprocessing cache");
-  simplify->add_option("--cache-dir", o->cache_dir, "Cache folder (default $KABOUM_CACHE_DIR or ~/.cache/kaboum)");
+  simplify->add_option("--cache-dir", o->cache_dir,
+                       "Cache folder (default $KABOUM_CACHE_DIR or ~/.cache/kaboum)");
   simplify->add_flag("--no-check", o->no_check, "Skip the enclosure/Hausdorff measurement");
   AddCommon(simplify, o.get());
   simplify->callback([o, exit_code] { *exit_code = Guard([&] { return RunSimplify(*o); }); });

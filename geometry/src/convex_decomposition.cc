@@ -1,5 +1,6 @@
 #include "kaboum/geometry/convex_decomposition.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -9,9 +10,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/bounding_mesh.h"
@@ -96,8 +96,15 @@ ConvexPolytope ReduceHull(const ConvexPolytope& hull, double eps3);
 
 class Decomposer {
  public:
-  Decomposer(const TriangleMesh& bounding, const DecompositionOptions& options, double eps2)
-      : mesh_(bounding), query_(bounding), winding_(bounding), options_(options), eps2_(eps2) {
+  // `surface_only`: no point counts as inside, the pieces enclose the surface only.
+  Decomposer(const TriangleMesh& bounding, const DecompositionOptions& options, double eps2,
+             bool surface_only = false)
+      : mesh_(bounding),
+        query_(bounding),
+        winding_(bounding),
+        options_(options),
+        eps2_(eps2),
+        surface_only_(surface_only) {
     Eigen::Vector3d lo;
     Eigen::Vector3d hi;
     internal::Bounds(mesh_.vertices, &lo, &hi);
@@ -135,8 +142,8 @@ class Decomposer {
     std::vector<Eigen::Vector3d> grown;
     for (const auto& v : piece.vertices) {
       for (int k = 0; k < 8; ++k) {
-        grown.push_back(v + Eigen::Vector3d(k & 1 ? pad : -pad, k & 2 ? pad : -pad,
-                                            k & 4 ? pad : -pad));
+        grown.push_back(
+            v + Eigen::Vector3d(k & 1 ? pad : -pad, k & 2 ? pad : -pad, k & 4 ? pad : -pad));
       }
     }
     Part root;
@@ -233,6 +240,9 @@ class Decomposer {
 
   // Step (4): greedy merging of any two reduced hulls while the merged hull stays within
   // `budget` of B's solid (the merged hull is kept as it is: no budget is left to reduce it).
+  // Beyond kAllPairs pieces only pieces whose boxes are within `budget` of each other are
+  // paired: every pair costs a hull up front, and the thin slabs of an open surface come
+  // in thousands.
   std::vector<Piece> MergeReduced(const ConvexSet& hulls, double budget) {
     pieces_.clear();
     for (const auto& hull : hulls) {
@@ -242,7 +252,8 @@ class Decomposer {
       internal::Bounds(hull.vertices, &piece.box.lo, &piece.box.hi);
       pieces_.push_back(std::move(piece));
     }
-    Merge(budget, /*touching_only=*/false);
+    constexpr std::size_t kAllPairs = 64;
+    Merge(budget, /*touching_only=*/pieces_.size() > kAllPairs, budget);
     return TakeAlive();
   }
 
@@ -299,7 +310,7 @@ class Decomposer {
     for (const auto& s : samples) {
       if (query_.WithinDistance(s, std::max(ignore_below, worst))) continue;
       const double d = query_.Distance(s);
-      if (winding_.Inside(s)) continue;
+      if (!surface_only_ && winding_.Inside(s)) continue;
       worst = d;
       if (where != nullptr) *where = s;
       if (worst > stop_above) break;
@@ -312,6 +323,7 @@ class Decomposer {
   // O(triangles of B): each corner is classified once.
   bool CornerInside(const Eigen::Vector3d& corner) {
     const std::array<double, 3> key = {corner.x(), corner.y(), corner.z()};
+    if (surface_only_) return false;
     const auto found = corner_inside_.find(key);
     if (found != corner_inside_.end()) return found->second;
     bool inside = false;
@@ -367,8 +379,8 @@ class Decomposer {
     // Cut through the worst concavity (the deepest point under the hull's lid), kept
     // away from the box faces so every split makes progress.
     const double extent = box.hi[axis] - box.lo[axis];
-    const double mid = std::clamp(worst_at[axis], box.lo[axis] + 0.25 * extent,
-                                  box.hi[axis] - 0.25 * extent);
+    const double mid =
+        std::clamp(worst_at[axis], box.lo[axis] + 0.25 * extent, box.hi[axis] - 0.25 * extent);
     Box left = box;
     Box right = box;
     left.hi[axis] = mid;
@@ -436,8 +448,7 @@ class Decomposer {
     Box box;
     internal::Bounds(part.region.vertices, &box.lo, &box.hi);
     const double extent = box.hi[axis] - box.lo[axis];
-    const double mid =
-        std::clamp(at, box.lo[axis] + 0.1 * extent, box.hi[axis] - 0.1 * extent);
+    const double mid = std::clamp(at, box.lo[axis] + 0.1 * extent, box.hi[axis] - 0.1 * extent);
     Eigen::Vector4d below = Eigen::Vector4d::Zero();
     below[axis] = 1.0;
     below[3] = -(mid + pad);
@@ -462,8 +473,9 @@ class Decomposer {
     return halves;
   }
 
-  // part.hull = the hull of M's triangles clipped to part.region and the region's vertices
-  // inside M; false when M ∩ region is empty (no surface, no vertex inside).
+  // part.hull = the hull of M's triangles clipped to part.region and (closed M) the
+  // region's vertices inside M; false when M ∩ region is empty (no surface, no vertex
+  // inside).
   bool Trim(Part& part, std::vector<std::uint32_t> tris) {
     std::vector<Eigen::Vector3d> points;
     for (auto t : tris) {
@@ -471,8 +483,13 @@ class Decomposer {
       ClipTriangle(mesh_.vertices[tri[0]], mesh_.vertices[tri[1]], mesh_.vertices[tri[2]],
                    part.region.planes, points);
     }
-    for (const auto& v : part.region.vertices) {
-      if (CornerInside(v)) points.push_back(v);
+    // An open input has no inside (its surface is what is measured and enclosed): its
+    // parts are slabs along the surface. Filling them where w ≥ 0.9 would make parts far
+    // from the surface that only more cuts, without end, bring within ε.
+    if (winding_.closed()) {
+      for (const auto& v : part.region.vertices) {
+        if (CornerInside(v)) points.push_back(v);
+      }
     }
     if (points.empty()) return false;
     part.hull = Hull(points);
@@ -500,8 +517,9 @@ class Decomposer {
     return v / 6.0;
   }
 
-  // Greedy: merge the pair (with `touching_only`, of pieces whose boxes touch) with the
-  // smallest added hull volume whose merged hull is within `budget`. The sampled error is
+  // Greedy: merge the pair (with `touching_only`, of pieces whose boxes are within `gap`)
+  // with the smallest added hull volume whose merged hull is within `budget`. The sampled
+  // error is
   // what costs (~2/3 of a pair's evaluation), and only the cheapest pair whose error is
   // within budget is ever merged, so pairs wait in a heap ordered by cost and their error
   // is sampled only when they reach the top: a pair over budget is dropped (its pieces
@@ -509,7 +527,7 @@ class Decomposer {
   // the one the exhaustive greedy would pick. Pairs of a piece that changed are stale
   // (version counters) and the merged piece is queued again against every other piece.
   // A queued pair keeps its hull (the merge needs it; a hull is ~1/4 of a merge check).
-  void Merge(double budget, bool touching_only) {
+  void Merge(double budget, bool touching_only, double gap = 0.0) {
     struct Candidate {
       double cost;
       std::size_t i, j;  // i < j
@@ -538,7 +556,7 @@ class Decomposer {
       return pts;
     };
     auto queue = [&](std::size_t i, std::size_t j) {
-      if (touching_only && !Touch(pieces_[i].box, pieces_[j].box, tol)) return;
+      if (touching_only && !Touch(pieces_[i].box, pieces_[j].box, tol + gap)) return;
       std::vector<Eigen::Vector3d> pts = merged_points(i, j);
       ConvexPolytope hull = Hull(pts);
       const double cost = Volume(hull) - Volume(pieces_[i].hull) - Volume(pieces_[j].hull);
@@ -589,7 +607,48 @@ class Decomposer {
   std::vector<Piece> pieces_;
   std::map<std::array<double, 3>, bool> corner_inside_;
   bool fast_corners_ = false;  // classify corners by exact ray counts where they are exact
+  bool surface_only_ = false;  // no box corner counts as inside
 };
+
+// The half-diagonal of the bounding box of the largest connected set of the input's open
+// edges (edges not used equally often in each direction: the rims of holes, non-manifold
+// and inconsistently oriented edges); 0 for a 2-cycle.
+double LargestOpening(const TriangleMesh& mesh) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> count;  // (a < b) → #(a→b) − #(b→a)
+  for (const auto& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = t[k];
+      const std::uint32_t b = t[(k + 1) % 3];
+      if (a == b) continue;
+      count[{std::min(a, b), std::max(a, b)}] += a < b ? 1 : -1;
+    }
+  }
+  std::vector<std::uint32_t> parent(mesh.vertices.size());
+  for (std::uint32_t v = 0; v < parent.size(); ++v) parent[v] = v;
+  auto root = [&](std::uint32_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  std::vector<bool> open(mesh.vertices.size(), false);
+  for (const auto& [edge, c] : count) {
+    if (c == 0) continue;
+    open[edge.first] = open[edge.second] = true;
+    parent[root(edge.first)] = root(edge.second);
+  }
+  std::map<std::uint32_t, std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes;
+  for (std::uint32_t v = 0; v < open.size(); ++v) {
+    if (!open[v]) continue;
+    auto [it, fresh] = boxes.try_emplace(root(v), mesh.vertices[v], mesh.vertices[v]);
+    if (!fresh) {
+      it->second.first = it->second.first.cwiseMin(mesh.vertices[v]);
+      it->second.second = it->second.second.cwiseMax(mesh.vertices[v]);
+    }
+  }
+  double largest = 0.0;
+  for (const auto& [r, box] : boxes)
+    largest = std::max(largest, 0.5 * (box.second - box.first).norm());
+  return largest;
+}
 
 // Step (3): fewer hull vertices, still enclosing the hull, within eps3 of it.
 ConvexPolytope ReduceHull(const ConvexPolytope& hull, double eps3) {
@@ -614,8 +673,10 @@ ConvexPolytope ReduceHull(const ConvexPolytope& hull, double eps3) {
 // round only the new pieces and the kept pieces whose boxes meet a repaired one's are
 // certified again. The others keep their bounds: only new pieces (numbered after them) can
 // meet them, and those only cover more of their surface.
+// `rounds`: repair rounds at most (0: certify only).
 void Certify(const TriangleMesh& mesh, const DecompositionOptions& options, ConvexSet& pieces,
-             DecompositionStats* stats) {
+             DecompositionStats* stats, int rounds) {
+  const bool surface_only = stats->surface_only;
   const double cpu_start = internal::ThreadCpuSeconds();
   const double eps = options.epsilon;
   const HausdorffCertifier certifier(mesh);
@@ -636,8 +697,8 @@ void Certify(const TriangleMesh& mesh, const DecompositionOptions& options, Conv
   const double reduce = (1.0 - options.simplify_share - options.concavity_share) * eps;
   // Above the certifier's plane tolerance (1e-9 of the pieces' diagonal).
   const double pad = 1e-6 * BoundingBoxDiagonal(mesh);
-  for (int round = 0; round < options.repair_rounds && worst() > eps; ++round) {
-    if (!from_input) from_input = std::make_unique<Decomposer>(mesh, options, eps);
+  for (int round = 0; round < rounds && worst() > eps; ++round) {
+    if (!from_input) from_input = std::make_unique<Decomposer>(mesh, options, eps, surface_only);
     ConvexSet next;
     std::vector<double> next_bounds;
     std::vector<std::size_t> over;
@@ -730,15 +791,15 @@ ConvexSet ComputeBoundingConvexDecomposition(const TriangleMesh& mesh,
   if (!(options.simplify_share > 0.0) || !(options.concavity_share > 0.0) ||
       options.simplify_share + options.concavity_share >= 1.0) {
     throw InvalidArgument("ComputeBoundingConvexDecomposition: simplify_share = " +
-                          std::to_string(options.simplify_share) + ", concavity_share = " +
-                          std::to_string(options.concavity_share) +
+                          std::to_string(options.simplify_share) +
+                          ", concavity_share = " + std::to_string(options.concavity_share) +
                           ", expected both > 0 with a sum < 1");
   }
   if (options.repair_rounds < 0 || !(options.certify_tolerance > 0.0) ||
       !(options.certify_tolerance < 1.0)) {
     throw InvalidArgument("ComputeBoundingConvexDecomposition: repair_rounds = " +
-                          std::to_string(options.repair_rounds) + ", certify_tolerance = " +
-                          std::to_string(options.certify_tolerance) +
+                          std::to_string(options.repair_rounds) +
+                          ", certify_tolerance = " + std::to_string(options.certify_tolerance) +
                           ", expected repair_rounds >= 0 and certify_tolerance in (0, 1)");
   }
   if (mesh.triangles.empty()) {
@@ -758,27 +819,55 @@ ConvexSet ComputeBoundingConvexDecomposition(const TriangleMesh& mesh,
   const TriangleMesh bounding = ComputeBoundingMesh(mesh, simplify);
   stats->bounding_mesh_vertices = bounding.num_vertices();
   stats->bounding_mesh_triangles = bounding.num_triangles();
-  Decomposer decomposer(bounding, options, eps2);
-  std::vector<Piece> pieces = decomposer.Run(stats);
-  ConvexSet reduced;
-  for (auto& piece : pieces) {
-    if (piece.over_budget) ++stats->pieces_over_budget;
-    reduced.push_back(ReduceHull(piece.hull, eps3));
-  }
-  stats->pieces_before_final_merge = reduced.size();
-  ConvexSet out;
-  if (options.merge && options.final_merge && reduced.size() > 1) {
-    for (auto& piece : decomposer.MergeReduced(reduced, eps2 + eps3)) {
-      out.push_back(std::move(piece.hull));
+  stats->largest_opening = LargestOpening(mesh);
+  auto run = [&](bool surface_only, int rounds) {
+    stats->surface_only = surface_only;
+    Decomposer decomposer(bounding, options, eps2, surface_only);
+    std::vector<Piece> pieces = decomposer.Run(stats);
+    ConvexSet reduced;
+    for (auto& piece : pieces) {
+      if (piece.over_budget) ++stats->pieces_over_budget;
+      reduced.push_back(ReduceHull(piece.hull, eps3));
     }
-  } else {
-    out = std::move(reduced);
+    stats->pieces_before_final_merge = reduced.size();
+    ConvexSet out;
+    if (options.merge && options.final_merge && reduced.size() > 1) {
+      for (auto& piece : decomposer.MergeReduced(reduced, eps2 + eps3)) {
+        out.push_back(std::move(piece.hull));
+      }
+    } else {
+      out = std::move(reduced);
+    }
+    if (options.certify) Certify(mesh, options, out, stats, rounds);
+    return out;
+  };
+  const bool opening = stats->largest_opening > 0.5 * options.epsilon;
+  ConvexSet out = run(false, opening ? 0 : options.repair_rounds);
+  // An open input is measured to its surface (it has no inside). Inside points of a nearly
+  // closed body (w ≥ 0.9) make solid pieces; where a filled inside shows through an opening
+  // wider than about ε it is farther than ε from the surface and repairs only cut it without
+  // end. So an input with such an opening keeps its solid pieces only when they certify as
+  // they are; else the whole input is decomposed again into pieces that enclose its surface
+  // only, thin slabs along it, which certify (a slab of one triangle is within 0 of it). A
+  // repaired slab uncovers the inner side of its neighbours, so they get 3× the rounds.
+  if (options.certify && !stats->certified && opening) {
+    DecompositionStats filled = *stats;
+    *stats = DecompositionStats{};
+    stats->input_vertices = filled.input_vertices;
+    stats->input_triangles = filled.input_triangles;
+    stats->bounding_mesh_vertices = filled.bounding_mesh_vertices;
+    stats->bounding_mesh_triangles = filled.bounding_mesh_triangles;
+    stats->largest_opening = filled.largest_opening;
+    ConvexSet surface = run(true, 3 * options.repair_rounds);
+    if (stats->certified || stats->certified_hausdorff < filled.certified_hausdorff) {
+      out = std::move(surface);
+    } else {
+      *stats = filled;
+    }
   }
-  if (options.certify) Certify(mesh, options, out, stats);
   for (const auto& hull : out) stats->total_vertices += hull.num_vertices();
   stats->pieces = out.size();
-  stats->seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

@@ -34,7 +34,8 @@ namespace {
 // The largest plane value n·p + d of `piece` at `p` (≤ 0 inside).
 double PlaneExcess(const ConvexPolytope& piece, const Eigen::Vector3d& p) {
   double worst = -std::numeric_limits<double>::infinity();
-  for (const auto& plane : piece.planes) worst = std::max(worst, plane.head<3>().dot(p) + plane.w());
+  for (const auto& plane : piece.planes)
+    worst = std::max(worst, plane.head<3>().dot(p) + plane.w());
   return worst;
 }
 
@@ -97,10 +98,9 @@ HausdorffCertificate HausdorffCertifier::Certify(const ConvexSet& pieces,
   f.corners.resize(pieces.size());
   for (std::size_t i = 0; i < pieces.size(); ++i) {
     if (!options.bounded.empty() && !options.bounded[i]) continue;
-    const TriangleMesh surface =
-        pieces[i].faces.empty() && pieces[i].vertices.size() >= 4
-            ? ConvexToMesh(ComputeConvexHull(pieces[i].vertices))
-            : ConvexToMesh(pieces[i]);
+    const TriangleMesh surface = pieces[i].faces.empty() && pieces[i].vertices.size() >= 4
+                                     ? ConvexToMesh(ComputeConvexHull(pieces[i].vertices))
+                                     : ConvexToMesh(pieces[i]);
     f.corners[i] = surface.vertices;
     for (const auto& t : surface.triangles) {
       Facets::Facet facet;
@@ -205,20 +205,72 @@ HausdorffCertificate HausdorffCertifier::Run(const Facets& f, std::size_t piece_
     }
     return false;
   };
-  // Whether all of triangle `s` of `facet` lies off ∂A: in the interior of another piece,
-  // or in a closed lower-numbered piece.
-  auto covered = [&](const Facets::Facet& facet, const std::array<Eigen::Vector3d, 3>& s) {
-    if (pieces == nullptr) return false;
+  // Whether all of triangle `s` of `facet` lies off ∂A: in the interior of other pieces,
+  // or in closed lower-numbered pieces. One piece holding all three corners decides it.
+  // Where S straddles a seam between covers (every corner in some cover, none holding
+  // all), the union is tested: S minus the closed cover X is the union of S's clips to
+  // the outer sides of X's planes, and each clip must lie in the other covers (two levels
+  // of this). Without it, a facet deep inside the union of several pieces of an open input
+  // (where f is the distance to the surface, not 0) is subdivided along every seam down to
+  // the pieces' overlap width.
+  auto limit_of = [&](const Facets::Facet& facet, std::uint32_t j) {
+    return j < facet.piece ? ptol : -ptol;
+  };
+  auto union_covers = [&](auto& self, const Facets::Facet& facet,
+                          const std::vector<Eigen::Vector3d>& poly, std::uint32_t skip,
+                          int levels) -> bool {
+    std::uint32_t best = std::numeric_limits<std::uint32_t>::max();
+    std::size_t best_inside = 0;
     for (std::uint32_t k = 0; k < facet.cover_count; ++k) {
       const std::uint32_t j = f.covers[facet.first_cover + k];
-      const double limit = j < facet.piece ? ptol : -ptol;
-      const auto& other = (*pieces)[j];
-      if (PlaneExcess(other, s[0]) <= limit && PlaneExcess(other, s[1]) <= limit &&
-          PlaneExcess(other, s[2]) <= limit) {
-        return true;
+      if (j == skip) continue;
+      const double limit = limit_of(facet, j);
+      std::size_t inside = 0;
+      for (const auto& v : poly) inside += PlaneExcess((*pieces)[j], v) <= limit ? 1 : 0;
+      if (inside == poly.size()) return true;
+      if (inside > best_inside) {
+        best_inside = inside;
+        best = j;
       }
     }
-    return false;
+    if (levels == 0 || best_inside == 0) return false;
+    const auto& x = (*pieces)[best];
+    const double limit = limit_of(facet, best);
+    std::vector<Eigen::Vector3d> clip;
+    for (const auto& plane : x.planes) {
+      // The part of poly on the outer side of this plane: g(v) = n·v + d − limit ≥ 0.
+      clip.clear();
+      for (std::size_t k = 0; k < poly.size(); ++k) {
+        const Eigen::Vector3d& p = poly[k];
+        const Eigen::Vector3d& q = poly[(k + 1) % poly.size()];
+        const double gp = plane.head<3>().dot(p) + plane.w() - limit;
+        const double gq = plane.head<3>().dot(q) + plane.w() - limit;
+        if (gp >= 0.0) clip.push_back(p);
+        if ((gp >= 0.0) != (gq >= 0.0)) clip.push_back(p + (gp / (gp - gq)) * (q - p));
+      }
+      if (clip.empty()) continue;
+      if (!self(self, facet, clip, best, levels - 1)) return false;
+    }
+    return true;
+  };
+  auto covered = [&](const Facets::Facet& facet, const std::array<Eigen::Vector3d, 3>& s) {
+    if (pieces == nullptr) return false;
+    std::array<bool, 3> corner_held = {false, false, false};
+    for (std::uint32_t k = 0; k < facet.cover_count; ++k) {
+      const std::uint32_t j = f.covers[facet.first_cover + k];
+      const double limit = limit_of(facet, j);
+      const auto& other = (*pieces)[j];
+      bool all = true;
+      for (int c = 0; c < 3; ++c) {
+        const bool in = PlaneExcess(other, s[c]) <= limit;
+        corner_held[c] = corner_held[c] || in;
+        all = all && in;
+      }
+      if (all) return true;
+    }
+    if (!(corner_held[0] && corner_held[1] && corner_held[2])) return false;
+    const std::vector<Eigen::Vector3d> poly(s.begin(), s.end());
+    return union_covers(union_covers, facet, poly, std::numeric_limits<std::uint32_t>::max(), 2);
   };
   // f at a boundary point, offered as a witness when exactly known.
   auto evaluate_point = [&](const Facets::Facet& facet, std::size_t piece,
@@ -246,9 +298,8 @@ HausdorffCertificate HausdorffCertifier::Run(const Facets& f, std::size_t piece_
     const auto& tri = input.triangles[t];
     double worst = 0.0;
     for (const auto& v : s) {
-      const Eigen::Vector3d q = ClosestPointOnTriangle(v, input.vertices[tri[0]],
-                                                       input.vertices[tri[1]],
-                                                       input.vertices[tri[2]]);
+      const Eigen::Vector3d q = ClosestPointOnTriangle(
+          v, input.vertices[tri[0]], input.vertices[tri[1]], input.vertices[tri[2]]);
       worst = std::max(worst, (q - v).norm());
     }
     return worst;
@@ -260,8 +311,9 @@ HausdorffCertificate HausdorffCertifier::Run(const Facets& f, std::size_t piece_
     const std::size_t piece = facet.piece;
     if (covered(facet, s)) return;
     const Eigen::Vector3d c = (s[0] + s[1] + s[2]) / 3.0;
-    const double r = std::max({(s[0] - c).norm(), (s[1] - c).norm(), (s[2] - c).norm()}) *
-                         (1.0 + 1e-12) + slack_;
+    const double r =
+        std::max({(s[0] - c).norm(), (s[1] - c).norm(), (s[2] - c).norm()}) * (1.0 + 1e-12) +
+        slack_;
     ++out.evaluations;
     std::uint32_t near = 0;
     const double d = distance_.Distance(c, &near);

@@ -9,18 +9,17 @@
 /// then greedy merging of adjacent pieces while the merged hull stays within ε₂;
 /// (3) reduction of each hull with the bounding mesh algorithm (ε₃ = the rest of ε) and
 /// re-hulling; (4) greedy merging of adjacent reduced hulls while the merged hull stays
-/// within ε₂ + ε₃ of B's solid (sampled; merged hulls are not reduced again). The hull of a box's piece is built from the vertices of B's triangles
-/// clipped to the box plus the box corners inside B: for a closed B the solid B ∩ box lies
-/// in that hull (a compact set lies in the hull of its boundary, applied to the solid, its
-/// box faces and box edges), so the union of pieces encloses B ⊇ input. Errors add up:
-/// every piece point is within ε₁ + ε₂ + ε₃ = ε of the input (ε₂, and ε₂ + ε₃ for step 4,
-/// are checked by sampling).
+/// within ε₂ + ε₃ of B's solid (sampled; merged hulls are not reduced again). The hull of a box's
+/// piece is built from the vertices of B's triangles clipped to the box plus the box corners inside
+/// B: for a closed B the solid B ∩ box lies in that hull (a compact set lies in the hull of its
+/// boundary, applied to the solid, its box faces and box edges), so the union of pieces encloses B
+/// ⊇ input. Errors add up: every piece point is within ε₁ + ε₂ + ε₃ = ε of the input (ε₂, and ε₂ +
+/// ε₃ for step 4, are checked by sampling).
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <functional>
 #include <limits>
-
-#include <Eigen/Core>
 
 #include "kaboum/geometry/convex.h"
 #include "kaboum/geometry/mesh.h"
@@ -76,13 +75,13 @@ struct DecompositionOptions {
 struct DecompositionStats {
   std::size_t input_vertices = 0;
   std::size_t input_triangles = 0;
-  std::size_t bounding_mesh_vertices = 0;   ///< after step (1)
+  std::size_t bounding_mesh_vertices = 0;  ///< after step (1)
   std::size_t bounding_mesh_triangles = 0;
   std::size_t pieces_before_merge = 0;
   std::size_t pieces_before_final_merge = 0;  ///< after the reduction (step 3)
   std::size_t pieces = 0;
-  std::size_t total_vertices = 0;           ///< sum over pieces after reduction
-  std::size_t pieces_over_budget = 0;       ///< kept at max_depth although > ε₂
+  std::size_t total_vertices = 0;      ///< sum over pieces after reduction
+  std::size_t pieces_over_budget = 0;  ///< kept at max_depth although > ε₂
   /// (with certify) Certified upper bound of d(result → input) in metres (see
   /// hausdorff_certificate.h); NaN when not certified.
   double certified_hausdorff = std::numeric_limits<double>::quiet_NaN();
@@ -93,6 +92,16 @@ struct DecompositionStats {
   Eigen::Vector3d witness = Eigen::Vector3d::Zero();
   /// (with certify) certified_hausdorff ≤ ε.
   bool certified = false;
+  /// Half the bounding-box diagonal of the largest connected set of the input's open edges
+  /// (hole rims, non-manifold or inconsistently oriented edges), metres; 0 for a closed
+  /// input.
+  double largest_opening = 0.0;
+  /// The pieces enclose the input's surface only, as thin slabs along it (no inside point
+  /// is added): the input is open with an opening wider than ε/2 (largest_opening) and the
+  /// decomposition with solid pieces (inside points where the winding number is ≥ 0.9)
+  /// could not be certified within ε — a filled inside shows through such an opening
+  /// farther than ε from the surface.
+  bool surface_only = false;
   std::size_t repaired_pieces = 0;  ///< pieces over ε replaced by a repair
   int repair_rounds = 0;            ///< repair rounds run
   double certify_seconds = 0.0;     ///< thread CPU time of certification and repair
