@@ -1,7 +1,8 @@
+#include <unistd.h>
+
 #include <map>
 #include <random>
 #include <thread>
-#include <unistd.h>
 
 #include "kaboum/client/client.h"
 #include "kaboum/common/error.h"
@@ -70,13 +71,25 @@ struct Client::Impl {
     waitset.Attach(steps);
   }
 
+  template <typename R>
+  void NeedWriter(R& reader, const char* name) {
+    if (!reader.WaitForWriters(1, options.discovery_timeout)) {
+      throw Unreachable(std::string("kaboumd found on DDS domain ") +
+                        std::to_string(participant.domain_id()) + " but its " + name +
+                        " writer did not match this client within " +
+                        std::to_string(options.discovery_timeout.count()) +
+                        " ms; the request was not sent (is the DDS configuration's topic "
+                        "permission for this client complete?)");
+    }
+  }
+
   template <typename W>
   void NeedDaemon(W& writer, const char* what) {
     if (!writer.WaitForReaders(1, options.discovery_timeout)) {
       throw Unreachable(std::string("no kaboumd found on DDS domain ") +
-                    std::to_string(participant.domain_id()) + " within " +
-                    std::to_string(options.discovery_timeout.count()) + " ms (" + what +
-                    "); is the daemon running with the same domain and discovery tag?");
+                        std::to_string(participant.domain_id()) + " within " +
+                        std::to_string(options.discovery_timeout.count()) + " ms (" + what +
+                        "); is the daemon running with the same domain and discovery tag?");
     }
   }
 };
@@ -92,6 +105,12 @@ bool Client::WaitForDaemon(std::chrono::milliseconds timeout) {
 
 std::string Client::Submit(const Submission& s) {
   impl_->NeedDaemon(impl_->requests, "submit");
+  // The request's status and plan are read only by readers the daemon's writers know of. A
+  // daemon forgets a finished request after finished_retention others, so a reader matched
+  // only after that (a client starved on a loaded host while hundreds of requests finish)
+  // would wait for its whole timeout and get nothing. Submit only once they are matched.
+  impl_->NeedWriter(impl_->statuses, protocol::topic::kPlanStatus);
+  impl_->NeedWriter(impl_->results, protocol::topic::kPlanResult);
   protocol::PlanRequest r;
   r.client_id = client_id();
   r.request_id = s.request_id.empty() ? MakeId("r", ++impl_->counter) : s.request_id;
@@ -121,15 +140,15 @@ protocol::Reply Client::Command(const std::string& verb, const nlohmann::json& a
     impl_->replies.WaitForData(50ms);
   }
   throw Unreachable("kaboumd did not answer command '" + verb + "' within " +
-                std::to_string(timeout.count()) + " ms");
+                    std::to_string(timeout.count()) + " ms");
 }
 
 std::string Client::PutScene(const std::string& text, std::chrono::milliseconds timeout) {
   impl_->NeedDaemon(impl_->chunks, "scene put");
   // Chunks first (durable, so the daemon sees them even if it matches late), then the
   // command that asks the daemon to confirm the reassembled scene.
-  const std::size_t n = std::max<std::size_t>(1, (text.size() + protocol::kChunkBytes - 1) /
-                                                      protocol::kChunkBytes);
+  const std::size_t n =
+      std::max<std::size_t>(1, (text.size() + protocol::kChunkBytes - 1) / protocol::kChunkBytes);
   ContentHasher hasher;
   hasher.Add(text);
   std::string hash = hasher.hex();
@@ -181,13 +200,16 @@ WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& c
   };
   while (true) {
     for (auto& s : impl_->statuses.Take(256)) {
-      if (keep(s.client_id, s.request_id)) impl_->stash_status[{s.client_id, s.request_id}].push_back(std::move(s));
+      if (keep(s.client_id, s.request_id))
+        impl_->stash_status[{s.client_id, s.request_id}].push_back(std::move(s));
     }
     for (auto& r : impl_->results.Take(64)) {
-      if (keep(r.client_id, r.request_id)) impl_->stash_result[{r.client_id, r.request_id}].push_back(std::move(r));
+      if (keep(r.client_id, r.request_id))
+        impl_->stash_result[{r.client_id, r.request_id}].push_back(std::move(r));
     }
     for (auto& e : impl_->steps.Take(256)) {
-      if (keep(e.client_id, e.request_id)) impl_->stash_steps[{e.client_id, e.request_id}].push_back(std::move(e));
+      if (keep(e.client_id, e.request_id))
+        impl_->stash_steps[{e.client_id, e.request_id}].push_back(std::move(e));
     }
     if (auto it = impl_->stash_result.find(watched); it != impl_->stash_result.end()) {
       for (auto& r : it->second) {
@@ -228,7 +250,8 @@ WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& c
           out.final_status.state == protocol::RequestState::kSucceeded && !out.result;
       const bool want_end = executed && !out.steps.count("__end__");
       if (!want_result && !want_end) break;
-      if (grace_end == Clock::time_point::max()) grace_end = Clock::now() + options.grace_after_verdict;
+      if (grace_end == Clock::time_point::max())
+        grace_end = Clock::now() + options.grace_after_verdict;
       if (Clock::now() >= grace_end) break;
     }
     if (Clock::now() > deadline) {

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
 
 #include "kaboum/client/cli.h"
 #include "kaboum/client/client.h"
@@ -88,6 +89,12 @@ int WatchAndReport(Client& client, const std::string& request, const std::string
   } else {
     printer.Summary(result);
   }
+  if (result.timed_out) {
+    std::cerr << "kaboum: "
+              << TimeoutMessage(result, owner.empty() ? client.client_id() : owner, request,
+                                common.timeout_s)
+              << "\n";
+  }
   return ExitCodeFor(result);
 }
 
@@ -103,7 +110,8 @@ std::optional<std::string> ReadInput(const std::string& path, int* exit_code) {
 }
 
 // A scene argument (SceneDocumentFor); on failure prints why and sets exit code 2.
-std::optional<std::string> ReadSceneInput(const std::string& path, const std::string& tamp_dir, int* exit_code) {
+std::optional<std::string> ReadSceneInput(const std::string& path, const std::string& tamp_dir,
+                                          int* exit_code) {
   try {
     return SceneDocumentFor(path, tamp_dir);
   } catch (const IoError& e) {
@@ -145,9 +153,11 @@ WatchCallbacks ProgressPrinter::callbacks() {
       const auto ts = protocol::ComputePlanTreeStats(tree);
       out_ << "\nPlan tree (" << ts.actions << " actions, " << ts.sensing << " sensing, "
            << ts.leaves << " branches";
-      if (stats.contains("plan_s")) out_ << ", planned in " << std::fixed << std::setprecision(3)
-                                         << stats["plan_s"].get<double>() << " s";
-      if (stats.contains("scene_source")) out_ << ", scene " << stats["scene_source"].get<std::string>();
+      if (stats.contains("plan_s"))
+        out_ << ", planned in " << std::fixed << std::setprecision(3)
+             << stats["plan_s"].get<double>() << " s";
+      if (stats.contains("scene_source"))
+        out_ << ", scene " << stats["scene_source"].get<std::string>();
       out_ << "):\n" << protocol::RenderPlanTree(tree) << "\n";
       out_ << std::defaultfloat;
     } catch (const std::exception& e) {
@@ -194,7 +204,8 @@ void ProgressPrinter::Summary(const WatchResult& r) {
     if (step.state == StepState::kSucceeded) ++ok;
     if (step.state == StepState::kFailed) ++failed;
   }
-  if (!r.steps.empty()) out_ << "  executed steps: " << ok << " succeeded, " << failed << " failed\n";
+  if (!r.steps.empty())
+    out_ << "  executed steps: " << ok << " succeeded, " << failed << " failed\n";
   if (!s.stats_json.empty()) {
     try {
       const json st = json::parse(s.stats_json);
@@ -203,11 +214,12 @@ void ProgressPrinter::Summary(const WatchResult& r) {
            << "), planning " << st.value("plan_s", 0.0) << " s, total " << st.value("total_s", 0.0)
            << " s\n";
       if (st.contains("failures") && st["failures"].is_array()) {
-        out_ << "  why (" << st["failures"].size() << " motion failure" << (st["failures"].size() == 1 ? "" : "s")
-             << "):\n";
+        out_ << "  why (" << st["failures"].size() << " motion failure"
+             << (st["failures"].size() == 1 ? "" : "s") << "):\n";
         for (const auto& f : st["failures"]) {
           const auto failure = tamp::MotionFailureFromJson(f.dump());
-          out_ << "    " << (failure.object.empty() ? "" : failure.object + ": ") << tamp::Describe(failure) << "\n";
+          out_ << "    " << (failure.object.empty() ? "" : failure.object + ": ")
+               << tamp::Describe(failure) << "\n";
         }
       }
     } catch (const std::exception&) {
@@ -268,8 +280,10 @@ json WatchResultToJson(const WatchResult& r) {
   json steps = json::array();
   for (const auto& e : r.step_history) {
     if (e.state == StepState::kRunning && e.progress > 0.0) continue;
-    json step = {{"node", e.node_id}, {"action", e.action},
-                 {"state", std::string(protocol::ToString(e.state))}, {"message", e.message}};
+    json step = {{"node", e.node_id},
+                 {"action", e.action},
+                 {"state", std::string(protocol::ToString(e.state))},
+                 {"message", e.message}};
     if (!e.world_json.empty()) step["world"] = json::parse(e.world_json, nullptr, false);
     steps.push_back(step);
   }
@@ -277,14 +291,34 @@ json WatchResultToJson(const WatchResult& r) {
   return out;
 }
 
+std::string TimeoutMessage(const WatchResult& r, const std::string& client_id,
+                           const std::string& request_id, double timeout_s) {
+  std::ostringstream out;
+  out << "request " << client_id << "/" << request_id << ": ";
+  if (r.status_history.empty()) {
+    out << "no status from any kaboumd within " << timeout_s << " s";
+    return out.str();
+  }
+  const auto& s = r.final_status;
+  out << "no verdict within " << timeout_s << " s; last state " << protocol::ToString(s.state);
+  if (!s.phase.empty()) out << " (phase " << s.phase << ")";
+  out << " after " << r.status_history.size() << " status sample"
+      << (r.status_history.size() == 1 ? "" : "s") << ", plan "
+      << (r.result ? "received" : "not received");
+  return out.str();
+}
+
 int ExitCodeFor(const WatchResult& r) {
   const auto code = [&] {
     // No status at all: nobody answered. A status but no verdict: the client's own --timeout.
-    if (r.timed_out) return r.status_history.empty() ? ExitCode::kUnreachable : ExitCode::kLimitReached;
+    if (r.timed_out)
+      return r.status_history.empty() ? ExitCode::kUnreachable : ExitCode::kLimitReached;
     const std::string& why = r.final_status.reason;
     switch (r.final_status.state) {
-      case RequestState::kSucceeded: return ExitCode::kSuccess;
-      case RequestState::kCancelled: return ExitCode::kCancelled;
+      case RequestState::kSucceeded:
+        return ExitCode::kSuccess;
+      case RequestState::kCancelled:
+        return ExitCode::kCancelled;
       case RequestState::kRejected:
         return why == protocol::reason::kQueueFull ? ExitCode::kLimitReached : ExitCode::kBadInput;
       case RequestState::kFailed:
@@ -294,7 +328,8 @@ int ExitCodeFor(const WatchResult& r) {
           return ExitCode::kLimitReached;
         if (why == protocol::reason::kInternal) return ExitCode::kInternalError;
         return ExitCode::kFailed;
-      default: return ExitCode::kInternalError;  // not a terminal state
+      default:
+        return ExitCode::kInternalError;  // not a terminal state
     }
   }();
   return ToInt(code);
@@ -314,11 +349,13 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     cmd->add_option("DOMAIN", a->domain, "domain file (.kab)")->required();
     cmd->add_option("PROBLEM", a->problem, "problem file (.kab)")->required();
     cmd->add_option("SCENE", a->scene,
-                    "scene file (JSON) sent inline; a TAMP scenario folder or scene.json is sent as a TAMP scene "
+                    "scene file (JSON) sent inline; a TAMP scenario folder or scene.json is sent "
+                    "as a TAMP scene "
                     "of that folder");
     cmd->add_option("--scene-hash", a->scene_hash, "a scene uploaded with `kaboum scene put`");
     cmd->add_option("--tamp-dir", a->tamp_dir,
-                    "the folder of SCENE (a TAMP scene.json) under kaboumd's scene root (default: its folder's name)");
+                    "the folder of SCENE (a TAMP scene.json) under kaboumd's scene root (default: "
+                    "its folder's name)");
     cmd->add_option("--search", a->search, "bfs|dfs|ids|gbfs|astar (default gbfs)");
     cmd->add_option("--time-limit", a->time_limit, "planning time limit in seconds");
     cmd->add_option("--id", a->id, "request id (default generated)");
@@ -331,8 +368,9 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
       Submission s;
       const auto domain = ReadInput(a->domain, exit_code);
       const auto problem = domain ? ReadInput(a->problem, exit_code) : std::nullopt;
-      const auto scene = a->scene.empty() || !problem ? std::optional<std::string>("")
-                                                      : ReadSceneInput(a->scene, a->tamp_dir, exit_code);
+      const auto scene = a->scene.empty() || !problem
+                             ? std::optional<std::string>("")
+                             : ReadSceneInput(a->scene, a->tamp_dir, exit_code);
       if (!domain || !problem || !scene) return;
       s.domain = *domain;
       s.problem = *problem;
@@ -359,7 +397,8 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
   }
   // watch
   {
-    auto* cmd = app.add_subcommand("watch", "follow a request (CLIENT/REQUEST as printed by submit)");
+    auto* cmd =
+        app.add_subcommand("watch", "follow a request (CLIENT/REQUEST as printed by submit)");
     struct Args {
       Common common;
       std::string id;
@@ -396,8 +435,11 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
       if (a->common.json) {
         std::cout << WatchResultToJson(r).dump(2) << "\n";
       } else {
-        std::cout << a->id << ": " << (r.timed_out ? "no answer" : std::string(protocol::ToString(r.final_status.state)))
-                  << (r.final_status.message.empty() ? "" : " (" + r.final_status.message + ")") << "\n";
+        std::cout << a->id << ": "
+                  << (r.timed_out ? "no answer"
+                                  : std::string(protocol::ToString(r.final_status.state)))
+                  << (r.final_status.message.empty() ? "" : " (" + r.final_status.message + ")")
+                  << "\n";
       }
       // The command succeeds when the request ends cancelled; otherwise the request's own code.
       *exit_code = (!r.timed_out && r.final_status.state == RequestState::kCancelled)
@@ -420,7 +462,8 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
       } else {
         for (const auto& r : body) {
           std::cout << std::left << std::setw(40)
-                    << (r["client_id"].get<std::string>() + "/" + r["request_id"].get<std::string>())
+                    << (r["client_id"].get<std::string>() + "/" +
+                        r["request_id"].get<std::string>())
                     << " " << std::setw(12) << r["state"].get<std::string>() << " "
                     << r["phase"].get<std::string>() << "\n";
         }
@@ -439,9 +482,12 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
     auto hash = std::make_shared<std::string>();
     auto tamp_dir = std::make_shared<std::string>();
     auto* put = scene->add_subcommand("put", "upload a scene (chunked) and preprocess it");
-    put->add_option("FILE", *file, "scene JSON, or a TAMP scenario folder / its scene.json as it is")->required();
-    put->add_option("--tamp-dir", *tamp_dir,
-                    "the folder of a TAMP scene under kaboumd's scene root (default: its folder's name)");
+    put->add_option("FILE", *file,
+                    "scene JSON, or a TAMP scenario folder / its scene.json as it is")
+        ->required();
+    put->add_option(
+        "--tamp-dir", *tamp_dir,
+        "the folder of a TAMP scene under kaboumd's scene root (default: its folder's name)");
     common->Add(put);
     put->callback([common, file, tamp_dir, exit_code] {
       const auto text = ReadSceneInput(*file, *tamp_dir, exit_code);
@@ -467,7 +513,8 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
       if (common->json) {
         std::cout << body.dump(2) << "\n";
       } else {
-        for (const auto& s : body) std::cout << s["hash"].get<std::string>() << "  " << s["name"].get<std::string>() << "\n";
+        for (const auto& s : body)
+          std::cout << s["hash"].get<std::string>() << "  " << s["name"].get<std::string>() << "\n";
       }
       *exit_code = ToInt(reply.ok ? ExitCode::kSuccess : ExitCode::kFailed);
     });
@@ -483,11 +530,14 @@ void AddSystemCommands(CLI::App& app, int* exit_code) {
   }
   // demo
   {
-    auto* cmd = app.add_subcommand("demo", "run a scenario end to end: kaboumd + kaboum-exec + client on loopback");
+    auto* cmd = app.add_subcommand(
+        "demo", "run a scenario end to end: kaboumd + kaboum-exec + client on loopback");
     auto o = std::make_shared<DemoOptions>();
     cmd->add_option("SCENARIO", o->scenario,
-                    "a scenario folder (domain.kab, problem.kab, scene.json) | bartender (default) | force_sensing | remove_5");
-    cmd->add_option("--hidden-world", o->hidden_world, "the hidden world kaboum-exec simulates (default: the scenario's)");
+                    "a scenario folder (domain.kab, problem.kab, scene.json) | bartender (default) "
+                    "| force_sensing | remove_5");
+    cmd->add_option("--hidden-world", o->hidden_world,
+                    "the hidden world kaboum-exec simulates (default: the scenario's)");
     cmd->add_flag("--facts", o->facts, "bartender: the fact-table scene instead of real geometry");
     cmd->add_option("--time-scale", o->time_scale, "simulated seconds per second (default 8)");
     cmd->add_option("--timeout", o->timeout_s, "seconds before giving up (default 120)");

@@ -49,6 +49,7 @@ json DaemonStats::ToJson() const {
           {"scenes_preprocessed", scenes.preprocessed},
           {"scene_memory_hits", scenes.memory_hits},
           {"scene_disk_hits", scenes.disk_hits},
+          {"scene_shared_hits", scenes.shared_hits},
           {"scene_evictions", scenes.evictions},
           {"journal_bytes", journal_bytes},
           {"journal_compactions", journal_compactions}};

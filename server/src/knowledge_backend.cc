@@ -1,6 +1,7 @@
 #include "kaboum/server/knowledge_backend.h"
 
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <fstream>
@@ -136,7 +137,8 @@ void KnowledgeBackend::Persist(const std::string& hash, const planner::ExternCac
   if (cache_dir_.empty() || hash.empty()) return;
   std::lock_guard lock(mutex_);
   const auto path = cache_dir_ / (hash + ".externs.json");
-  const auto tmp = path.string() + ".tmp";
+  // The process's own file (daemons may share cache_dir), renamed into place.
+  const auto tmp = path.string() + "." + std::to_string(::getpid()) + ".tmp";
   {
     std::ofstream out(tmp);
     out << (tamp ? WithoutProcedures(cache.ToJson(), tamp::StateExternNames()) : cache.ToJson());

@@ -1,7 +1,15 @@
 #include "kaboum/server/scene_store.h"
 
+#include <fcntl.h>
+#include <spdlog/spdlog.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "kaboum/common/check.h"
@@ -20,24 +28,67 @@ bool IsHash(const std::string& h) {
   }
   return true;
 }
+
+// An exclusive flock(2) on a file, held for the object's lifetime. flock locks belong to the
+// open file, so two stores in one process exclude each other as two daemons do. A lock file
+// that cannot be opened (a read-only folder) is logged and not locked: the entry is then
+// preprocessed without waiting for other daemons, which costs time, not correctness.
+class FileLock {
+ public:
+  explicit FileLock(const std::filesystem::path& path)
+      : fd_(::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644)) {
+    if (fd_ < 0) {
+      spdlog::warn("scene cache: cannot open lock file {}: {}", path.string(),
+                   std::strerror(errno));
+      return;
+    }
+    while (::flock(fd_, LOCK_EX) != 0) {
+      if (errno == EINTR) continue;
+      spdlog::warn("scene cache: cannot lock {}: {}", path.string(), std::strerror(errno));
+      break;
+    }
+  }
+  ~FileLock() {
+    if (fd_ >= 0) ::close(fd_);  // releases the lock
+  }
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+
+ private:
+  int fd_;
+};
+
+std::string WriterName() {
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "?");
+  std::random_device random;
+  const std::uint64_t r = (std::uint64_t{random()} << 32) ^ random();
+  return std::string(host) + ":" + std::to_string(::getpid()) + ":" +
+         ContentHasher().Add(std::to_string(r)).hex();
+}
 }  // namespace
 
 const char* ToString(SceneSource source) {
   switch (source) {
-    case SceneSource::kPreprocessed: return "preprocessed";
-    case SceneSource::kMemory: return "memory";
-    case SceneSource::kDisk: return "disk";
+    case SceneSource::kPreprocessed:
+      return "preprocessed";
+    case SceneSource::kMemory:
+      return "memory";
+    case SceneSource::kDisk:
+      return "disk";
   }
   return "unknown";
 }
 
-std::optional<std::string> ChunkAssembler::Add(const protocol::SceneChunk& c, std::size_t max_bytes) {
+std::optional<std::string> ChunkAssembler::Add(const protocol::SceneChunk& c,
+                                               std::size_t max_bytes) {
   if (!IsHash(c.scene_hash)) {
     throw InvalidArgument("scene chunk: hash '" + c.scene_hash + "' is not 16 hex digits");
   }
   if (c.count == 0 || c.index >= c.count) {
     throw InvalidArgument("scene chunk " + std::to_string(c.index) + " of " +
-                          std::to_string(c.count) + " for " + c.scene_hash + ": index out of range");
+                          std::to_string(c.count) + " for " + c.scene_hash +
+                          ": index out of range");
   }
   if (c.total_bytes > max_bytes) {
     throw InvalidArgument("scene " + c.scene_hash + " is " + std::to_string(c.total_bytes) +
@@ -95,21 +146,24 @@ SceneStore::SceneStore(std::filesystem::path cache_dir, Preprocessor preprocesso
                        SceneStoreOptions options)
     : cache_dir_(std::move(cache_dir)),
       preprocessor_(preprocessor ? std::move(preprocessor) : Preprocessor(&PreprocessFactScene)),
-      options_(std::move(options)) {
+      options_(std::move(options)),
+      writer_(WriterName()) {
   if (options_.max_memory_scenes < 1) {
     throw InvalidArgument("SceneStore: max_memory_scenes is 0, expected >= 1");
   }
   if (!cache_dir_.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(cache_dir_, ec);
-    if (ec) throw IoError("cannot create scene cache '" + cache_dir_.string() + "': " + ec.message());
+    if (ec)
+      throw IoError("cannot create scene cache '" + cache_dir_.string() + "': " + ec.message());
   }
 }
 
 json SceneStore::PreprocessFactScene(const json& scene) {
   if (!scene.is_object()) throw InvalidArgument("bad scene: expected a JSON object");
   if (scene.contains("name") && !scene["name"].is_string()) {
-    throw InvalidArgument("bad scene: 'name' must be a string, got " + scene["name"].dump().substr(0, 80));
+    throw InvalidArgument("bad scene: 'name' must be a string, got " +
+                          scene["name"].dump().substr(0, 80));
   }
   json facts = json::object();
   if (scene.contains("externs")) {
@@ -145,15 +199,18 @@ json SceneStore::PreprocessFactScene(const json& scene) {
   }
   const json abstraction = scene.value("abstraction", json::object());
   for (const auto& [predicate, rule] : abstraction.items()) {
-    const bool regions = rule.is_object() && rule.contains("in_region") && rule["in_region"].is_array();
+    const bool regions =
+        rule.is_object() && rule.contains("in_region") && rule["in_region"].is_array();
     const bool held = rule.is_object() && rule.value("held", false) == true;
     if (!rule.is_object() || (!regions && !held) || rule.size() != 1)
-      throw InvalidArgument("bad scene: abstraction '" + predicate + "' is " + rule.dump().substr(0, 80) +
+      throw InvalidArgument("bad scene: abstraction '" + predicate + "' is " +
+                            rule.dump().substr(0, 80) +
                             ", expected {\"in_region\": [region names]} or {\"held\": true}");
     if (regions)
       for (const auto& r : rule["in_region"])
         if (!r.is_string())
-          throw InvalidArgument("bad scene: abstraction '" + predicate + "' lists " + r.dump() + ", not a region name");
+          throw InvalidArgument("bad scene: abstraction '" + predicate + "' lists " + r.dump() +
+                                ", not a region name");
   }
   return {{"name", scene.value("name", "")},
           {"facts", facts},
@@ -197,7 +254,9 @@ SceneLookup SceneStore::Get(const std::string& text) {
   return *hit;
 }
 
-std::optional<SceneLookup> SceneStore::GetByHash(const std::string& hash) { return Lookup(hash, nullptr); }
+std::optional<SceneLookup> SceneStore::GetByHash(const std::string& hash) {
+  return Lookup(hash, nullptr);
+}
 
 void SceneStore::InsertLocked(const std::string& hash, std::shared_ptr<const Scene> scene) {
   scenes_[hash] = {std::move(scene), ++use_clock_};
@@ -260,24 +319,17 @@ std::shared_ptr<const Scene> SceneStore::Load(const std::string& hash, const std
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
-  if (!cache_dir_.empty() && IsHash(hash)) {
-    std::ifstream in(PathOf(hash));
-    if (in) {
-      std::stringstream ss;
-      ss << in.rdbuf();
-      std::shared_ptr<Scene> scene;
-      try {
-        scene = FromArtefact(hash, json::parse(ss.str()));
-      } catch (const json::exception&) {
-        // A corrupt cache entry is a miss; it is rewritten below.
-      }
-      if (scene) {
-        ++disk_hits_;
-        *source = SceneSource::kDisk;
-        *seconds = scene->kind == "tamp" ? elapsed() : 0.0;
-        return scene;
-      }
-    }
+  auto disk_hit = [&](std::shared_ptr<Scene> scene) {
+    *source = SceneSource::kDisk;
+    *seconds = scene->kind == "tamp" ? elapsed() : 0.0;
+    return scene;
+  };
+  const bool on_disk = !cache_dir_.empty() && IsHash(hash);
+  bool corrupt = false;  // an entry is there but not valid: logged once, rewritten below
+  if (on_disk) {
+    if (auto scene = ReadEntry(hash)) return disk_hit(std::move(scene));
+    std::error_code ec;
+    corrupt = std::filesystem::exists(PathOf(hash), ec);
   }
   if (!text) return nullptr;
   json doc;
@@ -286,9 +338,19 @@ std::shared_ptr<const Scene> SceneStore::Load(const std::string& hash, const std
   } catch (const json::exception& e) {  // parse_error, or out_of_range for "1e999"
     throw InvalidArgument(std::string("bad scene: invalid JSON: ") + e.what());
   }
+  // Another daemon on this cache folder may be preprocessing the scene: wait for it, then
+  // take its entry.
+  std::optional<FileLock> lock;
+  if (on_disk) {
+    lock.emplace(cache_dir_ / (hash + ".lock"));
+    if (!corrupt) {
+      if (auto scene = ReadEntry(hash)) return disk_hit(std::move(scene));
+    }
+  }
   json artefact;
   if (IsTampSceneDocument(doc)) {
-    artefact = {{"name", doc.value("name", doc.value("dir", ""))}, {"kind", "tamp"}, {"document", doc}};
+    artefact = {
+        {"name", doc.value("name", doc.value("dir", ""))}, {"kind", "tamp"}, {"document", doc}};
   } else {
     artefact = preprocessor_(doc);
   }
@@ -296,19 +358,62 @@ std::shared_ptr<const Scene> SceneStore::Load(const std::string& hash, const std
   *seconds = elapsed();
   artefact["preprocess_seconds"] = *seconds;
   scene->preprocess_seconds = *seconds;
-  if (!cache_dir_.empty()) {
-    // Write-then-rename so a crash never leaves a half-written cache entry.
-    const auto tmp = PathOf(hash).string() + ".tmp";
-    {
-      std::ofstream out(tmp);
-      out << artefact.dump();
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, PathOf(hash), ec);
-  }
+  if (on_disk) WriteEntry(hash, artefact);
   ++preprocessed_;
   *source = SceneSource::kPreprocessed;
   return scene;
+}
+
+std::shared_ptr<Scene> SceneStore::ReadEntry(const std::string& hash) {
+  const auto path = PathOf(hash);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return nullptr;  // not cached
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string why;
+  std::shared_ptr<Scene> scene;
+  json artefact;
+  try {
+    artefact = json::parse(text.str());
+    if (!artefact.is_object() || !artefact.contains("hash") || artefact["hash"] != hash) {
+      why = "it is not the entry of scene " + hash + " (its \"hash\" is " +
+            (artefact.is_object() && artefact.contains("hash") ? artefact["hash"].dump()
+                                                               : "missing") +
+            ")";
+    } else {
+      scene = FromArtefact(hash, artefact);
+    }
+  } catch (const json::exception& e) {  // truncated or corrupt text, or a field of a wrong type
+    why = e.what();
+  }
+  if (!scene) {
+    spdlog::warn("scene cache: ignoring {} ({} bytes): {}; the scene is preprocessed again",
+                 path.string(), text.str().size(), why);
+    return nullptr;
+  }
+  ++disk_hits_;
+  if (artefact.value("writer", "") != writer_) ++shared_hits_;
+  return scene;
+}
+
+void SceneStore::WriteEntry(const std::string& hash, const json& artefact) const {
+  json entry = artefact;
+  entry["hash"] = hash;
+  entry["writer"] = writer_;
+  // A file of this store's own, renamed into place: readers (other daemons too) see a whole
+  // entry or none, and two writers never write into the same file.
+  const auto path = PathOf(hash);
+  const std::string tmp = path.string() + "." + writer_.substr(writer_.rfind(':') + 1) + ".tmp";
+  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+  out << entry.dump();
+  out.close();
+  std::error_code ec;
+  if (out) std::filesystem::rename(tmp, path, ec);
+  if (!out || ec) {
+    spdlog::warn("scene cache: cannot write {}: {}; the scene stays in memory only", path.string(),
+                 ec ? ec.message() : std::string(std::strerror(errno)));
+    std::filesystem::remove(tmp, ec);
+  }
 }
 
 bool SceneStore::Remove(const std::string& hash) {
@@ -343,7 +448,8 @@ std::vector<std::pair<std::string, std::string>> SceneStore::List() const {
 }
 
 SceneStoreStats SceneStore::stats() const {
-  return {preprocessed_.load(), memory_hits_.load(), disk_hits_.load(), evictions_.load()};
+  return {preprocessed_.load(), memory_hits_.load(), disk_hits_.load(), shared_hits_.load(),
+          evictions_.load()};
 }
 
 }  // namespace kaboum::server

@@ -14,23 +14,23 @@
 //  - for a client whose permissions lack a topic, creating that writer/reader fails with
 //    DDS_RETCODE_NOT_ALLOWED_BY_SECURITY.
 // The tests skip (with the reason) when openssl or Cyclone's security plugins are missing.
+#include <dds/dds.h>
 #include <gtest/gtest.h>
-
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <dds/dds.h>
-#include <nlohmann/json.hpp>
-
 #include "harness.h"
 #include "kaboum/client/client.h"
+#include "kaboum/protocol/dds.h"
 #include "kaboum/protocol/topics.h"
 #include "kaboum/testing/data.h"
 
@@ -50,8 +50,10 @@ std::string PluginDir() {
 
 // Why the secure profile cannot run here; empty if it can.
 std::string MissingPrerequisite() {
-  if (FindSibling("openssl").empty()) return "openssl not found on PATH (deploy/setup.sh installs it)";
-  for (const char* lib : {"libdds_security_auth.so", "libdds_security_ac.so", "libdds_security_crypto.so"}) {
+  if (FindSibling("openssl").empty())
+    return "openssl not found on PATH (deploy/setup.sh installs it)";
+  for (const char* lib :
+       {"libdds_security_auth.so", "libdds_security_ac.so", "libdds_security_crypto.so"}) {
     if (!fs::exists(fs::path(PluginDir()) / lib)) {
       return std::string("Cyclone DDS security plugin ") + lib + " not found in " + PluginDir() +
              " (Debian package libddsc0debian; or set KABOUM_DDS_SECURITY_PLUGIN_DIR)";
@@ -78,9 +80,10 @@ class SecureProfile : public ::testing::Test {
     dds_set_log_mask(DDS_LC_FATAL);
     const Isolation iso = NewIsolation();
     pki_ = pki_dir_.path() / "pki";
-    ChildProcess pki({"/bin/bash", (testing::SourceDir() / "deploy/security/make-test-pki.sh").string(),
-                      pki_.string(), std::to_string(iso.domain_id), iso.tag},
-                     {}, (pki_dir_.path() / "make-test-pki.log").string());
+    ChildProcess pki(
+        {"/bin/bash", (testing::SourceDir() / "deploy/security/make-test-pki.sh").string(),
+         pki_.string(), std::to_string(iso.domain_id), iso.tag},
+        {}, (pki_dir_.path() / "make-test-pki.log").string());
     const int status = pki.Stop(0, 120s);  // signal 0: only waits for the script to finish
     ASSERT_EQ(ExitCode(status), 0) << ReadFile((pki_dir_.path() / "make-test-pki.log").string());
 
@@ -115,10 +118,14 @@ class SecureProfile : public ::testing::Test {
   // Starts a probe as `role` ("" = no security configuration at all).
   std::unique_ptr<ChildProcess> StartProbe(const std::string& role, const std::string& client_id,
                                            const std::vector<std::string>& args) {
-    std::vector<std::string> argv = {(testing::BinaryDir() / "tests/kaboum_security_probe").string(),
-                                     "--client-id", client_id, "--listen-ms",
-                                     std::to_string(kProbeListenMs), "--out",
-                                     (pki_dir_.path() / (client_id + ".json")).string()};
+    std::vector<std::string> argv = {
+        (testing::BinaryDir() / "tests/kaboum_security_probe").string(),
+        "--client-id",
+        client_id,
+        "--listen-ms",
+        std::to_string(kProbeListenMs),
+        "--out",
+        (pki_dir_.path() / (client_id + ".json")).string()};
     argv.insert(argv.end(), args.begin(), args.end());
     std::vector<std::string> env = sys_->Env();
     env.push_back("CYCLONEDDS_URI=" + (role.empty() ? std::string() : Uri(role)));
@@ -181,9 +188,10 @@ class SecureProfile : public ::testing::Test {
   }
 
   const std::vector<std::string> kAllTopics = {
-      "--submit",      "probe-req",      "--command", "stats", "--read", topic::kPlanStatus,
-      "--read",        topic::kPlanResult, "--read",  topic::kPlanBranch,
-      "--read",        topic::kExecutionStatus, "--read", topic::kReply};
+      "--submit", "probe-req",        "--command", "stats",
+      "--read",   topic::kPlanStatus, "--read",    topic::kPlanResult,
+      "--read",   topic::kPlanBranch, "--read",    topic::kExecutionStatus,
+      "--read",   topic::kReply};
 
   std::optional<std::uint32_t> log_mask_;
   testing::TempDir pki_dir_{"kaboum-sec"};
@@ -198,7 +206,8 @@ TEST_F(SecureProfile, LegitimateClientSubmitsReadsStatusAndPlans) {
   const WatchResult r = RunLegitimateTask();
   ASSERT_FALSE(r.timed_out) << sys_->Logs();
   ASSERT_EQ(r.final_status.state, RequestState::kSucceeded)
-      << r.final_status.reason << ": " << r.final_status.message << "\n" << sys_->Logs();
+      << r.final_status.reason << ": " << r.final_status.message << "\n"
+      << sys_->Logs();
   ASSERT_TRUE(r.result.has_value());
   EXPECT_TRUE(r.result->found);
   ASSERT_TRUE(r.steps.count("__end__"));  // the executor ran it (its identity works)
@@ -231,10 +240,11 @@ TEST_F(SecureProfile, ClientWithoutRequestPermissionCannotSubmitOrRead) {
   json p = RunAgainstControl("client-noreq", "noreq", kAllTopics);
   ASSERT_EQ(p["participant"]["ok"], true) << p.dump(2);
   EXPECT_EQ(p["writers"][topic::kPlanRequest]["ok"], false) << p.dump(2);
-  EXPECT_EQ(p["writers"][topic::kPlanRequest]["rc"], DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) << p.dump(2);
+  EXPECT_EQ(p["writers"][topic::kPlanRequest]["rc"], DDS_RETCODE_NOT_ALLOWED_BY_SECURITY)
+      << p.dump(2);
   EXPECT_EQ(p["submitted"], false);
-  for (const char* t : {topic::kPlanStatus, topic::kPlanResult, topic::kPlanBranch,
-                        topic::kExecutionStatus}) {
+  for (const char* t :
+       {topic::kPlanStatus, topic::kPlanResult, topic::kPlanBranch, topic::kExecutionStatus}) {
     EXPECT_EQ(p["readers"][t]["ok"], false) << t << "\n" << p.dump(2);
     EXPECT_EQ(p["readers"][t]["rc"], DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) << t << "\n" << p.dump(2);
   }
@@ -243,6 +253,54 @@ TEST_F(SecureProfile, ClientWithoutRequestPermissionCannotSubmitOrRead) {
   EXPECT_EQ(p["readers"][topic::kReply]["ok"], true) << p.dump(2);
   EXPECT_EQ(p["replies_for_me"], 1) << p.dump(2);
   EXPECT_TRUE(DaemonRequestsOf("noreq").empty());
+}
+
+// Two daemons on the secure profile, both with the daemon's identity, on one domain and one
+// scene cache folder: both are authenticated and permitted (each answers the legitimate
+// client's commands), a scene uploaded once reaches both, and only one of them preprocesses
+// it (the other loads it from the shared folder).
+TEST_F(SecureProfile, TwoDaemonsAnswerAndShareTheSceneCache) {
+  SystemSetup second;
+  second.isolation = sys_->isolation();
+  second.daemon_env = {"CYCLONEDDS_URI=" + Uri("daemon")};
+  // The first daemon's cache is its state folder's scenes/ (no --cache-dir).
+  second.daemon_args = {"--cache-dir", (sys_->dir() / "state").string()};
+  System b(second);
+  // The test's own participant (the client identity) addresses every daemon: one command,
+  // one reply per daemon (replies are keyed by the daemon's source).
+  protocol::Participant participant(sys_->Dds());
+  protocol::Writer<protocol::Command> commands(participant);
+  protocol::Reader<protocol::Reply> replies(participant);
+  ASSERT_TRUE(commands.WaitForReaders(2, 60s)) << sys_->Logs() << b.Logs();
+  ASSERT_TRUE(replies.WaitForWriters(2, 60s)) << sys_->Logs() << b.Logs();
+  int sent = 0;
+  auto ask_both = [&](const std::string& verb, const json& args) {
+    const std::string id = "both-" + std::to_string(++sent);
+    commands.Write({"legit-both", id, verb, args.dump()});
+    std::map<std::string, protocol::Reply> by_daemon;
+    const auto deadline = std::chrono::steady_clock::now() + kWatchTimeout;
+    while (by_daemon.size() < 2 && std::chrono::steady_clock::now() < deadline) {
+      for (auto& r : replies.Take()) {
+        if (r.client_id == "legit-both" && r.command_id == id) by_daemon[r.source] = r;
+      }
+      replies.WaitForData(200ms);
+    }
+    EXPECT_EQ(by_daemon.size(), 2u) << verb << "\n" << sys_->Logs() << b.Logs();
+    return by_daemon;
+  };
+  // The scene's chunks are durable: both daemons get them from one upload.
+  const std::string hash = client_->PutScene(ReadFile(Scenario("remove_5").scene), kWatchTimeout);
+  for (const auto& [source, reply] : ask_both("scene.put", {{"hash", hash}})) {
+    EXPECT_TRUE(reply.ok) << source << ": " << reply.message;
+  }
+  int preprocessed = 0, shared = 0;
+  for (const auto& [source, reply] : ask_both("stats", json::object())) {
+    const json stats = json::parse(reply.body_json);
+    preprocessed += stats["scenes_preprocessed"].get<int>();
+    shared += stats["scene_shared_hits"].get<int>();
+  }
+  EXPECT_EQ(preprocessed, 1) << sys_->Logs() << b.Logs();
+  EXPECT_EQ(shared, 1) << sys_->Logs() << b.Logs();
 }
 
 }  // namespace

@@ -81,6 +81,22 @@ TEST(ExitCode, WatchedRequestVerdicts) {
   EXPECT_EQ(code(RequestState::kPlanning, "", /*timed_out=*/true), 4);
 }
 
+// A watch that timed out says what it waited for: no status at all, or the last state and
+// phase, how many statuses came and whether the plan did.
+TEST(ExitCode, TimedOutWatchSaysWhatItWaitedFor) {
+  WatchResult r;
+  r.timed_out = true;
+  EXPECT_EQ(TimeoutMessage(r, "c", "r1", 600),
+            "request c/r1: no status from any kaboumd within 600 s");
+  r.final_status.state = protocol::RequestState::kPlanning;
+  r.final_status.phase = "planning";
+  r.status_history = {r.final_status, r.final_status};
+  EXPECT_EQ(
+      TimeoutMessage(r, "c", "r1", 2.5),
+      "request c/r1: no verdict within 2.5 s; last state planning (phase planning) after 2 status "
+      "samples, plan not received");
+}
+
 // Offline planning outcomes.
 TEST(ExitCode, PlanningOutcomes) {
   EXPECT_EQ(ExitCodeFor(planner::PlanStatus::kSolved), 0);

@@ -1,18 +1,22 @@
+#include "kaboum/server/daemon.h"
+
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <csignal>
+#include <fstream>
+#include <latch>
 #include <map>
 #include <random>
 #include <set>
 #include <thread>
-#include <unistd.h>
 
 #include "kaboum/common/error.h"
+#include "kaboum/common/file.h"
 #include "kaboum/common/hash.h"
 #include "kaboum/protocol/dds.h"
 #include "kaboum/server/config.h"
-#include "kaboum/server/daemon.h"
 #include "kaboum/server/journal.h"
 #include "kaboum/server/scene_store.h"
 #include "kaboum/testing/data.h"
@@ -52,12 +56,83 @@ TEST(SceneStore, PreprocessesOnceAndReusesDiskCache) {
   EXPECT_FALSE(restarted.GetByHash(third.scene->hash).has_value());
 }
 
+// Two stores on one folder (two daemons sharing a cache) asked for a new scene at the same
+// moment preprocess it once: the second waits on the scene's lock file and loads the first's
+// entry, counted as a shared hit.
+TEST(SceneStore, TwoStoresOnOneFolderPreprocessOnce) {
+  testing::TempDir dir("kaboum-scenes");
+  std::atomic<int> calls{0};
+  auto slow = [&](const json& scene) {
+    ++calls;
+    std::this_thread::sleep_for(200ms);  // a long preprocessing, so the lookups overlap
+    return SceneStore::PreprocessFactScene(scene);
+  };
+  SceneStore a(dir.path(), slow), b(dir.path(), slow);
+  std::latch start(2);
+  SceneLookup from_a, from_b;
+  std::thread ta([&] {
+    start.arrive_and_wait();
+    from_a = a.Get(kScene);
+  });
+  std::thread tb([&] {
+    start.arrive_and_wait();
+    from_b = b.Get(kScene);
+  });
+  ta.join();
+  tb.join();
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(a.stats().preprocessed + b.stats().preprocessed, 1u);
+  SceneStore& waited = a.stats().preprocessed ? b : a;
+  EXPECT_EQ(waited.stats().disk_hits, 1u);
+  EXPECT_EQ(waited.stats().shared_hits, 1u);
+  EXPECT_EQ(from_a.scene->facts, from_b.scene->facts);
+  // A store's own entries are disk hits but not shared hits.
+  SceneStore& wrote = a.stats().preprocessed ? a : b;
+  const std::string other = R"({"name":"t","externs":{"isReachable":[["l1","left"]]}})";
+  wrote.Get(other);
+  ASSERT_TRUE(wrote.Remove(wrote.Get(kScene).scene->hash));  // memory and disk
+  SceneStore third(dir.path());
+  EXPECT_EQ(third.Get(other).source, SceneSource::kDisk);
+  EXPECT_EQ(third.stats().shared_hits, 1u);
+}
+
+// A corrupt, truncated, empty or misplaced (another scene's) cache entry is a miss: the scene
+// is preprocessed again and its entry rewritten, which the next store then loads.
+TEST(SceneStore, CorruptCacheEntriesAreMissesAndRewritten) {
+  testing::TempDir dir("kaboum-scenes");
+  const std::string other = R"({"name":"t","externs":{"isReachable":[["l1","left"]]}})";
+  const std::string hash = ContentHasher().Add(kScene).hex();
+  const auto entry = dir.path() / (hash + ".scene.json");
+  std::string valid, misplaced;
+  {
+    SceneStore store(dir.path());
+    store.Get(kScene);
+    valid = ReadFile(entry.string());
+    misplaced = ReadFile((dir.path() / (store.Get(other).scene->hash + ".scene.json")).string());
+  }
+  for (const std::string& bad :
+       {valid.substr(0, valid.size() / 2), std::string("{not json"), std::string(), misplaced,
+        std::string(R"({"hash":")") + hash + R"(","facts":{"isReachable":[[1]]}})"}) {
+    {
+      std::ofstream out(entry, std::ios::binary | std::ios::trunc);
+      out << bad;
+    }
+    SceneStore store(dir.path());
+    const auto lookup = store.Get(kScene);
+    EXPECT_EQ(lookup.source, SceneSource::kPreprocessed) << bad;
+    EXPECT_EQ(lookup.scene->facts.at("isReachable").count({"l0", "left"}), 1u) << bad;
+    EXPECT_EQ(store.stats().disk_hits, 0u) << bad;
+    SceneStore next(dir.path());
+    EXPECT_EQ(next.Get(kScene).source, SceneSource::kDisk) << bad;
+  }
+}
+
 // Malformed scenes are rejected with a "bad scene" message naming the problem.
 TEST(SceneStore, RejectsBadScenes) {
   SceneStore store;
   EXPECT_THROW(store.Get("{not json"), InvalidArgument);
   EXPECT_THROW(store.Get(R"({"name": 1})"), InvalidArgument);  // was a json type_error (fuzz)
-  EXPECT_THROW(store.Get("12E12099"), InvalidArgument);         // was json out_of_range (fuzz)
+  EXPECT_THROW(store.Get("12E12099"), InvalidArgument);        // was json out_of_range (fuzz)
   try {
     store.Get(R"({"externs":{"isReachable":[["l0", 3]]}})");
     FAIL();
@@ -80,7 +155,11 @@ TEST(Chunks, RoundTripAndRejectTampering) {
   EXPECT_EQ(*out, text);
   chunks[1].data[5] ^= 1;
   ChunkAssembler b;
-  EXPECT_THROW({ for (const auto& c : chunks) b.Add(c, 1 << 20); }, InvalidArgument);
+  EXPECT_THROW(
+      {
+        for (const auto& c : chunks) b.Add(c, 1 << 20);
+      },
+      InvalidArgument);
   ChunkAssembler c;
   EXPECT_THROW(c.Add(chunks[0], 1000), InvalidArgument);
 }
@@ -133,11 +212,14 @@ TEST(Journal, ReportsDamagedLinesAndSkipsTornLastLine) {
   }
   {
     std::ofstream out(path, std::ios::app);
-    out << R"({"op": "accepted", "client_id": "c", "request_id": "r2", "domain": 5})" << "\n";
+    out << R"({"op": "accepted", "client_id": "c", "request_id": "r2", "domain": 5})"
+        << "\n";
     out << "not json at all\n";
-    out << R"([1, 2, 3])" << "\n";
+    out << R"([1, 2, 3])"
+        << "\n";
     out << R"({"op":"accepted","client_id":"c","request_id":"r3","domain":"d","problem":"p",)"
-        << R"("scene_hash":"","scene_inline":"","options_json":""})" << "\n";
+        << R"("scene_hash":"","scene_inline":"","options_json":""})"
+        << "\n";
     out << R"({"op": "finished", "client_id": "c", "requ)";  // torn
   }
   Journal reopened(path);
@@ -147,8 +229,10 @@ TEST(Journal, ReportsDamagedLinesAndSkipsTornLastLine) {
   ASSERT_EQ(reopened.problems().size(), 3u);
   EXPECT_NE(reopened.problems()[0].find(path.string() + ":2: expected a record"), std::string::npos)
       << reopened.problems()[0];
-  EXPECT_NE(reopened.problems()[1].find(":3: not JSON"), std::string::npos) << reopened.problems()[1];
-  EXPECT_NE(reopened.problems()[2].find(":4: expected"), std::string::npos) << reopened.problems()[2];
+  EXPECT_NE(reopened.problems()[1].find(":3: not JSON"), std::string::npos)
+      << reopened.problems()[1];
+  EXPECT_NE(reopened.problems()[2].find(":4: expected"), std::string::npos)
+      << reopened.problems()[2];
 }
 
 // A seeded sequence of journal records over `ids` requests with at most 8 pending at a
@@ -189,7 +273,8 @@ struct JournalOps {
   std::vector<std::pair<std::string, bool>> PendingAfter(std::size_t to) const {
     std::vector<std::pair<std::string, bool>> out;
     for (std::size_t i = 0; i < to; ++i) {
-      const auto it = std::find_if(out.begin(), out.end(), [&](const auto& p) { return p.first == ops[i].id; });
+      const auto it =
+          std::find_if(out.begin(), out.end(), [&](const auto& p) { return p.first == ops[i].id; });
       if (ops[i].kind == 'a') out.emplace_back(ops[i].id, false);
       if (ops[i].kind == 'e') it->second = true;
       if (ops[i].kind == 'f') out.erase(it);
@@ -199,11 +284,13 @@ struct JournalOps {
 };
 
 std::vector<std::pair<std::string, bool>> PendingIn(const std::filesystem::path& path) {
-  std::filesystem::copy_file(path, path.string() + ".copy", std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(path, path.string() + ".copy",
+                             std::filesystem::copy_options::overwrite_existing);
   Journal j(path.string() + ".copy");
   EXPECT_TRUE(j.problems().empty()) << j.problems().front();
   std::vector<std::pair<std::string, bool>> out;
-  for (const auto& r : j.pending()) out.emplace_back(r.request_id, j.was_executing("c", r.request_id));
+  for (const auto& r : j.pending())
+    out.emplace_back(r.request_id, j.was_executing("c", r.request_id));
   return out;
 }
 
@@ -223,7 +310,8 @@ TEST(Journal, CompactsWhileRunningAndStaysBounded) {
     ASSERT_EQ(bytes, j.file_bytes()) << "after record " << i;
     largest = std::max(largest, bytes);
     // A pending request's records are under 300 bytes and at most 8 are pending.
-    ASSERT_LE(bytes, std::max<std::uint64_t>(4096, std::uint64_t{2} * 8 * 300) + 300) << "after record " << i;
+    ASSERT_LE(bytes, std::max<std::uint64_t>(4096, std::uint64_t{2} * 8 * 300) + 300)
+        << "after record " << i;
     if (i % 997 == 0) {
       ASSERT_EQ(PendingIn(path), seq.PendingAfter(i + 1)) << "after record " << i;
     }
@@ -248,8 +336,9 @@ TEST(Journal, KillDuringOrRightAfterCompactionLosesNoAcceptedRequest) {
       std::size_t at = 0, kill_at = 0, seen = 0;
       {
         Journal dry(dir.path() / "dry.jsonl", JournalOptions{1024, [&](bool r) {
-                      if (r == replaced && ++seen == k) kill_at = at;
-                    }});
+                                                               if (r == replaced && ++seen == k)
+                                                                 kill_at = at;
+                                                             }});
         seq.Apply(dry, 0, seq.ops.size(), &at);
         ASSERT_GE(seen, k);
       }
@@ -258,14 +347,16 @@ TEST(Journal, KillDuringOrRightAfterCompactionLosesNoAcceptedRequest) {
           {
             std::size_t calls = 0;
             Journal j(path, JournalOptions{1024, [&](bool r) {
-                        if (r == replaced && ++calls == k) ::kill(::getpid(), SIGKILL);
-                      }});
+                                             if (r == replaced && ++calls == k)
+                                               ::kill(::getpid(), SIGKILL);
+                                           }});
             seq.Apply(j, 0, seq.ops.size());
             std::exit(0);
           },
           ::testing::KilledBySignal(SIGKILL), "");
       EXPECT_EQ(PendingIn(path), seq.PendingAfter(kill_at + 1))
-          << (replaced ? "after" : "during") << " compaction " << k << " (record " << kill_at << ")";
+          << (replaced ? "after" : "during") << " compaction " << k << " (record " << kill_at
+          << ")";
     }
   }
 }
@@ -275,7 +366,8 @@ TEST(Journal, KillDuringOrRightAfterCompactionLosesNoAcceptedRequest) {
 TEST(Config, FlagsOverrideFileAndLimitsAreChecked) {
   testing::TempDir dir("kaboum-config");
   const auto path = dir.path() / "c.json";
-  std::ofstream(path) << R"({"queue_capacity": 7, "max_scene_bytes": 5000, "max_memory_bytes": 2097152,
+  std::ofstream(path)
+      << R"({"queue_capacity": 7, "max_scene_bytes": 5000, "max_memory_bytes": 2097152,
                             "finished_retention": 9, "dds_domain": 3})";
   ServerFlags f;
   f.config_path = path;
@@ -368,13 +460,14 @@ class FakeBackend : public PlannerBackend {
     return out;
   }
   // Records what it was asked and plans one action to the goal.
-  PlanOutcome Replan(const PlanJob&, const std::vector<ExecutedStep>& history, const std::string& failed,
-                     std::stop_token) override {
+  PlanOutcome Replan(const PlanJob&, const std::vector<ExecutedStep>& history,
+                     const std::string& failed, std::stop_token) override {
     replan_history = history;
     replan_failed = failed;
     PlanOutcome out;
     out.status = PlanOutcome::Status::kSolved;
-    out.tree = json::parse(R"J({"id":"n0","kind":"action","action":"drop","args":["x"],"next":{"id":"n1","kind":"goal"}})J");
+    out.tree = json::parse(
+        R"J({"id":"n0","kind":"action","action":"drop","args":["x"],"next":{"id":"n1","kind":"goal"}})J");
     return out;
   }
   std::string name() const override { return "fake"; }
@@ -386,7 +479,8 @@ class DaemonTest : public ::testing::Test {
  protected:
   void SetUp() override {
     config_.dds.domain_id = static_cast<std::uint32_t>(1 + ::getpid() % 99);
-    config_.dds.xml = protocol::LoopbackXml("unit-server-" + std::to_string(::getpid()), protocol::DdsRole::kService, 8);
+    config_.dds.xml = protocol::LoopbackXml("unit-server-" + std::to_string(::getpid()),
+                                            protocol::DdsRole::kService, 8);
     config_.limits.max_payload_bytes = std::size_t{64} * 1024;
     config_.state_dir = state_.path();
     config_.limits.log_level = "off";
@@ -557,7 +651,8 @@ TEST_F(DaemonTest, DuplicateRequestIdLeavesTheOriginalAlone) {
   cancels_->Write({"client", "dup", "user asked"});
   const auto s = AwaitTerminal("dup");
   EXPECT_EQ(s.state, RequestState::kCancelled);
-  for (const auto& seen : seen_["dup"]) EXPECT_NE(seen.state, RequestState::kRejected) << seen.reason;
+  for (const auto& seen : seen_["dup"])
+    EXPECT_NE(seen.state, RequestState::kRejected) << seen.reason;
   EXPECT_EQ(daemon_->stats().rejected, 1u);
 }
 
@@ -575,7 +670,8 @@ TEST_F(DaemonTest, SensingForUnknownNodeLeavesTheRequestAlone) {
   EXPECT_EQ(branches_->Take().size(), 1u);
   statuses_->WaitForData(100ms);
   AwaitStatus("r1", [](const auto& s) { return s.state == RequestState::kExecuting; });
-  for (const auto& seen : seen_["r1"]) EXPECT_FALSE(protocol::IsTerminal(seen.state)) << seen.reason;
+  for (const auto& seen : seen_["r1"])
+    EXPECT_FALSE(protocol::IsTerminal(seen.state)) << seen.reason;
 }
 
 // A request whose executor was lost fails with reason executor_lost once
@@ -667,7 +763,8 @@ TEST_F(DaemonTest, ResumesJournaledRequestsAfterRestart) {
   EXPECT_EQ(daemon_->stats().resumed, 1u);
   // The resumed request runs into its time limit again and finishes this time.
   seen_.clear();
-  const auto s = AwaitStatus("long", [](const auto& st) { return st.state == RequestState::kFailed; });
+  const auto s =
+      AwaitStatus("long", [](const auto& st) { return st.state == RequestState::kFailed; });
   EXPECT_EQ(s.reason, protocol::reason::kTimeLimit);
 }
 

@@ -4,14 +4,21 @@
 /// a subcommand's callback stores its process exit code in `*exit_code` (kaboum::ExitCode,
 /// common/exit_code.h; the table is in docs/cli.md).
 
-#include <string>
-
 #include <CLI/CLI.hpp>
+#include <string>
 
 #include "kaboum/common/exit_code.h"
 #include "kaboum/planner/search.h"
 
 namespace kaboum::client {
+
+struct WatchResult;
+
+/// What a watch that timed out (result.timed_out) waited for, for stderr: "request C/R: no
+/// status from any kaboumd within T s", or its last state and phase, how many statuses came
+/// and whether the plan did.
+std::string TimeoutMessage(const WatchResult& result, const std::string& client_id,
+                           const std::string& request_id, double timeout_s);
 
 /// The exit code of an offline planning outcome: solved → kSuccess, unsolvable →
 /// kUnsolvable, limit reached → kLimitReached, cancelled → kCancelled.

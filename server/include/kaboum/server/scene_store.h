@@ -21,22 +21,34 @@
 /// one is dropped from memory (not from disk) beyond that. Concurrent first lookups of one
 /// scene preprocess it once (the others wait for it).
 ///
+/// Several daemons may share one cache folder (docs/deploy.md, Several daemons): a scene is
+/// preprocessed once per folder, not once per daemon.
+///  - An entry `<hash>.scene.json` is written to a file of its own and renamed into place, so
+///    a reader sees a whole entry or none.
+///  - A daemon about to preprocess holds an exclusive flock(2) on `<hash>.lock` and looks at
+///    the folder again once it has it: a second daemon asking for the same scene waits for
+///    the first and then loads its entry (a disk hit) instead of preprocessing it too. The
+///    kernel releases the lock of a daemon that dies.
+///  - An entry is validated on read (JSON, and the hash it names is its file's): a corrupt,
+///    truncated or misplaced entry is a miss, logged as a warning, and rewritten.
+///  - Each entry names the store that wrote it; SceneStoreStats::shared_hits counts the disk
+///    hits of entries written by another store (another daemon, or this one before a restart).
+///
 /// Thread safety: all members may be called concurrently.
 
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
-#include <future>
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "kaboum/protocol/messages.h"
 
@@ -89,6 +101,9 @@ struct SceneStoreStats {
   std::uint64_t preprocessed = 0;
   std::uint64_t memory_hits = 0;
   std::uint64_t disk_hits = 0;
+  /// Disk hits of entries another store wrote (another daemon on the same cache folder, or
+  /// this daemon before a restart); included in disk_hits.
+  std::uint64_t shared_hits = 0;
   /// Scenes dropped from memory by the LRU limit (still on disk).
   std::uint64_t evictions = 0;
 };
@@ -168,15 +183,23 @@ class SceneStore {
   std::uint64_t use_clock_ = 0;
   // Scenes being loaded or preprocessed now: later lookups of the same hash wait for them.
   std::map<std::string, std::shared_future<std::shared_ptr<const Scene>>> loading_;
-  std::atomic<std::uint64_t> preprocessed_{0}, memory_hits_{0}, disk_hits_{0}, evictions_{0};
+  std::atomic<std::uint64_t> preprocessed_{0}, memory_hits_{0}, disk_hits_{0}, shared_hits_{0},
+      evictions_{0};
+  // Names this store in the entries it writes: host, process and a random part.
+  std::string writer_;
 
   std::optional<SceneLookup> Lookup(const std::string& hash, const std::string* text);
   // Disk, else (with text) preprocessing; null if neither has it.
   std::shared_ptr<const Scene> Load(const std::string& hash, const std::string* text,
                                     SceneSource* source, double* seconds);
   void InsertLocked(const std::string& hash, std::shared_ptr<const Scene> scene);
-  std::shared_ptr<Scene> FromArtefact(const std::string& hash, const nlohmann::json& artefact) const;
+  std::shared_ptr<Scene> FromArtefact(const std::string& hash,
+                                      const nlohmann::json& artefact) const;
   std::filesystem::path PathOf(const std::string& hash) const;
+  // The valid disk entry of `hash` (counted as a disk hit), else null; a corrupt one is
+  // logged. Throws as GetByHash when a TAMP entry's files changed.
+  std::shared_ptr<Scene> ReadEntry(const std::string& hash);
+  void WriteEntry(const std::string& hash, const nlohmann::json& artefact) const;
 };
 
 }  // namespace kaboum::server
