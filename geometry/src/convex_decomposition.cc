@@ -822,7 +822,10 @@ ConvexSet ComputeBoundingConvexDecomposition(const TriangleMesh& mesh,
   stats->largest_opening = LargestOpening(mesh);
   auto run = [&](bool surface_only, int rounds) {
     stats->surface_only = surface_only;
-    Decomposer decomposer(bounding, options, eps2, surface_only);
+    // Slabs are cut from the input's own surface: the bounding mesh's surface moves off an
+    // open input's (its solid, not its surface, holds the input), so slabs along it would
+    // not enclose the input.
+    Decomposer decomposer(surface_only ? mesh : bounding, options, eps2, surface_only);
     std::vector<Piece> pieces = decomposer.Run(stats);
     ConvexSet reduced;
     for (auto& piece : pieces) {
