@@ -56,6 +56,9 @@ int main(int argc, char** argv) {
   app.add_option("--http", f.http, "serve the live view on HOST:PORT (e.g. 127.0.0.1:8090)");
   app.add_flag("--http-allow-remote", f.http_allow_remote,
                "permit a non-loopback --http host (no authentication: trusted networks only)");
+  app.add_flag("--cluster", f.cluster,
+               "several kaboumd on this DDS domain: claim requests, take over lost daemons' "
+               "(every daemon of the domain sets it; docs/deploy.md)");
   kaboum::protocol::AddDdsOptions(app, f.dds);
   try {
     app.parse(argc, argv);

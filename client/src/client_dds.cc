@@ -103,6 +103,10 @@ bool Client::WaitForDaemon(std::chrono::milliseconds timeout) {
   return impl_->requests.WaitForReaders(1, timeout);
 }
 
+bool Client::WaitForDaemons(std::size_t count, std::chrono::milliseconds timeout) {
+  return impl_->requests.WaitForReaders(count, timeout);
+}
+
 std::string Client::Submit(const Submission& s) {
   impl_->NeedDaemon(impl_->requests, "submit");
   // The request's status and plan are read only by readers the daemon's writers know of. A

@@ -129,6 +129,27 @@ WatchCallbacks ProgressPrinter::callbacks() {
   WatchCallbacks cb;
   cb.on_status = [this](const protocol::PlanStatus& s) {
     const std::string phase = s.phase.empty() ? std::string(protocol::ToString(s.state)) : s.phase;
+    // Several daemons: a request whose daemon was lost is finished by another; a watcher that
+    // joins late sees only the last status, whose stats still name the lost daemon.
+    if (!takeover_shown_) {
+      const json stats = json::parse(s.stats_json.empty() ? "{}" : s.stats_json, nullptr, false);
+      if (stats.is_object() && stats.contains("taken_over_from") &&
+          stats["taken_over_from"].is_string()) {
+        takeover_shown_ = true;
+        if (!open_line_.empty()) {
+          out_ << "\n";
+          open_line_.clear();
+        }
+        out_ << "[daemon] " << std::left << std::setw(14) << "taken_over"
+             << " from " << stats["taken_over_from"].get<std::string>()
+             << " (its liveliness was lost) by " << s.source << "\n";
+        if (phase == "taken_over") {
+          last_phase_ = phase;
+          out_.flush();
+          return;
+        }
+      }
+    }
     if (phase == last_phase_) return;
     last_phase_ = phase;
     if (!open_line_.empty()) {

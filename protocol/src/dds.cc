@@ -273,6 +273,7 @@ KABOUM_CODEC(Cancel, topic::kCancel, QosProfile::kCommand)
 KABOUM_CODEC(SceneChunk, topic::kSceneChunk, QosProfile::kStream)
 KABOUM_CODEC(Command, topic::kCommand, QosProfile::kCommand)
 KABOUM_CODEC(Reply, topic::kReply, QosProfile::kStream)
+KABOUM_CODEC(Claim, topic::kClaim, QosProfile::kCommand)
 #undef KABOUM_CODEC
 
 kaboum_wire_PlanRequest Codec<PlanRequest>::ToWire(const PlanRequest& m) {
@@ -360,6 +361,13 @@ kaboum_wire_Reply Codec<Reply>::ToWire(const Reply& m) {
 }
 Reply Codec<Reply>::FromWire(const Wire& w) {
   return {F(w.client_id), F(w.command_id), w.ok, F(w.message), F(w.body_json), F(w.source), w.slot};
+}
+
+kaboum_wire_Claim Codec<Claim>::ToWire(const Claim& m) {
+  return {S(m.source), S(m.client_id), S(m.request_id), m.epoch, m.started};
+}
+Claim Codec<Claim>::FromWire(const Wire& w) {
+  return {F(w.client_id), F(w.request_id), w.epoch, w.started, F(w.source)};
 }
 
 dds_qos_t* MakeQos(QosProfile profile) {
@@ -613,6 +621,7 @@ KABOUM_INSTANTIATE(Cancel)
 KABOUM_INSTANTIATE(SceneChunk)
 KABOUM_INSTANTIATE(Command)
 KABOUM_INSTANTIATE(Reply)
+KABOUM_INSTANTIATE(Claim)
 #undef KABOUM_INSTANTIATE
 
 // ---------------------------------------------------------------------------------------

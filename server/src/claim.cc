@@ -9,7 +9,7 @@
 
 namespace kaboum::server {
 
-std::uint64_t ClaimWeight(const RequestKey& request, std::string_view daemon_id) {
+std::uint64_t ClaimWeight(const ClaimKey& request, std::string_view daemon_id) {
   const char zero = '\0';
   ContentHasher h;
   h.Add(request.client_id).Add(&zero, 1).Add(request.request_id).Add(&zero, 1).Add(daemon_id);
@@ -62,7 +62,7 @@ void ClaimBook::PeerLost(const std::string& daemon_id, double now) {
   }
 }
 
-void ClaimBook::Offer(const RequestKey& request, double now) {
+void ClaimBook::Offer(const ClaimKey& request, double now) {
   if (finished_.count(request)) return;
   Entry& entry = open_[request];
   if (entry.offered) return;
@@ -81,7 +81,7 @@ void ClaimBook::Receive(const Claim& claim) {
   entry.claims[claim.daemon_id] = claim;
 }
 
-void ClaimBook::Finished(const RequestKey& request) {
+void ClaimBook::Finished(const ClaimKey& request) {
   open_.erase(request);
   finished_.insert(request);
 }
@@ -146,7 +146,7 @@ ClaimBook::Actions ClaimBook::Tick(double now) {
   return actions;
 }
 
-std::optional<std::string> ClaimBook::Owner(const RequestKey& request) const {
+std::optional<std::string> ClaimBook::Owner(const ClaimKey& request) const {
   const auto it = open_.find(request);
   if (it == open_.end()) return std::nullopt;
   const Claim* best = Best(it->second);
@@ -154,7 +154,7 @@ std::optional<std::string> ClaimBook::Owner(const RequestKey& request) const {
   return best->daemon_id;
 }
 
-std::vector<std::string> ClaimBook::Ranking(const RequestKey& request) const {
+std::vector<std::string> ClaimBook::Ranking(const ClaimKey& request) const {
   std::vector<std::pair<std::uint64_t, std::string>> ranked;
   ranked.emplace_back(ClaimWeight(request, self_), self_);
   for (const auto& peer : peers_) ranked.emplace_back(ClaimWeight(request, peer), peer);

@@ -1,10 +1,9 @@
 #include "kaboum/server/config.h"
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
@@ -14,22 +13,28 @@ namespace kaboum::server {
 void ValidateServerConfig(const ServerConfig& config) {
   const ServerLimits& c = config.limits;
   auto bad = [](const std::string& field, const std::string& value, const std::string& range) {
-    throw InvalidArgument("kaboumd configuration: " + field + " = " + value + ", expected " + range);
+    throw InvalidArgument("kaboumd configuration: " + field + " = " + value + ", expected " +
+                          range);
   };
-  if (config.workers < 1 || config.workers > 64) bad("workers", std::to_string(config.workers), "1..64");
+  if (config.workers < 1 || config.workers > 64)
+    bad("workers", std::to_string(config.workers), "1..64");
   if (c.queue_capacity < 1 || c.queue_capacity > 100000) {
     bad("queue_capacity", std::to_string(c.queue_capacity), "1..100000");
   }
   if (c.finished_retention < 1 || c.finished_retention > 1000000) {
     bad("finished_retention", std::to_string(c.finished_retention), "1..1000000");
   }
-  if (c.max_payload_bytes < 1024) bad("max_payload_bytes", std::to_string(c.max_payload_bytes), ">= 1024");
-  if (c.max_scene_bytes < 1024) bad("max_scene_bytes", std::to_string(c.max_scene_bytes), ">= 1024");
+  if (c.max_payload_bytes < 1024)
+    bad("max_payload_bytes", std::to_string(c.max_payload_bytes), ">= 1024");
+  if (c.max_scene_bytes < 1024)
+    bad("max_scene_bytes", std::to_string(c.max_scene_bytes), ">= 1024");
   if (c.max_memory_bytes < (1u << 20)) {
     bad("max_memory_bytes", std::to_string(c.max_memory_bytes), ">= 1048576 (1 MiB)");
   }
-  static const std::set<std::string> kLevels = {"trace", "debug", "info", "warn", "error", "critical", "off"};
-  if (!kLevels.count(c.log_level)) bad("log_level", "'" + c.log_level + "'", "trace|debug|info|warn|error|critical|off");
+  static const std::set<std::string> kLevels = {"trace", "debug",    "info", "warn",
+                                                "error", "critical", "off"};
+  if (!kLevels.count(c.log_level))
+    bad("log_level", "'" + c.log_level + "'", "trace|debug|info|warn|error|critical|off");
   if (!(c.default_time_limit_s > 0.0)) {
     bad("default_time_limit_s", std::to_string(c.default_time_limit_s), "> 0");
   }
@@ -58,6 +63,7 @@ std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerC
   if (a.journal_compact_bytes != b.journal_compact_bytes) out.push_back("journal_compact_bytes");
   if (a.dds != b.dds) out.push_back("dds");
   if (a.http != b.http || a.http_allow_remote != b.http_allow_remote) out.push_back("http");
+  if (a.cluster != b.cluster) out.push_back("cluster");
   // Every field outside `limits` must be listed above: a new one that is not would be
   // silently ignored by Reload.
   ServerConfig b_with_a_limits = b;
@@ -77,6 +83,7 @@ ServerConfig BuildServerConfig(const ServerFlags& f) {
   if (f.journal_compact_bytes > 0) c.journal_compact_bytes = f.journal_compact_bytes;
   if (!f.http.empty()) c.http = f.http;
   if (f.http_allow_remote) c.http_allow_remote = true;
+  if (f.cluster) c.cluster = true;
   if (!f.log_level.empty()) c.limits.log_level = f.log_level;
   if (f.workers > 0) c.workers = f.workers;
   if (f.queue_capacity > 0) c.limits.queue_capacity = f.queue_capacity;
@@ -111,13 +118,33 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
   } catch (const nlohmann::json::exception& e) {  // out_of_range: a number like 1e999
     throw ParseError({path.string(), 1, 1}, std::string("invalid JSON: ") + e.what());
   }
-  if (!j.is_object()) throw InvalidArgument("kaboumd configuration '" + path.string() + "': expected an object");
-  static const std::set<std::string> kKeys = {
-      "workers", "queue_capacity", "finished_retention", "max_payload_bytes", "max_scene_bytes", "max_memory_bytes", "default_time_limit_s",
-      "max_time_limit_s", "executor_lost_timeout_s", "state_dir", "cache_dir", "scene_roots", "max_memory_scenes", "journal_compact_bytes", "log_level", "dds_domain", "dds_tag", "dds_xml", "http", "http_allow_remote"};
+  if (!j.is_object())
+    throw InvalidArgument("kaboumd configuration '" + path.string() + "': expected an object");
+  static const std::set<std::string> kKeys = {"workers",
+                                              "queue_capacity",
+                                              "finished_retention",
+                                              "max_payload_bytes",
+                                              "max_scene_bytes",
+                                              "max_memory_bytes",
+                                              "default_time_limit_s",
+                                              "max_time_limit_s",
+                                              "executor_lost_timeout_s",
+                                              "state_dir",
+                                              "cache_dir",
+                                              "scene_roots",
+                                              "max_memory_scenes",
+                                              "journal_compact_bytes",
+                                              "log_level",
+                                              "dds_domain",
+                                              "dds_tag",
+                                              "dds_xml",
+                                              "http",
+                                              "http_allow_remote",
+                                              "cluster"};
   for (const auto& [key, value] : j.items()) {
     if (!kKeys.count(key) && key.rfind('_', 0) != 0) {  // "_comment" etc. are comments
-      throw InvalidArgument("kaboumd configuration '" + path.string() + "': unknown key '" + key + "'");
+      throw InvalidArgument("kaboumd configuration '" + path.string() + "': unknown key '" + key +
+                            "'");
     }
   }
   try {
@@ -136,7 +163,8 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
     if (j.contains("scene_roots")) {
       if (!j["scene_roots"].is_array()) {
         throw InvalidArgument("kaboumd configuration '" + path.string() + "': scene_roots is " +
-                              j["scene_roots"].dump().substr(0, 80) + ", expected an array of folders");
+                              j["scene_roots"].dump().substr(0, 80) +
+                              ", expected an array of folders");
       }
       c.scene_roots.clear();
       for (const auto& r : j["scene_roots"]) c.scene_roots.emplace_back(r.get<std::string>());
@@ -146,6 +174,7 @@ ServerConfig LoadServerConfig(const std::filesystem::path& path, const ServerCon
     c.limits.log_level = j.value("log_level", c.limits.log_level);
     c.http = j.value("http", c.http);
     c.http_allow_remote = j.value("http_allow_remote", c.http_allow_remote);
+    c.cluster = j.value("cluster", c.cluster);
     if (j.contains("dds_domain")) c.dds.domain_id = j["dds_domain"].get<std::uint32_t>();
     if (j.contains("dds_tag")) c.dds.xml = protocol::LoopbackXml(j["dds_tag"].get<std::string>());
     if (j.contains("dds_xml") && !j["dds_xml"].get<std::string>().empty()) {

@@ -7,6 +7,7 @@
 
 #include "kaboum/common/check.h"
 #include "kaboum/protocol/dds.h"
+#include "kaboum/server/cluster.h"
 #include "kaboum/server/command_handler.h"
 #include "kaboum/server/journal.h"
 #include "kaboum/server/planning_worker.h"
@@ -73,6 +74,9 @@ struct Daemon::Impl {
   PlanningWorker worker{table, out, *backend, scenes};
   SceneUploads uploads{scenes};
   CommandHandler commander{scenes, uploads, table, [this] { return StatsBody(); }};
+  // Several daemons on the domain (config.cluster): who plans which request.
+  std::unique_ptr<Cluster> cluster;
+  const Clock::time_point epoch = Clock::now();  // the origin of the cluster's clock
   std::atomic<bool> ready{false};
   // Reload's counters, guarded by the table's lock.
   DaemonStats reloads;
@@ -96,7 +100,10 @@ struct Daemon::Impl {
     waitset.Attach(chunk_reader);
     waitset.Attach(commands);
     waitset.Attach(exec_status);
+    if (config.cluster) cluster = std::make_unique<Cluster>(participant, out.source());
   }
+
+  double ClusterNow() const { return std::chrono::duration<double>(Clock::now() - epoch).count(); }
 
   // The limits of the live configuration (Reload may change them).
   ServerLimits LiveLimits() const {
@@ -104,14 +111,45 @@ struct Daemon::Impl {
     return config.limits;
   }
 
-  void Accept(const protocol::PlanRequest& r, bool resumed) {
+  void Accept(const protocol::PlanRequest& r, bool resumed,
+              const RequestTable::Takeover* takeover = nullptr) {
     const RequestCheck check = CheckPlanRequest(r, LiveLimits());
     auto lock = table.Lock();
     if (!check) {
       table.Reject(r.client_id, r.request_id, check.error().kind, check.error().message);
       return;
     }
-    table.Accept(r, *check, resumed);
+    table.Accept(r, *check, resumed, takeover);
+  }
+
+  // Several daemons: what the claim book decided this round.
+  void ServeCluster() {
+    bool accepting = false;
+    {
+      auto lock = table.Lock();
+      accepting = table.queue_size() < config.limits.queue_capacity;
+    }
+    Cluster::Work work = cluster->Poll(ClusterNow(), accepting);
+    for (const auto& start : work.start) {
+      if (start.taken_over_from.empty()) {
+        Accept(start.request, start.from_journal);
+      } else {
+        const RequestTable::Takeover takeover{start.taken_over_from, start.was_executing};
+        spdlog::warn("request {}/{}: taken over from {}", start.request.client_id,
+                     start.request.request_id, start.taken_over_from);
+        Accept(start.request, start.from_journal, &takeover);
+      }
+    }
+    auto lock = table.Lock();
+    for (const auto& key : work.yield) table.Yield({key.client_id, key.request_id});
+  }
+
+  // Several daemons: a message about a request this daemon does not hold belongs to the
+  // request's owner, so it is not answered here (no "unknown_request" status).
+  bool HeldElsewhere(const std::string& client_id, const std::string& request_id) {
+    if (!cluster) return false;
+    auto lock = table.Lock();
+    return !table.Find({client_id, request_id});
   }
 
   void Reply(const protocol::Command& c, const CommandOutcome& outcome) {
@@ -150,6 +188,7 @@ struct Daemon::Impl {
                       {"max_time_limit_s", live.max_time_limit_s},
                       {"executor_lost_timeout_s", live.executor_lost_timeout_s},
                       {"log_level", live.log_level}};
+    if (cluster) body["cluster"] = cluster->Stats();
     return body;
   }
 
@@ -189,12 +228,20 @@ struct Daemon::Impl {
   // executors' liveliness.
   void Serve() {
     try {
-      for (const auto& r : requests.Take()) Accept(r, false);
+      for (const auto& r : requests.Take()) {
+        if (cluster) {
+          cluster->Offer(r, ClusterNow());
+        } else {
+          Accept(r, false);
+        }
+      }
       for (const auto& c : cancels.Take()) {
+        if (HeldElsewhere(c.client_id, c.request_id)) continue;
         auto lock = table.Lock();
         table.Cancel(c);
       }
       for (const auto& u : sensing.Take()) {
+        if (HeldElsewhere(u.client_id, u.request_id)) continue;
         auto lock = table.Lock();
         table.Sense(u);
       }
@@ -204,6 +251,7 @@ struct Daemon::Impl {
       }
       for (const auto& s : exec_status.Take(256)) worker.FinishExecution(s);
       for (const auto& a : commander.Poll(Clock::now())) Reply(a.command, a.outcome);
+      if (cluster) ServeCluster();
     } catch (const std::exception& ex) {
       // The edge of the request handler: log and keep serving.
       spdlog::error("kaboumd: error while handling a message: {}", ex.what());
@@ -216,7 +264,13 @@ struct Daemon::Impl {
   }
 
   void Run(const std::atomic<bool>& stop) {
-    for (const auto& r : journal.pending()) Accept(r, true);
+    for (const auto& r : journal.pending()) {
+      if (cluster) {
+        cluster->Offer(r, ClusterNow(), /*from_journal=*/true);
+      } else {
+        Accept(r, true);
+      }
+    }
     std::vector<std::thread> workers;
     for (int i = 0; i < config.workers; ++i) workers.emplace_back([this] { worker.Run(); });
     ready = true;

@@ -65,6 +65,8 @@ Expected<ResolvedScene, std::string> ResolveScene(SceneStore& scenes,
 // Step 3: the request's state after the backend's outcome; true when it was solved and
 // the plan is to be published. Precondition: the table's lock held.
 bool MapOutcome(RequestTable& table, RequestEntry& e, PlanOutcome& out, double plan_s) {
+  // Ended while planning without this worker (yielded to another daemon): nothing to publish.
+  if (protocol::IsTerminal(e.state)) return false;
   if (table.stopping() && !e.cancel_requested && !e.timed_out &&
       out.status != PlanOutcome::Status::kSolved) {
     // Stopped by the daemon's shutdown: stays in the journal and resumes on restart.

@@ -28,7 +28,8 @@ RequestTable::RequestTable(Journal& journal, RequestSink& sink, ServerLimits lim
     : journal_(journal), sink_(sink), limits_(std::move(limits)), source_(std::move(source)) {}
 
 RequestTable::Admission RequestTable::Accept(const protocol::PlanRequest& r,
-                                             const CheckedRequest& check, bool resumed) {
+                                             const CheckedRequest& check, bool resumed,
+                                             const Takeover* takeover) {
   const RequestKey key{r.client_id, r.request_id};
   if (entries_.count(key)) {
     Ignore(key, reason::kDuplicateRequest,
@@ -38,7 +39,7 @@ RequestTable::Admission RequestTable::Accept(const protocol::PlanRequest& r,
   }
   // Requests re-queued from the journal were accepted before the restart: never dropped,
   // so the capacity applies to new submissions only.
-  if (!resumed && queue_.size() >= limits_.queue_capacity) {
+  if (!resumed && !takeover && queue_.size() >= limits_.queue_capacity) {
     Reject(r.client_id, r.request_id, reason::kQueueFull,
            "queue full: " + std::to_string(queue_.size()) + " requests waiting (queue_capacity " +
                std::to_string(limits_.queue_capacity) + ")");
@@ -60,11 +61,27 @@ RequestTable::Admission RequestTable::Accept(const protocol::PlanRequest& r,
              "stopped the robot (daemon liveliness lost); resubmit to run it again");
     return Admission::kInterrupted;
   }
+  if (takeover) {
+    e->stats["taken_over_from"] = takeover->from;
+    if (takeover->was_executing) {
+      ++counters_.interrupted;
+      SetState(*e, RequestState::kFailed, "failed", std::string(reason::kInterrupted),
+               "taken over from " + takeover->from +
+                   " (its liveliness was lost) while it was executing the request; the "
+                   "executor stopped the robot; resubmit to run it again");
+      return Admission::kInterrupted;
+    }
+  }
   queue_.push_back(e);
   ++counters_.accepted;
   if (resumed) ++counters_.resumed;
   e->stats["queue_position"] = queue_.size();
-  Publish(*e);
+  if (takeover) {
+    e->phase = "taken_over";
+    Publish(*e, "", "taken over from " + takeover->from + " (its liveliness was lost)");
+  } else {
+    Publish(*e);
+  }
   cv_.notify_one();
   spdlog::info("request {}/{}: accepted{} (queue {})", r.client_id, r.request_id,
                resumed ? " from the journal" : "", queue_.size());
@@ -99,6 +116,24 @@ void RequestTable::Ignore(const RequestKey& key, std::string_view why, const std
   ++counters_.rejected;
   ++counters_.ignored;
   spdlog::warn("ignored a message about {}/{}: {}: {}", key.first, key.second, why, message);
+}
+
+bool RequestTable::Yield(const RequestKey& key) {
+  const auto it = entries_.find(key);
+  if (it == entries_.end() || protocol::IsTerminal(it->second->state)) return false;
+  const std::shared_ptr<RequestEntry> e = it->second;
+  // Terminal without a status: the worker's later transitions are no-ops, and it publishes
+  // no plan (MapOutcome).
+  e->state = RequestState::kCancelled;
+  e->phase = "yielded";
+  e->stop.request_stop();
+  std::erase(queue_, e);
+  journal_.Finished(key.first, key.second, RequestState::kCancelled);
+  sink_.Vacate(e->slot, e->max_branches);
+  slots_.Release(e->slot);
+  entries_.erase(it);
+  spdlog::info("request {}/{}: yielded to a better claim", key.first, key.second);
+  return true;
 }
 
 std::shared_ptr<RequestEntry> RequestTable::Find(const RequestKey& key) const {

@@ -15,12 +15,12 @@
 namespace kaboum::server {
 namespace {
 
-RequestKey Key(int client, int request) {
+ClaimKey Key(int client, int request) {
   return {"client" + std::to_string(client), "r" + std::to_string(request)};
 }
 
 // A request for which daemon `better` outweighs daemon `worse`.
-RequestKey KeyWhere(const std::string& better, const std::string& worse) {
+ClaimKey KeyWhere(const std::string& better, const std::string& worse) {
   for (int i = 0;; ++i)
     if (ClaimWeight(Key(0, i), better) > ClaimWeight(Key(0, i), worse)) return Key(0, i);
 }
@@ -51,7 +51,7 @@ class Bus {
   double now() const { return now_; }
 
   // The request is submitted at time `at`, planning it takes `plan_s`.
-  void Submit(const RequestKey& key, double at, double plan_s) {
+  void Submit(const ClaimKey& key, double at, double plan_s) {
     plan_s_[key] = plan_s;
     for (int d = 0; d < Size(); ++d)
       Post(at + Delay(), [this, d, key] { book(d).Offer(key, now_); });
@@ -78,8 +78,8 @@ class Bus {
     }
   }
 
-  const std::map<RequestKey, std::vector<Start>>& starts() const { return starts_; }
-  const std::map<RequestKey, std::vector<int>>& verdicts() const { return verdicts_; }
+  const std::map<ClaimKey, std::vector<Start>>& starts() const { return starts_; }
+  const std::map<ClaimKey, std::vector<int>>& verdicts() const { return verdicts_; }
 
  private:
   int Size() const { return static_cast<int>(books_.size()); }
@@ -115,10 +115,10 @@ class Bus {
   std::vector<std::unique_ptr<ClaimBook>> books_;
   std::vector<bool> alive_;
   std::multimap<double, std::function<void()>> events_;
-  std::map<RequestKey, double> plan_s_;
-  std::map<std::pair<int, RequestKey>, int> runs_;
-  std::map<RequestKey, std::vector<Start>> starts_;
-  std::map<RequestKey, std::vector<int>> verdicts_;
+  std::map<ClaimKey, double> plan_s_;
+  std::map<std::pair<int, ClaimKey>, int> runs_;
+  std::map<ClaimKey, std::vector<Start>> starts_;
+  std::map<ClaimKey, std::vector<int>> verdicts_;
 };
 
 // 300 requests of 30 clients over three daemons whose claims arrive within settle_s: each
@@ -163,7 +163,7 @@ TEST(ClaimBook, SurvivorsTakeOverTheRequestsOfAKilledDaemon) {
     int taken_over = 0;
     for (int c = 0; c < 30; ++c)
       for (int r = 0; r < 10; ++r) {
-        const RequestKey key = Key(c, r);
+        const ClaimKey key = Key(c, r);
         ASSERT_EQ(bus.verdicts().count(key), 1u) << key.client_id << "/" << key.request_id;
         const auto& verdicts = bus.verdicts().at(key);
         ASSERT_EQ(verdicts.size(), 1u);
@@ -193,7 +193,7 @@ TEST(ClaimBook, OwnerDoesNotDependOnArrivalOrder) {
   const std::vector<std::string> ids = {"a", "b", "c", "d"};
   std::mt19937 rng(42);
   for (int i = 0; i < 50; ++i) {
-    const RequestKey key = Key(i, i);
+    const ClaimKey key = Key(i, i);
     std::vector<Claim> claims;
     for (const auto& id : ids)
       claims.push_back({key, id, static_cast<std::uint32_t>(rng() % 2), rng() % 2 == 0});
@@ -213,7 +213,7 @@ TEST(ClaimBook, OwnerDoesNotDependOnArrivalOrder) {
       if (ClaimBeats(c, *best)) best = &c;
     EXPECT_EQ(*first, best->daemon_id);
   }
-  const RequestKey key = KeyWhere("b", "a");
+  const ClaimKey key = KeyWhere("b", "a");
   EXPECT_TRUE(ClaimBeats({key, "a", 1, false}, {key, "b", 0, true}));
   EXPECT_TRUE(ClaimBeats({key, "a", 0, true}, {key, "b", 0, false}));
   EXPECT_TRUE(ClaimBeats({key, "b", 0, false}, {key, "a", 0, false}));
@@ -227,7 +227,7 @@ TEST(ClaimBook, RankedTurnsAndALateBetterClaimMakesTheWorseYield) {
   ClaimBook a("a"), b("b");
   a.PeerAlive("b");
   b.PeerAlive("a");
-  const RequestKey key = KeyWhere("b", "a");
+  const ClaimKey key = KeyWhere("b", "a");
   EXPECT_EQ(a.Ranking(key), (std::vector<std::string>{"b", "a"}));
   a.Offer(key, 0.0);
   b.Offer(key, 0.0);
@@ -246,7 +246,7 @@ TEST(ClaimBook, RankedTurnsAndALateBetterClaimMakesTheWorseYield) {
   a.Receive(b1.publish[0]);
   b.Receive({key, "a", 0, true});
   const auto a1 = a.Tick(0.3);
-  ASSERT_EQ(a1.yield, std::vector<RequestKey>{key});
+  ASSERT_EQ(a1.yield, std::vector<ClaimKey>{key});
   EXPECT_TRUE(b.Tick(0.3).yield.empty());
   EXPECT_EQ(a.Owner(key), "b");
   EXPECT_EQ(b.Owner(key), "b");
@@ -257,7 +257,7 @@ TEST(ClaimBook, RankedTurnsAndALateBetterClaimMakesTheWorseYield) {
 TEST(ClaimBook, NotAcceptingDaemonClaimsLast) {
   ClaimBook a("a");
   a.PeerAlive("b");
-  const RequestKey key = KeyWhere("a", "b");
+  const ClaimKey key = KeyWhere("a", "b");
   a.SetAccepting(false);
   a.Offer(key, 0.0);
   EXPECT_TRUE(a.Tick(0.0).publish.empty());
@@ -269,7 +269,7 @@ TEST(ClaimBook, NotAcceptingDaemonClaimsLast) {
 // until the daemon forgets it.
 TEST(ClaimBook, FinishedRequestsStayFinished) {
   ClaimBook a("a");
-  const RequestKey key = Key(1, 1);
+  const ClaimKey key = Key(1, 1);
   a.Offer(key, 0.0);
   EXPECT_EQ(a.Tick(0.0).publish.size(), 1u);
   a.Finished(key);
@@ -288,12 +288,12 @@ TEST(ClaimBook, FinishedRequestsStayFinished) {
 TEST(ClaimBook, LaterEpochWinsAndLostDaemonsAreIgnored) {
   ClaimBook a("a");
   a.PeerAlive("b");
-  const RequestKey key = KeyWhere("a", "b");
+  const ClaimKey key = KeyWhere("a", "b");
   a.Offer(key, 0.0);
   a.Tick(0.0);
   ASSERT_EQ(a.Tick(0.1).start.size(), 1u);
   a.Receive({key, "b", 1, false});
-  EXPECT_EQ(a.Tick(0.2).yield, std::vector<RequestKey>{key});
+  EXPECT_EQ(a.Tick(0.2).yield, std::vector<ClaimKey>{key});
   EXPECT_EQ(a.Owner(key), "b");
   a.PeerLost("b", 0.3);
   a.Receive({key, "b", 1, true});

@@ -144,6 +144,48 @@ TEST(RequestTable, ResumedExecutingRequestIsInterrupted) {
   EXPECT_EQ(f.table.counters().interrupted, 1u);
 }
 
+// Several daemons: a request taken over from a lost daemon says so in its first status
+// (phase "taken_over") and in the stats of every later one, and is not refused for capacity;
+// one the lost daemon was executing fails "interrupted" at once.
+TEST(RequestTable, TakenOverRequestIsReportedAndAnExecutingOneIsInterrupted) {
+  ServerLimits limits;
+  limits.queue_capacity = 1;
+  Fixture f(limits);
+  EXPECT_EQ(f.table.Accept(Request("a"), Checked(), false), RequestTable::Admission::kQueued);
+  const RequestTable::Takeover from_b{"kaboumd#b", false};
+  EXPECT_EQ(f.table.Accept(Request("t"), Checked(), false, &from_b),
+            RequestTable::Admission::kQueued);
+  EXPECT_EQ(f.sink.statuses.back().phase, "taken_over");
+  EXPECT_NE(f.sink.statuses.back().message.find("taken over from kaboumd#b"), std::string::npos);
+  auto e = f.table.Find({"c", "t"});
+  ASSERT_NE(e, nullptr);
+  f.table.SetState(*e, RequestState::kSucceeded, "done", "", "plan found");
+  EXPECT_EQ(json::parse(f.sink.statuses.back().stats_json)["taken_over_from"], "kaboumd#b");
+  const RequestTable::Takeover executing{"kaboumd#b", true};
+  EXPECT_EQ(f.table.Accept(Request("x"), Checked(), false, &executing),
+            RequestTable::Admission::kInterrupted);
+  EXPECT_EQ(f.sink.statuses.back().state, RequestState::kFailed);
+  EXPECT_EQ(f.sink.statuses.back().reason, reason::kInterrupted);
+}
+
+// Several daemons: a request yielded to a better claim leaves without a status of its own
+// (its slot is vacated); a worker that was planning it ends it silently.
+TEST(RequestTable, YieldedRequestLeavesWithoutAStatus) {
+  Fixture f;
+  auto running = f.Planning("p");
+  EXPECT_EQ(f.table.Accept(Request("q"), Checked(), false), RequestTable::Admission::kQueued);
+  const std::size_t published = f.sink.statuses.size();
+  EXPECT_TRUE(f.table.Yield({"c", "q"}));
+  EXPECT_TRUE(f.table.Yield({"c", "p"}));
+  EXPECT_FALSE(f.table.Yield({"c", "p"}));
+  EXPECT_EQ(f.table.Find({"c", "q"}), nullptr);
+  EXPECT_TRUE(running->stop.stop_requested());
+  f.table.SetState(*running, RequestState::kSucceeded, "done");
+  EXPECT_EQ(f.sink.statuses.size(), published);
+  EXPECT_EQ(f.sink.vacated.size(), 2u);
+  EXPECT_EQ(f.table.queue_size(), 0u);
+}
+
 // Property (seeded): whatever the mix of finished requests and rejections, at most
 // finished_retention of each stay; the forgotten ones are vacated (their branches too),
 // no live slot is ever vacated or shared, and freed slots are reused, so the slots in use

@@ -10,12 +10,11 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "kaboum/common/file.h"
 #include "kaboum/protocol/messages.h"
@@ -88,6 +87,9 @@ class Client {
   const std::string& client_id() const;
   /// Waits until kaboumd's request reader is matched; returns whether it is.
   bool WaitForDaemon(std::chrono::milliseconds timeout);
+  /// Waits until the request readers of `count` daemons matched (several kaboumd on one
+  /// domain, each reading every request); returns whether they did.
+  bool WaitForDaemons(std::size_t count, std::chrono::milliseconds timeout);
   /// Sends a PlanRequest (after waiting for the daemon); returns the request id. Throws
   /// Unreachable if no daemon is found within discovery_timeout.
   std::string Submit(const Submission& submission);
@@ -177,12 +179,14 @@ std::string FindScenariosDir(const std::string& data_dir);
 /// The TAMP (real geometry) demo scenario `name`: "bartender" (scenarios/bartender, hidden
 /// world data/demo/bartender_tamp.hidden.json). nullopt for other names. Throws IoError if
 /// a file is missing.
-std::optional<DemoScenario> FindTampDemoScenario(const std::string& name, const std::string& data_dir);
+std::optional<DemoScenario> FindTampDemoScenario(const std::string& name,
+                                                 const std::string& data_dir);
 /// A scenario folder as a demo scenario (real geometry: the folder's parent is the scene
 /// root): its domain.kab, problem.kab, scene.json; the hidden world `hidden_world`, else
 /// the folder's hidden.json, else none. nullopt if `dir` is not a folder; throws IoError if
 /// a file is missing.
-std::optional<DemoScenario> FindFolderDemoScenario(const std::string& dir, const std::string& hidden_world = {});
+std::optional<DemoScenario> FindFolderDemoScenario(const std::string& dir,
+                                                   const std::string& hidden_world = {});
 /// The submission of `s` (inline scene; a TAMP scenario's scene wrapped as a document).
 Submission DemoSubmission(const DemoScenario& s, const std::string& options_json);
 /// The scenario `name` (bartender | force_sensing | remove_5) under `data_dir`; nullopt if
@@ -202,7 +206,8 @@ class ProgressPrinter {
   std::ostream& out_;
   bool live_;
   std::string last_phase_;
-  std::string open_line_;  // the step whose progress bar is on the current line
+  bool takeover_shown_ = false;  // "taken over from ..." printed
+  std::string open_line_;        // the step whose progress bar is on the current line
 };
 
 /// A WatchResult as JSON (for `--json`): request, state, reason, message, stats, plan,
@@ -224,10 +229,10 @@ struct DemoOptions {
   std::string hidden_world;
   /// bartender: the fact-table scene (data/demo) instead of real geometry (scenarios/).
   bool facts = false;
-  double time_scale = 8.0;             ///< simulated seconds per second
-  bool json = false;                   ///< print a JSON summary instead of text
-  bool keep_logs = false;              ///< keep the daemon/executor logs folder
-  double timeout_s = 120.0;            ///< whole-demo timeout
+  double time_scale = 8.0;   ///< simulated seconds per second
+  bool json = false;         ///< print a JSON summary instead of text
+  bool keep_logs = false;    ///< keep the daemon/executor logs folder
+  double timeout_s = 120.0;  ///< whole-demo timeout
 };
 
 /// Runs the demo end to end: starts kaboumd (with the scenarios folder as its scene root)

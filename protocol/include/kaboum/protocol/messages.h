@@ -186,6 +186,16 @@ struct Reply {
   std::uint32_t slot = 0;  ///< DDS key: the slot
 };
 
+/// A daemon's claim on a request when several kaboumd share one domain (server/claim.h), or
+/// its heartbeat (empty request_id). Keyed by the daemon process only.
+struct Claim {
+  std::string client_id;
+  std::string request_id;  ///< empty: a heartbeat
+  std::uint32_t epoch = 0;
+  bool started = false;
+  std::string source;  ///< DDS key: the daemon process
+};
+
 /// Nanoseconds of std::chrono::steady_clock (comparable between processes of one machine).
 std::int64_t SteadyNowNs();
 

@@ -16,6 +16,8 @@
 /// | kaboum/plan_branch       | PlanBranch      | kBranch   (kStream + liveliness lease: the
 /// executor stops when the daemon disappears) | | kaboum/scene_chunk       | SceneChunk      |
 /// kStream                               |
+/// | kaboum/claim             | Claim           | kCommand (daemon to daemons: claims and
+/// heartbeats of several kaboumd on one domain, docs/deploy.md, Several daemons) |
 
 #include <cstdint>
 #include <string>
@@ -33,6 +35,7 @@ inline constexpr const char* kExecutionStatus = "kaboum/execution_status";
 inline constexpr const char* kPlanResult = "kaboum/plan_result";
 inline constexpr const char* kPlanBranch = "kaboum/plan_branch";
 inline constexpr const char* kSceneChunk = "kaboum/scene_chunk";
+inline constexpr const char* kClaim = "kaboum/claim";
 }  // namespace topic
 
 /// How a topic's samples travel (see the table above).

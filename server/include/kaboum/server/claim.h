@@ -41,12 +41,12 @@
 
 namespace kaboum::server {
 
-/// The key of a request on the bus.
-struct RequestKey {
+/// The key of a request on the bus (client id, request id).
+struct ClaimKey {
   std::string client_id;
   std::string request_id;
-  bool operator==(const RequestKey&) const = default;
-  bool operator<(const RequestKey& o) const {
+  bool operator==(const ClaimKey&) const = default;
+  bool operator<(const ClaimKey& o) const {
     return client_id != o.client_id ? client_id < o.client_id : request_id < o.request_id;
   }
 };
@@ -54,7 +54,7 @@ struct RequestKey {
 /// One daemon's claim on a request, as carried by the claim topic (keyed by request and
 /// daemon: each daemon writes its own instance).
 struct Claim {
-  RequestKey request;
+  ClaimKey request;
   std::string daemon_id;
   /// 0 for the first claims on a request; one more after each takeover.
   std::uint32_t epoch = 0;
@@ -75,7 +75,7 @@ struct ClaimOptions {
 
 /// The rendezvous weight of `daemon_id` for `request` (a 64-bit mix of both); the same in
 /// every process.
-std::uint64_t ClaimWeight(const RequestKey& request, std::string_view daemon_id);
+std::uint64_t ClaimWeight(const ClaimKey& request, std::string_view daemon_id);
 
 /// Whether claim `a` beats claim `b` on the same request: the higher epoch, then the started
 /// one, then the higher ClaimWeight, then the smaller daemon id. A strict weak order.
@@ -90,7 +90,7 @@ class ClaimBook {
     std::vector<Claim> publish;
     /// Requests to plan now (this daemon won them).
     struct Start {
-      RequestKey request;
+      ClaimKey request;
       std::uint32_t epoch = 0;
       /// Another daemon had started it and was lost: re-queue from the journal, report the
       /// takeover.
@@ -99,7 +99,7 @@ class ClaimBook {
     std::vector<Start> start;
     /// Requests this daemon started but lost to a better claim: stop planning them, publish
     /// nothing for them.
-    std::vector<RequestKey> yield;
+    std::vector<ClaimKey> yield;
   };
 
   /// A book for daemon `self_id`. Throws InvalidArgument for an empty id or an option out of
@@ -117,25 +117,25 @@ class ClaimBook {
   void SetAccepting(bool accepting) { accepting_ = accepting; }
 
   /// A request seen at time `now` (on the bus, or in the shared journal). Seen again: no-op.
-  void Offer(const RequestKey& request, double now);
+  void Offer(const ClaimKey& request, double now);
   /// A claim received from the bus (another daemon's; this daemon's own echo is ignored).
   /// A claim from a daemon not known alive makes it alive. Claims of an older epoch than the
   /// request's current one are ignored.
   void Receive(const Claim& claim);
   /// The request has its verdict (whoever gave it): it is forgotten, and Offer / Receive of
   /// it are ignored until Forget.
-  void Finished(const RequestKey& request);
+  void Finished(const ClaimKey& request);
   /// Drops the memory that `request` finished (when the daemon's retention drops it).
-  void Forget(const RequestKey& request) { finished_.erase(request); }
+  void Forget(const ClaimKey& request) { finished_.erase(request); }
 
   /// Advances to time `now` (non-decreasing): the claims to publish, requests to start and
   /// requests to give up.
   Actions Tick(double now);
 
   /// The daemon whose claim on `request` is the best this book has seen, if any.
-  std::optional<std::string> Owner(const RequestKey& request) const;
+  std::optional<std::string> Owner(const ClaimKey& request) const;
   /// The daemons alive, this one included, sorted by decreasing weight for `request`.
-  std::vector<std::string> Ranking(const RequestKey& request) const;
+  std::vector<std::string> Ranking(const ClaimKey& request) const;
   const std::string& self_id() const { return self_; }
   /// Requests seen and not finished.
   std::size_t num_open() const { return open_.size(); }
@@ -162,8 +162,8 @@ class ClaimBook {
   double now_ = 0.0;             // the last Tick's (or PeerLost's) time
   std::set<std::string> peers_;  // alive, this daemon excluded
   std::set<std::string> lost_;   // lost and not seen alive since
-  std::map<RequestKey, Entry> open_;
-  std::set<RequestKey> finished_;
+  std::map<ClaimKey, Entry> open_;
+  std::set<ClaimKey> finished_;
 };
 
 }  // namespace kaboum::server

@@ -84,13 +84,18 @@ struct ServerConfig {
   std::string http;
   /// Permits a non-loopback `http` host (no authentication: trusted networks only).
   bool http_allow_remote = false;
+  /// Several daemons on one DDS domain (docs/deploy.md, Several daemons): requests are
+  /// claimed over the claim topic (server/cluster.h) and a lost daemon's requests are taken
+  /// over. Every daemon of the domain must set it. false (default): this daemon plans every
+  /// request it reads at once. Restart-only.
+  bool cluster = false;
 
   bool operator==(const ServerConfig&) const = default;
 };
 
 /// A running daemon applies a new configuration's `limits` (Daemon::Reload); changes to
 /// everything else (workers, state_dir, cache_dir, scene_roots, max_memory_scenes,
-/// journal_compact_bytes, dds) are
+/// journal_compact_bytes, dds, http, cluster) are
 /// reported and take effect on restart. Returns the names of those restart-only fields that
 /// differ between `a` and `b` (empty iff `a` and `b` agree outside `limits`).
 std::vector<std::string> RestartOnlyChanges(const ServerConfig& a, const ServerConfig& b);
@@ -115,6 +120,7 @@ struct ServerFlags {
   double executor_lost_timeout_s = -1;  ///< --executor-lost-timeout
   std::string http;                   ///< --http HOST:PORT
   bool http_allow_remote = false;     ///< --http-allow-remote
+  bool cluster = false;               ///< --cluster
   protocol::DdsFlags dds;             ///< --domain, --dds-tag, --dds-xml
 };
 

@@ -117,10 +117,26 @@ class RequestTable {
     kQueueFull,    ///< rejected with reason "queue_full" (new submissions only)
     kInterrupted,  ///< resumed from the journal but it was executing: failed "interrupted"
   };
+  /// A request another daemon had started and lost (several daemons, cluster.h).
+  struct Takeover {
+    std::string from;            ///< the lost daemon's id
+    bool was_executing = false;  ///< it was executing the request
+  };
   /// Admits a request that passed CheckPlanRequest (`checked`). `resumed`: re-queued from
-  /// the journal at start (not journaled again, never refused for capacity).
+  /// the journal at start (not journaled again, never refused for capacity). `takeover`
+  /// (several daemons): taken over from a lost daemon; its first status has phase
+  /// "taken_over" and every status's stats say "taken_over_from"; one that was executing
+  /// fails "interrupted" at once (the executor stopped the robot). Never refused for
+  /// capacity either: it was accepted before.
   Admission Accept(const protocol::PlanRequest& request, const CheckedRequest& checked,
-                   bool resumed);
+                   bool resumed, const Takeover* takeover = nullptr);
+  /// Several daemons: another daemon won `key` after this one started it. The request is
+  /// dropped without a status (its winner publishes them): a queued one leaves the queue, a
+  /// running one is stopped and its worker publishes nothing; its slot is vacated. False if
+  /// it is unknown or already has its verdict.
+  bool Yield(const RequestKey& key);
+  /// Requests waiting for a worker.
+  std::size_t queue_size() const { return queue_.size(); }
   /// A rejection for a message whose key has no entry: only a status is published, on a
   /// slot of its own, retained (and vacated) like finished requests, so a peer that sends
   /// bad messages cannot grow the daemon's durable history.
