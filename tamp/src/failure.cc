@@ -2,9 +2,8 @@
 
 #include <array>
 #include <cstdio>
-#include <utility>
-
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "kaboum/common/error.h"
 
@@ -43,18 +42,27 @@ std::string_view Name(const std::array<std::pair<E, std::string_view>, N>& table
 }
 
 template <class E, std::size_t N>
-std::optional<E> Parse(const std::array<std::pair<E, std::string_view>, N>& table, std::string_view text) {
+Expected<E, Failure> Parse(const std::array<std::pair<E, std::string_view>, N>& table,
+                           std::string_view text, const char* what) {
   for (const auto& [v, name] : table)
     if (name == text) return v;
-  return std::nullopt;
+  std::string names;
+  for (const auto& [v, name] : table) names += (names.empty() ? "" : ", ") + std::string(name);
+  return MakeFailure(std::string("unknown_") + what, std::string("unknown ") + what + " '" +
+                                                         std::string(text) + "' (expected one of " +
+                                                         names + ")");
 }
 
 }  // namespace
 
 std::string_view ToString(MotionStage stage) { return Name(kStages, stage); }
-std::optional<MotionStage> ParseMotionStage(std::string_view text) { return Parse(kStages, text); }
+Expected<MotionStage, Failure> ParseMotionStage(std::string_view text) {
+  return Parse(kStages, text, "stage");
+}
 std::string_view ToString(MotionFailure::Kind kind) { return Name(kKinds, kind); }
-std::optional<MotionFailure::Kind> ParseMotionFailureKind(std::string_view text) { return Parse(kKinds, text); }
+Expected<MotionFailure::Kind, Failure> ParseMotionFailureKind(std::string_view text) {
+  return Parse(kKinds, text, "kind");
+}
 
 std::string Describe(const MotionFailure& f) {
   std::string out = std::string(ToString(f.stage)) + ": " + f.message;
@@ -70,7 +78,8 @@ std::string Describe(const MotionFailure& f) {
     std::snprintf(b, sizeof(b), "%.3f m beyond the workspace", *f.distance_m);
     add(b);
   }
-  if (!f.joint.empty() && f.message.find(f.joint) == std::string::npos) add("joint " + f.joint + " at its limit");
+  if (!f.joint.empty() && f.message.find(f.joint) == std::string::npos)
+    add("joint " + f.joint + " at its limit");
   if (!details.empty()) out += " (" + details + ")";
   return out;
 }
@@ -93,20 +102,22 @@ std::string MotionFailureToJson(const MotionFailure& f) {
 MotionFailure MotionFailureFromJson(std::string_view text) {
   const SourceLocation where{"motion failure", 1, 1};
   nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (!j.is_object()) throw ParseError(where, "expected a JSON object, got " + std::string(text.substr(0, 60)));
+  if (!j.is_object())
+    throw ParseError(where, "expected a JSON object, got " + std::string(text.substr(0, 60)));
   MotionFailure f;
   auto str = [&](const char* key, std::string& out) {
     if (!j.contains(key)) return;
-    if (!j[key].is_string()) throw ParseError(where, std::string("/") + key + ": expected a string");
+    if (!j[key].is_string())
+      throw ParseError(where, std::string("/") + key + ": expected a string");
     out = j[key].get<std::string>();
   };
   std::string stage, kind;
   str("stage", stage);
   str("kind", kind);
   const auto s = ParseMotionStage(stage);
-  if (!s) throw ParseError(where, "/stage: unknown stage '" + stage + "'");
+  if (!s) throw ParseError(where, "/stage: " + s.error().message);
   const auto k = ParseMotionFailureKind(kind);
-  if (!k) throw ParseError(where, "/kind: unknown kind '" + kind + "'");
+  if (!k) throw ParseError(where, "/kind: " + k.error().message);
   f.stage = *s;
   f.kind = *k;
   str("robot", f.robot);
@@ -116,7 +127,8 @@ MotionFailure MotionFailureFromJson(std::string_view text) {
   str("joint", f.joint);
   str("message", f.message);
   if (j.contains("waypoint")) {
-    if (!j["waypoint"].is_number_integer()) throw ParseError(where, "/waypoint: expected an integer");
+    if (!j["waypoint"].is_number_integer())
+      throw ParseError(where, "/waypoint: expected an integer");
     f.waypoint = j["waypoint"].get<int>();
   }
   if (j.contains("distance_m")) {
@@ -127,9 +139,9 @@ MotionFailure MotionFailureFromJson(std::string_view text) {
 }
 
 bool operator==(const MotionFailure& a, const MotionFailure& b) {
-  return a.stage == b.stage && a.kind == b.kind && a.robot == b.robot && a.object == b.object && a.link == b.link &&
-         a.body == b.body && a.waypoint == b.waypoint && a.distance_m == b.distance_m && a.joint == b.joint &&
-         a.message == b.message;
+  return a.stage == b.stage && a.kind == b.kind && a.robot == b.robot && a.object == b.object &&
+         a.link == b.link && a.body == b.body && a.waypoint == b.waypoint &&
+         a.distance_m == b.distance_m && a.joint == b.joint && a.message == b.message;
 }
 
 }  // namespace kaboum::tamp

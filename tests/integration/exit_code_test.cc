@@ -1,8 +1,9 @@
 // The documented exit codes (docs/cli.md, kaboum::ExitCode) as each binary returns them when
 // run as a process: usage errors and unreadable configuration of kaboumd and kaboum-exec, the
 // `kaboum` client's verdicts against a real daemon (solved, proved unsolvable, cancelled by
-// `kaboum cancel`) and without one (unreachable), and an internal error of each binary (the
-// KABOUM_TEST_INTERNAL_ERROR hook throws the exception a bug would).
+// `kaboum cancel`) and without one (unreachable), its offline outcomes (solved, a failed
+// check, bad input, unsolvable, a limit), too few file descriptors for DDS and an internal
+// error of each binary (the KABOUM_TEST_INTERNAL_ERROR hook throws the exception a bug would).
 #include "kaboum/common/exit_code.h"
 
 #include <gtest/gtest.h>
@@ -136,6 +137,75 @@ TEST(ExitCodes, ClientWatchingACancelledRequest) {
   ASSERT_TRUE(status.has_value()) << ReadFile(submit.log_path()) << sys.Logs();
   EXPECT_EQ(CodeOf(*status), ToInt(ExitCode::kCancelled))
       << ReadFile(submit.log_path()) << sys.Logs();
+}
+
+// `kaboum` as a process without a daemon: a solved plan 0, a check that finds a violation 1,
+// a usage error or malformed input 2, a proved unsolvable task 3, an expansion limit 4.
+TEST(ExitCodes, ClientOfflineOutcomes) {
+  kaboum::testing::TempDir dir;
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::string path = (dir.path() / name).string();
+    std::ofstream(path) << text;
+    return path;
+  };
+  const std::string domain =
+      write("d.pddl",
+            "(define (domain d) (:requirements :strips) (:predicates (p) (q) (r))\n"
+            " (:action make-q :parameters () :precondition (p) :effect (q))\n"
+            " (:action make-p :parameters () :precondition (r) :effect (p)))\n");
+  const std::string solvable =
+      write("ok.pddl", "(define (problem ok) (:domain d) (:init (r)) (:goal (q)))\n");
+  const std::string unsolvable =
+      write("no.pddl", "(define (problem no) (:domain d) (:init) (:goal (q)))\n");
+  const std::string broken = write("broken.pddl", "(define (problem b) (:domain d) (:init (r)\n");
+  // A cube of half-size s, and a smaller one that does not enclose the larger.
+  const auto cube = [](double s) {
+    std::string t;
+    for (int i = 0; i < 8; ++i)
+      t += "v " + std::to_string(i & 1 ? s : -s) + " " + std::to_string(i & 2 ? s : -s) + " " +
+           std::to_string(i & 4 ? s : -s) + "\n";
+    return t + "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+  };
+  const std::string mesh = write("cube.obj", cube(1.0));
+  const std::string small = write("small.obj", cube(0.5));
+  const std::string kaboum = Bin("client/kaboum");
+  const std::vector<std::string> env;
+  const std::vector<std::pair<std::vector<std::string>, ExitCode>> runs = {
+      {{kaboum, "plan", domain, solvable}, ExitCode::kSuccess},
+      {{kaboum, "geometry", "check", mesh, small}, ExitCode::kFailed},
+      {{kaboum, "--no-such-flag"}, ExitCode::kBadInput},
+      {{kaboum, "plan", domain, broken}, ExitCode::kBadInput},
+      {{kaboum, "plan", domain, unsolvable}, ExitCode::kUnsolvable},
+      {{kaboum, "plan", domain, solvable, "--max-expansions", "1"}, ExitCode::kLimitReached},
+  };
+  for (const auto& [argv, code] : runs) {
+    std::string log;
+    EXPECT_EQ(ExitOf(argv, env, dir, &log), ToInt(code)) << argv[1] << " " << argv.back() << "\n"
+                                                         << log;
+  }
+}
+
+// With too few free file descriptors for a DDS domain, each binary stops before Cyclone
+// would fail and exits with resource_exhausted (7), naming the resource and the setting.
+TEST(ExitCodes, OutOfFileDescriptorsOfEachBinary) {
+  kaboum::testing::TempDir dir;
+  const Isolation alone = NewIsolation();
+  const std::vector<std::string> env = {"KABOUM_DDS_DOMAIN=" + std::to_string(alone.domain_id),
+                                        "KABOUM_DDS_TAG=" + alone.tag};
+  const std::vector<std::vector<std::string>> runs = {
+      {Bin("client/kaboum"), "list", "--timeout", "5"},
+      {Bin("server/kaboumd"), "--state-dir", (dir.path() / "state").string()},
+      {Bin("drivers/kaboum-exec")},
+  };
+  for (const auto& argv : runs) {
+    SCOPED_TRACE(argv[0]);
+    std::vector<std::string> limited = {"/bin/sh", "-c", "ulimit -n 7 && exec \"$@\"", "sh"};
+    limited.insert(limited.end(), argv.begin(), argv.end());
+    std::string log;
+    EXPECT_EQ(ExitOf(limited, env, dir, &log), ToInt(ExitCode::kResourceExhausted)) << log;
+    EXPECT_NE(log.find("out of file descriptors"), std::string::npos) << log;
+    EXPECT_NE(log.find("ulimit -n"), std::string::npos) << log;
+  }
 }
 
 // An exception that is not a KABouM error reaching a binary's edge is an internal error (8),

@@ -16,18 +16,28 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// Every stage and kind name parses back to itself, and nothing else parses.
+// Every stage and kind name parses back to itself; anything else is a failure naming the
+// text and the names there are.
 TEST(MotionFailureTest, StageAndKindNamesRoundTrip) {
   for (int s = 0; s <= static_cast<int>(MotionStage::kHome); ++s) {
     const auto stage = static_cast<MotionStage>(s);
-    EXPECT_EQ(ParseMotionStage(ToString(stage)), stage) << ToString(stage);
+    ASSERT_TRUE(ParseMotionStage(ToString(stage))) << ToString(stage);
+    EXPECT_EQ(*ParseMotionStage(ToString(stage)), stage) << ToString(stage);
   }
   for (int k = 0; k <= static_cast<int>(MotionFailure::Kind::kNotDefined); ++k) {
     const auto kind = static_cast<MotionFailure::Kind>(k);
-    EXPECT_EQ(ParseMotionFailureKind(ToString(kind)), kind) << ToString(kind);
+    ASSERT_TRUE(ParseMotionFailureKind(ToString(kind))) << ToString(kind);
+    EXPECT_EQ(*ParseMotionFailureKind(ToString(kind)), kind) << ToString(kind);
   }
-  EXPECT_FALSE(ParseMotionStage("Lift"));
-  EXPECT_FALSE(ParseMotionFailureKind(""));
+  const auto lift = ParseMotionStage("Lift");
+  ASSERT_FALSE(lift);
+  EXPECT_EQ(lift.error().kind, "unknown_stage");
+  EXPECT_THAT(lift.error().message,
+              HasSubstr("unknown stage 'Lift' (expected one of unknown, grasp"));
+  const auto empty = ParseMotionFailureKind("");
+  ASSERT_FALSE(empty);
+  EXPECT_EQ(empty.error().kind, "unknown_kind");
+  EXPECT_THAT(empty.error().message, HasSubstr("unknown kind '' (expected one of unreachable,"));
 }
 
 // A failure with every field set survives JSON unchanged; one with none set keeps its defaults.

@@ -144,9 +144,9 @@ struct ExecutionStatus {
   std::string message;
   std::string world_json;
   std::int64_t stamp_ns = 0;
-  std::string source;       ///< DDS key: the executor process ("<executor_id>#<random hex>")
-  std::uint32_t slot = 0;   ///< DDS key: the request's slot, 0..retention
-  std::uint32_t step = 0;   ///< DDS key: 0 for "__end__", else the step's report order (1, 2, ...)
+  std::string source;      ///< DDS key: the executor process ("<executor_id>#<random hex>")
+  std::uint32_t slot = 0;  ///< DDS key: the request's slot, 0..retention
+  std::uint32_t step = 0;  ///< DDS key: 0 for "__end__", else the step's report order (1, 2, ...)
 };
 
 /// Client -> daemon.
@@ -175,11 +175,14 @@ struct Command {
   std::string args_json;
 };
 
-/// Daemon -> client: the answer to one Command.
+/// Daemon -> client: the answer to one Command. A wire sample (the C++ side of the IDL's
+/// Reply), so the command handler's Expected outcome travels as `ok` + `message` +
+/// `body_json` (a DDS type has no variant): the daemon fills them from the Expected, the
+/// client maps them to its exit code or an error.
 struct Reply {
   std::string client_id;
   std::string command_id;
-  bool ok = false;
+  bool ok = false;  ///< the outcome held a value (body_json); else `message` says why not
   std::string message;
   std::string body_json;
   std::string source;      ///< DDS key: the daemon process

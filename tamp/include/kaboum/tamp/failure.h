@@ -16,22 +16,25 @@
 #include <string_view>
 #include <vector>
 
+#include "kaboum/common/expected.h"
+#include "kaboum/common/failure.h"
+
 namespace kaboum::tamp {
 
 /// The part of an action's motion that failed, in the order a pick-and-place runs them.
 enum class MotionStage {
   kUnknown,
-  kGrasp,      ///< IK of the tool at the grasp pose X_WO · X_OT
-  kPreGrasp,   ///< the straight approach line grasp ↔ pre-grasp (GraspSpec::approach)
-  kLift,       ///< the vertical line up by sampling.lift_height (after grasp, before place)
-  kTransit,    ///< a joint-space move between home and a lifted pose, or a §6 `move`
-  kPlace,      ///< IK of the tool at the placement pose, or the descent onto it
-  kRetreat,    ///< the line back to the pre-grasp after releasing
-  kTransfer,   ///< the move of a held object across, at lift height
-  kPresent,    ///< presenting a held object (handover, bimanual assembly)
-  kHandover,   ///< the handover as a whole (no pose where both arms succeed)
-  kAssemble,   ///< an insertion into a parent object
-  kHome,       ///< the robot's home configuration itself
+  kGrasp,     ///< IK of the tool at the grasp pose X_WO · X_OT
+  kPreGrasp,  ///< the straight approach line grasp ↔ pre-grasp (GraspSpec::approach)
+  kLift,      ///< the vertical line up by sampling.lift_height (after grasp, before place)
+  kTransit,   ///< a joint-space move between home and a lifted pose, or a §6 `move`
+  kPlace,     ///< IK of the tool at the placement pose, or the descent onto it
+  kRetreat,   ///< the line back to the pre-grasp after releasing
+  kTransfer,  ///< the move of a held object across, at lift height
+  kPresent,   ///< presenting a held object (handover, bimanual assembly)
+  kHandover,  ///< the handover as a whole (no pose where both arms succeed)
+  kAssemble,  ///< an insertion into a parent object
+  kHome,      ///< the robot's home configuration itself
 };
 
 /// One failure of a motion. Fields that do not apply are empty / -1 / unset.
@@ -46,12 +49,12 @@ struct MotionFailure {
   };
   MotionStage stage = MotionStage::kUnknown;
   Kind kind = Kind::kUnreachable;
-  std::string robot;    ///< the robot's scene name
-  std::string object;   ///< the object (or object type) being moved
-  std::string link;     ///< collision: the robot link (or "held <type>") that hit
-  std::string body;     ///< collision: what it hit, e.g. "static table", "object part2",
-                        ///< "robot right link wrist_3_link"
-  int waypoint = -1;    ///< collision: the index of the waypoint (segment start) in the motion
+  std::string robot;   ///< the robot's scene name
+  std::string object;  ///< the object (or object type) being moved
+  std::string link;    ///< collision: the robot link (or "held <type>") that hit
+  std::string body;    ///< collision: what it hit, e.g. "static table", "object part2",
+                       ///< "robot right link wrist_3_link"
+  int waypoint = -1;   ///< collision: the index of the waypoint (segment start) in the motion
   /// Reach: how far (m) the unreachable tool position lies beyond the robot's workspace
   /// (its distance from the base minus the arm's reach); unset when not computed.
   std::optional<double> distance_m;
@@ -62,11 +65,14 @@ struct MotionFailure {
 /// "grasp", "pre-grasp", "lift", "transit", "place", "retreat", "transfer", "present",
 /// "handover", "assemble", "home", "unknown".
 std::string_view ToString(MotionStage stage);
-/// The inverse of ToString(MotionStage); nullopt for any other text.
-std::optional<MotionStage> ParseMotionStage(std::string_view text);
+/// The inverse of ToString(MotionStage); for any other text a Failure of kind
+/// "unknown_stage" whose message names the text and the stages there are.
+Expected<MotionStage, Failure> ParseMotionStage(std::string_view text);
 /// "unreachable", "joint_limit", "joint_jump", "collision", "no_candidate", "not_defined".
 std::string_view ToString(MotionFailure::Kind kind);
-std::optional<MotionFailure::Kind> ParseMotionFailureKind(std::string_view text);
+/// The inverse of ToString(MotionFailure::Kind); for any other text a Failure of kind
+/// "unknown_kind" whose message names the text and the kinds there are.
+Expected<MotionFailure::Kind, Failure> ParseMotionFailureKind(std::string_view text);
 
 /// One line: "<stage>: <message>" followed by the fields that are set, e.g.
 /// "lift: robot ur5 cannot lift part1 … (0.042 m beyond the workspace)".
