@@ -137,6 +137,29 @@ void AppendBytes(std::string& buffer, const T& value) {
   buffer.append(reinterpret_cast<const char*>(&value), sizeof(T));
 }
 
+}  // namespace
+
+std::string GlbFile(std::string json, std::string bin) {
+  while (json.size() % 4 != 0) json += ' ';
+  while (bin.size() % 4 != 0) bin += '\0';
+  std::string out;
+  const auto word = [&out](std::uint32_t v) {
+    for (int k = 0; k < 4; ++k) out.push_back(static_cast<char>((v >> (8 * k)) & 0xFF));
+  };
+  word(0x46546C67);  // "glTF"
+  word(2);
+  word(static_cast<std::uint32_t>(12 + 8 + json.size() + 8 + bin.size()));
+  word(static_cast<std::uint32_t>(json.size()));
+  word(0x4E4F534A);  // "JSON"
+  out += json;
+  word(static_cast<std::uint32_t>(bin.size()));
+  word(0x004E4942);  // "BIN\0"
+  out += bin;
+  return out;
+}
+
+namespace {
+
 // glTF 2.0 written by hand (a .glb, or a .gltf with the buffer as a data URI): assimp's
 // glTF exporters join vertices closer than 1e-4 of a mesh's extent, which collapses thin
 // pieces and thin walls. Positions are float32 exactly as given (the callers round them),
@@ -200,24 +223,7 @@ void WriteGltf(const std::vector<const TriangleMesh*>& meshes, const std::filesy
                                {"accessors", accessors},
                                {"bufferViews", views},
                                {"buffers", {buffer_entry}}};
-  std::string text = gltf.dump();
-  std::string file;
-  if (binary) {
-    while (text.size() % 4 != 0) text += ' ';
-    while (buffer.size() % 4 != 0) buffer += '\0';
-    const auto total = static_cast<std::uint32_t>(12 + 8 + text.size() + 8 + buffer.size());
-    AppendBytes(file, std::uint32_t{0x46546C67});  // "glTF"
-    AppendBytes(file, std::uint32_t{2});
-    AppendBytes(file, total);
-    AppendBytes(file, static_cast<std::uint32_t>(text.size()));
-    AppendBytes(file, std::uint32_t{0x4E4F534A});  // "JSON"
-    file += text;
-    AppendBytes(file, static_cast<std::uint32_t>(buffer.size()));
-    AppendBytes(file, std::uint32_t{0x004E4942});  // "BIN\0"
-    file += buffer;
-  } else {
-    file = text;
-  }
+  const std::string file = binary ? GlbFile(gltf.dump(), std::move(buffer)) : gltf.dump();
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) Fail(path, std::string("cannot write: ") + std::strerror(errno));
   out.write(file.data(), static_cast<std::streamsize>(file.size()));

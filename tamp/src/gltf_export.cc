@@ -1,6 +1,5 @@
-// The scene and plan as one glTF binary (see gltf_export.h). The layout follows the glTF
-// 2.0 specification: a 12-byte header, a JSON chunk padded with spaces and a BIN chunk
-// padded with zeros, each to 4 bytes; every accessor has its own buffer view.
+// The scene and plan as one glTF binary (see gltf_export.h): the document and its one
+// buffer, every accessor with its own buffer view, in geometry's .glb container (GlbFile).
 
 #include "kaboum/tamp/gltf_export.h"
 
@@ -14,6 +13,7 @@
 #include <optional>
 
 #include "kaboum/common/error.h"
+#include "kaboum/geometry/mesh_io.h"
 #include "kaboum/tamp/trajectory_export.h"
 
 namespace kaboum::tamp {
@@ -117,25 +117,11 @@ class GlbBuilder {
     return index;
   }
 
+  // The buffer is padded before its byteLength is set, so the length counts the padding.
   std::string Finish() {
     while (bin_.size() % 4 != 0) bin_.push_back('\0');
     doc_["buffers"].push_back({{"byteLength", bin_.size()}});
-    std::string text = doc_.dump();
-    while (text.size() % 4 != 0) text.push_back(' ');
-    std::string out;
-    const auto word = [&out](std::uint32_t v) {
-      for (int k = 0; k < 4; ++k) out.push_back(static_cast<char>((v >> (8 * k)) & 0xFF));
-    };
-    word(0x46546C67);  // "glTF"
-    word(2);
-    word(static_cast<std::uint32_t>(12 + 8 + text.size() + 8 + bin_.size()));
-    word(static_cast<std::uint32_t>(text.size()));
-    word(0x4E4F534A);  // "JSON"
-    out += text;
-    word(static_cast<std::uint32_t>(bin_.size()));
-    word(0x004E4942);  // "BIN\0"
-    out += bin_;
-    return out;
+    return geometry::GlbFile(doc_.dump(), std::move(bin_));
   }
 
  private:

@@ -1,12 +1,12 @@
 #include "kaboum/geometry/mesh_io.h"
 
+#include <assimp/scene.h>
+#include <gtest/gtest.h>
+
+#include <assimp/Importer.hpp>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
-
-#include <assimp/Importer.hpp>
-#include <assimp/scene.h>
-#include <gtest/gtest.h>
 
 #include "kaboum/common/error.h"
 #include "kaboum/geometry/bounding_mesh.h"
@@ -51,6 +51,28 @@ TEST(MeshIoTest, RoundTripsEveryOutputFormat) {
     EXPECT_EQ(loaded.mesh.num_triangles(), sphere.num_triangles());
     EXPECT_TRUE(AnalyzeTopology(loaded.mesh).closed_manifold());
   }
+}
+
+// The .glb container: header words, the JSON chunk padded with spaces and the BIN chunk with
+// zeros to 4 bytes, lengths counting the padding.
+TEST(MeshIoTest, GlbFileLaysOutTheHeaderAndPaddedChunks) {
+  const std::string glb = GlbFile(R"({"a":1})", std::string("\x01\x02\x03\x04\x05", 5));
+  const auto word = [&glb](std::size_t at) {
+    std::uint32_t v = 0;
+    for (int k = 0; k < 4; ++k)
+      v |= static_cast<std::uint32_t>(static_cast<unsigned char>(glb[at + k])) << (8 * k);
+    return v;
+  };
+  ASSERT_EQ(glb.size(), 12u + 8u + 8u + 8u + 8u);
+  EXPECT_EQ(word(0), 0x46546C67u);  // "glTF"
+  EXPECT_EQ(word(4), 2u);
+  EXPECT_EQ(word(8), glb.size());
+  EXPECT_EQ(word(12), 8u);
+  EXPECT_EQ(word(16), 0x4E4F534Au);  // "JSON"
+  EXPECT_EQ(glb.substr(20, 8), R"({"a":1} )");
+  EXPECT_EQ(word(28), 8u);
+  EXPECT_EQ(word(32), 0x004E4942u);  // "BIN\0"
+  EXPECT_EQ(glb.substr(36), std::string("\x01\x02\x03\x04\x05\0\0\0", 8));
 }
 
 TEST(MeshIoTest, WeldsStlSoupAndReportsRepairs) {
@@ -119,7 +141,7 @@ TEST(MeshIoTest, TruncatedBinaryStlIsAnError) {
   bytes.replace(0, 6, "binary");
   const std::uint32_t count = 100;
   bytes.append(reinterpret_cast<const char*>(&count), 4);
-  bytes.append(50 * 3, '\0');  // only 3 of the promised 100 facets
+  bytes.append(std::size_t{50} * 3, '\0');  // only 3 of the promised 100 facets
   WriteText(path, bytes);
   try {
     LoadMesh(path);

@@ -15,6 +15,13 @@
 
 namespace kaboum::geometry {
 
+/// The bytes of a glTF 2.0 binary file (.glb) of a document `json` (its text, whose one
+/// buffer is `bin`) and that buffer: the 12-byte header ("glTF", version 2, the file's
+/// length), the JSON chunk padded with spaces and the BIN chunk padded with zeros, each to a
+/// multiple of 4 bytes, every word little-endian. Every .glb KABouM writes is made by it
+/// (SaveMesh / SaveConvexSet, the scene-and-plan export of tamp/gltf_export.h).
+std::string GlbFile(std::string json, std::string bin);
+
 /// Options of LoadMesh.
 struct MeshLoadOptions {
   /// Repair applied after import.
