@@ -14,6 +14,7 @@
 #include "kaboum/protocol/dds_options.h"
 #include "kaboum/server/run_daemon.h"
 #include "kaboum/view/live_feed.h"
+#include "live_scenes.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -78,12 +79,16 @@ int main(int argc, char** argv) {
         kaboum::view::ParseHttpAddress(config.http, &lo.http);
         lo.http.allow_remote = config.http_allow_remote;
         lo.dds = config.dds;
+        lo.scenes = kaboum::server::MakeLiveScenes(config.scene_roots);
         live = std::make_unique<kaboum::view::LiveFeed>(std::move(lo));
         std::cout << "kaboumd: live view at http://" << config.http << "/live.html" << std::endl;
       }
       std::signal(SIGTERM, OnSignal);
       std::signal(SIGINT, OnSignal);
       std::signal(SIGHUP, OnHup);
+    };
+    control.on_request = [&live](const kaboum::protocol::PlanRequest& r) {
+      if (live) live->Submitted(r);
     };
     kaboum::server::RunDaemon(f, control);
     return kaboum::ToInt(kaboum::ExitCode::kSuccess);

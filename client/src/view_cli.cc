@@ -28,6 +28,7 @@
 #include "kaboum/common/error.h"
 #include "kaboum/planner/language.h"
 #include "kaboum/tamp/scenario.h"
+#include "kaboum/tamp/scene_view.h"
 #include "kaboum/view/http_server.h"
 #include "kaboum/view/web_dir.h"
 
@@ -38,38 +39,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-json PoseJson(const tamp::Pose& X) {
-  const Eigen::Quaterniond q(X.rotation());
-  const Eigen::Vector3d p = X.translation();
-  return {{"p", {p.x(), p.y(), p.z()}}, {"q", {q.x(), q.y(), q.z(), q.w()}}};
-}
-
-json PointsJson(const std::vector<Eigen::Vector3d>& points) {
-  json out = json::array();
-  for (const auto& v : points) {
-    out.push_back(v.x());
-    out.push_back(v.y());
-    out.push_back(v.z());
-  }
-  return out;
-}
-
-json MeshJson(const geometry::TriangleMesh& mesh) {
-  json triangles = json::array();
-  for (const auto& t : mesh.triangles) {
-    for (std::uint32_t i : t) triangles.push_back(i);
-  }
-  return {{"vertices", PointsJson(mesh.vertices)}, {"triangles", std::move(triangles)}};
-}
-
-json PiecesJson(const geometry::ConvexSet& pieces, const std::string& prefix) {
-  json out = json::array();
-  for (std::size_t i = 0; i < pieces.size(); ++i) {
-    out.push_back({{"name", prefix + "/piece_" + std::to_string(i)},
-                   {"vertices", PointsJson(pieces[i].vertices)}});
-  }
-  return out;
-}
+using tamp::PointsJson;
+using tamp::PoseJson;
 
 json VectorJson(const Eigen::VectorXd& q) {
   return json(std::vector<double>(q.data(), q.data() + q.size()));
@@ -153,11 +124,9 @@ class ViewModel {
                             std::to_string(dofs));
     }
     const Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(values.data(), dofs);
-    json links = json::array();
-    for (const auto& X : world_->LinkPoses(r, q)) links.push_back(PoseJson(X));
     return {{"robot", world_->scene().robots[r].name},
             {"q", VectorJson(q)},
-            {"links", std::move(links)}};
+            {"links", tamp::LinkPosesJson(*world_, r, q)}};
   }
 
  private:
@@ -167,70 +136,7 @@ class ViewModel {
     std::vector<tamp::Motion> motions;
   };
 
-  json BuildScene() const {
-    const tamp::Scene& scene = world_->scene();
-    json robots = json::array();
-    for (int r = 0; r < world_->num_robots(); ++r) {
-      const geometry::RobotModel& model = world_->robot(r);
-      const std::vector<tamp::Pose> poses = world_->LinkPoses(r, world_->home(r));
-      json links = json::array();
-      for (std::size_t l = 0; l < model.links().size(); ++l) {
-        const geometry::Link& link = model.links()[l];
-        links.push_back(
-            {{"name", link.name},
-             {"pose", PoseJson(poses[l])},
-             {"mesh", MeshJson(link.mesh)},
-             {"pieces",
-              PiecesJson(
-                  world_->model().robot_data(r).bounded->link_body(static_cast<int>(l)).pieces,
-                  scene.robots[r].name + "/" + link.name)}});
-      }
-      json joints = json::array();
-      for (int d = 0; d < model.num_dofs(); ++d)
-        joints.push_back(model.joints()[model.joint_of_dof(d)].name);
-      robots.push_back({{"name", scene.robots[r].name},
-                        {"base", PoseJson(world_->model().robot_data(r).X_WB)},
-                        {"joints", std::move(joints)},
-                        {"home", VectorJson(world_->home(r))},
-                        {"tool_link", model.links()[model.tool_link()].name},
-                        {"links", std::move(links)}});
-    }
-    json objects = json::array();
-    for (const tamp::ObjectSpec& o : scene.objects) {
-      objects.push_back({{"name", o.name},
-                         {"type", o.type},
-                         {"pose", PoseJson(o.X_WO)},
-                         {"mesh", MeshJson(tamp::ShapeMesh(world_->type(o.type).shape))},
-                         {"pieces", PiecesJson(world_->model().type_body(o.type).pieces, o.name)}});
-    }
-    json statics = json::array();
-    for (const tamp::StaticSpec& s : scene.statics) {
-      const geometry::TriangleMesh mesh = tamp::ShapeMesh(s.shape);
-      // The bounded model of a shape is the hull of its mesh: one piece.
-      json piece =
-          json::array({{{"name", s.name + "/piece_0"}, {"vertices", PointsJson(mesh.vertices)}}});
-      statics.push_back({{"name", s.name},
-                         {"pose", PoseJson(s.X_WS)},
-                         {"mesh", MeshJson(mesh)},
-                         {"pieces", piece}});
-    }
-    json regions = json::array();
-    for (const tamp::RegionSpec& g : scene.regions) {
-      regions.push_back({{"name", g.name},
-                         {"pose", PoseJson(g.X_WR)},
-                         {"size", {g.size.x(), g.size.y(), g.size.z()}}});
-    }
-    json locations = json::array();
-    for (const tamp::LocationSpec& l : scene.locations)
-      locations.push_back({{"name", l.name}, {"pose", PoseJson(l.X_WL)}});
-    return {{"name", name_},
-            {"epsilon", scene.epsilon},
-            {"robots", std::move(robots)},
-            {"objects", std::move(objects)},
-            {"statics", std::move(statics)},
-            {"regions", std::move(regions)},
-            {"locations", std::move(locations)}};
-  }
+  json BuildScene() const { return tamp::SceneViewJson(*world_, name_); }
 
   void BuildPlan(const fs::path& dir) {
     tamp::ScenarioOptions options;

@@ -59,6 +59,7 @@ json DaemonStats::ToJson() const {
 struct Daemon::Impl {
   ServerConfig config;  // its limits are guarded by the table's lock (Reload)
   std::unique_ptr<PlannerBackend> backend;
+  std::function<void(const protocol::PlanRequest&)> observer;  // ObserveRequests
   SceneStore scenes;
   Journal journal;
   protocol::Participant participant;
@@ -229,6 +230,7 @@ struct Daemon::Impl {
   void Serve() {
     try {
       for (const auto& r : requests.Take()) {
+        if (observer) observer(r);
         if (cluster) {
           cluster->Offer(r, ClusterNow());
         } else {
@@ -303,6 +305,10 @@ Daemon::Daemon(ServerConfig config, std::unique_ptr<PlannerBackend> backend)
 Daemon::~Daemon() = default;
 
 void Daemon::Run(const std::atomic<bool>& stop) { impl_->Run(stop); }
+
+void Daemon::ObserveRequests(std::function<void(const protocol::PlanRequest&)> observer) {
+  impl_->observer = std::move(observer);
+}
 
 bool Daemon::WaitReady(std::chrono::milliseconds timeout) const {
   const auto deadline = Clock::now() + timeout;

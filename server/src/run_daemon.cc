@@ -18,6 +18,7 @@ void RunDaemon(const ServerFlags& flags, const DaemonControl& control) {
   auto backend = std::make_unique<KnowledgeBackend>(caches.empty() ? std::filesystem::path{}
                                                                    : caches / "externs");
   Daemon daemon(config, std::move(backend));
+  if (control.on_request) daemon.ObserveRequests(control.on_request);
   if (control.on_started) control.on_started(config);
   std::atomic<bool> done{false};
   std::thread notify([&] {

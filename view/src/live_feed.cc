@@ -63,6 +63,7 @@ struct LiveFeed::Impl {
   mutable std::mutex mutex;
   std::condition_variable changed;
   std::map<Key, json> requests;
+  std::map<Key, std::string> documents;                      // scene_inline of the requests kept
   std::deque<Key> order;                                     // first seen first
   std::deque<std::pair<std::uint64_t, std::string>> events;  // id, SSE text
   std::uint64_t seq = 0;
@@ -78,6 +79,7 @@ struct LiveFeed::Impl {
     if (it != requests.end()) return it->second;
     if (order.size() >= options.max_requests) {
       requests.erase(order.front());
+      documents.erase(order.front());
       order.pop_front();
     }
     order.push_back(key);
@@ -165,6 +167,71 @@ struct LiveFeed::Impl {
     }
   }
 
+  // The scene document of the request named by the query, or nullopt.
+  std::optional<std::string> DocumentOf(const HttpRequest& r) const {
+    std::lock_guard lock(mutex);
+    const auto it =
+        documents.find({r.param("client_id").value_or(""), r.param("request_id").value_or("")});
+    if (it == documents.end()) return std::nullopt;
+    return it->second;
+  }
+
+  std::optional<HttpReply> Scene(const HttpRequest& r) const {
+    const std::optional<std::string> document = DocumentOf(r);
+    if (!options.scenes || !document) return std::nullopt;
+    const std::optional<json> scene = options.scenes->Scene(*document);
+    if (!scene) return std::nullopt;
+    return HttpReply{200, "application/json; charset=utf-8", scene->dump()};
+  }
+
+  std::optional<HttpReply> Step(const HttpRequest& r) const {
+    const std::optional<std::string> document = DocumentOf(r);
+    if (!options.scenes || !document) return std::nullopt;
+    const std::string node_id = r.param("node").value_or("");
+    json node;
+    {
+      std::lock_guard lock(mutex);
+      const auto it =
+          requests.find({r.param("client_id").value_or(""), r.param("request_id").value_or("")});
+      if (it == requests.end()) return std::nullopt;
+      node = FindNode(it->second["plan"], node_id);
+    }
+    if (node.is_null()) return std::nullopt;
+    json motions = json::array();
+    if (node.contains("trajectories") && node["trajectories"].is_array()) {
+      for (const json& t : node["trajectories"]) {
+        const std::string robot = t.value("robot", "");
+        const json positions = t.value("positions", json::array());
+        motions.push_back({{"robot", robot},
+                           {"joints", t.value("joints", json::array())},
+                           {"times", t.value("times", json::array())},
+                           {"waypoints", positions},
+                           {"links", options.scenes->LinkPoses(*document, robot, positions)}});
+      }
+    }
+    return HttpReply{200, "application/json; charset=utf-8",
+                     json{{"node", node_id},
+                          {"action", node.value("action", "")},
+                          {"motions", std::move(motions)}}
+                         .dump()};
+  }
+
+  // The node with id `id` in a protocol plan tree (nested "next" / "branches"), or null.
+  static json FindNode(const json& tree, const std::string& id) {
+    std::vector<const json*> stack = {&tree};
+    while (!stack.empty()) {
+      const json& node = *stack.back();
+      stack.pop_back();
+      if (!node.is_object()) continue;
+      if (node.contains("id") && node["id"].is_string() && node["id"] == id) return node;
+      if (node.contains("branches") && node["branches"].is_object()) {
+        for (const auto& [outcome, child] : node["branches"].items()) stack.push_back(&child);
+      }
+      if (node.contains("next")) stack.push_back(&node["next"]);
+    }
+    return nullptr;
+  }
+
   void Stream(EventStream& out) {
     std::unique_lock lock(mutex);
     std::uint64_t sent = seq;
@@ -207,6 +274,10 @@ LiveFeed::LiveFeed(LiveFeedOptions options) {
   impl_ = std::make_unique<Impl>(std::move(options));
   Impl* impl = impl_.get();
   impl->server.Mount("/", web / "page");
+  if (fs::exists(web / "node_modules" / "three" / "build" / "three.module.min.js"))
+    impl->server.Mount("/three/", web / "node_modules" / "three");
+  impl->server.Handle("/api/scene", [impl](const HttpRequest& r) { return impl->Scene(r); });
+  impl->server.Handle("/api/step", [impl](const HttpRequest& r) { return impl->Step(r); });
   impl->server.Handle("/requests", [impl](const HttpRequest&) -> std::optional<HttpReply> {
     std::lock_guard lock(impl->mutex);
     return HttpReply{200, "application/json; charset=utf-8", impl->SnapshotLocked().dump()};
@@ -240,6 +311,13 @@ LiveFeed::~LiveFeed() {
 }
 
 int LiveFeed::port() const { return impl_->server.port(); }
+
+void LiveFeed::Submitted(const protocol::PlanRequest& request) {
+  if (request.request_id.empty() || request.scene_inline.empty()) return;
+  std::lock_guard lock(impl_->mutex);
+  impl_->RequestLocked(request.client_id, request.request_id);
+  impl_->documents[{request.client_id, request.request_id}] = request.scene_inline;
+}
 
 json LiveFeed::Snapshot() const {
   std::lock_guard lock(impl_->mutex);

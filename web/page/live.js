@@ -2,7 +2,10 @@
 // selected one, its plan tree with each step's state and the executor's events, as they
 // come (server-sent events from /events). Every connection starts with a snapshot of the
 // current state, so after the daemon restarts the page shows it again. window.kaboumLive
-// is the page's hook for scripts and tests.
+// is the page's hook for scripts and tests. The selected request's scene shows in 3D
+// (scene.js, from /api/scene) and its robots move along each step's joint trajectory
+// (/api/step: the trajectory's waypoints with their link poses) as the step starts; the
+// page works without three.js, only the 3D view is missing then.
 const state = { connected: false, connections: 0, snapshots: 0, requests: new Map(), selected: null, received: [] };
 const key = (m) => m.client_id + '/' + m.request_id;
 function request(m) {
@@ -37,7 +40,10 @@ function connect() {
       const r = request(m);
       if (type === 'status') r.status = m.status;
       if (type === 'plan') r.plan = m.plan;
-      if (type === 'step') r.steps.push(m.step);
+      if (type === 'step') {
+        r.steps.push(m.step);
+        if (key(m) === view3d.request && view3d.ready) follow(key(m), m.step);
+      }
       state.received.push({ id: Number(e.lastEventId), type, request: key(m), ...(m.step || {}), status: m.status?.state });
       if (state.selected === null) state.selected = key(m);
       render();
@@ -104,6 +110,7 @@ function render() {
   const plan = document.getElementById('plan'), events = document.getElementById('events');
   const outcome = document.getElementById('outcome');
   if (!r) return;
+  show3d(state.selected);
   document.getElementById('detail-title').textContent = 'request ' + key(r);
   const st = r.status || {};
   outcome.textContent = st.state ? st.state + (st.message ? ': ' + st.message : '') : '';
@@ -114,6 +121,81 @@ function render() {
     li.textContent = `${s.node_id} ${s.action || ''} ${s.state}${s.message ? ': ' + s.message : ''}`;
     return li;
   }));
+}
+
+// --- the 3D view ------------------------------------------------------------------------------
+// view3d.queue chains the selected request's step animations in the order the steps started.
+const view3d = { module: null, stage: null, request: null, ready: false, scene: null, error: null,
+                 queue: Promise.resolve(), pending: 0, played: [] };
+const query = (k) => {
+  const [client, ...rest] = k.split('/');
+  return 'client_id=' + encodeURIComponent(client) + '&request_id=' + encodeURIComponent(rest.join('/'));
+};
+function sceneStatus(text) { document.getElementById('scene-status').textContent = text; }
+
+// Shows request k's scene (once per selection) and plays the steps it already ran at once.
+async function show3d(k) {
+  if (view3d.request === k) return;
+  view3d.request = k;
+  view3d.ready = false;
+  view3d.scene = null;
+  view3d.played = [];
+  try {
+    if (!view3d.module) view3d.module = await import('./scene.js');
+    const S = view3d.module;
+    if (!view3d.stage) { view3d.stage = S.createStage(document.getElementById('viewport')); view3d.stage.loop(); }
+    // The feed learns a request's scene from its submission, which may reach it a little
+    // after the request's first status: a missing scene is asked for again a few times.
+    let reply = null;
+    for (let attempt = 0; attempt < 10 && view3d.request === k; ++attempt) {
+      reply = await fetch('/api/scene?' + query(k));
+      if (reply.status !== 404) break;
+      await new Promise((r) => setTimeout(r, 300));
+    }
+    if (view3d.request !== k) return;
+    S.clearScene(view3d.stage);
+    if (!reply.ok) { sceneStatus(reply.status === 404 ? '(no 3D scene)' : 'error: ' + (await reply.text())); return; }
+    view3d.scene = await reply.json();
+    if (view3d.request !== k) return;
+    S.buildScene(view3d.stage, view3d.scene);
+    for (const p of view3d.stage.pieces) p.visible = false;  // the bodies only, as `kaboum view` starts
+    S.frameScene(view3d.stage);
+    sceneStatus(view3d.scene.name);
+    view3d.ready = true;
+    const r = state.requests.get(k);
+    for (const step of (r ? r.steps : [])) follow(k, step, 0);
+  } catch (e) {
+    view3d.error = e.message;
+    sceneStatus('error: ' + e.message);
+  }
+}
+
+// Moves the robots along step `step`'s trajectory when it starts (secondsPerWaypoint: 0 for
+// steps that ran before the scene showed).
+function follow(k, step, secondsPerWaypoint = 0.01) {
+  if (step.node_id === '__end__' || step.state !== 'running' || step.progress > 0) return;
+  view3d.pending++;
+  view3d.queue = view3d.queue.then(async () => {
+    if (view3d.request !== k) return;
+    const reply = await fetch('/api/step?' + query(k) + '&node=' + encodeURIComponent(step.node_id));
+    if (!reply.ok) return;
+    const data = await reply.json();
+    if (view3d.request !== k) return;
+    await view3d.module.playMotions(view3d.stage, data.motions.filter((m) => m.waypoints.length > 0),
+                                    { secondsPerWaypoint });
+    view3d.played.push(step.node_id);
+  }).catch((e) => { view3d.error = e.message; }).finally(() => { view3d.pending--; });
+}
+
+function scene3d() {
+  const stage = view3d.stage;
+  return {
+    request: view3d.request, ready: view3d.ready, scene: view3d.scene ? view3d.scene.name : null,
+    error: view3d.error, pending: view3d.pending, played: view3d.played.slice(),
+    robots: stage ? [...stage.robots].map(([name, r]) => ({
+      name, links: r.links.map((l) => l.userData.link), joints: stage.joints[name].slice(),
+    })) : [],
+  };
 }
 
 window.kaboumLive = {
@@ -129,6 +211,11 @@ window.kaboumLive = {
     })),
   }),
   select: (k) => { state.selected = k; render(); },
+  scene3d,
+  // Resolves when the step animations queued so far have played.
+  idle3d: async () => { while (view3d.pending > 0) await view3d.queue; return scene3d(); },
+  linkPoses: (name) => view3d.module.linkPoses(view3d.stage, name),
+  drawn: () => (view3d.stage ? view3d.stage.drawn() : Promise.resolve()),
 };
 connect();
 render();

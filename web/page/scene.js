@@ -301,3 +301,16 @@ export async function playMotions(stage, motions, options = {}) {
   }
   return trace;
 }
+
+// Removes the scene document's parts from the stage (before another document is built).
+export function clearScene(stage) {
+  const kinds = new Set(['robot', 'object', 'static', 'region', 'location']);
+  for (const o of [...stage.scene.children]) if (kinds.has(o.userData.kind)) stage.scene.remove(o);
+  stage.labelsGroup.clear();
+  stage.robots.clear();
+  stage.objects.clear();
+  stage.pieces.length = 0;
+  stage.meshes.length = 0;
+  for (const k of Object.keys(stage.joints)) delete stage.joints[k];
+  stage.invalidate();
+}

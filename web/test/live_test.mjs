@@ -5,7 +5,11 @@
 // step's running and succeeded events, the steps in the order the CLI saw them finish (its
 // own DDS watch: an independent reader), and shows the daemon's verified outcome; then
 // restarts kaboumd on the same port and checks that the page reconnects and shows the
-// request again from a fresh snapshot. Writes screenshots to --out.
+// request again from a fresh snapshot. The page's 3D view: the request's scene with every
+// robot's links named as in the robot's URDF (read here), each executed step's trajectory
+// played in execution order, and at the end each robot's joint values equal to the final
+// position of its last executed trajectory in the CLI's watch --json (to 1e-6). Writes
+// screenshots to --out (live_3d.png: the 3D view at the end).
 // Usage: node live_test.mjs --kaboum BIN --kaboumd BIN --exec BIN --root SOURCE_DIR --out DIR
 // Exit 0 pass, 1 fail, 77 skipped (no Chromium, no WebSocket in this node).
 import { spawn, spawnSync } from 'node:child_process';
@@ -98,6 +102,39 @@ await evaluate(`window.kaboumLive.select(${JSON.stringify(id)})`);
 const shown = await summary();
 check(shown.outcome === 'succeeded: goal verified', `the page shows the verified outcome ("${shown.outcome}")`);
 await page.screenshot('live.png');
+
+// --- the 3D view -----------------------------------------------------------------------------
+const sceneFile = JSON.parse(fs.readFileSync(path.join(bartender, 'scene.json'), 'utf8'));
+const urdfLinks = (file) => [...fs.readFileSync(path.resolve(bartender, file), 'utf8')
+  .matchAll(/<link\s+name="([^"]+)"/g)].map((m) => m[1]);
+let view3d = null;
+for (const end = Date.now() + 30000; Date.now() < end;) {
+  view3d = await evaluate('window.kaboumLive.scene3d()');
+  if (view3d.ready || view3d.error) break;
+  await sleep(200);
+}
+check(view3d.ready && view3d.request === id, `the page shows the request's 3D scene (${JSON.stringify(view3d).slice(0, 300)})`);
+for (const r of sceneFile.robots) {
+  const shown = view3d.robots.find((x) => x.name === r.name);
+  const expectedLinks = urdfLinks(r.urdf);
+  check(shown && expectedLinks.length > 0 && expectedLinks.every((l) => shown.links.includes(l)),
+        `the 3D scene has robot ${r.name} with its URDF's links by name (${shown ? shown.links.join(' ') : 'missing'})`);
+}
+view3d = await evaluate('window.kaboumLive.idle3d()');
+const moving = nodes.filter((n) => watched.trajectories.some((t) => t.node === n));
+check(view3d.error === null && JSON.stringify(view3d.played) === JSON.stringify(nodes),
+      `the page played each executed step's trajectory in execution order (${view3d.played.length} steps, ` +
+      `${moving.length} moving${view3d.error ? ', error: ' + view3d.error : ''})`);
+// The final joint values: per robot, the last position of its last executed trajectory.
+const finalQ = new Map();
+for (const n of nodes) for (const t of watched.trajectories.filter((x) => x.node === n)) finalQ.set(t.robot, t.positions[t.positions.length - 1]);
+check(finalQ.size > 0, `the CLI's watch --json has the executed steps' trajectories (${finalQ.size} robots move)`);
+for (const [robot, q] of finalQ) {
+  const shown = view3d.robots.find((x) => x.name === robot);
+  const err = shown && shown.joints.length === q.length ? Math.max(...q.map((v, i) => Math.abs(v - shown.joints[i]))) : Infinity;
+  check(err <= 1e-6, `at the end the page's joint values of ${robot} are the last step's final joint values (max error ${err})`);
+}
+await page.screenshot('live_3d.png', 'window.kaboumLive.drawn()');
 
 // --- kaboumd restarts ------------------------------------------------------------------------
 daemon.kill('SIGTERM');

@@ -25,9 +25,9 @@
 #include <atomic>
 #include <functional>
 #include <memory>
-
 #include <nlohmann/json.hpp>
 
+#include "kaboum/protocol/messages.h"
 #include "kaboum/server/config.h"
 #include "kaboum/server/planner_backend.h"
 
@@ -43,14 +43,14 @@ struct DaemonStats {
   std::uint64_t branches_sent = 0;
   std::uint64_t sensing_updates = 0;
   std::uint64_t replans = 0;
-  std::uint64_t resumed = 0;  ///< requests re-queued from the journal at start
-  std::uint64_t interrupted = 0;  ///< executing at the last stop: failed "interrupted" at start
+  std::uint64_t resumed = 0;        ///< requests re-queued from the journal at start
+  std::uint64_t interrupted = 0;    ///< executing at the last stop: failed "interrupted" at start
   std::uint64_t executor_lost = 0;  ///< times the executor's liveliness was lost mid-execution
-  std::uint64_t forgotten = 0;  ///< finished requests dropped beyond finished_retention
+  std::uint64_t forgotten = 0;      ///< finished requests dropped beyond finished_retention
   /// Bad messages about an existing request (duplicate id, a sensing update for a node its
   /// plan lacks): counted in `rejected` too, but the request's status is left alone.
   std::uint64_t ignored = 0;
-  std::uint64_t config_reloads = 0;  ///< configurations applied by Reload
+  std::uint64_t config_reloads = 0;          ///< configurations applied by Reload
   std::uint64_t config_reload_failures = 0;  ///< configurations Reload rejected
   std::string last_reload;  ///< what the last Reload did (or why it rejected the file)
   /// Gauge, not a counter: executors whose status writer is alive (liveliness) right now.
@@ -78,6 +78,9 @@ class Daemon {
   /// Blocks until the DDS endpoints and workers are up (or `timeout`); true if they are.
   bool WaitReady(std::chrono::milliseconds timeout) const;
   DaemonStats stats() const;
+  /// Calls `observer` on the DDS thread with every PlanRequest taken, before its checks
+  /// (kaboumd's live view learns the requests' scenes there). Call before Run.
+  void ObserveRequests(std::function<void(const protocol::PlanRequest&)> observer);
 
   /// What Reload did.
   struct ReloadResult {

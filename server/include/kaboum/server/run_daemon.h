@@ -11,6 +11,7 @@
 #include <atomic>
 #include <functional>
 
+#include "kaboum/protocol/messages.h"
 #include "kaboum/server/config.h"
 
 namespace kaboum::server {
@@ -25,6 +26,8 @@ struct DaemonControl {
   /// before it serves (kaboumd starts its live view and installs its signal handlers
   /// there, so a signal before that kills it).
   std::function<void(const ServerConfig&)> on_started;
+  /// Called on the DDS thread with every PlanRequest the daemon takes (Daemon::ObserveRequests).
+  std::function<void(const protocol::PlanRequest&)> on_request;
 };
 
 /// Runs kaboumd until `*control.stop`. Requests in flight stay journaled and resume on the

@@ -17,7 +17,16 @@
 ///                         each with an increasing id, and a comment every 2 s. It asks
 ///                         browsers to reconnect after 500 ms (`retry`), and every
 ///                         connection starts with a fresh snapshot, so a page that lost
-///                         the daemon (a restart) shows the current state again.
+///                         the daemon (a restart) shows the current state again;
+///   /api/scene?client_id=C&request_id=R  the 3D scene document of request R (tamp/scene_view.h),
+///                         from its PlanRequest's scene (handed over by Submitted, so a
+///                         request taken before the feed started has none):
+///                         404 without LiveFeedOptions::scenes or a geometric scene;
+///   /api/step?client_id=C&request_id=R&node=N  the motions of plan node N, from its joint
+///                         trajectories in the plan tree: {"node", "action", "motions":
+///                         [{"robot", "joints", "times", "waypoints": [q...], "links":
+///                         [[POSE per link] per waypoint]}]} (404: no such node);
+///   /three/...            three.js (web/node_modules/three), for the page's 3D view.
 /// Read-only like every view server (HttpServer's refusals; a non-loopback address needs
 /// HttpOptions::allow_remote). At most max_requests requests are kept (the oldest dropped).
 ///
@@ -27,11 +36,29 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
 
+#include "kaboum/protocol/messages.h"
 #include "kaboum/protocol/topics.h"
 #include "kaboum/view/http_server.h"
 
 namespace kaboum::view {
+
+/// The geometry behind the live page's 3D view, supplied by the daemon (view/ knows no
+/// geometry). Called from the HTTP workers, concurrently: implementations are thread-safe.
+class LiveScenes {
+ public:
+  virtual ~LiveScenes() = default;
+  /// The scene document (tamp/scene_view.h) of a PlanRequest's scene_inline text; nullopt
+  /// for a scene without geometry. Throws InvalidArgument for a document it cannot load.
+  virtual std::optional<nlohmann::json> Scene(const std::string& document) = 0;
+  /// The link poses of robot `robot` of that scene at each of `positions` (an array of
+  /// joint value arrays): one array of POSE per position. Throws InvalidArgument for an
+  /// unknown robot or a position of the wrong size.
+  virtual nlohmann::json LinkPoses(const std::string& document, const std::string& robot,
+                                   const nlohmann::json& positions) = 0;
+};
 
 /// Options of a LiveFeed.
 struct LiveFeedOptions {
@@ -44,6 +71,8 @@ struct LiveFeedOptions {
   std::size_t max_requests = 256;
   /// Open event streams at once.
   std::size_t max_streams = 8;
+  /// The requests' 3D scenes; none: /api/scene and /api/step answer 404 (the page shows no 3D).
+  std::shared_ptr<LiveScenes> scenes;
 };
 
 class LiveFeed {
@@ -58,6 +87,9 @@ class LiveFeed {
 
   /// The bound port.
   int port() const;
+  /// Records a request's scene document (PlanRequest::scene_inline) for /api/scene and
+  /// /api/step; kaboumd calls it with every request it takes. Thread safe.
+  void Submitted(const protocol::PlanRequest& request);
   /// The body of /requests.
   nlohmann::json Snapshot() const;
 
