@@ -22,7 +22,7 @@ Cluster::Cluster(protocol::Participant& participant, std::string self_id, ClaimO
 void Cluster::Offer(const protocol::PlanRequest& request, double now, bool from_journal) {
   if (started_at_ < 0.0) started_at_ = now;
   const ClaimKey key{request.client_id, request.request_id};
-  if (finished_set_.count(key)) return;
+  if (book_.IsFinished(key)) return;
   auto [it, fresh] = requests_.try_emplace(key);
   if (!fresh) return;
   it->second.request = request;
@@ -34,10 +34,8 @@ void Cluster::Finish(const ClaimKey& key) {
   requests_.erase(key);
   book_.Finished(key);
   finished_.push_back(key);
-  finished_set_.insert(key);
   if (finished_.size() > kFinishedMemory) {
     book_.Forget(finished_.front());
-    finished_set_.erase(finished_.front());
     finished_.pop_front();
   }
 }
@@ -60,7 +58,7 @@ Cluster::Work Cluster::Poll(double now, bool accepting) {
       if (s.request_id.empty()) continue;  // a vacated slot
       const ClaimKey key{s.client_id, s.request_id};
       if (protocol::IsTerminal(s.state)) {
-        if (!finished_set_.count(key)) Finish(key);
+        if (!book_.IsFinished(key)) Finish(key);
       } else if (s.state == protocol::RequestState::kExecuting) {
         if (auto it = requests_.find(key); it != requests_.end()) it->second.executing = true;
       }

@@ -127,6 +127,8 @@ class ClaimBook {
   void Finished(const ClaimKey& request);
   /// Drops the memory that `request` finished (when the daemon's retention drops it).
   void Forget(const ClaimKey& request) { finished_.erase(request); }
+  /// Whether `request` finished and is not forgotten.
+  bool IsFinished(const ClaimKey& request) const { return finished_.count(request) > 0; }
 
   /// Advances to time `now` (non-decreasing): the claims to publish, requests to start and
   /// requests to give up.

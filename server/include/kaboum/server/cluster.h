@@ -27,7 +27,6 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -99,8 +98,7 @@ class Cluster {
     std::string lost_owner;  // the owner lost while it had it
   };
   std::map<ClaimKey, Open> requests_;
-  std::deque<ClaimKey> finished_;    // finished keys the book remembers, oldest first
-  std::set<ClaimKey> finished_set_;  // the same keys, for lookup
+  std::deque<ClaimKey> finished_;  // finished keys the book remembers, oldest first
   std::uint64_t claims_won_ = 0, taken_over_ = 0, yielded_ = 0, peers_lost_ = 0;
 };
 
