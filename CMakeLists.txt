@@ -1,8 +1,8 @@
 # KABouM — Knowledge-level Action and Bounding geometry Motion planner.
-# One library target per module folder; dependencies point one way (see docs/ and
-# ../shared/guide/ARCHITECTURE.md):  common <- geometry <- tamp <- server, client
-#                                    common <- planner <- tamp (the planner: no geometry)
-#                                    common <- protocol <- server, client, drivers
+# One library target per module folder; dependencies point one way (docs/design.md; the
+# rule is .ci/modules.txt):  common <- geometry <- tamp <- server, client
+#                            common <- planner  <- tamp (the planner: no geometry)
+#                            common <- protocol <- server, client, drivers
 cmake_minimum_required(VERSION 3.25)
 project(kaboum VERSION 0.1.0 LANGUAGES C CXX)
 
