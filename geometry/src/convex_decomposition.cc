@@ -169,10 +169,7 @@ class Decomposer {
     // (the other pieces only cover it), and only whether it is within ε is decided: a bound
     // tightened below ε buys nothing here. Candidate cuts are ranked at a coarser tolerance.
     CertifyOptions rank = certify;
-    rank.tolerance *= 10.0;
-    rank.bounded = {false, true};
-    CertifyOptions rank_decide = rank;
-    rank_decide.tolerance = certify.tolerance;
+    CertifyOptions rank_decide = certify;
     rank_decide.decide = true;
     CertifyOptions decide = certify;
     decide.decide = true;
@@ -189,7 +186,9 @@ class Decomposer {
     while (!parts.empty()) {
       Part part = std::move(parts.back());
       parts.pop_back();
-      const auto [error, witness] = bound(part.hull);
+      const auto judged = bound(part.hull);
+      const double error = judged.first;
+      const Eigen::Vector3d witness = judged.second;
       if (error <= eps || part.depth <= 0) {
         // Fewer vertices where the bound leaves room: a reduced hull encloses the trimmed
         // one and is kept when it is within ε too (the larger reduction first).
@@ -205,35 +204,87 @@ class Decomposer {
         out.push_back(std::move(part.hull));
         continue;
       }
-      // The cut through the witness, across each axis in turn: the one whose halves have
-      // the fewest over ε, then the smallest larger bound.
+      // The cut through the witness: the one whose parts have the fewest over ε, then the
+      // smallest larger bound, among the cuts that leave the witness outside every part. A
+      // part that keeps the witness keeps it on the union's boundary (the parts lie in the
+      // part's hull, and the witness is not in `near`): it stays over ε, and cutting it
+      // again there only peels slivers off it. Such a point is, e.g., the middle of a
+      // hole's mouth, which both halves of any one plane through it still span: then two
+      // planes through it, across two axes, cut the part in four. Only when no cut leaves
+      // the witness out are the one-plane cuts ranked as they are.
       // Ranked to a tenth of the part's own excess: far over ε, a tight bound of each
-      // half costs many evaluations and changes no choice.
+      // part costs many evaluations and changes no choice.
       rank.tolerance = std::max(10.0 * certify.tolerance, 0.1 * error);
-      std::vector<Part> best;
-      std::pair<int, double> best_score{std::numeric_limits<int>::max(), 0.0};
-      for (int axis = 0; axis < 3; ++axis) {
-        std::vector<Part> halves = CutPart(part, axis, witness[axis], pad);
+      rank_decide.tolerance = certify.tolerance;
+      auto score_of = [&](const std::vector<Part>& cut) {
         std::pair<int, double> score{0, 0.0};
-        for (std::size_t k = 0; k < halves.size(); ++k) {
-          // The half, covered by its sibling (an empty polytope when there is none).
-          const ConvexSet pair = {halves.size() == 2 ? halves[1 - k].hull : ConvexPolytope{},
-                                  halves[k].hull};
-          // Whether the half is within ε is decided; only a half over it is measured.
-          double e = certifier.Certify(pair, rank_decide).piece_bounds.back();
-          if (e > eps) e = certifier.Certify(pair, rank).piece_bounds.back();
+        for (std::size_t k = 0; k < cut.size(); ++k) {
+          // The part, covered by its siblings (an empty polytope when there is none).
+          ConvexSet set;
+          for (std::size_t j = 0; j < cut.size(); ++j) {
+            if (j != k) set.push_back(cut[j].hull);
+          }
+          if (set.empty()) set.emplace_back();
+          set.push_back(cut[k].hull);
+          rank.bounded.assign(set.size(), false);
+          rank.bounded.back() = true;
+          rank_decide.bounded = rank.bounded;
+          // Whether the part is within ε is decided; only a part over it is measured.
+          double e = certifier.Certify(set, rank_decide).piece_bounds.back();
+          if (e > eps) e = certifier.Certify(set, rank).piece_bounds.back();
           score.first += e > eps ? 1 : 0;
           score.second = std::max(score.second, e);
         }
-        if (halves.empty() || score >= best_score) continue;
+        return score;
+      };
+      auto keeps_witness = [&](const std::vector<Part>& cut) {
+        for (const auto& cut_part : cut) {
+          double outside = -std::numeric_limits<double>::infinity();
+          for (const auto& plane : cut_part.hull.planes) {
+            outside = std::max(outside, plane.head<3>().dot(witness) + plane[3]);
+          }
+          if (outside <= certify.tolerance) return true;
+        }
+        return false;
+      };
+      std::vector<std::vector<Part>> single;
+      for (int axis = 0; axis < 3; ++axis) {
+        single.push_back(CutPart(part, axis, witness[axis], pad));
+      }
+      std::vector<std::vector<Part>> candidates;
+      for (const auto& cut : single) {
+        if (!cut.empty() && !keeps_witness(cut)) candidates.push_back(cut);
+      }
+      if (candidates.empty()) {
+        for (int a = 0; a < 3; ++a) {
+          for (int b = a + 1; b < 3; ++b) {
+            std::vector<Part> quarters;
+            for (const auto& half : single[a]) {
+              for (auto& quarter : CutPart(half, b, witness[b], pad)) {
+                quarters.push_back(std::move(quarter));
+              }
+            }
+            if (!quarters.empty() && !keeps_witness(quarters)) {
+              candidates.push_back(std::move(quarters));
+            }
+          }
+        }
+      }
+      if (candidates.empty()) candidates = std::move(single);
+      std::vector<Part> best;
+      std::pair<int, double> best_score{std::numeric_limits<int>::max(), 0.0};
+      for (auto& cut : candidates) {
+        if (cut.empty()) continue;
+        const std::pair<int, double> score = score_of(cut);
+        if (score >= best_score) continue;
         best_score = score;
-        best = std::move(halves);
+        best = std::move(cut);
       }
       if (best.empty()) {
         out.push_back(std::move(part.hull));  // no cut keeps any of M: it stays as it is
         continue;
       }
-      for (auto& half : best) parts.push_back(std::move(half));
+      for (auto& cut_part : best) parts.push_back(std::move(cut_part));
     }
     return out;
   }

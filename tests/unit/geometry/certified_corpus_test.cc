@@ -11,18 +11,19 @@
 // mesh, generated and real, at ε = 0.5 %, 1 % and 3 %. KABOUM_CORPUS_ONLY=NAME runs the
 // generated mesh NAME and the files whose path contains NAME (or one of NAME,NAME,…);
 // KABOUM_CORPUS_SHARE=S runs ε = S × the diagonal only.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "bounding_check.h"
 #include "kaboum/common/error.h"
@@ -71,8 +72,9 @@ TriangleMesh MakeSheet(int n, bool both_sides) {
   auto id = [&](int i, int j) { return static_cast<std::uint32_t>(i * (n + 1) + j); };
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
-      for (const auto& t : {std::array<std::uint32_t, 3>{id(i, j), id(i + 1, j), id(i + 1, j + 1)},
-                            std::array<std::uint32_t, 3>{id(i, j), id(i + 1, j + 1), id(i, j + 1)}}) {
+      for (const auto& t :
+           {std::array<std::uint32_t, 3>{id(i, j), id(i + 1, j), id(i + 1, j + 1)},
+            std::array<std::uint32_t, 3>{id(i, j), id(i + 1, j + 1), id(i, j + 1)}}) {
         sheet.triangles.push_back(t);
         if (both_sides) sheet.triangles.push_back({t[0], t[2], t[1]});
       }
@@ -175,26 +177,26 @@ void CheckMesh(const std::string& name, const TriangleMesh& input) {
     DecompositionOptions decompose;
     decompose.epsilon = eps;
     DecompositionStats dstats;
+    const std::clock_t cpu_start = std::clock();
     const ConvexSet pieces = ComputeBoundingConvexDecomposition(input, decompose, &dstats);
+    const double cpu_seconds = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
     EXPECT_TRUE(dstats.certified) << dstats.certified_hausdorff / eps;
     EXPECT_LE(dstats.certified_hausdorff, eps);
     const ApproximationReport dr = MeasureApproximation(input, pieces, measure);
     EXPECT_EQ(dr.vertices_outside, 0u);
     EXPECT_GE(dstats.certified_hausdorff, dr.hausdorff);
-    EXPECT_EQ(SamplesOutside(input,
-                             [&](const Eigen::Vector3d& p) {
-                               return InsideConvexSet(pieces, p, tol);
-                             }),
+    EXPECT_EQ(SamplesOutside(
+                  input, [&](const Eigen::Vector3d& p) { return InsideConvexSet(pieces, p, tol); }),
               0u);
     SaveConvexSet(pieces, dir.path() / "pieces.glb");
     EXPECT_EQ(FileVerticesOutside(input, dir.path() / "pieces.glb"), 0u);
     char line[256];
     std::snprintf(line, sizeof(line),
                   "%seps %.3g%%: simplify %.3f (sampled %.3f), decompose %.3f (sampled %.3f), "
-                  "%zu pieces, %zu repaired, %.2f s",
+                  "%zu pieces, %zu repaired, %.2f CPU-s",
                   figures.empty() ? "" : "; ", 100 * share, sstats.certified_hausdorff / eps,
                   sr.hausdorff / eps, dstats.certified_hausdorff / eps, dr.hausdorff / eps,
-                  pieces.size(), dstats.repaired_pieces, dstats.seconds);
+                  pieces.size(), dstats.repaired_pieces, cpu_seconds);
     figures += line;
   }
   (void)certifier;
@@ -263,7 +265,8 @@ TEST(CertifiedCorpusTest, SharedDataMeshesAndRobots) {
   KABOUM_REQUIRE_SHARED_DATA("meshes");
   const auto root = kaboum::testing::SharedData("meshes").parent_path();
   std::vector<std::filesystem::path> files = Files(root / "meshes");
-  for (const auto& f : Files(FullSweep() ? root / "robots" : root / "robots/abb_irb2400/meshes/collision")) {
+  for (const auto& f :
+       Files(FullSweep() ? root / "robots" : root / "robots/abb_irb2400/meshes/collision")) {
     files.push_back(f);
   }
   CheckFiles(files, root);
