@@ -1,11 +1,11 @@
 // Certified bounding geometry on a corpus wider than our own meshes: a generated adversarial
 // set (thin plate, needle, nested and touching shells, 1 mm and 100 m scales, slivers,
-// duplicated triangles, open and double-sided sheets, an open hemisphere), the meshes and
-// robot links of ../shared/data and Debian's assimp-testmodels. For every mesh and ε (a
-// share of its diagonal) both the certified simplification and the certified decomposition
-// finish, enclose every input vertex and 10⁴ input surface samples, are certified within
-// ε (the bound never below the sampled maximum), and the files they write enclose the
-// input as `kaboum geometry check` tests it. Per-mesh figures are test properties.
+// duplicated triangles, open and double-sided sheets, an open hemisphere, a blind hole), the meshes
+// and robot links of ../shared/data and Debian's assimp-testmodels. For every mesh and ε (a share
+// of its diagonal) both the certified simplification and the certified decomposition finish,
+// enclose every input vertex and 10⁴ input surface samples, are certified within ε (the bound never
+// below the sampled maximum), and the files they write enclose the input as `kaboum geometry check`
+// tests it. Per-mesh figures are test properties.
 //
 // CI runs ε = 1 % on the generated set (a few seconds); KABOUM_FULL_CORPUS=1 runs every
 // mesh, generated and real, at ε = 0.5 %, 1 % and 3 %. KABOUM_CORPUS_ONLY=NAME runs the
@@ -83,6 +83,44 @@ TriangleMesh MakeSheet(int n, bool both_sides) {
   return sheet;
 }
 
+// A 2 × 2 × 1 box with a blind hole of radius `r` and depth `depth` in its top face (16
+// sides): the middle of the hole's mouth is about r from the solid, so at ε < r no piece may
+// span the mouth, and any one plane through the mouth's middle leaves both halves spanning
+// it. Triangles as separate vertices (RepairMesh welds them).
+TriangleMesh MakeBlindHole(double r, double depth) {
+  constexpr int kSides = 16;
+  std::vector<Eigen::Vector2d> rim;    // the hole's rim
+  std::vector<Eigen::Vector2d> outer;  // the same directions on the box's square
+  for (int k = 0; k < kSides; ++k) {
+    const double a = 2.0 * M_PI * k / kSides;
+    const Eigen::Vector2d d(std::cos(a), std::sin(a));
+    rim.push_back(r * d);
+    outer.push_back(d / d.cwiseAbs().maxCoeff());
+  }
+  TriangleMesh mesh;
+  auto triangle = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                      const Eigen::Vector3d& c) {
+    const auto at = static_cast<std::uint32_t>(mesh.vertices.size());
+    mesh.vertices.insert(mesh.vertices.end(), {a, b, c});
+    mesh.triangles.push_back({at, at + 1, at + 2});
+  };
+  auto quad = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                  const Eigen::Vector3d& d) {
+    triangle(a, b, c);
+    triangle(a, c, d);
+  };
+  auto at = [](const Eigen::Vector2d& p, double z) { return Eigen::Vector3d(p.x(), p.y(), z); };
+  for (int i = 0; i < kSides; ++i) {
+    const int j = (i + 1) % kSides;
+    quad(at(rim[i], 0), at(outer[i], 0), at(outer[j], 0), at(rim[j], 0));        // top face
+    quad(at(outer[i], 0), at(outer[i], -1), at(outer[j], -1), at(outer[j], 0));  // sides
+    triangle({0, 0, -1}, at(outer[j], -1), at(outer[i], -1));                    // bottom
+    quad(at(rim[i], 0), at(rim[j], 0), at(rim[j], -depth), at(rim[i], -depth));  // hole wall
+    triangle({0, 0, -depth}, at(rim[i], -depth), at(rim[j], -depth));            // hole bottom
+  }
+  return mesh;
+}
+
 // The generated adversarial set, repaired as LoadMesh repairs files.
 std::vector<std::pair<std::string, TriangleMesh>> Adversarial() {
   std::vector<std::pair<std::string, TriangleMesh>> out;
@@ -113,6 +151,8 @@ std::vector<std::pair<std::string, TriangleMesh>> Adversarial() {
     }
   }
   out.emplace_back("open_hemisphere", bowl);
+  // At ε = 1 % of its diagonal (0.03) the hole's mouth is 1.6 ε from the solid.
+  out.emplace_back("blind_hole", MakeBlindHole(0.05, 0.3));
   for (auto& [name, mesh] : out) RepairMesh(mesh);
   return out;
 }
