@@ -393,14 +393,20 @@ bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<
     }
     return true;
   };
-  // The other groups' choices follow the identity of the widest group's member (not its
-  // position), so removing one member of the widest group (a case sensed away) leaves the
-  // other worlds as they were.
+  // The other groups' choices follow the widest group's member's slot in its whole group
+  // (known-false members included), not its position among the open ones: removing one
+  // member of the widest group (a case sensed away) leaves the other worlds as they were.
+  // Another group takes the member of the same slot in its whole group, or the next open
+  // one after it: the worlds spread over every group's members as world j taking member j
+  // of each would (pairing by a hash of the member lets two worlds agree on every other
+  // group: wumpus' and egrid's estimates then miss cases).
   std::size_t key = pick, wide = open.size();
   for (std::size_t g = 0; g < open.size(); ++g)
     if (open[g].size() == widest) {
       wide = g;
-      key = static_cast<std::size_t>(open[g][pick % widest]) * 2654435761U >> 7;
+      const auto& whole = s.kx[g];
+      key = static_cast<std::size_t>(std::find(whole.begin(), whole.end(), open[g][pick % widest]) -
+                                     whole.begin());
       break;
     }
   auto& candidates = candidates_;
@@ -414,8 +420,15 @@ bool RelaxedHeuristic::MakeWorld(const KState& s, const std::vector<std::vector<
       if (v < 0) candidates.push_back(m);
     }
     if (decided || candidates.empty()) continue;
-    world_value_[static_cast<std::size_t>(
-        candidates[(g == wide ? pick : key) % candidates.size()])] = 1;
+    if (g == wide) {
+      world_value_[static_cast<std::size_t>(candidates[pick % candidates.size()])] = 1;
+    } else {
+      const auto& whole = s.kx[g];
+      std::size_t slot = key % whole.size();
+      while (world_value_[static_cast<std::size_t>(whole[slot])] >= 0)
+        slot = (slot + 1) % whole.size();
+      world_value_[static_cast<std::size_t>(whole[slot])] = 1;
+    }
     if (!propagate()) return false;
     settled = true;
   }

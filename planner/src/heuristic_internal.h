@@ -24,9 +24,10 @@
 // relaxed plans: the cost of a plan that works in all of them without knowing which one
 // holds (conformant achievement: dunk every package), while sensing one case away removes
 // that world (the branch that knows it needs only its own actions). Worlds are chosen to
-// cover every open member of the widest group (world j takes its member j; the other
-// groups' members follow that member's identity, so sensing one case away leaves the other
-// worlds unchanged), at most kMaxWorlds of them; worlds where the goal holds already are skipped,
+// cover every open member of the widest group (world j takes its member j; another group
+// takes the member at the same slot of its whole group as that member has in the widest
+// one's, or the next open one, so sensing one case away leaves the other worlds
+// unchanged), at most kMaxWorlds of them; worlds where the goal holds already are skipped,
 // and of the others at most kMaxPlannedWorlds, spread evenly, get a relaxed plan, their union
 // scaled to all.
 

@@ -36,6 +36,66 @@ long HillClimbing::Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int gua
     std::vector<int> helpful;
     int depth;
   };
+  // A segment (the actions since the last branch) that ends at a branch lies on every
+  // path through that branch's outcomes: a shorter sequence of actions from its first state
+  // that reaches the same state without passing a state that branches replaces it.
+  // Hill-climbing's steps each take the first strictly better state over helpful actions, so
+  // a segment may wander (colorballs' tour: five moves where three reach the same cell);
+  // breadth-first search over every action, bounded by the segment's length and
+  // kMaxShortenStates, finds the shortest. Only a segment where a step took several actions
+  // (a plateau crossed) or cut a loop is searched, and not one that ends at the goal (its
+  // length counts on one path only; STACKED-n's single segment would cost twice the plan).
+  bool wandered = false;  // a step of the segment took several actions, or cut a loop
+  const auto shorten = [&]() {
+    const std::size_t length = trail.size() - 1;
+    if (length < 2 || !wandered) return;
+    struct Node {
+      KState state;
+      int parent, action;
+      std::size_t depth;
+    };
+    std::vector<Node> nodes{{trail[0].state, -1, -1, 0}};
+    std::unordered_map<std::size_t, std::vector<int>> index;
+    index[trail[0].state.Hash()].push_back(0);
+    int found = -1;
+    for (std::size_t q = 0; q < nodes.size() && found < 0; ++q) {
+      if (nodes[q].depth + 1 >= length) break;
+      if (q > 0 && PendingBranch(nodes[q].state, nullptr)) continue;
+      CheckLimits();
+      for (std::size_t a = 0; a < model_.actions().size() && found < 0; ++a) {
+        const GroundAction& act = model_.actions()[a];
+        if (!eval_.Applicable(act, nodes[q].state)) continue;
+        KState y = eval_.Apply(act, nodes[q].state);
+        if (y.inconsistent) continue;
+        const std::size_t hash = y.Hash();
+        auto& bucket = index[hash];
+        if (std::any_of(bucket.begin(), bucket.end(),
+                        [&](int id) { return nodes[static_cast<std::size_t>(id)].state == y; }))
+          continue;
+        const bool target = y == s;
+        bucket.push_back(static_cast<int>(nodes.size()));
+        nodes.push_back(
+            {std::move(y), static_cast<int>(q), static_cast<int>(a), nodes[q].depth + 1});
+        if (target) found = static_cast<int>(nodes.size()) - 1;
+      }
+      if (nodes.size() > kMaxShortenStates) break;
+    }
+    if (found < 0) return;
+    std::vector<int> actions;
+    for (int i = found; nodes[static_cast<std::size_t>(i)].parent >= 0;
+         i = nodes[static_cast<std::size_t>(i)].parent)
+      actions.push_back(nodes[static_cast<std::size_t>(i)].action);
+    std::reverse(actions.begin(), actions.end());
+    plan->nodes.resize(trail[0].plan_size);
+    head = trail[0].head;
+    tail = trail[0].tail;
+    for (int a : actions) {
+      const std::size_t idx = plan->nodes.size();
+      plan->nodes.emplace_back();
+      SetAction(model_.actions()[static_cast<std::size_t>(a)], &plan->nodes[idx]);
+      attach(idx);
+    }
+  };
   std::vector<int> helpful;
   while (true) {
     CheckLimits();
@@ -47,6 +107,7 @@ long HillClimbing::Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int gua
     }
     Move branch;
     if (PendingBranch(s, &branch)) {
+      shorten();
       const std::size_t idx = plan->nodes.size();
       plan->nodes.emplace_back();
       plan->nodes[idx].kind = PlanNode::Kind::kBranch;
@@ -207,6 +268,7 @@ long HillClimbing::Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int gua
          i = items[static_cast<std::size_t>(i)].parent)
       path.push_back(i);
     std::reverse(path.begin(), path.end());
+    wandered = wandered || path.size() > 1;
     for (int item : path) {
       const KState& y = items[static_cast<std::size_t>(item)].state;
       const std::size_t y_hash = y.Hash();
@@ -214,6 +276,7 @@ long HillClimbing::Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int gua
         return v.hash == y_hash && v.state == y;
       });
       if (again != trail.end()) {
+        wandered = true;
         plan->nodes.resize(again->plan_size);
         head = again->head;
         tail = again->tail;

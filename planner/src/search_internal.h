@@ -144,6 +144,8 @@ class HillClimbing : public SearchEngine {
 
  private:
   static constexpr int kMaxBranchCandidates = 8;
+  /// The states a segment's shortening search generates at most.
+  static constexpr std::size_t kMaxShortenStates = 512;
   /// The plan node of s, or -1 when stuck.
   long Ehc(KState s, PlanTree* plan, RelaxedHeuristic& heur, int guard);
 

@@ -4,7 +4,8 @@
 // bts-n, ebtcs-n, medpks-n, logistics, ctp chain-n, localize-n, unix-n, colorballs-n-k,
 // doors-n, wumpus-n, egrid-n),
 // planned with gbfs and the default
-// heuristic, or with --heuristic=relaxed|worlds given to this binary. Counters: solved
+// heuristic, or with --heuristic=relaxed|worlds given to this binary; --time_limit=S sets
+// the search's limit (wall seconds, default 60: raise it on a loaded machine). Counters: solved
 // (0/1), cpu_s (process CPU seconds of one Plan()), actions (plan size), depth (worst-case
 // actions on a branch), branches, expansions, validated (0/1: ValidatePlan in the hidden
 // worlds, or in every world it enumerates). CLG's published times for comparison: bts30
@@ -14,9 +15,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include <ctime>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -32,6 +33,7 @@ using namespace kaboum::planner;
 using kaboum::testing::ClgInstance;
 
 HeuristicKind g_heuristic = HeuristicKind::kAuto;
+double g_time_limit = 60.0;
 
 std::string ReadText(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -55,7 +57,7 @@ void Run(benchmark::State& state, const std::function<Task()>& make) {
   SearchOptions options;
   options.algorithm = SearchAlgorithm::kGreedyBestFirst;
   options.heuristic = g_heuristic;
-  options.time_limit = 60.0;
+  options.time_limit = g_time_limit;
   options.max_memory_bytes = std::uint64_t{4} << 30;
   PlanResult r;
   double cpu = 0;
@@ -69,7 +71,8 @@ void Run(benchmark::State& state, const std::function<Task()>& make) {
   state.counters["cpu_s"] = cpu;
   state.counters["expansions"] = static_cast<double>(r.statistics.expansions);
   if (r.status != PlanStatus::kSolved) {
-    state.SkipWithError((std::string(ToString(r.status)) + (r.limit.empty() ? "" : " (" + r.limit + ")")).c_str());
+    state.SkipWithError(
+        (std::string(ToString(r.status)) + (r.limit.empty() ? "" : " (" + r.limit + ")")).c_str());
     return;
   }
   state.counters["actions"] = static_cast<double>(r.plan.num_actions());
@@ -81,26 +84,32 @@ void Run(benchmark::State& state, const std::function<Task()>& make) {
 }
 
 void Register(const std::string& name, const std::function<Task()>& make) {
-  benchmark::RegisterBenchmark(("BM_Clg/" + name).c_str(), Run, make)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark(("BM_Clg/" + name).c_str(), Run, make)
+      ->Unit(benchmark::kMillisecond);
 }
 
 void RegisterGenerated(const ClgInstance& g) {
   Register(g.name, [g] {
-    return ParseContingentPddl(g.domain, g.name + "/d.pddl", g.problem, g.name + "/p.pddl", g.hidden,
-                               g.name + "/hidden.pddl");
+    return ParseContingentPddl(g.domain, g.name + "/d.pddl", g.problem, g.name + "/p.pddl",
+                               g.hidden, g.name + "/hidden.pddl");
   });
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i)
-    if (std::strncmp(argv[i], "--heuristic=", 12) == 0) {
+  for (int i = 1; i < argc;) {
+    if (std::strncmp(argv[i], "--heuristic=", 12) == 0)
       g_heuristic = ParseHeuristicKind(argv[i] + 12);
-      for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
-      --argc;
-      break;
+    else if (std::strncmp(argv[i], "--time_limit=", 13) == 0)
+      g_time_limit = std::strtod(argv[i] + 13, nullptr);
+    else {
+      ++i;
+      continue;
     }
+    for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
+    --argc;
+  }
   benchmark::Initialize(&argc, argv);
   namespace kt = kaboum::testing;
   if (std::getenv("KABOUM_BENCH_SMOKE") != nullptr) {
@@ -120,8 +129,9 @@ int main(int argc, char** argv) {
           std::filesystem::path hidden;
           for (const auto& f : std::filesystem::directory_iterator(d))
             if (f.path().filename().string().rfind("hidden", 0) == 0) hidden = f.path();
-          return ParseContingentPddl(ReadText(d / "d.pddl"), (d / "d.pddl").string(), ReadText(d / "p.pddl"),
-                                     (d / "p.pddl").string(), hidden.empty() ? std::string() : ReadText(hidden),
+          return ParseContingentPddl(ReadText(d / "d.pddl"), (d / "d.pddl").string(),
+                                     ReadText(d / "p.pddl"), (d / "p.pddl").string(),
+                                     hidden.empty() ? std::string() : ReadText(hidden),
                                      hidden.string());
         });
     }
