@@ -68,6 +68,11 @@ if(TARGET kaboum_integration_tests)
   add_dependencies(kaboum_integration_tests kaboum_security_probe)
 endif()
 
+# The secure profile's permissions grant each role exactly the topics its code uses.
+add_test(NAME security_topic_permissions
+         COMMAND bash ${PROJECT_SOURCE_DIR}/.ci/check_topic_permissions.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(security_topic_permissions PROPERTIES LABELS "unit;lint" SKIP_RETURN_CODE 77)
+
 # The dependency-direction check is a test too, so the README's test command runs it.
 add_test(NAME dependency_direction
          COMMAND bash ${PROJECT_SOURCE_DIR}/.ci/check_deps.sh ${PROJECT_SOURCE_DIR})

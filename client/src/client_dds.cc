@@ -1,7 +1,9 @@
 #include <unistd.h>
 
 #include <map>
+#include <optional>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "kaboum/client/client.h"
@@ -37,19 +39,64 @@ std::string MakeId(const char* prefix, std::uint64_t counter) {
   id.append(std::to_string(counter)).append("-").append(RandomHex(6));
   return id;
 }
+
+// The daemons (kaboumd participants) matched with a writer's readers or a reader's writers.
+using DaemonSet = std::set<protocol::ParticipantKey>;
+template <typename M>
+DaemonSet Daemons(const protocol::Writer<M>& writer) {
+  return writer.MatchedReaderParticipants(protocol::PeerRole::kDaemon);
+}
+template <typename M>
+DaemonSet Daemons(const protocol::Reader<M>& reader) {
+  return reader.MatchedWriterParticipants(protocol::PeerRole::kDaemon);
+}
+template <typename M>
+void AddHandle(const protocol::Writer<M>& w, std::vector<dds_entity_t>& writers,
+               std::vector<dds_entity_t>&) {
+  writers.push_back(w.handle());
+}
+template <typename M>
+void AddHandle(const protocol::Reader<M>& r, std::vector<dds_entity_t>&,
+               std::vector<dds_entity_t>& readers) {
+  readers.push_back(r.handle());
+}
+
+// The daemons matched with every one of `endpoints` (on its topic, in its direction).
+template <typename First, typename... Rest>
+std::size_t CommonDaemons(const First& first, const Rest&... rest) {
+  DaemonSet common = Daemons(first);
+  [[maybe_unused]] const auto keep = [&common](const DaemonSet& other) {
+    std::erase_if(common, [&other](const protocol::ParticipantKey& k) { return !other.count(k); });
+  };
+  (keep(Daemons(rest)), ...);
+  return common.size();
+}
+
+// Waits until `count` daemons are matched with every one of `endpoints`.
+template <typename... E>
+bool WaitForCommonDaemons(std::size_t count, std::chrono::milliseconds timeout,
+                          const E&... endpoints) {
+  std::vector<dds_entity_t> writers, readers;
+  (AddHandle(endpoints, writers, readers), ...);
+  return protocol::WaitForMatches(writers, readers, timeout,
+                                  [&] { return CommonDaemons(endpoints...) >= count; });
+}
+
 }  // namespace
 
 struct Client::Impl {
   ClientOptions options;
   protocol::Participant participant;
+  // What every request needs; the writers and readers of cancels, commands and scene uploads
+  // are made when first used, so a submit matches only these with the daemon and executor.
   protocol::Writer<protocol::PlanRequest> requests{participant};
-  protocol::Writer<protocol::Cancel> cancels{participant};
-  protocol::Writer<protocol::Command> commands{participant};
-  protocol::Writer<protocol::SceneChunk> chunks{participant};
   protocol::Reader<protocol::PlanStatus> statuses{participant};
   protocol::Reader<protocol::PlanResult> results{participant};
   protocol::Reader<protocol::ExecutionStatus> steps{participant};
-  protocol::Reader<protocol::Reply> replies{participant};
+  std::optional<protocol::Writer<protocol::Cancel>> cancels;
+  std::optional<protocol::Writer<protocol::Command>> commands;
+  std::optional<protocol::Writer<protocol::SceneChunk>> chunks;
+  std::optional<protocol::Reader<protocol::Reply>> replies;
   protocol::WaitSet waitset{participant};
   std::uint64_t counter = 0;
   // Samples taken while watching one request but belonging to another request of this
@@ -71,26 +118,31 @@ struct Client::Impl {
     waitset.Attach(steps);
   }
 
-  template <typename R>
-  void NeedWriter(R& reader, const char* name) {
-    if (!reader.WaitForWriters(1, options.discovery_timeout)) {
-      throw Unreachable(std::string("kaboumd found on DDS domain ") +
-                        std::to_string(participant.domain_id()) + " but its " + name +
-                        " writer did not match this client within " +
-                        std::to_string(options.discovery_timeout.count()) +
-                        " ms; the request was not sent (is the DDS configuration's topic "
-                        "permission for this client complete?)");
-    }
+  template <typename T>
+  T& Made(std::optional<T>& endpoint) {
+    if (!endpoint) endpoint.emplace(participant);
+    return *endpoint;
   }
 
-  template <typename W>
-  void NeedDaemon(W& writer, const char* what) {
-    if (!writer.WaitForReaders(1, options.discovery_timeout)) {
-      throw Unreachable(std::string("no kaboumd found on DDS domain ") +
-                        std::to_string(participant.domain_id()) + " within " +
-                        std::to_string(options.discovery_timeout.count()) + " ms (" + what +
-                        "); is the daemon running with the same domain and discovery tag?");
+  // Waits until one daemon is matched with every one of `endpoints`: the daemon's own
+  // endpoints, told from other readers of the same topics (a live view, a test) by their
+  // role (protocol::PeerRole), and all of one daemon, so what this client sends reaches a
+  // daemon whose answers reach this client. Throws Unreachable if none is within the
+  // discovery timeout, naming what was missing.
+  template <typename First, typename... Rest>
+  void NeedDaemon(const char* what, const First& first, const Rest&... rest) {
+    if (WaitForCommonDaemons(1, options.discovery_timeout, first, rest...)) return;
+    const std::string domain = std::to_string(participant.domain_id());
+    const std::string within = std::to_string(options.discovery_timeout.count()) + " ms";
+    if (CommonDaemons(first) == 0) {
+      throw Unreachable("no kaboumd found on DDS domain " + domain + " within " + within + " (" +
+                        what + "); is the daemon running with the same domain and discovery tag?");
     }
+    throw Unreachable("kaboumd found on DDS domain " + domain +
+                      " but not all of its writers and readers this client needs (" + what +
+                      ") matched within " + within +
+                      "; nothing was sent (is the DDS configuration's topic permission for "
+                      "this client complete?)");
   }
 };
 
@@ -99,22 +151,18 @@ Client::~Client() = default;
 
 const std::string& Client::client_id() const { return impl_->options.client_id; }
 
-bool Client::WaitForDaemon(std::chrono::milliseconds timeout) {
-  return impl_->requests.WaitForReaders(1, timeout);
-}
+bool Client::WaitForDaemon(std::chrono::milliseconds timeout) { return WaitForDaemons(1, timeout); }
 
 bool Client::WaitForDaemons(std::size_t count, std::chrono::milliseconds timeout) {
-  return impl_->requests.WaitForReaders(count, timeout);
+  return WaitForCommonDaemons(count, timeout, impl_->requests, impl_->statuses, impl_->results);
 }
 
 std::string Client::Submit(const Submission& s) {
-  impl_->NeedDaemon(impl_->requests, "submit");
   // The request's status and plan are read only by readers the daemon's writers know of. A
   // daemon forgets a finished request after finished_retention others, so a reader matched
   // only after that (a client starved on a loaded host while hundreds of requests finish)
   // would wait for its whole timeout and get nothing. Submit only once they are matched.
-  impl_->NeedWriter(impl_->statuses, protocol::topic::kPlanStatus);
-  impl_->NeedWriter(impl_->results, protocol::topic::kPlanResult);
+  impl_->NeedDaemon("submit", impl_->requests, impl_->statuses, impl_->results);
   protocol::PlanRequest r;
   r.client_id = client_id();
   r.request_id = s.request_id.empty() ? MakeId("r", ++impl_->counter) : s.request_id;
@@ -129,26 +177,29 @@ std::string Client::Submit(const Submission& s) {
 
 protocol::Reply Client::Command(const std::string& verb, const nlohmann::json& args,
                                 std::chrono::milliseconds timeout) {
-  impl_->NeedDaemon(impl_->commands, verb.c_str());
+  auto& commands = impl_->Made(impl_->commands);
+  auto& replies = impl_->Made(impl_->replies);
+  impl_->NeedDaemon(verb.c_str(), commands, replies);
   protocol::Command c;
   c.client_id = client_id();
   c.command_id = MakeId("c", ++impl_->counter);
   c.verb = verb;
   c.args_json = args.is_null() ? "" : args.dump();
-  impl_->commands.Write(c);
+  commands.Write(c);
   const auto deadline = Clock::now() + timeout;
   while (Clock::now() < deadline) {
-    for (auto& r : impl_->replies.Take()) {
+    for (auto& r : replies.Take()) {
       if (r.client_id == c.client_id && r.command_id == c.command_id) return r;
     }
-    impl_->replies.WaitForData(50ms);
+    replies.WaitForData(50ms);
   }
   throw Unreachable("kaboumd did not answer command '" + verb + "' within " +
                     std::to_string(timeout.count()) + " ms");
 }
 
 std::string Client::PutScene(const std::string& text, std::chrono::milliseconds timeout) {
-  impl_->NeedDaemon(impl_->chunks, "scene put");
+  auto& chunks = impl_->Made(impl_->chunks);
+  impl_->NeedDaemon("scene put", chunks);
   // Chunks first (durable, so the daemon sees them even if it matches late), then the
   // command that asks the daemon to confirm the reassembled scene.
   const std::size_t n =
@@ -163,7 +214,7 @@ std::string Client::PutScene(const std::string& text, std::chrono::milliseconds 
     c.count = static_cast<std::uint32_t>(n);
     c.total_bytes = text.size();
     c.data = text.substr(i * protocol::kChunkBytes, protocol::kChunkBytes);
-    impl_->chunks.Write(c);
+    chunks.Write(c);
   }
   const auto reply = Command("scene.put", {{"hash", hash}}, timeout);
   if (!reply.ok) throw InvalidArgument("kaboumd rejected the scene: " + reply.message);
@@ -172,8 +223,9 @@ std::string Client::PutScene(const std::string& text, std::chrono::milliseconds 
 
 void Client::Cancel(const std::string& request_id, const std::string& reason,
                     const std::string& client_id) {
-  impl_->NeedDaemon(impl_->cancels, "cancel");
-  impl_->cancels.Write({client_id.empty() ? this->client_id() : client_id, request_id, reason});
+  auto& cancels = impl_->Made(impl_->cancels);
+  impl_->NeedDaemon("cancel", cancels);
+  cancels.Write({client_id.empty() ? this->client_id() : client_id, request_id, reason});
 }
 
 WatchResult Client::Watch(const std::string& request_id, const WatchCallbacks& cb,

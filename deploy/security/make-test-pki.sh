@@ -153,9 +153,11 @@ sign governance.xml governance.p7s
 # Least privilege: what each role may publish / subscribe (topics.h names, "kaboum/...").
 make_identity daemon kaboumd identity_ca
 # The claim topic and the other daemons' plan_status: several kaboumd on one domain
-# (kaboumd --cluster, docs/deploy.md, Several daemons).
+# (kaboumd --cluster, docs/deploy.md, Several daemons); plan_status, plan_result and
+# execution_status: kaboumd --http's live view, which runs with the daemon's identity.
+# .ci/check_topic_permissions.sh checks every grant against the topics the code uses.
 grant daemon kaboumd "$P/plan_status $P/plan_result $P/plan_branch $P/reply $P/claim" \
-  "$P/plan_request $P/cancel $P/command $P/sensing $P/execution_status $P/scene_chunk $P/claim $P/plan_status"
+  "$P/plan_request $P/cancel $P/command $P/sensing $P/execution_status $P/scene_chunk $P/claim $P/plan_status $P/plan_result"
 make_identity executor kaboum-exec identity_ca
 grant executor kaboum-exec "$P/sensing $P/execution_status" "$P/plan_branch $P/plan_status"
 make_identity client kaboum-client identity_ca

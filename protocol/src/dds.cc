@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <random>
+#include <string_view>
 #include <thread>
 
 #include "kaboum/common/error.h"
@@ -401,7 +402,8 @@ dds_qos_t* MakeQos(QosProfile profile) {
 
 // ---------------------------------------------------------------------------------------
 
-Participant::Participant(const DdsConfig& config) : domain_id_(config.domain_id) {
+Participant::Participant(const DdsConfig& config, PeerRole role)
+    : domain_id_(config.domain_id), role_(role) {
   if (config.domain_id > 230) {
     throw InvalidArgument("DDS domain id " + std::to_string(config.domain_id) +
                           " out of range, expected 0..230");
@@ -471,10 +473,57 @@ dds_entity_t Participant::Topic(const dds_topic_descriptor_t* descriptor, const 
   return t;
 }
 
+namespace {
+constexpr std::string_view kDaemonRoleData = "kaboum-role=daemon";
+
+// The USER_DATA an endpoint of a participant of `role` carries (PeerRole).
+void SetRole(dds_qos_t* qos, PeerRole role) {
+  if (role == PeerRole::kDaemon)
+    dds_qset_userdata(qos, kDaemonRoleData.data(), kDaemonRoleData.size());
+}
+
+bool HasRole(const dds_builtintopic_endpoint_t& endpoint, PeerRole role) {
+  void* data = nullptr;
+  std::size_t size = 0;
+  const bool has = endpoint.qos != nullptr && dds_qget_userdata(endpoint.qos, &data, &size);
+  const bool daemon =
+      has && std::string_view(static_cast<const char*>(data), size) == kDaemonRoleData;
+  dds_free(data);
+  return role == PeerRole::kDaemon ? daemon : !daemon;
+}
+
+// The participants of `role` among the endpoints matched with `entity`: `handles` lists
+// them (dds_get_matched_subscriptions / _publications), `data` describes one.
+template <typename Handles, typename Data>
+std::set<ParticipantKey> MatchedParticipants(dds_entity_t entity, PeerRole role, Handles handles,
+                                             Data data) {
+  std::vector<dds_instance_handle_t> matched(8);
+  dds_return_t n = handles(entity, matched.data(), matched.size());
+  if (n > static_cast<dds_return_t>(matched.size())) {
+    matched.resize(static_cast<std::size_t>(n));
+    n = handles(entity, matched.data(), matched.size());
+  }
+  std::set<ParticipantKey> out;
+  for (dds_return_t i = 0; i < std::min<dds_return_t>(n, static_cast<dds_return_t>(matched.size()));
+       ++i) {
+    dds_builtintopic_endpoint_t* e = data(entity, matched[static_cast<std::size_t>(i)]);
+    if (e == nullptr) continue;  // unmatched meanwhile
+    if (HasRole(*e, role)) {
+      ParticipantKey key{};
+      std::copy(std::begin(e->participant_key.v), std::end(e->participant_key.v), key.begin());
+      out.insert(key);
+    }
+    dds_builtintopic_free_endpoint(e);
+  }
+  return out;
+}
+}  // namespace
+
 template <typename M>
 Writer<M>::Writer(Participant& participant) {
   using C = internal::Codec<M>;
   dds_qos_t* qos = internal::MakeQos(C::kProfile);
+  SetRole(qos, participant.role());
   writer_ = dds_create_writer(participant.handle(), participant.Topic(C::desc(), C::kTopic), qos,
                               nullptr);
   dds_delete_qos(qos);
@@ -500,6 +549,12 @@ void Writer<M>::Dispose(const M& message) {
   if (rc < 0 && rc != DDS_RETCODE_PRECONDITION_NOT_MET) {
     Fail(std::string("dds_unregister_instance(") + internal::Codec<M>::kTopic + ")", rc);
   }
+}
+
+template <typename M>
+std::set<ParticipantKey> Writer<M>::MatchedReaderParticipants(PeerRole role) const {
+  return MatchedParticipants(writer_, role, &dds_get_matched_subscriptions,
+                             &dds_get_matched_subscription_data);
 }
 
 template <typename M>
@@ -545,6 +600,7 @@ Reader<M>::Reader(Participant& participant, std::uint32_t keep_last) {
   using C = internal::Codec<M>;
   dds_qos_t* qos = internal::MakeQos(C::kProfile);
   if (keep_last > 0) dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, static_cast<int32_t>(keep_last));
+  SetRole(qos, participant.role());
   reader_ = dds_create_reader(participant.handle(), participant.Topic(C::desc(), C::kTopic), qos,
                               nullptr);
   dds_delete_qos(qos);
@@ -603,6 +659,12 @@ std::size_t Reader<M>::alive_writers() const {
 }
 
 template <typename M>
+std::set<ParticipantKey> Reader<M>::MatchedWriterParticipants(PeerRole role) const {
+  return MatchedParticipants(reader_, role, &dds_get_matched_publications,
+                             &dds_get_matched_publication_data);
+}
+
+template <typename M>
 bool Reader<M>::WaitForWriters(std::size_t count, std::chrono::milliseconds timeout) {
   return WaitForStatus(reader_, DDS_SUBSCRIPTION_MATCHED_STATUS, timeout,
                        [&] { return matched_writers() >= count; });
@@ -623,6 +685,47 @@ KABOUM_INSTANTIATE(Command)
 KABOUM_INSTANTIATE(Reply)
 KABOUM_INSTANTIATE(Claim)
 #undef KABOUM_INSTANTIATE
+
+bool WaitForMatches(const std::vector<dds_entity_t>& writers,
+                    const std::vector<dds_entity_t>& readers, std::chrono::milliseconds timeout,
+                    const std::function<bool()>& ready) {
+  if (ready()) return true;
+  const dds_entity_t any = !writers.empty()   ? writers.front()
+                           : !readers.empty() ? readers.front()
+                                              : 0;
+  if (any <= 0) return false;
+  const dds_entity_t ws = dds_create_waitset(dds_get_participant(any));
+  if (ws < 0) Fail("dds_create_waitset", ws);
+  for (const dds_entity_t w : writers) {
+    dds_set_status_mask(w, DDS_PUBLICATION_MATCHED_STATUS);
+    dds_waitset_attach(ws, w, w);
+  }
+  for (const dds_entity_t r : readers) {
+    dds_set_status_mask(r, DDS_SUBSCRIPTION_MATCHED_STATUS);
+    dds_waitset_attach(ws, r, r);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  bool ok = ready();
+  while (!ok) {
+    const auto left = deadline - std::chrono::steady_clock::now();
+    if (left <= std::chrono::nanoseconds(0)) break;
+    // Bounded slices: a match that raced with the check is still seen. Reading a matched
+    // status resets its trigger, so the wait blocks again until the next change.
+    const auto slice = std::min<std::chrono::nanoseconds>(left, std::chrono::milliseconds(50));
+    dds_waitset_wait(ws, nullptr, 0, slice.count());
+    for (const dds_entity_t w : writers) {
+      dds_publication_matched_status_t st{};
+      dds_get_publication_matched_status(w, &st);
+    }
+    for (const dds_entity_t r : readers) {
+      dds_subscription_matched_status_t st{};
+      dds_get_subscription_matched_status(r, &st);
+    }
+    ok = ready();
+  }
+  dds_delete(ws);
+  return ok;
+}
 
 // ---------------------------------------------------------------------------------------
 

@@ -90,7 +90,7 @@ struct Daemon::Impl {
         journal(
             config.state_dir.empty() ? std::filesystem::path{} : config.state_dir / "journal.jsonl",
             JournalOptions{config.journal_compact_bytes, {}}),
-        participant(config.dds),
+        participant(config.dds, protocol::PeerRole::kDaemon),
         table(journal, out, config.limits, out.source()) {
     KABOUM_DEMAND(backend != nullptr);
     spdlog::set_level(spdlog::level::from_str(config.limits.log_level));

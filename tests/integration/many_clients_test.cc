@@ -4,20 +4,19 @@
 // a DDS resource that does run out is named, with its limit, the setting that raises it and
 // its own exit code (ExitCode::kResourceExhausted).
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <chrono>
 #include <cstdlib>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "harness.h"
-#include "kaboum/common/exit_code.h"
 #include "kaboum/client/client.h"
+#include "kaboum/common/exit_code.h"
 #include "kaboum/protocol/dds.h"
 #include "kaboum/testing/data.h"
 
@@ -96,12 +95,42 @@ TEST(ManyClients, ConcurrentSubmitsSucceedOrAreRejectedQueueFull) {
   RecordProperty("queue_full", queue_full);
 }
 
+// A client submits to a daemon, not to whatever reads the request topic: with another
+// participant's request reader and status and plan writers matched (in the client's own
+// process, so they match at once) and no kaboumd running yet, Submit waits until a kaboumd's
+// request reader and its status and plan writers match, so the request started afterwards
+// reaches the daemon and succeeds (a rule that counted matched endpoints would send it to the
+// other reader only, and the watch would time out).
+TEST(ManyClients, SubmitWaitsForADaemonNotForAnyRequestReader) {
+  const DemoScenario s = Scenario("remove_5");
+  SystemSetup setup;
+  setup.start_daemon = false;
+  System sys(setup);
+  Client client(sys.Options());
+  protocol::Participant other(sys.Dds());
+  protocol::Reader<protocol::PlanRequest> other_requests(other);
+  protocol::Writer<protocol::PlanStatus> other_statuses(other);
+  protocol::Writer<protocol::PlanResult> other_results(other);
+  WatchResult watched;
+  std::thread submitter([&] {
+    const std::string id = client.Submit(SubmissionFor(s, {{"execute", false}}));
+    watched = client.Watch(id, {}, 120s);
+  });
+  // The other endpoints match the client's before any daemon exists.
+  ASSERT_TRUE(other_requests.WaitForWriters(1, 60s));
+  ASSERT_TRUE(other_statuses.WaitForReaders(1, 60s));
+  ASSERT_TRUE(other_results.WaitForReaders(1, 60s));
+  sys.StartDaemon();
+  submitter.join();
+  ASSERT_FALSE(watched.timed_out) << sys.Logs();
+  EXPECT_EQ(watched.final_status.state, protocol::RequestState::kSucceeded) << sys.Logs();
+}
+
 // A client with too few free file descriptors for Cyclone's sockets stops before Cyclone
 // would crash, exits with kResourceExhausted and names the resource, its limit and the setting.
 TEST(ManyClients, OutOfFileDescriptorsIsNamedWithItsOwnExitCode) {
   System sys;
-  ChildProcess c({"/bin/sh", "-c",
-                  "ulimit -n 7 && exec \"$0\" list --timeout 5",
+  ChildProcess c({"/bin/sh", "-c", "ulimit -n 7 && exec \"$0\" list --timeout 5",
                   (testing::BinaryDir() / "client/kaboum").string()},
                  sys.Env(), (sys.dir() / "client.out").string());
   const auto status = c.Wait(60s);

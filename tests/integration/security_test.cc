@@ -20,11 +20,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -90,6 +93,7 @@ class SecureProfile : public ::testing::Test {
     SystemSetup setup;
     setup.isolation = iso;
     setup.hidden_world = Scenario("remove_5").hidden;
+    setup.daemon_args = daemon_args_;
     setup.daemon_env = {"CYCLONEDDS_URI=" + Uri("daemon")};
     setup.executor_env = {"CYCLONEDDS_URI=" + Uri("executor")};
     setup.client_xml = Uri("client");  // Cyclone takes a file URI where it takes XML
@@ -193,6 +197,8 @@ class SecureProfile : public ::testing::Test {
       "--read",   topic::kPlanBranch, "--read",    topic::kExecutionStatus,
       "--read",   topic::kReply};
 
+  // The first daemon's arguments (a subclass sets them before SetUp).
+  std::vector<std::string> daemon_args_;
   std::optional<std::uint32_t> log_mask_;
   testing::TempDir pki_dir_{"kaboum-sec"};
   fs::path pki_;
@@ -301,6 +307,90 @@ TEST_F(SecureProfile, TwoDaemonsAnswerAndShareTheSceneCache) {
   }
   EXPECT_EQ(preprocessed, 1) << sys_->Logs() << b.Logs();
   EXPECT_EQ(shared, 1) << sys_->Logs() << b.Logs();
+}
+
+// The secure profile with several `kaboumd --cluster` (docs/deploy.md, Several daemons).
+class SecureCluster : public SecureProfile {
+ protected:
+  SecureCluster() { daemon_args_ = {"--cluster", "--workers", "1"}; }
+};
+
+// One daemon's journal: request -> how many verdicts it wrote, and the requests it accepted.
+struct SecureJournal {
+  std::map<std::string, int> verdicts;
+  std::set<std::string> accepted;
+};
+SecureJournal ReadSecureJournal(const fs::path& path) {
+  SecureJournal out;
+  std::ifstream in(path);
+  for (std::string line; std::getline(in, line);) {
+    const json j = json::parse(line, nullptr, false);
+    if (j.is_discarded() || !j.contains("op")) continue;  // a line being written
+    const std::string id = j.value("request_id", std::string());
+    if (j["op"] == "accepted") out.accepted.insert(id);
+    // A request yielded to the other daemon is journaled finished "cancelled": no verdict.
+    if (j["op"] == "finished" && j.value("state", std::string()) != "cancelled") ++out.verdicts[id];
+  }
+  return out;
+}
+
+// Two `kaboumd --cluster` with the daemon identity on one secure domain: they hear each
+// other on kaboum/claim and each of ten requests is planned by exactly one of them (one
+// verdict over both journals); the daemon that accepted a slow request is killed (SIGKILL)
+// while it plans it, and the survivor takes it over (its final status names the lost daemon
+// and the status stream has the `taken_over` phase) and gives the verdict.
+TEST_F(SecureCluster, TwoClusterDaemonsPlanOnceAndTakeOverAKilledOne) {
+  SystemSetup second;
+  second.isolation = sys_->isolation();
+  second.daemon_env = {"CYCLONEDDS_URI=" + Uri("daemon")};
+  second.daemon_args = {"--cluster", "--workers", "1"};
+  System b(second);
+  ASSERT_TRUE(client_->WaitForDaemons(2, 60s)) << sys_->Logs() << b.Logs();
+  const std::vector<fs::path> journals = {sys_->dir() / "state" / "journal.jsonl",
+                                          b.dir() / "state" / "journal.jsonl"};
+  const auto logs = [&] { return sys_->Logs() + b.Logs(); };
+
+  std::vector<std::string> fast;
+  for (int k = 0; k < 10; ++k) {
+    fast.push_back(client_->Submit(SubmissionFor(Scenario("remove_5"), {{"execute", false}})));
+  }
+  for (const auto& id : fast) {
+    const WatchResult r = client_->Watch(id, {}, kWatchTimeout);
+    ASSERT_FALSE(r.timed_out) << id << "\n" << logs();
+    EXPECT_EQ(r.final_status.state, RequestState::kSucceeded) << id << "\n" << logs();
+  }
+  std::map<std::string, int> verdicts;
+  for (const auto& path : journals) {
+    for (const auto& [id, n] : ReadSecureJournal(path).verdicts) verdicts[id] += n;
+  }
+  for (const auto& id : fast) EXPECT_EQ(verdicts[id], 1) << id << "\n" << logs();
+
+  // A request that plans until its 2 s time limit; its owner is killed while it plans.
+  const std::string slow = client_->Submit(
+      SlowSubmission({{"search", "bfs"}, {"execute", false}, {"time_limit_s", 2.0}}));
+  int owner = -1;
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (owner < 0 && std::chrono::steady_clock::now() < deadline) {
+    for (int d = 0; d < 2; ++d) {
+      if (ReadSecureJournal(journals[static_cast<std::size_t>(d)]).accepted.count(slow)) owner = d;
+    }
+    if (owner < 0) client_->Watch(slow, {}, 10ms);  // lets samples arrive; returns at timeout
+  }
+  ASSERT_GE(owner, 0) << "no daemon accepted " << slow << "\n" << logs();
+  (owner == 0 ? *sys_ : b).StopDaemon(SIGKILL);
+  const WatchResult r = client_->Watch(slow, {}, kWatchTimeout);
+  ASSERT_FALSE(r.timed_out) << logs();
+  EXPECT_EQ(r.final_status.reason, protocol::reason::kTimeLimit) << logs();
+  const json stats = json::parse(r.final_status.stats_json, nullptr, false);
+  ASSERT_TRUE(stats.is_object()) << r.final_status.stats_json;
+  EXPECT_FALSE(stats.value("taken_over_from", std::string()).empty()) << stats.dump();
+  EXPECT_NE(stats.value("taken_over_from", std::string()), r.final_status.source);
+  EXPECT_TRUE(std::any_of(r.status_history.begin(), r.status_history.end(),
+                          [](const protocol::PlanStatus& s) { return s.phase == "taken_over"; }))
+      << logs();
+  // The survivor's journal holds the verdict.
+  EXPECT_EQ(ReadSecureJournal(journals[static_cast<std::size_t>(1 - owner)]).verdicts[slow], 1)
+      << logs();
 }
 
 }  // namespace

@@ -85,10 +85,12 @@ class Client {
   Client& operator=(const Client&) = delete;
 
   const std::string& client_id() const;
-  /// Waits until kaboumd's request reader is matched; returns whether it is.
+  /// Waits until a kaboumd is ready for this client's requests: its request reader and its
+  /// status and result writers all matched this client (one daemon's, told from other
+  /// endpoints of those topics by their role, protocol::PeerRole); returns whether one is.
   bool WaitForDaemon(std::chrono::milliseconds timeout);
-  /// Waits until the request readers of `count` daemons matched (several kaboumd on one
-  /// domain, each reading every request); returns whether they did.
+  /// The same for `count` daemons (several kaboumd on one domain, each reading every
+  /// request); returns whether they are.
   bool WaitForDaemons(std::size_t count, std::chrono::milliseconds timeout);
   /// Sends a PlanRequest (after waiting for the daemon); returns the request id. Throws
   /// Unreachable if no daemon is found within discovery_timeout.

@@ -12,12 +12,15 @@
 
 #include <dds/dds.h>
 
+#include <array>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -62,6 +65,18 @@ inline constexpr int kDdsDomainFileDescriptors = 5;
 /// with the same name never write the same DDS instance. Call once per process and keep it.
 std::string ProcessSource(const std::string& name);
 
+/// What a participant is to its peers. Every reader and writer of a participant with a
+/// role carries it in its DDS USER_DATA ("kaboum-role=daemon"), so a peer tells the
+/// daemon's endpoints from the other endpoints of a topic (a live view's or a test's
+/// reader of kaboum/plan_request) by what they are, not by how many matched.
+enum class PeerRole {
+  kUnnamed,  ///< no role in USER_DATA (clients, executors, views, tests)
+  kDaemon,   ///< kaboumd
+};
+
+/// The GUID of a remote participant (DDS participant key).
+using ParticipantKey = std::array<unsigned char, 16>;
+
 /// One DDS domain participant. Creates the Cyclone domain from config.xml if the process
 /// has not done so yet (several Participants of one process share it).
 class Participant {
@@ -69,19 +84,21 @@ class Participant {
   /// Throws IoError if the domain or participant cannot be created (bad XML, ports taken),
   /// DdsResourceError if that is because a resource ran out (no free participant index,
   /// fewer than kDdsDomainFileDescriptors free file descriptors, no thread).
-  explicit Participant(const DdsConfig& config);
+  explicit Participant(const DdsConfig& config, PeerRole role = PeerRole::kUnnamed);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
 
   dds_entity_t handle() const { return participant_; }
   std::uint32_t domain_id() const { return domain_id_; }
+  PeerRole role() const { return role_; }
 
   /// The topic `name` of type `descriptor` (created once per participant).
   dds_entity_t Topic(const dds_topic_descriptor_t* descriptor, const char* name);
 
  private:
   std::uint32_t domain_id_;
+  PeerRole role_;
   bool owns_domain_ = false;  // holds a reference in the process-wide domain registry
   dds_entity_t participant_ = 0;
   std::mutex mutex_;
@@ -114,6 +131,8 @@ class Writer {
   bool WaitForReaders(std::size_t count, std::chrono::milliseconds timeout);
   /// Readers currently matched.
   std::size_t matched_readers() const;
+  /// The participants of `role` that have a reader matched with this writer.
+  std::set<ParticipantKey> MatchedReaderParticipants(PeerRole role) const;
   dds_entity_t handle() const { return writer_; }
 
  private:
@@ -142,6 +161,8 @@ class Reader {
   /// Writers currently matched / currently alive (liveliness).
   std::size_t matched_writers() const;
   std::size_t alive_writers() const;
+  /// The participants of `role` that have a writer matched with this reader.
+  std::set<ParticipantKey> MatchedWriterParticipants(PeerRole role) const;
   /// Read condition that triggers while samples are available (for WaitSet).
   dds_entity_t condition() const { return condition_; }
   dds_entity_t handle() const { return reader_; }
@@ -151,6 +172,14 @@ class Reader {
   dds_entity_t condition_ = 0;
   dds_entity_t waitset_ = 0;
 };
+
+/// Blocks until `ready()` holds or `timeout` passed, checking it again whenever one of
+/// `writers` (Writer::handle) matches or loses a reader, one of `readers` (Reader::handle)
+/// a writer, and at least every 50 ms; returns ready(). The endpoints belong to one
+/// participant.
+bool WaitForMatches(const std::vector<dds_entity_t>& writers,
+                    const std::vector<dds_entity_t>& readers, std::chrono::milliseconds timeout,
+                    const std::function<bool()>& ready);
 
 /// Blocks on the read conditions of several readers; Wake() interrupts a wait from any
 /// thread (for shutdown).
