@@ -7,7 +7,6 @@
 #include <utility>
 
 #include "kaboum/common/error.h"
-#include "kaboum/server/tamp_backend.h"
 #include "kaboum/tamp/scene_view.h"
 
 namespace kaboum::server {
@@ -16,12 +15,12 @@ namespace {
 
 using nlohmann::json;
 
-// Scenes kept loaded (each holds a World: meshes and bounded models).
+// Drawn scenes kept (each holds its World, shared with the store).
 constexpr std::size_t kKeptScenes = 4;
 
 class DaemonLiveScenes final : public view::LiveScenes {
  public:
-  explicit DaemonLiveScenes(std::vector<std::filesystem::path> roots) : roots_(std::move(roots)) {}
+  explicit DaemonLiveScenes(SceneStore& scenes) : scenes_(scenes) {}
 
   std::optional<json> Scene(const std::string& document) override {
     const std::shared_ptr<const Loaded> loaded = Load(document);
@@ -54,35 +53,34 @@ class DaemonLiveScenes final : public view::LiveScenes {
     json scene;
   };
 
-  // The loaded scene of `document`, nullptr for a scene without geometry (a fact table).
+  // The drawn scene of `document`, nullptr for a scene without geometry (a fact table). The
+  // World comes from the daemon's store, which preprocessed it for the request's planning.
   std::shared_ptr<const Loaded> Load(const std::string& document) {
-    std::lock_guard lock(mutex_);
-    if (const auto it = loaded_.find(document); it != loaded_.end()) return it->second;
-    json doc;
-    try {
-      doc = json::parse(document);
-    } catch (const json::exception& e) {
-      throw InvalidArgument(std::string("the request's scene is not JSON: ") + e.what());
+    {
+      std::lock_guard lock(mutex_);
+      if (const auto it = loaded_.find(document); it != loaded_.end()) return it->second;
     }
+    const SceneLookup lookup = scenes_.Get(document);
     std::shared_ptr<const Loaded> out;
-    if (IsTampSceneDocument(doc)) {
-      TampScene scene = LoadTampScene(doc, roots_);
-      const std::string name = doc.value("name", doc.value("dir", std::string("scene")));
+    if (lookup.scene->kind == "tamp" && lookup.scene->world) {
       auto made = std::make_shared<Loaded>();
-      made->scene = tamp::SceneViewJson(*scene.world, name);
-      made->world = std::move(scene.world);
+      made->world = lookup.scene->world;
+      made->scene = tamp::SceneViewJson(*made->world, lookup.scene->name);
       out = std::move(made);
     }
-    if (order_.size() >= kKeptScenes) {
-      loaded_.erase(order_.front());
-      order_.pop_front();
+    std::lock_guard lock(mutex_);
+    if (!loaded_.count(document)) {
+      if (order_.size() >= kKeptScenes) {
+        loaded_.erase(order_.front());
+        order_.pop_front();
+      }
+      order_.push_back(document);
+      loaded_[document] = out;
     }
-    order_.push_back(document);
-    loaded_[document] = out;
     return out;
   }
 
-  std::vector<std::filesystem::path> roots_;
+  SceneStore& scenes_;
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<const Loaded>> loaded_;
   std::deque<std::string> order_;
@@ -90,8 +88,8 @@ class DaemonLiveScenes final : public view::LiveScenes {
 
 }  // namespace
 
-std::shared_ptr<view::LiveScenes> MakeLiveScenes(std::vector<std::filesystem::path> scene_roots) {
-  return std::make_shared<DaemonLiveScenes>(std::move(scene_roots));
+std::shared_ptr<view::LiveScenes> MakeLiveScenes(SceneStore& scenes) {
+  return std::make_shared<DaemonLiveScenes>(scenes);
 }
 
 }  // namespace kaboum::server

@@ -73,13 +73,14 @@ int main(int argc, char** argv) {
     control.reload = &g_hup;
     // The live view: a DDS client of the daemon's status topics (view/live_feed.h).
     std::unique_ptr<kaboum::view::LiveFeed> live;
-    control.on_started = [&live](const kaboum::server::ServerConfig& config) {
+    control.on_started = [&live](const kaboum::server::ServerConfig& config,
+                                 kaboum::server::SceneStore& scenes) {
       if (!config.http.empty()) {
         kaboum::view::LiveFeedOptions lo;
         kaboum::view::ParseHttpAddress(config.http, &lo.http);
         lo.http.allow_remote = config.http_allow_remote;
         lo.dds = config.dds;
-        lo.scenes = kaboum::server::MakeLiveScenes(config.scene_roots);
+        lo.scenes = kaboum::server::MakeLiveScenes(scenes);
         live = std::make_unique<kaboum::view::LiveFeed>(std::move(lo));
         std::cout << "kaboumd: live view at http://" << config.http << "/live.html" << std::endl;
       }
@@ -87,6 +88,7 @@ int main(int argc, char** argv) {
       std::signal(SIGINT, OnSignal);
       std::signal(SIGHUP, OnHup);
     };
+    control.on_stopped = [&live] { live.reset(); };
     control.on_request = [&live](const kaboum::protocol::PlanRequest& r) {
       if (live) live->Submitted(r);
     };

@@ -89,7 +89,7 @@ struct Daemon::Impl {
                {}, SceneStoreOptions{config.scene_roots, config.max_memory_scenes}),
         journal(
             config.state_dir.empty() ? std::filesystem::path{} : config.state_dir / "journal.jsonl",
-            JournalOptions{config.journal_compact_bytes, {}}),
+            JournalOptions{config.journal_compact_bytes, {}, config.limits.finished_retention}),
         participant(config.dds, protocol::PeerRole::kDaemon),
         table(journal, out, config.limits, out.source()) {
     KABOUM_DEMAND(backend != nullptr);
@@ -266,6 +266,18 @@ struct Daemon::Impl {
   }
 
   void Run(const std::atomic<bool>& stop) {
+    // The observer (kaboumd's live view) learns the scene documents of the requests from
+    // before a restart too: the finished ones the table restored and the pending ones.
+    if (observer) {
+      for (const auto& f : journal.finished()) {
+        protocol::PlanRequest r;
+        r.client_id = f.client_id;
+        r.request_id = f.request_id;
+        r.scene_inline = f.scene_inline;
+        observer(r);
+      }
+      for (const auto& r : journal.pending()) observer(r);
+    }
     for (const auto& r : journal.pending()) {
       if (cluster) {
         cluster->Offer(r, ClusterNow(), /*from_journal=*/true);
@@ -309,6 +321,8 @@ void Daemon::Run(const std::atomic<bool>& stop) { impl_->Run(stop); }
 void Daemon::ObserveRequests(std::function<void(const protocol::PlanRequest&)> observer) {
   impl_->observer = std::move(observer);
 }
+
+SceneStore& Daemon::scenes() { return impl_->scenes; }
 
 bool Daemon::WaitReady(std::chrono::milliseconds timeout) const {
   const auto deadline = Clock::now() + timeout;

@@ -6,8 +6,9 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-
+#include <iterator>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "kaboum/common/error.h"
 
@@ -17,9 +18,12 @@ using nlohmann::json;
 using Id = std::pair<std::string, std::string>;
 
 json ToJson(const protocol::PlanRequest& r) {
-  return {{"client_id", r.client_id},   {"request_id", r.request_id},
-          {"domain", r.domain},         {"problem", r.problem},
-          {"scene_hash", r.scene_hash}, {"scene_inline", r.scene_inline},
+  return {{"client_id", r.client_id},
+          {"request_id", r.request_id},
+          {"domain", r.domain},
+          {"problem", r.problem},
+          {"scene_hash", r.scene_hash},
+          {"scene_inline", r.scene_inline},
           {"options_json", r.options_json}};
 }
 protocol::PlanRequest FromJson(const json& j) {
@@ -35,16 +39,60 @@ std::string AcceptedLine(const protocol::PlanRequest& r) {
 std::string ExecutingLine(const Id& id) {
   return json{{"op", "executing"}, {"client_id", id.first}, {"request_id", id.second}}.dump();
 }
+std::string FinishedLine(const Id& id, protocol::RequestState state) {
+  return json{{"op", "finished"},
+              {"client_id", id.first},
+              {"request_id", id.second},
+              {"state", std::string(protocol::ToString(state))}}
+      .dump();
+}
+// A finished request kept: the finished record with what FinishedRequest holds.
+std::string KeptLine(const FinishedRequest& f) {
+  json j = json::parse(FinishedLine({f.client_id, f.request_id}, f.state));
+  j["kept"] = {{"phase", f.phase},
+               {"reason", f.reason},
+               {"message", f.message},
+               {"plan_json", f.plan_json},
+               {"scene_inline", f.scene_inline},
+               {"stats_json", f.stats_json}};
+  return j.dump();
+}
+// The FinishedRequest of a finished record with a valid "kept" object, else nullopt.
+std::optional<FinishedRequest> KeptFrom(const json& j) {
+  if (!j.contains("kept") || !j["kept"].is_object() || !j.contains("state") ||
+      !j["state"].is_string()) {
+    return std::nullopt;
+  }
+  const json& k = j["kept"];
+  for (const char* field :
+       {"phase", "reason", "message", "plan_json", "scene_inline", "stats_json"}) {
+    if (!k.contains(field) || !k[field].is_string()) return std::nullopt;
+  }
+  FinishedRequest f{j["client_id"], j["request_id"],   protocol::RequestState::kSucceeded,
+                    k["phase"],     k["reason"],       k["message"],
+                    k["plan_json"], k["scene_inline"], k["stats_json"]};
+  const std::string state = j["state"];
+  for (const auto s : {protocol::RequestState::kSucceeded, protocol::RequestState::kFailed,
+                       protocol::RequestState::kCancelled, protocol::RequestState::kRejected}) {
+    if (protocol::ToString(s) == state) {
+      f.state = s;
+      return f;
+    }
+  }
+  return std::nullopt;
+}
 
 // What a journal file holds: the requests accepted and not finished (oldest first), which
-// of them were executing, and the lines that had to be skipped.
+// of them were executing, the last `retention` kept finished requests (oldest first), and
+// the lines that had to be skipped.
 struct Records {
   std::vector<protocol::PlanRequest> pending;
   std::set<Id> executing;
+  std::deque<FinishedRequest> finished;
   std::vector<std::string> problems;
 };
 
-Records ReadRecords(const std::filesystem::path& path) {
+Records ReadRecords(const std::filesystem::path& path, std::size_t retention) {
   Records out;
   std::vector<std::string> order;
   std::map<std::string, protocol::PlanRequest> open;
@@ -63,16 +111,19 @@ Records ReadRecords(const std::filesystem::path& path) {
       if (!last) out.problems.push_back(where + "not JSON, skipped (" + e.what() + ")");
       continue;
     }
-    const auto str = [&](const char* key) { return j.is_object() && j.contains(key) && j[key].is_string(); };
+    const auto str = [&](const char* key) {
+      return j.is_object() && j.contains(key) && j[key].is_string();
+    };
     const std::string op = str("op") ? j["op"].get<std::string>() : "";
-    const bool accepted = op == "accepted" && str("domain") && str("problem") && str("scene_hash") &&
-                          str("scene_inline") && str("options_json");
+    const bool accepted = op == "accepted" && str("domain") && str("problem") &&
+                          str("scene_hash") && str("scene_inline") && str("options_json");
     if (!str("client_id") || !str("request_id") ||
         !(accepted || op == "executing" || op == "finished")) {
-      out.problems.push_back(where +
-                             "expected a record {\"op\": \"accepted\" (with string domain, problem, "
-                             "scene_hash, scene_inline, options_json) | \"executing\" | \"finished\", "
-                             "\"client_id\": string, \"request_id\": string}, skipped");
+      out.problems.push_back(
+          where +
+          "expected a record {\"op\": \"accepted\" (with string domain, problem, "
+          "scene_hash, scene_inline, options_json) | \"executing\" | \"finished\", "
+          "\"client_id\": string, \"request_id\": string}, skipped");
       continue;
     }
     const Id id{j["client_id"].get<std::string>(), j["request_id"].get<std::string>()};
@@ -80,11 +131,18 @@ Records ReadRecords(const std::filesystem::path& path) {
     if (accepted) {
       if (!open.count(key)) order.push_back(key);
       open[key] = FromJson(j);
+      std::erase_if(out.finished, [&id](const FinishedRequest& f) {
+        return f.client_id == id.first && f.request_id == id.second;
+      });
     } else if (op == "executing") {
       out.executing.insert(id);
     } else {
       open.erase(key);
       out.executing.erase(id);
+      if (std::optional<FinishedRequest> kept = KeptFrom(j); kept && retention > 0) {
+        out.finished.push_back(std::move(*kept));
+        if (out.finished.size() > retention) out.finished.pop_front();
+      }
     }
   }
   for (const auto& key : order) {
@@ -93,7 +151,8 @@ Records ReadRecords(const std::filesystem::path& path) {
   // An "executing" line without a pending request (finished, or never accepted) is gone.
   std::set<Id> executing;
   for (const auto& r : out.pending) {
-    if (out.executing.count({r.client_id, r.request_id})) executing.insert({r.client_id, r.request_id});
+    if (out.executing.count({r.client_id, r.request_id}))
+      executing.insert({r.client_id, r.request_id});
   }
   out.executing = std::move(executing);
   return out;
@@ -113,14 +172,23 @@ void WriteAll(int fd, const std::string& data, const std::filesystem::path& path
   }
 }
 
-// Writes `records`' pending requests (and their executing marks) to `<path>.tmp`, fsyncs
-// it; `hook(false)` runs next; then the file replaces `path`, the folder is fsynced and
-// `hook(true)` runs.
-// Returns the bytes of each request's records, by request.
-std::map<Id, std::uint64_t> WriteCompacted(const std::filesystem::path& path, const Records& records,
-                                           const std::function<void(bool)>& hook) {
+// Writes `records`' kept finished requests, then its pending requests (and their executing
+// marks) to `<path>.tmp`, fsyncs it; `hook(false)` runs next; then the file replaces `path`,
+// the folder is fsynced and `hook(true)` runs.
+// Returns the bytes of each pending request's records, by request, and sets `kept` to the
+// bytes of each kept finished request's record, oldest first.
+std::map<Id, std::uint64_t> WriteCompacted(const std::filesystem::path& path,
+                                           const Records& records,
+                                           const std::function<void(bool)>& hook,
+                                           std::deque<std::pair<Id, std::uint64_t>>* kept) {
   std::map<Id, std::uint64_t> live;
   std::string text;
+  kept->clear();
+  for (const auto& f : records.finished) {
+    const std::string line = KeptLine(f) + "\n";
+    kept->emplace_back(Id{f.client_id, f.request_id}, line.size());
+    text += line;
+  }
   for (const auto& r : records.pending) {
     const Id id{r.client_id, r.request_id};
     std::string lines = AcceptedLine(r) + "\n";
@@ -142,7 +210,9 @@ std::map<Id, std::uint64_t> WriteCompacted(const std::filesystem::path& path, co
   if (hook) hook(false);
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) throw IoError("journal: cannot rename '" + tmp.string() + "' to '" + path.string() + "': " + ec.message());
+  if (ec)
+    throw IoError("journal: cannot rename '" + tmp.string() + "' to '" + path.string() +
+                  "': " + ec.message());
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd >= 0) {  // the rename is durable once the folder is synced
@@ -158,13 +228,16 @@ Journal::Journal(std::filesystem::path path, JournalOptions options)
     : path_(std::move(path)), options_(std::move(options)) {
   options_.compact_bytes = std::max<std::uint64_t>(options_.compact_bytes, 1024);
   if (path_.empty()) return;
-  Records records = ReadRecords(path_);
+  Records records = ReadRecords(path_, options_.finished_retention);
   if (path_.has_parent_path()) std::filesystem::create_directories(path_.parent_path());
-  // Compact: rewrite only what is still pending, then append from there.
-  live_ = WriteCompacted(path_, records, {});
+  // Compact: rewrite only what is still pending or kept, then append from there.
+  live_ = WriteCompacted(path_, records, {}, &kept_);
   for (const auto& [id, bytes] : live_) live_bytes_ += bytes;
+  for (const auto& [id, bytes] : kept_) live_bytes_ += bytes;
   file_bytes_ = live_bytes_;
   pending_ = std::move(records.pending);
+  finished_.assign(std::make_move_iterator(records.finished.begin()),
+                   std::make_move_iterator(records.finished.end()));
   executing_ = std::move(records.executing);
   problems_ = std::move(records.problems);
   out_.open(path_, std::ios::app);
@@ -186,7 +259,7 @@ std::string Journal::compaction_error() const {
   return compaction_error_;
 }
 
-void Journal::Append(const Id& id, const std::string& line, Op op) {
+void Journal::Append(const Id& id, const std::string& line, Op op, bool keep) {
   if (path_.empty()) return;
   std::lock_guard lock(mutex_);
   out_ << line << "\n";
@@ -198,11 +271,20 @@ void Journal::Append(const Id& id, const std::string& line, Op op) {
       live_bytes_ -= it->second;
       live_.erase(it);
     }
+    if (keep && options_.finished_retention > 0) {
+      kept_.emplace_back(id, bytes);
+      live_bytes_ += bytes;
+      if (kept_.size() > options_.finished_retention) {
+        live_bytes_ -= kept_.front().second;
+        kept_.pop_front();
+      }
+    }
   } else if (op == Op::kAccepted || live_.count(id)) {
     live_[id] += bytes;
     live_bytes_ += bytes;
   }
-  if (file_bytes_ > std::max(retry_bytes_, options_.compact_bytes) && file_bytes_ > 2 * live_bytes_) {
+  if (file_bytes_ > std::max(retry_bytes_, options_.compact_bytes) &&
+      file_bytes_ > 2 * live_bytes_) {
     CompactLocked();
   }
 }
@@ -214,10 +296,11 @@ void Journal::Append(const Id& id, const std::string& line, Op op) {
 void Journal::CompactLocked() {
   out_.close();
   try {
-    const Records records = ReadRecords(path_);
-    live_ = WriteCompacted(path_, records, options_.on_compaction);
+    const Records records = ReadRecords(path_, options_.finished_retention);
+    live_ = WriteCompacted(path_, records, options_.on_compaction, &kept_);
     live_bytes_ = 0;
     for (const auto& [id, bytes] : live_) live_bytes_ += bytes;
+    for (const auto& [id, bytes] : kept_) live_bytes_ += bytes;
     file_bytes_ = live_bytes_;
     retry_bytes_ = 0;
     ++compactions_;
@@ -239,13 +322,13 @@ void Journal::Executing(const std::string& client_id, const std::string& request
 
 void Journal::Finished(const std::string& client_id, const std::string& request_id,
                        protocol::RequestState state) {
-  Append({client_id, request_id},
-         json{{"op", "finished"},
-              {"client_id", client_id},
-              {"request_id", request_id},
-              {"state", std::string(protocol::ToString(state))}}
-             .dump(),
-         Op::kFinished);
+  const Id id{client_id, request_id};
+  Append(id, FinishedLine(id, state), Op::kFinished);
+}
+
+void Journal::Finished(const FinishedRequest& finished) {
+  Append({finished.client_id, finished.request_id}, KeptLine(finished), Op::kFinished,
+         /*keep=*/true);
 }
 
 }  // namespace kaboum::server

@@ -146,6 +146,7 @@ void PublishPlan(RequestTable& table, RequestSink& sink, RequestEntry& e, PlanOu
   result.request_id = e.request.request_id;
   result.found = true;
   result.plan_json = out.tree.dump();
+  e.plan_json = result.plan_json;
   result.stats_json = e.stats.dump();
   result.slot = e.slot;
   sink.PublishResult(std::move(result));

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "kaboum/common/check.h"
+#include "kaboum/server/scene_store.h"
 #include "kaboum/server/sensing_check.h"
 
 namespace kaboum::server {
@@ -13,6 +14,12 @@ namespace {
 using nlohmann::json;
 using protocol::RequestState;
 namespace reason = protocol::reason;
+
+// A journaled status's stats, or {} for text that is not a JSON object (an older record).
+json ParseStats(const std::string& text) {
+  json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  return j.is_object() ? j : json::object();
+}
 
 }  // namespace
 
@@ -25,7 +32,36 @@ std::uint32_t SlotPool::Take() {
 
 RequestTable::RequestTable(Journal& journal, RequestSink& sink, ServerLimits limits,
                            std::string source)
-    : journal_(journal), sink_(sink), limits_(std::move(limits)), source_(std::move(source)) {}
+    : journal_(journal), sink_(sink), limits_(std::move(limits)), source_(std::move(source)) {
+  for (const FinishedRequest& f : journal_.finished()) {
+    const RequestKey key{f.client_id, f.request_id};
+    if (entries_.count(key)) continue;
+    auto e = std::make_shared<RequestEntry>();
+    e->slot = slots_.Take();
+    e->request.client_id = f.client_id;
+    e->request.request_id = f.request_id;
+    e->request.scene_inline = f.scene_inline;
+    e->state = f.state;
+    e->phase = f.phase;
+    e->plan_json = f.plan_json;
+    e->stats = ParseStats(f.stats_json);
+    e->stats["restored"] = true;
+    entries_[key] = e;
+    if (!f.plan_json.empty()) {
+      protocol::PlanResult result;
+      result.client_id = f.client_id;
+      result.request_id = f.request_id;
+      result.found = true;
+      result.plan_json = f.plan_json;
+      result.stats_json = e->stats.dump();
+      result.slot = e->slot;
+      sink_.PublishResult(std::move(result));
+    }
+    Publish(*e, f.reason, f.message, 1.0);
+    finished_.push_back(key);
+  }
+  ForgetOld();
+}
 
 RequestTable::Admission RequestTable::Accept(const protocol::PlanRequest& r,
                                              const CheckedRequest& check, bool resumed,
@@ -149,7 +185,12 @@ void RequestTable::SetState(RequestEntry& e, RequestState state, const std::stri
   const bool terminal = protocol::IsTerminal(state);
   if (terminal) {
     e.stats["total_s"] = SecondsSince(e.accepted_at);
-    journal_.Finished(e.request.client_id, e.request.request_id, state);
+    // The scene document is kept for the live page's 3D: TAMP documents only (a fact
+    // scene has no geometry to show, and may be large).
+    journal_.Finished(FinishedRequest{
+        e.request.client_id, e.request.request_id, state, phase, why, message, e.plan_json,
+        e.scene && e.scene->kind == "tamp" ? e.request.scene_inline : std::string(),
+        e.stats.dump()});
     switch (state) {
       case RequestState::kSucceeded:
         ++counters_.succeeded;

@@ -19,7 +19,14 @@ void RunDaemon(const ServerFlags& flags, const DaemonControl& control) {
                                                                    : caches / "externs");
   Daemon daemon(config, std::move(backend));
   if (control.on_request) daemon.ObserveRequests(control.on_request);
-  if (control.on_started) control.on_started(config);
+  // Destroyed before the daemon: what on_started was given is still valid in on_stopped.
+  struct Stopped {
+    const std::function<void()>& on_stopped;
+    ~Stopped() {
+      if (on_stopped) on_stopped();
+    }
+  } stopped{control.on_stopped};
+  if (control.on_started) control.on_started(config, daemon.scenes());
   std::atomic<bool> done{false};
   std::thread notify([&] {
     if (!daemon.WaitReady(std::chrono::seconds(60))) return;

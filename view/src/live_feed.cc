@@ -136,6 +136,12 @@ struct LiveFeed::Impl {
                     {"progress", x.progress},
                     {"reason", x.reason},
                     {"message", x.message}};
+        // The structured failures of a request that found no plan (tamp/failure.h: stage,
+        // robot, link, body, distance), for the page to show where they happened.
+        if (const json stats = ParseOrText(x.stats_json);
+            stats.is_object() && stats.contains("failures") && stats["failures"].is_array()) {
+          status["failures"] = stats["failures"];
+        }
         RequestLocked(x.client_id, x.request_id)["status"] = status;
         PublishLocked("status", {{"client_id", x.client_id},
                                  {"request_id", x.request_id},
@@ -278,10 +284,12 @@ LiveFeed::LiveFeed(LiveFeedOptions options) {
     impl->server.Mount("/three/", web / "node_modules" / "three");
   impl->server.Handle("/api/scene", [impl](const HttpRequest& r) { return impl->Scene(r); });
   impl->server.Handle("/api/step", [impl](const HttpRequest& r) { return impl->Step(r); });
-  impl->server.Handle("/requests", [impl](const HttpRequest&) -> std::optional<HttpReply> {
-    std::lock_guard lock(impl->mutex);
-    return HttpReply{200, "application/json; charset=utf-8", impl->SnapshotLocked().dump()};
-  });
+  for (const char* list : {"/requests", "/api/requests"}) {
+    impl->server.Handle(list, [impl](const HttpRequest&) -> std::optional<HttpReply> {
+      std::lock_guard lock(impl->mutex);
+      return HttpReply{200, "application/json; charset=utf-8", impl->SnapshotLocked().dump()};
+    });
+  }
   impl->server.HandleStream(
       "/events", [impl](const HttpRequest&, EventStream& out) { impl->Stream(out); },
       impl->options.max_streams);

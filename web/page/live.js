@@ -5,7 +5,9 @@
 // is the page's hook for scripts and tests. The selected request's scene shows in 3D
 // (scene.js, from /api/scene) and its robots move along each step's joint trajectory
 // (/api/step: the trajectory's waypoints with their link poses) as the step starts; the
-// page works without three.js, only the 3D view is missing then.
+// page works without three.js, only the 3D view is missing then. Failures show where they
+// happened: the failed steps and the request's reasons as text, and the robot links and
+// bodies its structured failures name highlighted in the 3D view.
 const state = { connected: false, connections: 0, snapshots: 0, requests: new Map(), selected: null, received: [] };
 const key = (m) => m.client_id + '/' + m.request_id;
 function request(m) {
@@ -116,6 +118,13 @@ function render() {
   outcome.textContent = st.state ? st.state + (st.message ? ': ' + st.message : '') : '';
   outcome.className = st.state || '';
   plan.replaceChildren(r.plan ? renderPlan(r.plan, stepStates(r)) : document.createTextNode('(no plan yet)'));
+  const failure = failureOf(r);
+  document.getElementById('failure').replaceChildren(...failure.lines.map((text) => {
+    const li = document.createElement('li');
+    li.textContent = text;
+    return li;
+  }));
+  highlight(state.selected, failure.parts);
   events.replaceChildren(...r.steps.filter((s) => !(s.state === 'running' && s.progress > 0)).map((s) => {
     const li = document.createElement('li');
     li.textContent = `${s.node_id} ${s.action || ''} ${s.state}${s.message ? ': ' + s.message : ''}`;
@@ -123,10 +132,34 @@ function render() {
   }));
 }
 
+// What went wrong in request r, where it happened: each failed step with the executor's
+// reason, the request's failure reason, and each structured failure of its status (stage,
+// robot, link, body, distance: tamp/failure.h) as a line; parts are the scene parts to
+// highlight ({robot, link} for a robot link, {body} for an object or a static).
+function failureOf(r) {
+  const lines = [], parts = [];
+  for (const s of r.steps) {
+    if (s.state === 'failed') lines.push(`step ${s.node_id} ${s.action || ''} failed${s.message ? ': ' + s.message : ''}`);
+  }
+  const st = r.status || {};
+  if (st.state === 'failed' || st.state === 'rejected') lines.push(`${st.state}: ${[st.reason, st.message].filter(Boolean).join(': ')}`);
+  for (const f of st.failures || []) {
+    const where = [f.robot && f.link ? `${f.robot} link ${f.link}` : f.robot, f.body ? 'hit ' + f.body : null,
+                   f.distance_m !== undefined ? `distance ${f.distance_m} m` : null].filter(Boolean).join(', ');
+    lines.push(`${f.stage} ${f.kind}${where ? ' (' + where + ')' : ''}: ${f.message}`);
+    if (f.robot && f.link) parts.push({ robot: f.robot, link: f.link });
+    // "static table", "object part2", "robot right link wrist_3_link"
+    const body = (f.body || '').split(' ');
+    if (body[0] === 'robot' && body[2] === 'link') parts.push({ robot: body[1], link: body.slice(3).join(' ') });
+    else if (body.length > 1) parts.push({ body: body.slice(1).join(' ') });
+  }
+  return { lines, parts };
+}
+
 // --- the 3D view ------------------------------------------------------------------------------
 // view3d.queue chains the selected request's step animations in the order the steps started.
 const view3d = { module: null, stage: null, request: null, ready: false, scene: null, error: null,
-                 queue: Promise.resolve(), pending: 0, played: [] };
+                 queue: Promise.resolve(), pending: 0, played: [], highlighted: [] };
 const query = (k) => {
   const [client, ...rest] = k.split('/');
   return 'client_id=' + encodeURIComponent(client) + '&request_id=' + encodeURIComponent(rest.join('/'));
@@ -140,6 +173,7 @@ async function show3d(k) {
   view3d.ready = false;
   view3d.scene = null;
   view3d.played = [];
+  view3d.highlighted = [];
   try {
     if (!view3d.module) view3d.module = await import('./scene.js');
     const S = view3d.module;
@@ -163,6 +197,7 @@ async function show3d(k) {
     sceneStatus(view3d.scene.name);
     view3d.ready = true;
     const r = state.requests.get(k);
+    if (r) highlight(k, failureOf(r).parts);
     for (const step of (r ? r.steps : [])) follow(k, step, 0);
   } catch (e) {
     view3d.error = e.message;
@@ -187,11 +222,28 @@ function follow(k, step, secondsPerWaypoint = 0.01) {
   }).catch((e) => { view3d.error = e.message; }).finally(() => { view3d.pending--; });
 }
 
+// Colours the failure's parts of request k's scene red (the others as they were).
+function highlight(k, parts) {
+  const stage = view3d.stage;
+  if (!stage || !view3d.ready || view3d.request !== k) return;
+  const names = [...new Set(parts.map((p) => (p.body !== undefined ? p.body : p.robot + '/' + p.link)))];
+  if (JSON.stringify(names) === JSON.stringify(view3d.highlighted)) return;
+  for (const mesh of stage.meshes) {
+    const group = mesh.parent;
+    const hit = names.includes(group.name);
+    if (mesh.userData.colour === undefined) mesh.userData.colour = mesh.material.color.getHex();
+    mesh.material.color.setHex(hit ? 0xe02020 : mesh.userData.colour);
+  }
+  view3d.highlighted = names.filter((n) => stage.meshes.some((m) => m.parent.name === n));
+  stage.invalidate();
+}
+
 function scene3d() {
   const stage = view3d.stage;
   return {
     request: view3d.request, ready: view3d.ready, scene: view3d.scene ? view3d.scene.name : null,
     error: view3d.error, pending: view3d.pending, played: view3d.played.slice(),
+    highlighted: view3d.highlighted.slice(),
     robots: stage ? [...stage.robots].map(([name, r]) => ({
       name, links: r.links.map((l) => l.userData.link), joints: stage.joints[name].slice(),
     })) : [],
@@ -204,6 +256,7 @@ window.kaboumLive = {
     connected: state.connected, connections: state.connections, snapshots: state.snapshots,
     selected: state.selected,
     outcome: document.getElementById('outcome').textContent,
+    failure: [...document.querySelectorAll('#failure li')].map((li) => li.textContent),
     running: [...document.querySelectorAll('#plan .running')].map((s) => s.dataset.node),
     requests: [...state.requests.values()].map((r) => ({
       client_id: r.client_id, request_id: r.request_id, status: r.status, plan: !!r.plan,
@@ -215,6 +268,11 @@ window.kaboumLive = {
   // Resolves when the step animations queued so far have played.
   idle3d: async () => { while (view3d.pending > 0) await view3d.queue; return scene3d(); },
   linkPoses: (name) => view3d.module.linkPoses(view3d.stage, name),
+  // Object `name`'s pose as the page shows it ({p, q}), null without it.
+  objectPose: (name) => {
+    const o = view3d.stage && view3d.stage.objects.get(name);
+    return o ? { p: o.position.toArray(), q: o.quaternion.toArray() } : null;
+  },
   drawn: () => (view3d.stage ? view3d.stage.drawn() : Promise.resolve()),
 };
 connect();

@@ -5,11 +5,14 @@
 // step's running and succeeded events, the steps in the order the CLI saw them finish (its
 // own DDS watch: an independent reader), and shows the daemon's verified outcome; then
 // restarts kaboumd on the same port and checks that the page reconnects and shows the
-// request again from a fresh snapshot. The page's 3D view: the request's scene with every
+// request again from a fresh snapshot: its verdict, message and plan republished from the
+// daemon's journal, and its executed steps. The page's 3D view: the request's scene with every
 // robot's links named as in the robot's URDF (read here), each executed step's trajectory
 // played in execution order, and at the end each robot's joint values equal to the final
 // position of its last executed trajectory in the CLI's watch --json (to 1e-6). Writes
-// screenshots to --out (live_3d.png: the 3D view at the end).
+// screenshots to --out (live_3d.png: the 3D view at the end). Last, a request that finds no
+// plan (a wall in FORCE SENSING): the page lists its structured failures (stage, link, body)
+// and highlights the link and the body in the 3D view (live_failure.png).
 // Usage: node live_test.mjs --kaboum BIN --kaboumd BIN --exec BIN --root SOURCE_DIR --out DIR
 // Exit 0 pass, 1 fail, 77 skipped (no Chromium, no WebSocket in this node).
 import { spawn, spawnSync } from 'node:child_process';
@@ -144,11 +147,62 @@ check(true, 'the page noticed that kaboumd stopped');
 daemon = await startDaemon();
 const again = await until('the page reconnects with a fresh snapshot', (s) => s.connected && s.connections >= 2 && s.snapshots >= 2, 20000);
 check(again.connected && again.snapshots >= 2, `after the restart the page reconnected (${again.connections} connections, ${again.snapshots} snapshots)`);
-const back = await until('the restarted daemon\'s snapshot holds the request\'s executed steps',
-                         (s) => s.requests.some((r) => r.client_id + '/' + r.request_id === id &&
-                                                r.steps.some((x) => x.node_id === '__end__')), 10000);
-check(!!back, 'the request and its executed steps are on the page again');
+// The restarted daemon republishes the finished request from its journal (verdict, reason,
+// message, plan), and the executor's durable step statuses bring its steps back.
+const back = await until('the restarted daemon\'s snapshot holds the request\'s verdict, plan and executed steps',
+                         (s) => s.requests.some((r) => r.client_id + '/' + r.request_id === id && r.plan &&
+                                                r.status && r.status.state === 'succeeded' &&
+                                                r.steps.some((x) => x.node_id === '__end__')), 20000);
+const restored = back && back.requests.find((r) => r.client_id + '/' + r.request_id === id);
+check(!!restored, 'the request, its plan and its verdict are on the page again');
+const doneAgain = new Set(restored ? restored.steps.filter((x) => x.state === 'succeeded').map((x) => x.node_id) : []);
+check(nodes.every((n) => doneAgain.has(n)),
+      `after the restart the page shows each of the ${nodes.length} executed steps succeeded (${[...doneAgain].join(' ')})`);
+await evaluate(`window.kaboumLive.select(${JSON.stringify(id)})`);
+const shownAgain = await summary();
+check(shownAgain.outcome === 'succeeded: goal verified',
+      `after the restart the page shows the final verified outcome ("${shownAgain.outcome}")`);
 await page.screenshot('live_reconnected.png');
+
+// --- a failure shown where it happened --------------------------------------------------------
+// FORCE SENSING with a wall between the containers and the bins (as the FailureReasons
+// integration tests build it): no plan, and the status's structured failures name the
+// transfer stage, the arm's link that hits and the wall; the page lists them and
+// highlights that link and the wall in the 3D view.
+const forceDir = path.join(root, 'scenarios', 'force_sensing');
+const walled = JSON.parse(fs.readFileSync(path.join(forceDir, 'scene.json'), 'utf8'));
+for (const r of walled.robots) delete r.prefer;
+walled.static.push({ name: 'wall', shape: { box: [0.5, 0.03, 0.5] }, pose: { xyz: [0.55, -0.2, 0.25] } });
+const walledPath = path.join(work, 'walled_scene.json');
+fs.writeFileSync(walledPath, JSON.stringify(walled));
+const failing = spawnSync(args.kaboum, ['submit', path.join(forceDir, 'domain.kab'), path.join(forceDir, 'problem.kab'),
+                                         walledPath, '--tamp-dir', 'force_sensing', '--watch', '--json'],
+                          { env, encoding: 'utf8', timeout: 90000 });
+let failed = null;
+try { failed = JSON.parse(failing.stdout); } catch (e) { /* checked below */ }
+check(failed && failed.state === 'failed', `the walled FORCE SENSING fails (${failed ? failed.state + ': ' + failed.message : failing.stderr})`);
+const failedId = failed.client_id + '/' + failed.request_id;
+await until('the page has the failed request\'s structured failures',
+            (s) => s.requests.some((r) => r.client_id + '/' + r.request_id === failedId && r.status && r.status.state === 'failed'), 20000);
+await evaluate(`window.kaboumLive.select(${JSON.stringify(failedId)})`);
+let shownFailure = null;
+for (const end = Date.now() + 30000; Date.now() < end;) {
+  shownFailure = await evaluate('({ summary: window.kaboumLive.summary(), view: window.kaboumLive.scene3d(), ' +
+                                `status: window.kaboumLive.state.requests.get(${JSON.stringify(failedId)}).status })`);
+  if (shownFailure.view.ready && shownFailure.view.request === failedId && shownFailure.view.highlighted.length > 0) break;
+  await sleep(200);
+}
+const transfer = (shownFailure.status.failures || []).filter((f) => f.stage === 'transfer' && f.body === 'static wall' && f.link);
+check(transfer.length > 0, `the failed request's status names transfer collisions of an arm link with the wall ` +
+      `(${JSON.stringify((shownFailure.status.failures || []).slice(0, 2))})`);
+const lines = shownFailure.summary.failure;
+check(lines.some((l) => l.startsWith('transfer collision') && l.includes('hit static wall') && l.includes('arm link ' + transfer[0].link)),
+      `the page lists the failure where it happened (${lines.slice(0, 3).join(' | ')})`);
+check(lines.some((l) => l.startsWith('failed: no_plan')), `the page shows the request's reason (${lines.slice(-1)})`);
+const highlighted = shownFailure.view.highlighted;
+check(highlighted.includes('wall') && highlighted.includes('arm/' + transfer[0].link),
+      `the 3D view highlights the wall and the arm's link ${transfer[0].link} (${highlighted.join(', ')})`);
+await page.screenshot('live_failure.png', 'window.kaboumLive.drawn()');
 
 clearTimeout(timer);
 finish(page);

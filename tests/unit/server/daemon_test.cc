@@ -200,6 +200,83 @@ TEST(Journal, MarksExecutingRequests) {
   EXPECT_TRUE(again.was_executing("c", "r1"));
 }
 
+// With a retention, the journal keeps the last finished requests' records (verdict, phase,
+// reason, message, plan, scene document) across reopening, oldest first; a finish without
+// a record (a request another daemon holds) and one beyond the retention are not kept.
+TEST(Journal, KeepsTheLastFinishedRequestsWithinItsRetention) {
+  testing::TempDir dir("kaboum-journal");
+  const auto path = dir.path() / "journal.jsonl";
+  JournalOptions options;
+  options.finished_retention = 2;
+  {
+    Journal j(path, options);
+    for (const char* id : {"r1", "r2", "r3", "r4"}) j.Accepted({"c", id, "d", "p", "", "", ""});
+    j.Finished(FinishedRequest{"c", "r1", RequestState::kSucceeded, "done", "", "m1", "{}", "s1"});
+    j.Finished(
+        FinishedRequest{"c", "r2", RequestState::kFailed, "failed", "no_plan", "m2", "", ""});
+    j.Finished("c", "r3", RequestState::kCancelled);
+    j.Finished(FinishedRequest{"c", "r4", RequestState::kCancelled, "cancelled", "cancelled", "m4",
+                               R"({"id":"n0"})", "s4"});
+  }
+  for (int reopen = 0; reopen < 2; ++reopen) {  // the second one reads the compacted file
+    Journal j(path, options);
+    EXPECT_TRUE(j.pending().empty());
+    ASSERT_EQ(j.finished().size(), 2u);
+    const FinishedRequest& a = j.finished()[0];
+    EXPECT_EQ(a.request_id, "r2");
+    EXPECT_EQ(a.state, RequestState::kFailed);
+    EXPECT_EQ(a.phase, "failed");
+    EXPECT_EQ(a.reason, "no_plan");
+    EXPECT_EQ(a.message, "m2");
+    EXPECT_EQ(a.plan_json, "");
+    const FinishedRequest& b = j.finished()[1];
+    EXPECT_EQ(b.request_id, "r4");
+    EXPECT_EQ(b.state, RequestState::kCancelled);
+    EXPECT_EQ(b.plan_json, R"({"id":"n0"})");
+    EXPECT_EQ(b.scene_inline, "s4");
+  }
+  // Without a retention nothing finished is kept.
+  EXPECT_TRUE(Journal(path).finished().empty());
+}
+
+// With finished requests kept, the journal still stays bounded while running: over 5,000
+// records (each finish keeping a 200-byte record, 4 kept) its file never exceeds
+// max(compact_bytes, 2 x (pending + kept records)) plus one record, and reopening gives the
+// last 4 finished requests of the sequence.
+TEST(Journal, StaysBoundedWithFinishedRequestsKept) {
+  testing::TempDir dir("kaboum-journal");
+  const auto path = dir.path() / "journal.jsonl";
+  JournalOptions options{4096, {}};
+  options.finished_retention = 4;
+  Journal j(path, options);
+  std::mt19937 rng(1234);
+  std::vector<std::string> pending, finished;
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < 5000; ++i) {
+    if (pending.empty() || (rng() % 2 == 0 && pending.size() < 8)) {
+      pending.push_back("r" + std::to_string(next++));
+      j.Accepted({"c", pending.back(), "d", "p", "", "", std::string(100, 'o')});
+    } else {
+      const std::size_t k = rng() % pending.size();
+      j.Finished(FinishedRequest{"c", pending[k], RequestState::kSucceeded, "done", "", "ok",
+                                 std::string(200, 'p'), ""});
+      finished.push_back(pending[k]);
+      pending.erase(pending.begin() + static_cast<std::ptrdiff_t>(k));
+    }
+    const std::uint64_t bytes = std::filesystem::file_size(path);
+    ASSERT_EQ(bytes, j.file_bytes()) << "after record " << i;
+    ASSERT_LE(bytes, std::max<std::uint64_t>(4096, std::uint64_t{2} * (8 * 300 + 4 * 400)) + 400)
+        << "after record " << i;
+  }
+  EXPECT_GT(j.compactions(), 100u);
+  std::filesystem::copy_file(path, path.string() + ".copy");
+  Journal reopened(path.string() + ".copy", options);
+  ASSERT_EQ(reopened.finished().size(), 4u);
+  for (std::size_t k = 0; k < 4; ++k)
+    EXPECT_EQ(reopened.finished()[k].request_id, finished[finished.size() - 4 + k]);
+  EXPECT_EQ(reopened.pending().size(), pending.size());
+}
+
 // A damaged journal line (not JSON, or JSON of the wrong shape) is skipped and described
 // with file, line and the expected record; a torn last line (crash mid-write) is skipped
 // silently; the good records still count.
@@ -851,14 +928,16 @@ TEST_F(DaemonTest, ForgottenRequestsSlotsAreVacatedAndReused) {
 TEST_F(DaemonTest, CompactsItsJournalWhileRunning) {
   StopDaemon();
   config_.journal_compact_bytes = 1024;
+  config_.limits.finished_retention = 2;
   StartDaemon();
   const auto journal = state_.path() / "journal.jsonl";
   for (int i = 0; i < 40; ++i) {
     const std::string id = std::to_string(i) + "j";  // ("j" + to_string trips GCC 12 -Wrestrict)
     Submit(id, "ok");
     EXPECT_EQ(AwaitTerminal(id).state, RequestState::kSucceeded);
-    // Nothing is pending between requests, so the file is under the bound plus a record.
-    EXPECT_LE(std::filesystem::file_size(journal), 1024u + 2048u) << id;
+    // Nothing is pending between requests and the two finished requests kept have records
+    // under 2 KiB, so the file is under max(1024, 2 x 2 x 2 KiB) plus a record.
+    EXPECT_LE(std::filesystem::file_size(journal), 2u * 2u * 2048u + 2048u) << id;
   }
   const DaemonStats stats = daemon_->stats();
   EXPECT_GT(stats.journal_compactions, 0u);

@@ -127,6 +127,63 @@ TEST(RequestTable, DuplicatesAreIgnoredAndTheQueueIsBounded) {
   EXPECT_EQ(f.table.counters().rejected, 2u);
 }
 
+// A finished request's verdict, reason, message, stats and plan survive a restart: the journal
+// keeps them (within its retention) and a table built on it publishes the plan result and
+// the final status again, on a slot of their own, and retains the entry as finished.
+TEST(RequestTable, RestoresFinishedRequestsFromTheJournal) {
+  testing::TempDir dir("kaboum-table");
+  const auto path = dir.path() / "journal.jsonl";
+  JournalOptions options;
+  options.finished_retention = 2;
+  {
+    Journal journal(path, options);
+    RecordingSink sink;
+    RequestTable table(journal, sink, {}, "test");
+    auto lock = table.Lock();
+    for (const std::string id : {"a", "b", "c"}) {
+      EXPECT_EQ(table.Accept(Request(id), Checked(), false), RequestTable::Admission::kQueued);
+      auto e = table.WaitForWork(lock);
+      EXPECT_FALSE(table.BeginRun(*e));
+      EXPECT_TRUE(table.StartPlanning(*e, false, RequestClock::now()));
+      e->plan_json = Tree().dump();
+      table.SetState(*e, id == "b" ? RequestState::kFailed : RequestState::kSucceeded,
+                     id == "b" ? "failed" : "done", id == "b" ? "execution_failed" : "",
+                     "the verdict of " + id);
+    }
+  }
+  Journal journal(path, options);
+  EXPECT_TRUE(journal.pending().empty());
+  ASSERT_EQ(journal.finished().size(), 2u);  // the retention: the oldest one is gone
+  RecordingSink sink;
+  RequestTable table(journal, sink, {}, "test");
+  auto lock = table.Lock();
+  EXPECT_EQ(table.Find({"c", "a"}), nullptr);
+  ASSERT_EQ(sink.results.size(), 2u);
+  ASSERT_EQ(sink.statuses.size(), 2u);
+  EXPECT_EQ(sink.results[0].request_id, "b");
+  EXPECT_TRUE(sink.results[0].found);
+  EXPECT_EQ(json::parse(sink.results[0].plan_json), Tree());
+  EXPECT_EQ(sink.statuses[0].request_id, "b");
+  EXPECT_EQ(sink.statuses[0].state, RequestState::kFailed);
+  EXPECT_EQ(sink.statuses[0].phase, "failed");
+  EXPECT_EQ(sink.statuses[0].reason, "execution_failed");
+  EXPECT_EQ(sink.statuses[0].message, "the verdict of b");
+  EXPECT_EQ(sink.statuses[0].progress, 1.0);
+  const json stats = json::parse(sink.statuses[0].stats_json);
+  EXPECT_TRUE(stats.contains("total_s")) << stats.dump();  // the stats of its verdict
+  EXPECT_EQ(stats["restored"], true);
+  EXPECT_EQ(sink.statuses[1].request_id, "c");
+  EXPECT_EQ(sink.statuses[1].state, RequestState::kSucceeded);
+  EXPECT_NE(sink.statuses[0].slot, sink.statuses[1].slot);
+  const auto c = table.Find({"c", "c"});
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->state, RequestState::kSucceeded);
+  // Finished entries stay final, and a resubmission of the same id is a duplicate.
+  table.SetState(*c, RequestState::kFailed, "failed", "x", "ignored");
+  EXPECT_EQ(c->state, RequestState::kSucceeded);
+  EXPECT_EQ(table.Accept(Request("c"), Checked(), false), RequestTable::Admission::kDuplicate);
+}
+
 // A request journaled as executing before a restart fails "interrupted" when resumed.
 TEST(RequestTable, ResumedExecutingRequestIsInterrupted) {
   testing::TempDir dir("kaboum-table");

@@ -23,7 +23,8 @@ TEST(RunDaemon, RefusesABadConfiguration) {
 }
 
 // kaboumd's body serves from its flags, reloads its configuration when asked (the flag is
-// cleared once done) and returns when stopped, with its journal in the state folder.
+// cleared once done) and returns when stopped, with its journal in the state folder; it
+// reports its stop once, while the scene store it handed out at start is still alive.
 TEST(RunDaemon, ServesReloadsAndStops) {
   testing::TempDir state("kaboum-run-daemon");
   ServerFlags flags;
@@ -33,7 +34,16 @@ TEST(RunDaemon, ServesReloadsAndStops) {
   flags.dds.domain = static_cast<int>(100 + ::getpid() % 99);
   flags.dds.tag = "unit-run-daemon-" + std::to_string(::getpid());
   std::atomic<bool> stop{false}, reload{true}, started{false};
-  DaemonControl control{&stop, &reload, [&](const ServerConfig&) { started = true; }};
+  std::atomic<int> stopped{0};
+  SceneStore* store = nullptr;
+  DaemonControl control{&stop, &reload, [&](const ServerConfig&, SceneStore& scenes) {
+                          store = &scenes;
+                          started = true;
+                        }};
+  control.on_stopped = [&] {
+    ++stopped;
+    EXPECT_TRUE(store != nullptr && store->List().empty());
+  };
   std::thread daemon([&] {
     try {
       RunDaemon(flags, control);
@@ -46,6 +56,7 @@ TEST(RunDaemon, ServesReloadsAndStops) {
   stop = true;
   daemon.join();
   EXPECT_TRUE(started);
+  EXPECT_EQ(stopped, 1);
   EXPECT_FALSE(reload) << "the reload was never done";
   EXPECT_TRUE(std::filesystem::exists(state.path() / "journal.jsonl"));
 }

@@ -36,8 +36,9 @@ struct ServerLimits {
   /// Finished requests whose status, result and branches the daemon keeps (for `list`,
   /// late watchers and duplicate-id checks), 1..1000000; older ones are forgotten (their
   /// DDS instances unregistered) so memory stays bounded on a daemon that runs for months.
-  /// The same bound applies to the statuses of rejected messages and to command replies.
-  /// Default 256.
+  /// The same bound applies to the statuses of rejected messages and to command replies,
+  /// and to the finished requests the journal keeps for a restart (read at start). Default
+  /// 256.
   std::size_t finished_retention = 256;
   /// Planning time limit when a request gives none, seconds (> 0). Default 60.
   double default_time_limit_s = 60.0;

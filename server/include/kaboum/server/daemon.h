@@ -79,8 +79,13 @@ class Daemon {
   bool WaitReady(std::chrono::milliseconds timeout) const;
   DaemonStats stats() const;
   /// Calls `observer` on the DDS thread with every PlanRequest taken, before its checks
-  /// (kaboumd's live view learns the requests' scenes there). Call before Run.
+  /// (kaboumd's live view learns the requests' scenes there), and, when Run starts, with
+  /// the journaled ones from before a restart (pending, and finished ones with their ids and
+  /// scene document only). Call before Run.
   void ObserveRequests(std::function<void(const protocol::PlanRequest&)> observer);
+  /// The daemon's preprocessed scenes (kaboumd's live view draws a request's scene from the
+  /// World its planning used). Thread safe (SceneStore is).
+  SceneStore& scenes();
 
   /// What Reload did.
   struct ReloadResult {

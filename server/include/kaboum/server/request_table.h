@@ -10,7 +10,8 @@
 /// kPreprocessing -> StartPlanning -> kPlanning -> StartExecuting -> kExecuting -> a
 /// terminal state (kSucceeded, kFailed, kCancelled, kRejected) set by SetState. Terminal
 /// states are final: later transitions are ignored. Each terminal transition is journaled
-/// (Journal::Finished), counted and publishes the final status; beyond
+/// (Journal::Finished, with the verdict and the plan, so a restarted daemon restores the
+/// entry), counted and publishes the final status; beyond
 /// ServerLimits::finished_retention the oldest finished requests are forgotten and their
 /// slots vacated for reuse.
 ///
@@ -61,6 +62,8 @@ struct RequestEntry {
   double time_limit_s = 0.0;
   std::shared_ptr<const Scene> scene;
   std::vector<nlohmann::json> branches;
+  /// The plan tree of its last PlanResult (JSON text; empty: none), journaled with its verdict.
+  std::string plan_json;
   std::uint32_t epoch = 0;
   std::vector<ExecutedStep> history;
   std::uint32_t current_branch = 0;  ///< the branch last sent to the executor
@@ -104,7 +107,9 @@ class SlotPool {
 class RequestTable {
  public:
   /// `journal` and `sink` must outlive the table. `source` is the ProcessSource stamped on
-  /// every status.
+  /// every status. The journal's kept finished requests (Journal::finished, from before a
+  /// restart) are restored as retained finished entries: their plan result and final status
+  /// are published again.
   RequestTable(Journal& journal, RequestSink& sink, ServerLimits limits, std::string source);
 
   /// The table's lock; every other method requires it held.

@@ -13,6 +13,7 @@
 
 #include "kaboum/protocol/messages.h"
 #include "kaboum/server/config.h"
+#include "kaboum/server/scene_store.h"
 
 namespace kaboum::server {
 
@@ -24,8 +25,12 @@ struct DaemonControl {
   std::atomic<bool>* reload = nullptr;
   /// Called with the configuration once the daemon has joined DDS and opened its state,
   /// before it serves (kaboumd starts its live view and installs its signal handlers
-  /// there, so a signal before that kills it).
-  std::function<void(const ServerConfig&)> on_started;
+  /// there, so a signal before that kills it), and the daemon's scene store (Daemon::scenes,
+  /// valid until RunDaemon returns).
+  std::function<void(const ServerConfig&, SceneStore&)> on_started;
+  /// Called once serving ended (also when it failed), before the daemon and its scene
+  /// store are destroyed (kaboumd stops its live view there).
+  std::function<void()> on_stopped;
   /// Called on the DDS thread with every PlanRequest the daemon takes (Daemon::ObserveRequests).
   std::function<void(const protocol::PlanRequest&)> on_request;
 };

@@ -5,9 +5,10 @@
 /// that serves, on an HttpServer,
 ///   /live.html, /live.js  the live page (web/page): the request list and, per request, its
 ///                         plan tree with each step's state and the executor's events;
-///   /requests             JSON {"seq", "requests": [REQUEST...]}, REQUEST =
+///   /requests, /api/requests  JSON {"seq", "requests": [REQUEST...]}, REQUEST =
 ///                         {"client_id", "request_id", "status", "plan", "steps"} with
-///                         status {"state", "phase", "progress", "reason", "message"}, plan
+///                         status {"state", "phase", "progress", "reason", "message"} (and
+///                         "failures": the status stats' structured failures, if any), plan
 ///                         the plan tree (protocol/plan_tree.h) or null, steps every
 ///                         ExecutionStatus seen in arrival order ({"node_id", "action",
 ///                         "state", "progress", "message"}, "world" on the "__end__" step);
