@@ -1,10 +1,10 @@
 #include "kaboum/geometry/preprocess_cache.h"
 
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
-#include <iterator>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <sstream>
 #include <vector>
@@ -166,7 +166,8 @@ CacheKey MakeCacheKey(const TriangleMesh& mesh, const std::string& parameters) {
   ContentHasher h;
   h.AddValue(kCacheFormatVersion);
   h.AddValue(static_cast<std::uint64_t>(mesh.vertices.size()));
-  if (!mesh.vertices.empty()) h.Add(mesh.vertices.data(), mesh.vertices.size() * sizeof(Eigen::Vector3d));
+  if (!mesh.vertices.empty())
+    h.Add(mesh.vertices.data(), mesh.vertices.size() * sizeof(Eigen::Vector3d));
   h.AddValue(static_cast<std::uint64_t>(mesh.triangles.size()));
   if (!mesh.triangles.empty()) {
     h.Add(mesh.triangles.data(), mesh.triangles.size() * sizeof(mesh.triangles[0]));
@@ -175,7 +176,8 @@ CacheKey MakeCacheKey(const TriangleMesh& mesh, const std::string& parameters) {
   return CacheKey{h.digest(), parameters};
 }
 
-PreprocessCache::PreprocessCache(std::filesystem::path directory) : directory_(std::move(directory)) {
+PreprocessCache::PreprocessCache(std::filesystem::path directory)
+    : directory_(std::move(directory)) {
   std::error_code ec;
   std::filesystem::create_directories(directory_, ec);
   if (ec || !std::filesystem::is_directory(directory_)) {

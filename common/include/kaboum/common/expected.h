@@ -25,7 +25,7 @@ Unexpected<E> MakeUnexpected(E e) {
 template <typename T, typename E>
 class Expected {
  public:
-  Expected(T value) : data_(std::in_place_index<0>, std::move(value)) {}  // NOLINT
+  Expected(T value) : data_(std::in_place_index<0>, std::move(value)) {}            // NOLINT
   Expected(Unexpected<E> e) : data_(std::in_place_index<1>, std::move(e.error)) {}  // NOLINT
 
   bool has_value() const { return data_.index() == 0; }
