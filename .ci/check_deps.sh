@@ -3,6 +3,9 @@
 # for its #includes (kaboum headers of other modules, third-party headers by prefix; the C++
 # and POSIX standard headers and the module's own quoted headers are always allowed) and, given
 # a CMake graph (`cmake --graphviz=FILE`), for every link edge of its targets.
+# It also checks the size of classes: none of the modules' classes and structs has more than
+# 20 public methods (.ci/public_methods.pl; .ci/class_size_pending.txt lists the older ones
+# still to split).
 # Usage: .ci/check_deps.sh [SOURCE_ROOT] [--graph DOT_FILE]    (exit 0 = clean, 1 = violations)
 set -uo pipefail
 root=""; graph=""
@@ -13,7 +16,8 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -n "$root" ] || root="$(cd "$(dirname "$0")/.." && pwd)"
-table="$(dirname "$0")/modules.txt"
+checks="$(cd "$(dirname "$0")" && pwd)"
+table="$checks/modules.txt"
 [ -f "$root/.ci/modules.txt" ] && table="$root/.ci/modules.txt"
 cd "$root" || exit 2
 
@@ -89,5 +93,19 @@ if [ -n "$graph" ]; then
       }')"
   if [ -n "$out" ]; then echo "$out"; status=1; fi
 fi
-if [ $status -eq 0 ]; then echo "dependency directions: ok${graph:+ (includes and link graph)}"; fi
+# Class size, over the same modules' sources.
+sources=()
+while IFS='|' read -r mod _; do
+  case "$mod" in \#*) continue ;; esac
+  mod="$(trim "$mod")"
+  [ -n "$mod" ] && [ -d "$mod" ] || continue
+  while IFS= read -r -d '' f; do sources+=("$f"); done < <(
+    find "$mod" -type f \( -name '*.h' -o -name '*.cc' -o -name '*.hpp' -o -name '*.cpp' \) -print0 | sort -z)
+done < "$table"
+pending=()
+[ -f .ci/class_size_pending.txt ] && pending=(--pending=.ci/class_size_pending.txt)
+if [ ${#sources[@]} -gt 0 ]; then
+  perl "$checks/public_methods.pl" --max=20 "${pending[@]}" "${sources[@]}" || status=1
+fi
+if [ $status -eq 0 ]; then echo "dependency directions: ok${graph:+ (includes and link graph)}, classes within 20 public methods"; fi
 exit $status

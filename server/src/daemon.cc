@@ -128,7 +128,7 @@ struct Daemon::Impl {
     bool accepting = false;
     {
       auto lock = table.Lock();
-      accepting = table.queue_size() < config.limits.queue_capacity;
+      accepting = table.queue().size() < config.limits.queue_capacity;
     }
     Cluster::Work work = cluster->Poll(ClusterNow(), accepting);
     for (const auto& start : work.start) {

@@ -67,7 +67,7 @@ Expected<ResolvedScene, std::string> ResolveScene(SceneStore& scenes,
 bool MapOutcome(RequestTable& table, RequestEntry& e, PlanOutcome& out, double plan_s) {
   // Ended while planning without this worker (yielded to another daemon): nothing to publish.
   if (protocol::IsTerminal(e.state)) return false;
-  if (table.stopping() && !e.cancel_requested && !e.timed_out &&
+  if (table.queue().closed() && !e.cancel_requested && !e.timed_out &&
       out.status != PlanOutcome::Status::kSolved) {
     // Stopped by the daemon's shutdown: stays in the journal and resumes on restart.
     spdlog::info("request {}/{}: interrupted by shutdown", e.request.client_id,
@@ -168,7 +168,7 @@ void PlanningWorker::Run() {
     std::shared_ptr<RequestEntry> e;
     {
       auto lock = table_.Lock();
-      e = table_.WaitForWork(lock);
+      e = table_.queue().Take(lock);
     }
     if (!e) return;
     try {

@@ -30,6 +30,33 @@ std::uint32_t SlotPool::Take() {
   return slot;
 }
 
+void WorkQueue::PushBack(std::shared_ptr<RequestEntry> e) {
+  entries_.push_back(std::move(e));
+  cv_.notify_one();
+}
+
+void WorkQueue::PushFront(std::shared_ptr<RequestEntry> e) {
+  entries_.push_front(std::move(e));
+  cv_.notify_one();
+}
+
+void WorkQueue::Remove(const std::shared_ptr<RequestEntry>& e) { std::erase(entries_, e); }
+
+std::shared_ptr<RequestEntry> WorkQueue::Take(std::unique_lock<std::mutex>& lock) {
+  while (true) {
+    cv_.wait(lock, [&] { return closed_ || !entries_.empty(); });
+    if (closed_) return nullptr;
+    auto e = std::move(entries_.front());
+    entries_.pop_front();
+    if (!protocol::IsTerminal(e->state)) return e;
+  }
+}
+
+void WorkQueue::Close() {
+  closed_ = true;
+  cv_.notify_all();
+}
+
 RequestTable::RequestTable(Journal& journal, RequestSink& sink, ServerLimits limits,
                            std::string source)
     : journal_(journal), sink_(sink), limits_(std::move(limits)), source_(std::move(source)) {
@@ -108,7 +135,7 @@ RequestTable::Admission RequestTable::Accept(const protocol::PlanRequest& r,
       return Admission::kInterrupted;
     }
   }
-  queue_.push_back(e);
+  queue_.PushBack(e);
   ++counters_.accepted;
   if (resumed) ++counters_.resumed;
   e->stats["queue_position"] = queue_.size();
@@ -118,7 +145,6 @@ RequestTable::Admission RequestTable::Accept(const protocol::PlanRequest& r,
   } else {
     Publish(*e);
   }
-  cv_.notify_one();
   spdlog::info("request {}/{}: accepted{} (queue {})", r.client_id, r.request_id,
                resumed ? " from the journal" : "", queue_.size());
   return Admission::kQueued;
@@ -163,7 +189,7 @@ bool RequestTable::Yield(const RequestKey& key) {
   e->state = RequestState::kCancelled;
   e->phase = "yielded";
   e->stop.request_stop();
-  std::erase(queue_, e);
+  queue_.Remove(e);
   journal_.Finished(key.first, key.second, RequestState::kCancelled);
   sink_.Vacate(e->slot, e->max_branches);
   slots_.Release(e->slot);
@@ -246,7 +272,7 @@ bool RequestTable::Cancel(const protocol::Cancel& c) {
   e.stop.request_stop();
   if (e.state == RequestState::kAccepted || e.state == RequestState::kExecuting) {
     // Queued: the worker skips it. Executing: kaboum-exec sees the status and stops.
-    std::erase(queue_, it->second);
+    queue_.Remove(it->second);
     SetState(e, RequestState::kCancelled, "cancelled", std::string(reason::kCancelled), why);
   }
   // Preprocessing / planning: the worker ends it once the backend returns.
@@ -281,8 +307,7 @@ void RequestTable::Sense(const protocol::SensingUpdate& u) {
       e.replan = true;
       e.phase = "replanning";
       ++counters_.replans;
-      queue_.push_front(it->second);
-      cv_.notify_one();
+      queue_.PushFront(it->second);
       spdlog::info("request {}/{}: {}, replanning", u.client_id, u.request_id, d.message);
       return;
     case SensingDecision::Kind::kBadUpdate:
@@ -304,16 +329,6 @@ void RequestTable::SendBranch(RequestEntry& e, std::uint32_t id) {
   if (id == 0) b.context_json = e.scene ? e.scene->execution.dump() : json::object().dump();
   sink_.PublishBranch(std::move(b));
   ++counters_.branches_sent;
-}
-
-std::shared_ptr<RequestEntry> RequestTable::WaitForWork(std::unique_lock<std::mutex>& lock) {
-  while (true) {
-    cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
-    if (stopping_) return nullptr;
-    auto e = queue_.front();
-    queue_.pop_front();
-    if (!protocol::IsTerminal(e->state)) return e;
-  }
 }
 
 bool RequestTable::BeginRun(RequestEntry& e) {
@@ -388,9 +403,8 @@ void RequestTable::WatchExecutors(std::size_t alive, RequestClock::time_point no
 }
 
 void RequestTable::Stop() {
-  stopping_ = true;
+  queue_.Close();
   for (auto& [k, e] : entries_) e->stop.request_stop();
-  cv_.notify_all();
 }
 
 void RequestTable::SetLimits(const ServerLimits& limits) {

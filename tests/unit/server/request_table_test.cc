@@ -5,6 +5,7 @@
 #include <map>
 #include <random>
 #include <set>
+#include <thread>
 #include <vector>
 
 #include "kaboum/protocol/plan_tree.h"
@@ -63,7 +64,7 @@ struct Fixture {
   // Accepts, takes from the queue and plans `id`: the entry, in kPlanning.
   std::shared_ptr<RequestEntry> Planning(const std::string& id) {
     EXPECT_EQ(table.Accept(Request(id), Checked(), false), RequestTable::Admission::kQueued);
-    auto e = table.WaitForWork(lock);
+    auto e = table.queue().Take(lock);
     EXPECT_FALSE(table.BeginRun(*e));
     EXPECT_TRUE(table.StartPlanning(*e, false, RequestClock::now()));
     return e;
@@ -240,7 +241,7 @@ TEST(RequestTable, YieldedRequestLeavesWithoutAStatus) {
   f.table.SetState(*running, RequestState::kSucceeded, "done");
   EXPECT_EQ(f.sink.statuses.size(), published);
   EXPECT_EQ(f.sink.vacated.size(), 2u);
-  EXPECT_EQ(f.table.queue_size(), 0u);
+  EXPECT_EQ(f.table.queue().size(), 0u);
 }
 
 // Property (seeded): whatever the mix of finished requests and rejections, at most
@@ -287,7 +288,7 @@ TEST(RequestTable, CancelsByState) {
   EXPECT_TRUE(f.table.Cancel({"c", "queued", "stop"}));
   EXPECT_EQ(f.table.Find({"c", "queued"})->state, RequestState::kCancelled);
   EXPECT_EQ(f.sink.statuses.back().message, "stop");
-  auto next = f.table.WaitForWork(f.lock);
+  auto next = f.table.queue().Take(f.lock);
   EXPECT_EQ(next->request.request_id, "next");
   f.table.BeginRun(*next);
   EXPECT_TRUE(f.table.Cancel({"c", "next", ""}));
@@ -299,14 +300,14 @@ TEST(RequestTable, CancelsByState) {
   EXPECT_EQ(f.sink.statuses.back().reason, reason::kUnknownRequest);
   EXPECT_EQ(f.table.counters().cancelled, 2u);
   f.table.Stop();
-  EXPECT_EQ(f.table.WaitForWork(f.lock), nullptr);
+  EXPECT_EQ(f.table.queue().Take(f.lock), nullptr);
 }
 
 // The deadline is the planning start plus the request's time limit.
 TEST(RequestTable, DeadlineStopsPlanning) {
   Fixture f;
   ASSERT_EQ(f.table.Accept(Request("r"), Checked(2.0), false), RequestTable::Admission::kQueued);
-  auto e = f.table.WaitForWork(f.lock);
+  auto e = f.table.queue().Take(f.lock);
   f.table.BeginRun(*e);
   const auto start = RequestClock::now();
   ASSERT_TRUE(f.table.StartPlanning(*e, false, start));
@@ -338,7 +339,7 @@ TEST(RequestTable, SensingStreamsBranchesOrReplans) {
   f.table.Sense({"c", "r", "a", "exec", "failed", 0, ""});
   EXPECT_TRUE(e->replan);
   EXPECT_EQ(e->failed_action, "pick(x)");
-  EXPECT_EQ(f.table.WaitForWork(f.lock), e);
+  EXPECT_EQ(f.table.queue().Take(f.lock), e);
   EXPECT_TRUE(f.table.BeginRun(*e));
   EXPECT_EQ(f.table.counters().replans, 1u);
   EXPECT_EQ(f.table.counters().sensing_updates, 4u);
@@ -381,6 +382,44 @@ TEST(RequestTable, SetLimitsAppliesRetentionAtOnce) {
   EXPECT_EQ(f.table.List().size(), 1u);
   EXPECT_EQ(f.table.List()[0]["request_id"], "c");
   EXPECT_EQ(f.sink.vacated.size(), 2u);
+}
+
+// The work queue runs requests in order, a replan first; a removed or terminal request is
+// never handed out; a worker thread in Take gets the request pushed next, and returns null
+// once the queue closes.
+TEST(WorkQueue, HandsOutInOrderAndClosesWaitingWorkers) {
+  std::mutex mu;
+  std::unique_lock lock(mu);
+  WorkQueue queue;
+  std::vector<std::shared_ptr<RequestEntry>> e;
+  for (int i = 0; i < 4; ++i) e.push_back(std::make_shared<RequestEntry>());
+  queue.PushBack(e[0]);
+  queue.PushBack(e[1]);
+  queue.PushBack(e[2]);
+  queue.PushFront(e[3]);
+  queue.Remove(e[1]);
+  e[0]->state = RequestState::kCancelled;
+  EXPECT_EQ(queue.size(), 3u);
+  EXPECT_EQ(queue.Take(lock), e[3]);
+  EXPECT_EQ(queue.Take(lock), e[2]);
+  EXPECT_EQ(queue.size(), 0u);
+
+  std::vector<std::shared_ptr<RequestEntry>> taken;
+  std::condition_variable took;
+  std::thread worker([&] {
+    std::unique_lock worker_lock(mu);
+    while (auto next = queue.Take(worker_lock)) {
+      taken.push_back(std::move(next));
+      took.notify_one();
+    }
+  });
+  queue.PushBack(e[1]);
+  took.wait(lock, [&] { return !taken.empty(); });
+  queue.Close();
+  EXPECT_TRUE(queue.closed());
+  lock.unlock();
+  worker.join();
+  EXPECT_EQ(taken, std::vector{e[1]});
 }
 
 }  // namespace

@@ -15,10 +15,10 @@
 /// ServerLimits::finished_retention the oldest finished requests are forgotten and their
 /// slots vacated for reuse.
 ///
-/// Thread safety: one mutex guards the whole table. Every method except Lock requires the
-/// caller to hold Lock()'s lock; WaitForWork releases it while it waits. Entries are
-/// shared with the planning worker that runs them, and every field of an entry is guarded
-/// by the same lock, except `request`, `options` and `slot`, which are set once by Accept.
+/// Thread safety: one mutex guards the whole table and its WorkQueue. Every method except
+/// Lock requires the caller to hold Lock()'s lock; WorkQueue::Take releases it while it waits.
+/// Entries are shared with the planning worker that runs them, and every field of an entry is
+/// guarded by the same lock, except `request`, `options` and `slot`, which are set once by Accept.
 
 #include <chrono>
 #include <condition_variable>
@@ -104,6 +104,31 @@ class SlotPool {
   std::set<std::uint32_t> free_;
 };
 
+/// The requests waiting for a planning worker, in the order they run: new ones at the back,
+/// one to replan at the front. It has no lock of its own: the RequestTable that owns it
+/// guards it with the table's lock, which every method requires held (Take releases it while
+/// it waits). The table alone adds and removes requests; the workers Take them.
+class WorkQueue {
+ public:
+  /// Queues `e` last / first and wakes a waiting worker.
+  void PushBack(std::shared_ptr<RequestEntry> e);
+  void PushFront(std::shared_ptr<RequestEntry> e);
+  /// Takes `e` out of the queue (no-op if it is not queued).
+  void Remove(const std::shared_ptr<RequestEntry>& e);
+  std::size_t size() const { return entries_.size(); }
+  /// Blocks (releasing `lock`, the table's) until a non-terminal request is queued, and takes
+  /// it (terminal ones are dropped on the way); null once Close was called.
+  std::shared_ptr<RequestEntry> Take(std::unique_lock<std::mutex>& lock);
+  /// The daemon stops: every waiting and later Take returns null.
+  void Close();
+  bool closed() const { return closed_; }
+
+ private:
+  std::condition_variable cv_;
+  std::deque<std::shared_ptr<RequestEntry>> entries_;
+  bool closed_ = false;
+};
+
 class RequestTable {
  public:
   /// `journal` and `sink` must outlive the table. `source` is the ProcessSource stamped on
@@ -140,8 +165,8 @@ class RequestTable {
   /// running one is stopped and its worker publishes nothing; its slot is vacated. False if
   /// it is unknown or already has its verdict.
   bool Yield(const RequestKey& key);
-  /// Requests waiting for a worker.
-  std::size_t queue_size() const { return queue_.size(); }
+  /// The requests waiting for a worker (the workers Take from it).
+  WorkQueue& queue() { return queue_; }
   /// A rejection for a message whose key has no entry: only a status is published, on a
   /// slot of its own, retained (and vacated) like finished requests, so a peer that sends
   /// bad messages cannot grow the daemon's durable history.
@@ -163,9 +188,6 @@ class RequestTable {
   /// names no node or outcome of the plan is ignored, one for another epoch or a request
   /// that is not executing is dropped.
   void Sense(const protocol::SensingUpdate& update);
-  /// Blocks (releasing `lock`) until a non-terminal request is queued, and takes it; null
-  /// once Stop was called.
-  std::shared_ptr<RequestEntry> WaitForWork(std::unique_lock<std::mutex>& lock);
 
   /// A worker starts running `e`: records its queue wait; returns whether it is a replan
   /// (else the entry moves to kPreprocessing).
@@ -185,9 +207,9 @@ class RequestTable {
   /// requests are marked "executor_lost" while none is, unmarked when one is back, and
   /// failed "executor_lost" once marked longer than executor_lost_timeout_s.
   void WatchExecutors(std::size_t alive, RequestClock::time_point now);
-  /// The daemon stops: WaitForWork returns null and every request's stop token is stopped.
+  /// The daemon stops: the queue closes (its Take returns null) and every request's stop
+  /// token is stopped.
   void Stop();
-  bool stopping() const { return stopping_; }
 
   /// New live limits (a configuration reload): retention applies at once.
   void SetLimits(const ServerLimits& limits);
@@ -211,13 +233,11 @@ class RequestTable {
   ServerLimits limits_;
   const std::string source_;
   mutable std::mutex mu_;
-  std::condition_variable cv_;
   std::map<RequestKey, std::shared_ptr<RequestEntry>> entries_;
-  std::deque<std::shared_ptr<RequestEntry>> queue_;
+  WorkQueue queue_;
   std::deque<RequestKey> finished_;           // terminal entries, oldest first
   SlotPool slots_;                            // status / result / branch instances
   std::deque<std::uint32_t> rejected_slots_;  // rejections without an entry, oldest first
-  bool stopping_ = false;
   DaemonStats counters_;
 };
 
