@@ -5,11 +5,11 @@
 #include <cstring>
 #include <fstream>
 #include <iterator>
-#include <random>
 #include <sstream>
 #include <vector>
 
 #include "kaboum/common/error.h"
+#include "kaboum/common/file.h"
 #include "kaboum/common/hash.h"
 
 namespace kaboum::geometry {
@@ -94,27 +94,17 @@ bool ReadHeader(Reader& r, const CacheKey& key, std::uint32_t kind) {
   return r.GetString(&parameters) && parameters == key.parameters;
 }
 
-std::optional<std::vector<char>> ReadFile(const std::filesystem::path& path) {
+std::optional<std::vector<char>> ReadEntry(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;
   std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   return bytes;
 }
 
-void WriteFileAtomically(const std::filesystem::path& path, const std::vector<char>& bytes) {
-  std::random_device rd;
-  const auto tmp = path.string() + ".tmp" + std::to_string(rd());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out) throw IoError(tmp + ": cannot write cache entry");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(path.string() + ": cannot write cache entry: " + ec.message());
-  }
+// Readers check every entry's header and size (a damaged one is a miss), so no fsync.
+void WriteEntry(const std::filesystem::path& path, const std::vector<char>& bytes) {
+  const auto written = WriteFileAtomically(path, {bytes.data(), bytes.size()}, {Sync::kNone, {}});
+  if (!written) throw IoError(written.error().message);
 }
 
 void PutMesh(Writer& w, const TriangleMesh& mesh) {
@@ -204,7 +194,7 @@ std::filesystem::path PreprocessCache::PathFor(const CacheKey& key, std::uint32_
 
 std::optional<TriangleMesh> PreprocessCache::LoadMesh(const CacheKey& key,
                                                       CachedCertificate* certificate) const {
-  auto bytes = ReadFile(PathFor(key, kKindMesh));
+  auto bytes = ReadEntry(PathFor(key, kKindMesh));
   if (!bytes) return std::nullopt;
   Reader r(std::move(*bytes));
   TriangleMesh mesh;
@@ -223,12 +213,12 @@ void PreprocessCache::StoreMesh(const CacheKey& key, const TriangleMesh& mesh,
   WriteHeader(w, key, kKindMesh);
   PutMesh(w, mesh);
   PutCertificate(w, certificate);
-  WriteFileAtomically(PathFor(key, kKindMesh), w.bytes());
+  WriteEntry(PathFor(key, kKindMesh), w.bytes());
 }
 
 std::optional<ConvexSet> PreprocessCache::LoadConvexSet(const CacheKey& key,
                                                         CachedCertificate* certificate) const {
-  auto bytes = ReadFile(PathFor(key, kKindConvexSet));
+  auto bytes = ReadEntry(PathFor(key, kKindConvexSet));
   if (!bytes) return std::nullopt;
   Reader r(std::move(*bytes));
   if (!ReadHeader(r, key, kKindConvexSet)) return std::nullopt;
@@ -287,7 +277,7 @@ void PreprocessCache::StoreConvexSet(const CacheKey& key, const ConvexSet& piece
     }
   }
   PutCertificate(w, certificate);
-  WriteFileAtomically(PathFor(key, kKindConvexSet), w.bytes());
+  WriteEntry(PathFor(key, kKindConvexSet), w.bytes());
 }
 
 }  // namespace kaboum::geometry

@@ -1,7 +1,6 @@
 #include "kaboum/server/knowledge_backend.h"
 
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <fstream>
@@ -10,6 +9,7 @@
 
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
+#include "kaboum/common/file.h"
 #include "kaboum/planner/goal_check.h"
 #include "kaboum/planner/planner.h"
 #include "kaboum/protocol/messages.h"
@@ -137,14 +137,14 @@ void KnowledgeBackend::Persist(const std::string& hash, const planner::ExternCac
   if (cache_dir_.empty() || hash.empty()) return;
   std::lock_guard lock(mutex_);
   const auto path = cache_dir_ / (hash + ".externs.json");
-  // The process's own file (daemons may share cache_dir), renamed into place.
-  const auto tmp = path.string() + "." + std::to_string(::getpid()) + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << (tamp ? WithoutProcedures(cache.ToJson(), tamp::StateExternNames()) : cache.ToJson());
+  // Daemons may share cache_dir: each sees a whole file or none. No fsync: a damaged file
+  // is ignored when it is loaded (the externs are evaluated again).
+  const std::string entries =
+      tamp ? WithoutProcedures(cache.ToJson(), tamp::StateExternNames()) : cache.ToJson();
+  const auto written = WriteFileAtomically(path, entries, {Sync::kNone, {}});
+  if (!written) {
+    spdlog::warn("kaboumd: extern cache not saved: {}", written.error().message);
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
 }
 
 PlanOutcome KnowledgeBackend::Plan(const PlanJob& job, std::stop_token stop) {

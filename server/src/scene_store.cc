@@ -14,6 +14,7 @@
 
 #include "kaboum/common/check.h"
 #include "kaboum/common/error.h"
+#include "kaboum/common/file.h"
 #include "kaboum/common/hash.h"
 #include "kaboum/server/tamp_backend.h"
 
@@ -400,19 +401,11 @@ void SceneStore::WriteEntry(const std::string& hash, const json& artefact) const
   json entry = artefact;
   entry["hash"] = hash;
   entry["writer"] = writer_;
-  // A file of this store's own, renamed into place: readers (other daemons too) see a whole
-  // entry or none, and two writers never write into the same file.
-  const auto path = PathOf(hash);
-  const std::string tmp = path.string() + "." + writer_.substr(writer_.rfind(':') + 1) + ".tmp";
-  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-  out << entry.dump();
-  out.close();
-  std::error_code ec;
-  if (out) std::filesystem::rename(tmp, path, ec);
-  if (!out || ec) {
-    spdlog::warn("scene cache: cannot write {}: {}; the scene stays in memory only", path.string(),
-                 ec ? ec.message() : std::string(std::strerror(errno)));
-    std::filesystem::remove(tmp, ec);
+  // Readers (other daemons too) see a whole entry or none; no fsync, because a damaged
+  // entry is only a miss (ReadEntry checks it) and the scene is preprocessed again.
+  const auto written = WriteFileAtomically(PathOf(hash), entry.dump(), {Sync::kNone, {}});
+  if (!written) {
+    spdlog::warn("scene cache: {}; the scene stays in memory only", written.error().message);
   }
 }
 

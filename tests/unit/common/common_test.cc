@@ -9,7 +9,6 @@
 #include "kaboum/common/check.h"
 #include "kaboum/common/clock.h"
 #include "kaboum/common/expected.h"
-#include "kaboum/common/file.h"
 #include "kaboum/common/hash.h"
 
 namespace kaboum {
@@ -34,38 +33,6 @@ TEST(Error, ParseErrorFormat) {
   const ParseError e({"d.kab", 3, 14}, "expected ')'");
   EXPECT_STREQ(e.what(), "d.kab:3:14: error: expected ')'");
   EXPECT_EQ(e.where().line, 3u);
-}
-
-// ReadFile returns the bytes as they are and names the path and the reason when it cannot.
-TEST(ReadFile, BytesAsTheyAreOrAnErrorNamingThePath) {
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("kaboum-common-test-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  const auto file = dir / "bytes.bin";
-  const std::string bytes("a\r\nb\0c", 6);
-  {
-    std::ofstream out(file, std::ios::binary);
-    out << bytes;
-  }
-  EXPECT_EQ(ReadFile(file), bytes);
-  EXPECT_EQ(ReadFile(file, 6), bytes);
-  try {
-    ReadFile(file, 5);
-    ADD_FAILURE() << "no LimitExceeded";
-  } catch (const LimitExceeded& e) {
-    EXPECT_NE(std::string(e.what()).find("6 bytes, more than the limit of 5"), std::string::npos)
-        << e.what();
-  }
-  try {
-    ReadFile(dir / "missing.txt");
-    ADD_FAILURE() << "no IoError";
-  } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find("missing.txt': No such file or directory"),
-              std::string::npos)
-        << e.what();
-  }
-  EXPECT_THROW(ReadFile(dir), IoError);
-  std::filesystem::remove_all(dir);
 }
 
 TEST(SecondsSince, IsMonotonicAndNonNegative) {

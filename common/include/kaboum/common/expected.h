@@ -21,6 +21,9 @@ Unexpected<E> MakeUnexpected(E e) {
   return Unexpected<E>{std::move(e)};
 }
 
+/// The value of an outcome that carries none: `Expected<Done, Failure>`.
+struct Done {};
+
 /// Holds either a T (success) or an E (expected failure).
 template <typename T, typename E>
 class Expected {

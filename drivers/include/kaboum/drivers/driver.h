@@ -30,10 +30,8 @@ struct DriverState {
   std::map<std::string, std::array<double, 3>> objects;  ///< object -> position in W (m)
 };
 
-/// A driver command that was carried out (the value side of DriverResult).
-struct Done {};
-/// Outcome of a driver command: Done, or a Failure of kind "driver" with a message (not an
-/// exception: a robot refusing a motion is an expected outcome).
+/// Outcome of a driver command: Done (kaboum/common/expected.h), or a Failure of kind "driver" with
+/// a message (not an exception: a robot refusing a motion is an expected outcome).
 using DriverResult = Expected<Done, Failure>;
 /// The failure side of a DriverResult or SenseResult: `return DriverFailure("...")`.
 inline Unexpected<Failure> DriverFailure(std::string message) {
