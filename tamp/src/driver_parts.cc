@@ -26,7 +26,8 @@ struct DriverView {
   bool broken = false;  // a motion could not be made or written: no more parts
 
   explicit DriverView(const World& world) {
-    for (const auto& o : world.scene().objects) object_at.push_back(o.location.empty() ? o.name + "@start" : o.location);
+    for (const auto& o : world.scene().objects)
+      object_at.push_back(o.location.empty() ? o.name + "@start" : o.location);
     gripped_by.assign(object_at.size(), -1);
     for (const auto& r : world.scene().robots) robot_at.push_back(r.name + "@home");
   }
@@ -37,18 +38,22 @@ struct DriverView {
 // object changes, then closes the gripper on `object` (where the view says it lies, or
 // where the robot holding it is: a handover) or opens it at `release`; the last part ends
 // at `end`.
-void WriteMotion(json& parts, DriverView& v, const World& world, const Motion& m, int object, const NamedPlace& release,
-                 const NamedPlace& end, bool drop) {
+void WriteMotion(json& parts, DriverView& v, const World& world, const Motion& m, int object,
+                 const NamedPlace& release, const NamedPlace& end, bool drop) {
   const std::size_t n = m.waypoints.size();
   if (n < 2) return;
   const std::string robot = world.scene().robots[static_cast<std::size_t>(m.robot)].name;
-  const std::string name = object >= 0 ? world.scene().objects[static_cast<std::size_t>(object)].name : "";
+  const std::string name =
+      object >= 0 ? world.scene().objects[static_cast<std::size_t>(object)].name : "";
   const std::size_t o = static_cast<std::size_t>(std::max(object, 0));
-  auto held = [&](std::size_t segment) { return segment < m.held.size() && m.held[segment].has_value(); };
+  auto held = [&](std::size_t segment) {
+    return segment < m.held.size() && m.held[segment].has_value();
+  };
   if (held(0) && (object < 0 || v.gripped_by[o] != m.robot)) {
     // The motion starts holding the object (a transfer after its grasp): grip it first,
     // where it lies (the grasp motion ended at the object's location).
-    if (object < 0 || v.gripped_by[o] >= 0 || v.robot_at[static_cast<std::size_t>(m.robot)] != v.object_at[o]) {
+    if (object < 0 || v.gripped_by[o] >= 0 ||
+        v.robot_at[static_cast<std::size_t>(m.robot)] != v.object_at[o]) {
       v.broken = true;
       return;
     }
@@ -74,7 +79,8 @@ void WriteMotion(json& parts, DriverView& v, const World& world, const Motion& m
       part["grip"] = close ? "close" : "open";
       part["object"] = name;
       if (close) {
-        grasp_at.name = v.gripped_by[o] >= 0 ? v.robot_at[static_cast<std::size_t>(v.gripped_by[o])] : v.object_at[o];
+        grasp_at.name = v.gripped_by[o] >= 0 ? v.robot_at[static_cast<std::size_t>(v.gripped_by[o])]
+                                             : v.object_at[o];
         to = &grasp_at;
         v.gripped_by[o] = m.robot;
         v.object_at[o].clear();
@@ -96,7 +102,8 @@ void WriteMotion(json& parts, DriverView& v, const World& world, const Motion& m
 // Marks the part that lets `object` go as its insertion into `parent`, `offset` (world
 // frame) from the parent's position: the simulated driver moves it with the parent from
 // then on (drivers/plan_follower.h "assemble_into").
-void MarkAssembled(json& parts, const std::string& object, const std::string& parent, const Eigen::Vector3d& offset) {
+void MarkAssembled(json& parts, const std::string& object, const std::string& parent,
+                   const Eigen::Vector3d& offset) {
   for (auto it = parts.rbegin(); it != parts.rend(); ++it) {
     if (it->value("grip", "") == "open" && it->value("object", "") == object) {
       (*it)["assemble_into"] = parent;
@@ -113,8 +120,8 @@ class BoundParts {
 
   // Applies one step; returns its parts, or null for a symbolic step (or a broken view).
   // With `motions`, sets it to the step's motions in execution order.
-  json Step(DriverView& v, GeometricState& state, const std::string& action, const std::vector<std::string>& args,
-            std::vector<Motion>* motions = nullptr) const {
+  json Step(DriverView& v, GeometricState& state, const std::string& action,
+            const std::vector<std::string>& args, std::vector<Motion>* motions = nullptr) const {
     const ActionBindingSpec* b = world_.scene().FindAction(action);
     if (!b || b->motion == M::kNone || v.broken) return nullptr;
     std::optional<Expected<ActionOutcome, ActionFailure>> outcome;
@@ -133,16 +140,22 @@ class BoundParts {
     for (const ActionMotion& am : (*outcome)->motions) {
       const std::size_t o = static_cast<std::size_t>(std::max(am.object, 0));
       // An empty name: where the object lies now.
-      const NamedPlace release = am.release.name.empty() && am.object >= 0 ? NamedPlace{v.object_at[o], std::nullopt} : am.release;
-      const NamedPlace end = am.end.name.empty() && am.object >= 0 ? NamedPlace{v.object_at[o], std::nullopt} : am.end;
+      const NamedPlace release = am.release.name.empty() && am.object >= 0
+                                     ? NamedPlace{v.object_at[o], std::nullopt}
+                                     : am.release;
+      const NamedPlace end =
+          am.end.name.empty() && am.object >= 0 ? NamedPlace{v.object_at[o], std::nullopt} : am.end;
       WriteMotion(parts, v, world_, am.motion, am.object, release, end, am.drop);
       if (v.broken) return nullptr;
       if (am.assemble_into >= 0)
-        MarkAssembled(parts, objects[o].name, objects[static_cast<std::size_t>(am.assemble_into)].name, am.assembled_offset);
+        MarkAssembled(parts, objects[o].name,
+                      objects[static_cast<std::size_t>(am.assemble_into)].name,
+                      am.assembled_offset);
       if (am.grip_after && am.object >= 0) {
-        parts.push_back({{"robot", world_.scene().robots[static_cast<std::size_t>(am.motion.robot)].name},
-                         {"grip", "close"},
-                         {"object", objects[o].name}});
+        parts.push_back(
+            {{"robot", world_.scene().robots[static_cast<std::size_t>(am.motion.robot)].name},
+             {"grip", "close"},
+             {"object", objects[o].name}});
         v.gripped_by[o] = am.motion.robot;
         v.object_at[o].clear();
       }
@@ -172,23 +185,34 @@ std::string ActionText(const json& node) {
 }
 
 // trajectories[id] of a step's motions (MotionsForPlan's `trajectories`).
-void AddTrajectories(json* trajectories, const World& world, const json& node, const std::vector<Motion>& motions) {
+void AddTrajectories(json* trajectories, const World& world, const json& node,
+                     const std::vector<Motion>& motions) {
   if (!trajectories) return;
   json entries = json::array();
-  for (const StepTrajectory& s : StepTrajectoriesOf(world, 0, ActionText(node), motions))
+  std::string object;  // the object the step moves, for the held object's runs
+  if (const ActionBindingSpec* b = world.scene().FindAction(node.value("action", ""));
+      b && b->object_arg >= 0) {
+    const std::vector<std::string> args = node.value("args", std::vector<std::string>{});
+    if (b->object_arg < static_cast<int>(args.size()))
+      object = args[static_cast<std::size_t>(b->object_arg)];
+  }
+  for (StepTrajectory& s : StepTrajectoriesOf(world, 0, ActionText(node), motions)) {
+    s.object = object;
     entries.push_back(StepTrajectoryToJson(s));
+  }
   (*trajectories)[node["id"].get<std::string>()] = std::move(entries);
 }
 
-void Walk(const World& world, const BoundParts& replay, const json& node, DriverView v, GeometricState state, json& out,
-          json* trajectories, int depth) {
+void Walk(const World& world, const BoundParts& replay, const json& node, DriverView v,
+          GeometricState state, json& out, json* trajectories, int depth) {
   if (depth > 10000) return;
   const std::string kind = node.value("kind", "");
   if (kind == "goal" || !node.contains("id")) return;
   const std::string id = node["id"];
   if (kind == "action" || kind == "sense") {
     std::vector<Motion> motions;
-    json parts = replay.Step(v, state, node.value("action", ""), node.value("args", std::vector<std::string>{}),
+    json parts = replay.Step(v, state, node.value("action", ""),
+                             node.value("args", std::vector<std::string>{}),
                              trajectories ? &motions : nullptr);
     if (!parts.is_null()) {
       out[id] = std::move(parts);
@@ -207,13 +231,14 @@ void Walk(const World& world, const BoundParts& replay, const json& node, Driver
 
 class StateParts {
  public:
-  StateParts(const World& world, const StateMap& states, const std::vector<planner::NodeTrace>& trace)
+  StateParts(const World& world, const StateMap& states,
+             const std::vector<planner::NodeTrace>& trace)
       : world_(world), states_(states), trace_(trace) {}
 
   // The parts of plan node `index` (the transition its state symbol takes), or null.
   json Step(DriverView& v, std::size_t index, std::vector<Motion>* motions = nullptr) const {
-    if (v.broken || index >= trace_.size() || !trace_[index].visited || trace_[index].before.empty() ||
-        trace_[index].after.empty())
+    if (v.broken || index >= trace_.size() || !trace_[index].visited ||
+        trace_[index].before.empty() || trace_[index].after.empty())
       return nullptr;
     return Transition(v, trace_[index].before.front(), trace_[index].after.front(), motions);
   }
@@ -246,19 +271,23 @@ class StateParts {
                                  : NamedPlace{robot + "@" + to + "." + std::to_string(i),
                                               world_.ToolPose(m.robot, q_end).translation()};
       const NamedPlace release =
-          object >= 0 ? NamedPlace{name + "@" + to, after.X_WO[static_cast<std::size_t>(object)].translation()} : NamedPlace{};
+          object >= 0 ? NamedPlace{name + "@" + to,
+                                   after.X_WO[static_cast<std::size_t>(object)].translation()}
+                      : NamedPlace{};
       WriteMotion(parts, v, world_, m, object, release, end, false);
       if (v.broken || parts.empty()) {
         v.broken = true;
         return nullptr;
       }
-      const GeometricState& next = i + 1 < transition->steps.size() ? transition->steps[i + 1].during : after;
+      const GeometricState& next =
+          i + 1 < transition->steps.size() ? transition->steps[i + 1].during : after;
       if (object >= 0) {
         const auto o = static_cast<std::size_t>(object);
         const int parent = next.parent[o];
         if (parent >= 0 && step.during.parent[o] != parent) {
           const auto p = static_cast<std::size_t>(parent);
-          MarkAssembled(parts, name, objects[p].name, next.X_WO[o].translation() - next.X_WO[p].translation());
+          MarkAssembled(parts, name, objects[p].name,
+                        next.X_WO[o].translation() - next.X_WO[p].translation());
         }
       }
       // A grip between motions (a handover: the taker grips after its approach, the giver
@@ -268,7 +297,9 @@ class StateParts {
         const std::size_t t = static_cast<std::size_t>(step.target);
         if (v.gripped_by[t] != m.robot) {
           json& last = parts.back();
-          last["move_to"] = v.gripped_by[t] >= 0 ? v.robot_at[static_cast<std::size_t>(v.gripped_by[t])] : v.object_at[t];
+          last["move_to"] = v.gripped_by[t] >= 0
+                                ? v.robot_at[static_cast<std::size_t>(v.gripped_by[t])]
+                                : v.object_at[t];
           last.erase("at");
           last["grip"] = "close";
           last["object"] = objects[t].name;
@@ -297,8 +328,8 @@ std::optional<std::size_t> NodeIndex(const std::string& id) {
   return index;
 }
 
-void WalkStates(const World& world, const StateParts& replay, const json& node, DriverView v, json& out,
-                json* trajectories, int depth) {
+void WalkStates(const World& world, const StateParts& replay, const json& node, DriverView v,
+                json& out, json* trajectories, int depth) {
   if (depth > 10000) return;
   const std::string kind = node.value("kind", "");
   if (kind == "goal" || !node.contains("id")) return;
@@ -323,7 +354,8 @@ void WalkStates(const World& world, const StateParts& replay, const json& node, 
 
 }  // namespace
 
-json MotionsForPlan(const World& world, const json& tree, std::span<const ExecutedAction> prefix, json* trajectories) {
+json MotionsForPlan(const World& world, const json& tree, std::span<const ExecutedAction> prefix,
+                    json* trajectories) {
   const BoundParts replay(world);
   DriverView v(world);
   GeometricState state = InitialState(world);
@@ -335,11 +367,12 @@ json MotionsForPlan(const World& world, const json& tree, std::span<const Execut
 }
 
 json StateMotionsForPlan(const World& world, const StateMap& states, const json& tree,
-                         const std::vector<planner::NodeTrace>& trace, std::span<const std::string> prefix_states,
-                         json* trajectories) {
+                         const std::vector<planner::NodeTrace>& trace,
+                         std::span<const std::string> prefix_states, json* trajectories) {
   const StateParts replay(world, states, trace);
   DriverView v(world);
-  for (std::size_t i = 1; i < prefix_states.size(); ++i) replay.Transition(v, prefix_states[i - 1], prefix_states[i]);
+  for (std::size_t i = 1; i < prefix_states.size(); ++i)
+    replay.Transition(v, prefix_states[i - 1], prefix_states[i]);
   json out = json::object();
   if (trajectories) *trajectories = json::object();
   WalkStates(world, replay, tree, std::move(v), out, trajectories, 0);
@@ -376,8 +409,9 @@ std::vector<std::string> MissingMotions(const World& world, const json& tree, co
       bool moves = false;
       if (trace) {
         const auto index = NodeIndex(id);
-        moves = index && *index < trace->size() && (*trace)[*index].visited && !(*trace)[*index].before.empty() &&
-                !(*trace)[*index].after.empty() && (*trace)[*index].before.front() != (*trace)[*index].after.front();
+        moves = index && *index < trace->size() && (*trace)[*index].visited &&
+                !(*trace)[*index].before.empty() && !(*trace)[*index].after.empty() &&
+                (*trace)[*index].before.front() != (*trace)[*index].after.front();
       } else {
         const ActionBindingSpec* b = world.scene().FindAction(action);
         moves = b && b->motion != M::kNone;

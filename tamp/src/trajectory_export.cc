@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "kaboum/tamp/scenario.h"
+#include "kaboum/tamp/scene_view.h"
 
 namespace kaboum::tamp {
 
@@ -62,6 +63,8 @@ std::vector<StepTrajectory> StepTrajectoriesOf(const World& world, std::size_t n
     for (std::size_t i = 0; i < m.waypoints.size(); ++i) {
       s.times.push_back(t0 + t[i]);
       s.positions.push_back(m.waypoints[i]);
+      const std::size_t segment = i < m.held.size() ? i : m.held.size() - 1;
+      s.held.push_back(m.held.empty() ? std::nullopt : m.held[segment]);
     }
     t0 += t.back();
   }
@@ -83,11 +86,32 @@ nlohmann::json StepTrajectoryToJson(const StepTrajectory& s) {
   nlohmann::json positions = nlohmann::json::array();
   for (const auto& q : s.positions)
     positions.push_back(std::vector<double>(q.data(), q.data() + q.size()));
-  return {{"action", s.action},
-          {"robot", s.robot},
-          {"joints", s.joints},
-          {"times", s.times},
-          {"positions", std::move(positions)}};
+  nlohmann::json out{{"action", s.action},
+                     {"robot", s.robot},
+                     {"joints", s.joints},
+                     {"times", s.times},
+                     {"positions", std::move(positions)}};
+  // Runs of positions holding the same thing (one grasp keeps one X_TO).
+  nlohmann::json held = nlohmann::json::array();
+  for (std::size_t i = 0; i < s.held.size();) {
+    std::size_t j = i;
+    const std::optional<Held>& h = s.held[i];
+    while (j + 1 < s.held.size() && s.held[j + 1].has_value() == h.has_value() &&
+           (!h || (s.held[j + 1]->object_type == h->object_type &&
+                   s.held[j + 1]->X_TO.matrix() == h->X_TO.matrix()))) {
+      ++j;
+    }
+    if (h) {
+      held.push_back({{"from", i},
+                      {"to", j},
+                      {"object", s.object},
+                      {"type", h->object_type},
+                      {"X_TO", PoseJson(h->X_TO)}});
+    }
+    i = j + 1;
+  }
+  if (!held.empty()) out["held"] = std::move(held);
+  return out;
 }
 
 nlohmann::json StepTrajectoriesToJson(const std::vector<StepTrajectory>& steps) {

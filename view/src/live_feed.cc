@@ -212,7 +212,9 @@ struct LiveFeed::Impl {
                            {"joints", t.value("joints", json::array())},
                            {"times", t.value("times", json::array())},
                            {"waypoints", positions},
-                           {"links", options.scenes->LinkPoses(*document, robot, positions)}});
+                           {"links", options.scenes->LinkPoses(*document, robot, positions)},
+                           {"held", options.scenes->HeldPoses(*document, robot, positions,
+                                                              t.value("held", json::array()))}});
       }
     }
     return HttpReply{200, "application/json; charset=utf-8",

@@ -276,7 +276,8 @@ export function setMotionAt(stage, m, s) {
 
 // Animates `motions` one after the other through every waypoint (seconds per waypoint:
 // options.secondsPerWaypoint, default 0.03); resolves with the samples shown. Each motion
-// ends on its last waypoint exactly (joints and link poses as given).
+// ends on its last waypoint exactly (joints and link poses as given, each held object at its
+// last held pose).
 export async function playMotions(stage, motions, options = {}) {
   const perWaypoint = options.secondsPerWaypoint ?? 0.03;
   const trace = [];
@@ -297,6 +298,11 @@ export async function playMotions(stage, motions, options = {}) {
     });
     stage.joints[m.robot] = m.waypoints[span].slice();
     applyPoses(stage.robots.get(m.robot), m.links[span]);
+    // Each object the motion held ends exactly at its last held pose (where it was let go,
+    // or where it still is), however few frames were drawn.
+    const lastHeld = new Map();
+    for (const h of m.held || []) if (h && h.object) lastHeld.set(h.object, h.pose);
+    for (const [object, pose] of lastHeld) if (stage.objects.has(object)) setPose(stage.objects.get(object), pose);
     stage.invalidate();
   }
   return trace;

@@ -137,6 +137,25 @@ for (const [robot, q] of finalQ) {
   const err = shown && shown.joints.length === q.length ? Math.max(...q.map((v, i) => Math.abs(v - shown.joints[i]))) : Infinity;
   check(err <= 1e-6, `at the end the page's joint values of ${robot} are the last step's final joint values (max error ${err})`);
 }
+// The held objects moved with the grippers: each object's pose on the page is where the last
+// step that held it let it go (its pose at the step's last held waypoint, /api/step: the
+// tool's pose there times the grasp), to 1e-6.
+const released = new Map();  // object -> pose at its release
+for (const n of nodes) {
+  const reply = await fetch(`http://127.0.0.1:${port}/api/step?client_id=${encodeURIComponent(watched.client_id)}` +
+                            `&request_id=${encodeURIComponent(watched.request_id)}&node=${encodeURIComponent(n)}`);
+  if (!reply.ok) continue;
+  for (const m of (await reply.json()).motions) {
+    for (const h of m.held || []) if (h && h.object) released.set(h.object, h.pose);
+  }
+}
+check(released.size > 0, `the plan's steps carry the held objects' poses (${[...released.keys()].join(' ')})`);
+for (const [object, pose] of released) {
+  const shownPose = await evaluate(`window.kaboumLive.objectPose(${JSON.stringify(object)})`);
+  const err = shownPose ? Math.max(...pose.p.map((v, i) => Math.abs(v - shownPose.p[i])),
+                                   ...pose.q.map((v, i) => Math.abs(Math.abs(v) - Math.abs(shownPose.q[i])))) : Infinity;
+  check(err <= 1e-6, `${object} ends where its gripper placed it (max error ${err})`);
+}
 await page.screenshot('live_3d.png', 'window.kaboumLive.drawn()');
 
 // --- kaboumd restarts ------------------------------------------------------------------------

@@ -45,6 +45,19 @@ class TableScenes final : public LiveScenes {
     }
     return out;
   }
+  json HeldPoses(const std::string&, const std::string&, const json& positions,
+                 const json& held) override {
+    json out = json::array();
+    for (std::size_t k = 0; k < positions.size(); ++k) {
+      json entry = nullptr;
+      for (const json& run : held) {
+        if (k >= run["from"].get<std::size_t>() && k <= run["to"].get<std::size_t>())
+          entry = {{"object", run["object"]}, {"type", run["type"]}, {"pose", run["X_TO"]}};
+      }
+      out.push_back(std::move(entry));
+    }
+    return out;
+  }
 };
 
 protocol::DdsConfig PrivateDomain() {
@@ -124,7 +137,13 @@ TEST(LiveFeed, AnswersRequestsScenesAndSteps) {
                                  {{{"robot", "arm"},
                                    {"joints", {"j1", "j2"}},
                                    {"times", {0.0, 1.0}},
-                                   {"positions", {{0.0, 0.5}, {1.0, 1.5}}}}}},
+                                   {"positions", {{0.0, 0.5}, {1.0, 1.5}}},
+                                   {"held",
+                                    {{{"from", 1},
+                                      {"to", 1},
+                                      {"object", "b0"},
+                                      {"type", "bottle"},
+                                      {"X_TO", {{"p", {0, 0, 0.1}}, {"q", {0, 0, 0, 1}}}}}}}}}},
                                 {"next", {{"id", "n1"}, {"kind", "goal"}}}}
                                .dump();
   results.Write({std::string("c"), std::string("r1"), true, plan, "", "kaboumd#test", 0});
@@ -148,6 +167,10 @@ TEST(LiveFeed, AnswersRequestsScenesAndSteps) {
   EXPECT_EQ(m["waypoints"], json({{0.0, 0.5}, {1.0, 1.5}}));
   ASSERT_EQ(m["links"].size(), 2u);  // a pose list per waypoint
   EXPECT_EQ(m["links"][1][1]["x"], 1.5);
+  ASSERT_EQ(m["held"].size(), 2u);  // per waypoint: nothing, then b0
+  EXPECT_TRUE(m["held"][0].is_null());
+  EXPECT_EQ(m["held"][1]["object"], "b0");
+  EXPECT_EQ(m["held"][1]["pose"]["p"], json({0, 0, 0.1}));
   const json goal = GetJson(port, "/api/step?client_id=c&request_id=r1&node=n1", &status);
   ASSERT_EQ(status, 200);
   EXPECT_EQ(goal["motions"], json::array());

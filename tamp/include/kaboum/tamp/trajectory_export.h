@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,11 @@ struct StepTrajectory {
   std::vector<std::string> joints;  ///< joint names, one per degree of freedom
   std::vector<double> times;        ///< s, one per position, non-decreasing
   std::vector<Eigen::VectorXd> positions;
+  /// held[i]: what the robot holds at positions[i] (Motion::held of the segment after it;
+  /// at a motion's last waypoint, of the segment before it); nullopt: nothing.
+  std::vector<std::optional<Held>> held;
+  /// The object the step moves (its action binding's object argument); "" when unknown.
+  std::string object;
   /// The step's waypoint count and duration (s), for summaries.
   double duration() const { return times.empty() ? 0.0 : times.back() - times.front(); }
 };
@@ -61,6 +67,10 @@ std::vector<StepTrajectory> StepTrajectories(const World& world, const planner::
 /// [{"node", "action", "robot", "joints": [...], "times": [...], "positions": [[...]...]}].
 nlohmann::json StepTrajectoriesToJson(const std::vector<StepTrajectory>& steps);
 /// One entry of StepTrajectoriesToJson without "node" (for a plan tree node that carries it).
+/// A trajectory that holds something also has "held": [{"from": i, "to": j, "object",
+/// "type", "X_TO": POSE}...], each run of positions i..j holding one thing (X_TO: its pose
+/// in the tool frame, POSE as tamp/scene_view.h), so the object's world pose at position k
+/// is the tool's pose there times X_TO.
 nlohmann::json StepTrajectoryToJson(const StepTrajectory& step);
 
 /// Graphviz DOT of `plan` (boxes for actions, diamonds for branches with outcome edges,

@@ -26,7 +26,8 @@
 ///   /api/step?client_id=C&request_id=R&node=N  the motions of plan node N, from its joint
 ///                         trajectories in the plan tree: {"node", "action", "motions":
 ///                         [{"robot", "joints", "times", "waypoints": [q...], "links":
-///                         [[POSE per link] per waypoint]}]} (404: no such node);
+///                         [[POSE per link] per waypoint], "held": [null | {"object",
+///                         "type", "pose": POSE} per waypoint]}]} (404: no such node);
 ///   /three/...            three.js (web/node_modules/three), for the page's 3D view.
 /// Read-only like every view server (HttpServer's refusals; a non-loopback address needs
 /// HttpOptions::allow_remote). At most max_requests requests are kept (the oldest dropped).
@@ -59,6 +60,11 @@ class LiveScenes {
   /// unknown robot or a position of the wrong size.
   virtual nlohmann::json LinkPoses(const std::string& document, const std::string& robot,
                                    const nlohmann::json& positions) = 0;
+  /// The world pose of what robot `robot` holds at each of `positions`: one entry per
+  /// position, null or {"object", "type", "pose": POSE}, from a trajectory's "held" runs
+  /// (tamp/trajectory_export.h: the tool's pose times X_TO). Throws as LinkPoses.
+  virtual nlohmann::json HeldPoses(const std::string& document, const std::string& robot,
+                                   const nlohmann::json& positions, const nlohmann::json& held) = 0;
 };
 
 /// Options of a LiveFeed.
