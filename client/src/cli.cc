@@ -29,10 +29,14 @@ int RunCli(int argc, char** argv) {
 
 int ExitCodeFor(planner::PlanStatus status) {
   switch (status) {
-    case planner::PlanStatus::kSolved: return ToInt(ExitCode::kSuccess);
-    case planner::PlanStatus::kUnsolvable: return ToInt(ExitCode::kUnsolvable);
-    case planner::PlanStatus::kLimitReached: return ToInt(ExitCode::kLimitReached);
-    case planner::PlanStatus::kCancelled: return ToInt(ExitCode::kCancelled);
+    case planner::PlanStatus::kSolved:
+      return ToInt(ExitCode::kSuccess);
+    case planner::PlanStatus::kUnsolvable:
+      return ToInt(ExitCode::kUnsolvable);
+    case planner::PlanStatus::kLimitReached:
+      return ToInt(ExitCode::kLimitReached);
+    case planner::PlanStatus::kCancelled:
+      return ToInt(ExitCode::kCancelled);
   }
   return ToInt(ExitCode::kInternalError);
 }

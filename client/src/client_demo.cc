@@ -27,8 +27,8 @@ std::optional<DemoScenario> FindDemoScenario(const std::string& name, const std:
     s = {name, d / "domains/force_sensing.kab", d / "domains/force_sensing_2.kab",
          d / "demo/force_sensing.scene.json", d / "demo/force_sensing.hidden.json"};
   } else if (name == "remove_5") {
-    s = {name, d / "domains/remove_n.kab", d / "demo/remove_5.kab",
-         d / "demo/remove_5.scene.json", d / "demo/remove_5.hidden.json"};
+    s = {name, d / "domains/remove_n.kab", d / "demo/remove_5.kab", d / "demo/remove_5.scene.json",
+         d / "demo/remove_5.hidden.json"};
   } else {
     return std::nullopt;
   }
@@ -49,13 +49,16 @@ std::string SceneDocumentFor(const std::string& path, const std::string& tamp_di
   const json doc = json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (!doc.is_object() || doc.value("format", "") != "kaboum-scene/1") return text;
   const std::string dir =
-      !tamp_dir.empty() ? tamp_dir : fs::weakly_canonical(fs::absolute(file), ec).parent_path().filename().string();
+      !tamp_dir.empty()
+          ? tamp_dir
+          : fs::weakly_canonical(fs::absolute(file), ec).parent_path().filename().string();
   return TampSceneDocument(dir, text);
 }
 
 std::string FindScenariosDir(const std::string& data_dir) {
   std::vector<fs::path> candidates;
-  if (const char* env = std::getenv("KABOUM_SCENARIOS_DIR"); env && *env) candidates.emplace_back(env);
+  if (const char* env = std::getenv("KABOUM_SCENARIOS_DIR"); env && *env)
+    candidates.emplace_back(env);
   if (!data_dir.empty()) candidates.push_back(fs::path(data_dir).parent_path() / "scenarios");
   for (const auto& c : candidates) {
     std::error_code ec;
@@ -64,7 +67,8 @@ std::string FindScenariosDir(const std::string& data_dir) {
   return "";
 }
 
-std::optional<DemoScenario> FindTampDemoScenario(const std::string& name, const std::string& data_dir) {
+std::optional<DemoScenario> FindTampDemoScenario(const std::string& name,
+                                                 const std::string& data_dir) {
   if (name != "bartender") return std::nullopt;
   const std::string root = FindScenariosDir(data_dir);
   if (root.empty()) {
@@ -88,12 +92,14 @@ Submission DemoSubmission(const DemoScenario& s, const std::string& options_json
   Submission sub;
   sub.domain = ReadFile(s.domain);
   sub.problem = ReadFile(s.problem);
-  sub.scene_inline = s.tamp_dir.empty() ? ReadFile(s.scene) : TampSceneDocument(s.tamp_dir, ReadFile(s.scene));
+  sub.scene_inline =
+      s.tamp_dir.empty() ? ReadFile(s.scene) : TampSceneDocument(s.tamp_dir, ReadFile(s.scene));
   sub.options_json = options_json;
   return sub;
 }
 
-std::optional<DemoScenario> FindFolderDemoScenario(const std::string& dir, const std::string& hidden_world) {
+std::optional<DemoScenario> FindFolderDemoScenario(const std::string& dir,
+                                                   const std::string& hidden_world) {
   std::error_code ec;
   const fs::path d = fs::weakly_canonical(fs::absolute(dir), ec);
   if (ec || !fs::is_directory(d)) return std::nullopt;
@@ -102,13 +108,16 @@ std::optional<DemoScenario> FindFolderDemoScenario(const std::string& dir, const
   s.domain = (d / "domain.kab").string();
   s.problem = (d / "problem.kab").string();
   s.scene = (d / "scene.json").string();
-  s.hidden = hidden_world.empty() && fs::exists(d / "hidden.json") ? (d / "hidden.json").string() : hidden_world;
+  s.hidden = hidden_world.empty() && fs::exists(d / "hidden.json") ? (d / "hidden.json").string()
+                                                                   : hidden_world;
   s.tamp_dir = s.name;
   s.scene_root = d.parent_path().string();
   for (const auto* f : {&s.domain, &s.problem, &s.scene}) {
-    if (!fs::exists(*f)) throw IoError("scenario folder " + d.string() + ": missing file '" + *f + "'");
+    if (!fs::exists(*f))
+      throw IoError("scenario folder " + d.string() + ": missing file '" + *f + "'");
   }
-  if (!s.hidden.empty() && !fs::exists(s.hidden)) throw IoError("hidden world '" + s.hidden + "' does not exist");
+  if (!s.hidden.empty() && !fs::exists(s.hidden))
+    throw IoError("hidden world '" + s.hidden + "' does not exist");
   return s;
 }
 
@@ -126,13 +135,15 @@ int RunDemo(const DemoOptions& options, std::ostream& out) {
       scenario = FindFolderDemoScenario(options.scenario, options.hidden_world);
       // A built-in scenario's folder without its own hidden world: the built-in one.
       if (scenario && scenario->hidden.empty()) {
-        if (const auto builtin = FindTampDemoScenario(scenario->name, data)) scenario->hidden = builtin->hidden;
+        if (const auto builtin = FindTampDemoScenario(scenario->name, data))
+          scenario->hidden = builtin->hidden;
       }
     }
     if (!scenario && !options.facts) scenario = FindTampDemoScenario(options.scenario, data);
     if (!scenario) scenario = FindDemoScenario(options.scenario, data);
     if (scenario && !options.hidden_world.empty()) {
-      if (!fs::exists(options.hidden_world)) throw IoError("hidden world '" + options.hidden_world + "' does not exist");
+      if (!fs::exists(options.hidden_world))
+        throw IoError("hidden world '" + options.hidden_world + "' does not exist");
       scenario->hidden = options.hidden_world;
     }
   } catch (const Error& e) {
@@ -141,7 +152,8 @@ int RunDemo(const DemoOptions& options, std::ostream& out) {
   }
   if (!scenario) {
     out << "kaboum demo: unknown scenario '" << options.scenario
-        << "', expected a scenario folder (domain.kab, problem.kab, scene.json), bartender, force_sensing or remove_5\n";
+        << "', expected a scenario folder (domain.kab, problem.kab, scene.json), bartender, "
+           "force_sensing or remove_5\n";
     return 2;
   }
   const std::string daemon_bin = FindSibling("kaboumd");
@@ -161,7 +173,8 @@ int RunDemo(const DemoOptions& options, std::ostream& out) {
   std::ostringstream ts;
   ts << options.time_scale;
   out << "KABouM demo: " << options.scenario << " on the simulated robot"
-      << (scenario->tamp_dir.empty() ? " (fact-table scene)" : " (real geometry: scenarios/" + scenario->tamp_dir + ")")
+      << (scenario->tamp_dir.empty() ? " (fact-table scene)"
+                                     : " (real geometry: scenarios/" + scenario->tamp_dir + ")")
       << "\n"
       << "  DDS: loopback only, private domain " << domain << ", discovery tag " << tag << "\n"
       << "  logs: " << work.string() << "\n";
@@ -175,18 +188,21 @@ int RunDemo(const DemoOptions& options, std::ostream& out) {
       // parent becomes a root too (the daemon confines URDFs to its roots).
       if (!scenario->tamp_dir.empty()) {
         for (const auto& robot : tamp::LoadScene(scenario->scene).robots) {
-          const fs::path root = fs::weakly_canonical(robot.urdf).parent_path().parent_path().parent_path();
+          const fs::path root =
+              fs::weakly_canonical(robot.urdf).parent_path().parent_path().parent_path();
           const auto rel = root.lexically_relative(scenario->scene_root);
-          if (rel.empty() || *rel.begin() == "..") daemon_argv.insert(daemon_argv.end(), {"--scene-root", root.string()});
+          if (rel.empty() || *rel.begin() == "..")
+            daemon_argv.insert(daemon_argv.end(), {"--scene-root", root.string()});
         }
       }
     }
     ChildProcess daemon(daemon_argv, env, (work / "kaboumd.log").string());
     std::vector<std::string> executor_argv = {exec_bin, "--time-scale", ts.str()};
-    if (!scenario->hidden.empty()) executor_argv.insert(executor_argv.end(), {"--hidden-world", scenario->hidden});
+    if (!scenario->hidden.empty())
+      executor_argv.insert(executor_argv.end(), {"--hidden-world", scenario->hidden});
     ChildProcess executor(executor_argv, env, (work / "kaboum-exec.log").string());
-    out << "  started kaboumd (pid " << daemon.pid() << ") and kaboum-exec (pid "
-        << executor.pid() << ")\n";
+    out << "  started kaboumd (pid " << daemon.pid() << ") and kaboum-exec (pid " << executor.pid()
+        << ")\n";
     try {
       ClientOptions co;
       co.dds.domain_id = domain;
@@ -194,17 +210,19 @@ int RunDemo(const DemoOptions& options, std::ostream& out) {
       co.client_id = "demo-" + std::to_string(pid);
       Client client(co);
       if (!client.WaitForDaemon(20s)) {
-        out << "kaboum demo: kaboumd did not come up; see " << (work / "kaboumd.log").string() << "\n";
+        out << "kaboum demo: kaboumd did not come up; see " << (work / "kaboumd.log").string()
+            << "\n";
         return 2;
       }
       const Submission sub = DemoSubmission(*scenario, json{{"time_limit_s", 60}}.dump());
       const std::string id = client.Submit(sub);
       out << "  submitted " << fs::path(scenario->domain).filename().string() << " + "
-          << fs::path(scenario->problem).filename().string() << " as " << client.client_id()
-          << "/" << id << "\n\n";
+          << fs::path(scenario->problem).filename().string() << " as " << client.client_id() << "/"
+          << id << "\n\n";
       ProgressPrinter printer(out, ::isatty(STDOUT_FILENO) != 0);
-      const auto result = client.Watch(id, printer.callbacks(),
-                                       std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000)));
+      const auto result =
+          client.Watch(id, printer.callbacks(),
+                       std::chrono::milliseconds(static_cast<long>(options.timeout_s * 1000)));
       printer.Summary(result);
       code = ExitCodeFor(result);
       out << (code == 0 ? "Goal verified by kaboumd in the executed world\n" : "");

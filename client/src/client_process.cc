@@ -20,8 +20,8 @@ namespace kaboum::client {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-ChildProcess::ChildProcess(const std::vector<std::string>& argv, const std::vector<std::string>& env,
-                           const std::string& log_path)
+ChildProcess::ChildProcess(const std::vector<std::string>& argv,
+                           const std::vector<std::string>& env, const std::string& log_path)
     : log_path_(log_path) {
   if (argv.empty()) throw InvalidArgument("ChildProcess: empty argv");
   std::vector<std::string> envs;
@@ -42,7 +42,8 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const std::vect
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_addopen(&actions, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND,
+                                   0644);
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
   const int rc = posix_spawn(&pid_, argv[0].c_str(), &actions, nullptr, cargv.data(), cenv.data());
   posix_spawn_file_actions_destroy(&actions);
@@ -122,7 +123,8 @@ std::string FindSibling(const std::string& name) {
 
 std::string FindDataDir() {
   std::error_code ec;
-  if (const char* env = std::getenv("KABOUM_DATA_DIR"); env && fs::exists(fs::path(env) / "demo", ec)) {
+  if (const char* env = std::getenv("KABOUM_DATA_DIR");
+      env && fs::exists(fs::path(env) / "demo", ec)) {
     return env;
   }
   if (fs::exists("data/demo", ec)) return fs::absolute("data", ec).string();

@@ -11,8 +11,8 @@
 #include "exit_guard.h"
 #include "kaboum/client/cli.h"
 #include "kaboum/common/error.h"
-#include "kaboum/planner/planner.h"
 #include "kaboum/common/file.h"
+#include "kaboum/planner/planner.h"
 
 namespace kaboum::client {
 
@@ -35,8 +35,8 @@ std::string ResultLines(const PlanResult& r, const std::string& prefix) {
   if (!r.limit.empty()) out << " (" << r.limit << ")";
   out << "\n";
   if (r.status == PlanStatus::kSolved)
-    out << prefix << "plan: " << r.plan.num_actions() << " actions, " << r.plan.num_branches() << " branches, "
-        << r.plan.num_leaves() << " leaves, depth " << r.plan.depth() << "\n";
+    out << prefix << "plan: " << r.plan.num_actions() << " actions, " << r.plan.num_branches()
+        << " branches, " << r.plan.num_leaves() << " leaves, depth " << r.plan.depth() << "\n";
   return out.str();
 }
 
@@ -49,8 +49,8 @@ std::string EffortLines(const PlanResult& r, const std::string& prefix) {
       << prefix << "time: " << s.seconds << " s\n"
       << prefix << "extern calls: " << s.extern_calls() << "\n";
   for (const auto& [name, st] : s.externs)
-    out << prefix << "  " << name << ": " << st.calls << " calls, " << st.cache_hits << " cache hits, " << st.seconds
-        << " s\n";
+    out << prefix << "  " << name << ": " << st.calls << " calls, " << st.cache_hits
+        << " cache hits, " << st.seconds << " s\n";
   return out.str();
 }
 
@@ -63,12 +63,14 @@ int RunPlanCommand(const PlanCommandOptions& o) {
   }
   if (!o.scenario.empty()) {
     if (format != "text" && format != "json") {
-      std::cerr << "kaboum plan --scenario: --format " << format << " is not available (text or json)\n";
+      std::cerr << "kaboum plan --scenario: --format " << format
+                << " is not available (text or json)\n";
       return ToInt(ExitCode::kBadInput);
     }
     ScenarioOutputs outputs;
     outputs.dot = o.dot;
-    return RunScenarioFolder(o.scenario, o.search, format == "json", o.time_limit, false, true, outputs);
+    return RunScenarioFolder(o.scenario, o.search, format == "json", o.time_limit, false, true,
+                             outputs);
   }
   if (o.domain.empty() || o.problem.empty()) {
     std::cerr << "kaboum plan: needs DOMAIN PROBLEM, or --scenario DIR\n";
@@ -102,7 +104,8 @@ int RunPlanCommand(const PlanCommandOptions& o) {
                 << ",\"generated\":" << s.generated << ",\"seconds\":" << s.seconds
                 << ",\"extern_calls\":" << s.extern_calls();
       if (solved)
-        std::cout << ",\"actions\":" << r.plan.num_actions() << ",\"branches\":" << r.plan.num_branches()
+        std::cout << ",\"actions\":" << r.plan.num_actions()
+                  << ",\"branches\":" << r.plan.num_branches()
                   << ",\"leaves\":" << r.plan.num_leaves() << ",\"depth\":" << r.plan.depth();
       std::cout << ",\"plan\":" << (solved ? PlanTreeToJson(r.plan) : "null") << "}\n";
     } else if (format == "cff") {
@@ -142,16 +145,20 @@ void AddPlanCommands(CLI::App& app, int* exit_code) {
   plan->add_option("--search", options->search, "bfs|dfs|ids|gbfs|astar (default gbfs)")
       ->check(CLI::IsMember({"bfs", "dfs", "ids", "gbfs", "astar"}));
   plan->add_option("--heuristic", options->heuristic,
-                   "auto|relaxed|worlds: the estimate of gbfs and astar (default auto: worlds for tasks with "
+                   "auto|relaxed|worlds: the estimate of gbfs and astar (default auto: worlds for "
+                   "tasks with "
                    "oneof/or/when, docs/language.md)")
       ->check(CLI::IsMember({"auto", "relaxed", "worlds"}));
   plan->add_option("--dot", options->dot, "write the plan tree as Graphviz DOT");
-  plan->add_option("--format", options->format,
-                   "text (default): readable tree and statistics; json: result and tree; cff: "
-                   "Contingent-FF plan text, then statistics; dot: Graphviz (statistics as comments)")
+  plan->add_option(
+          "--format", options->format,
+          "text (default): readable tree and statistics; json: result and tree; cff: "
+          "Contingent-FF plan text, then statistics; dot: Graphviz (statistics as comments)")
       ->check(CLI::IsMember({"text", "json", "cff", "dot"}));
-  plan->add_flag("--json", options->json, "print the result and plan tree as JSON (= --format json)");
-  plan->add_option("--hidden", options->hidden, "contingent PDDL hidden-state file (validation worlds)");
+  plan->add_flag("--json", options->json,
+                 "print the result and plan tree as JSON (= --format json)");
+  plan->add_option("--hidden", options->hidden,
+                   "contingent PDDL hidden-state file (validation worlds)");
   plan->add_option("--time-limit", options->time_limit, "seconds (default 60)");
   plan->add_option("--max-expansions", options->max_expansions, "0 = no limit");
   plan->callback([options, exit_code]() { *exit_code = RunPlanCommand(*options); });

@@ -293,7 +293,8 @@ void AddRobotCommands(CLI::App& app, int* exit_code) {
   check->add_flag("--no-cache", o->no_cache, "Do not read or write the decomposition cache");
   check->add_flag("--json", o->json, "Print the report as JSON");
   check->callback([o, exit_code] {
-    *exit_code = internal::RunGuarded("kaboum robot check", [&] { return RunRobotCheckCommand(*o); });
+    *exit_code =
+        internal::RunGuarded("kaboum robot check", [&] { return RunRobotCheckCommand(*o); });
   });
 }
 

@@ -3,7 +3,6 @@
 // table columns. Exit codes: kaboum::ExitCode (docs/cli.md); `check` with findings is kFailed.
 
 #include <CLI/CLI.hpp>
-
 #include <fstream>
 #include <iostream>
 
@@ -39,7 +38,8 @@ void Guard(int* exit_code, F&& body) {
 }  // namespace
 
 int RunScenarioFolder(const std::string& dir, const std::string& search, bool json,
-                      double time_limit, bool exact, bool validate, const ScenarioOutputs& outputs) {
+                      double time_limit, bool exact, bool validate,
+                      const ScenarioOutputs& outputs) {
   int exit_code = 0;
   Guard(&exit_code, [&] {
     tamp::ScenarioOptions options;
@@ -78,19 +78,27 @@ int RunScenarioFolder(const std::string& dir, const std::string& search, bool js
 
 void AddScenarioCommands(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<ScenarioArgs>();
-  CLI::App* scenario = app.add_subcommand("scenario", "Plan the paper's scenarios (and any scenario folder) offline");
+  CLI::App* scenario = app.add_subcommand(
+      "scenario", "Plan the paper's scenarios (and any scenario folder) offline");
   scenario->require_subcommand(1);
 
-  CLI::App* run = scenario->add_subcommand("run", "Plan DIR end to end, validate every branch, print the table columns");
-  run->add_option("dir", args->dir, "Scenario folder with domain.kab, problem.kab, scene.json")->required();
+  CLI::App* run = scenario->add_subcommand(
+      "run", "Plan DIR end to end, validate every branch, print the table columns");
+  run->add_option("dir", args->dir, "Scenario folder with domain.kab, problem.kab, scene.json")
+      ->required();
   run->add_flag("--json", args->json, "Print the report (columns, validation, plan tree) as JSON");
-  run->add_option("--search", args->search, "Search algorithm: bfs, dfs, ids, gbfs, astar")->capture_default_str();
-  run->add_flag("--exact", args->exact, "Exact-geometry predicates (dense FCL replay) instead of bounding volumes");
-  run->add_flag("--no-validate", args->no_validate, "Skip the geometric replay and symbolic validation");
+  run->add_option("--search", args->search, "Search algorithm: bfs, dfs, ids, gbfs, astar")
+      ->capture_default_str();
+  run->add_flag("--exact", args->exact,
+                "Exact-geometry predicates (dense FCL replay) instead of bounding volumes");
+  run->add_flag("--no-validate", args->no_validate,
+                "Skip the geometric replay and symbolic validation");
   run->add_option("--time-limit", args->time_limit, "Planning time limit in seconds (0 = none)");
-  run->add_option("--trajectories", args->outputs.trajectories,
-                  "Write each replayed step's joint trajectory (robot, joint names, times, positions) as JSON");
-  run->add_option("--dot", args->outputs.dot, "Write the plan tree as Graphviz DOT with each step's robot and motion");
+  run->add_option(
+      "--trajectories", args->outputs.trajectories,
+      "Write each replayed step's joint trajectory (robot, joint names, times, positions) as JSON");
+  run->add_option("--dot", args->outputs.dot,
+                  "Write the plan tree as Graphviz DOT with each step's robot and motion");
   run->add_option("--gltf", args->outputs.gltf,
                   "Write the scene and plan as one glTF binary (.glb), one animation per branch");
   run->callback([args, exit_code] {
@@ -98,8 +106,9 @@ void AddScenarioCommands(CLI::App& app, int* exit_code) {
                                    args->exact, !args->no_validate, args->outputs);
   });
 
-  CLI::App* check = scenario->add_subcommand(
-      "check", "Cross-check DIR before planning: scene schema, action bindings, externs, robots, reachability");
+  CLI::App* check = scenario->add_subcommand("check",
+                                             "Cross-check DIR before planning: scene schema, "
+                                             "action bindings, externs, robots, reachability");
   check->add_option("dir", args->dir, "Scenario folder")->required();
   check->callback([args, exit_code] {
     Guard(exit_code, [&] {

@@ -21,7 +21,8 @@ constexpr double kStartTolerance = 1e-6;
 std::string Substitute(const std::string& text, const json& args) {
   std::string out;
   for (std::size_t i = 0; i < text.size(); ++i) {
-    if (text[i] == '$' && i + 1 < text.size() && std::isdigit(static_cast<unsigned char>(text[i + 1]))) {
+    if (text[i] == '$' && i + 1 < text.size() &&
+        std::isdigit(static_cast<unsigned char>(text[i + 1]))) {
       std::size_t j = i + 1;
       std::size_t k = 0;
       while (j < text.size() && std::isdigit(static_cast<unsigned char>(text[j]))) {
@@ -76,7 +77,8 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
   const json parts = daemon_parts ? step["parts"] : templates;
   std::string literal;
   for (const json& t : templates) {
-    if (literal.empty() && t.contains("sense") && t["sense"].is_string()) literal = Substitute(t["sense"], args);
+    if (literal.empty() && t.contains("sense") && t["sense"].is_string())
+      literal = Substitute(t["sense"], args);
   }
   for (std::size_t i = 0; i < parts.size(); ++i) {
     const json& tmpl = parts[i];
@@ -86,9 +88,9 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
     };
     const std::string robot = field("robot");
     const std::string target = field("move_to");
-    const json* path = tmpl.contains("path") ? &tmpl["path"]
+    const json* path = tmpl.contains("path")               ? &tmpl["path"]
                        : (i == 0 && step.contains("path")) ? &step["path"]
-                                                            : nullptr;
+                                                           : nullptr;
     if (!target.empty() || path) {
       if (robot.empty()) return fail("template of '" + action + "' moves but names no robot");
       std::vector<std::vector<double>> waypoints;
@@ -103,12 +105,14 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
         } catch (const json::exception& e) {
           return fail("part 'from' of '" + action + "' is not a joint vector: " + e.what());
         }
-        double gap = from.size() == it->second.size() ? 0.0 : std::numeric_limits<double>::infinity();
+        double gap =
+            from.size() == it->second.size() ? 0.0 : std::numeric_limits<double>::infinity();
         for (std::size_t j = 0; j < from.size() && j < it->second.size(); ++j)
           gap = std::max(gap, std::abs(from[j] - it->second[j]));
         if (!(gap <= kStartTolerance)) {
-          return fail("part " + std::to_string(i) + " of '" + action + "' starts " + std::to_string(gap) +
-                      " rad/m away from where " + robot + " is (tolerance " + std::to_string(kStartTolerance) +
+          return fail("part " + std::to_string(i) + " of '" + action + "' starts " +
+                      std::to_string(gap) + " rad/m away from where " + robot + " is (tolerance " +
+                      std::to_string(kStartTolerance) +
                       "): the certified motion does not start here");
         }
       }
@@ -160,7 +164,9 @@ std::string PlanFollower::RunStep(const json& step, bool sensing, bool* sensed,
       if (!res) return fail(res.error().message);
     }
     if (const std::string parent = field("assemble_into"); !parent.empty()) {
-      if (field("grip") != "open") return fail("part of '" + action + "' assembles into " + parent + " but does not open the gripper");
+      if (field("grip") != "open")
+        return fail("part of '" + action + "' assembles into " + parent +
+                    " but does not open the gripper");
       std::array<double, 3> offset{};
       try {
         offset = tmpl.at("assembled_offset").get<std::array<double, 3>>();
@@ -197,7 +203,8 @@ BranchOutcome PlanFollower::RunBranch(const json& branch, const ReportFn& report
   for (const auto& step : branch["steps"]) all.push_back(&step);
   if (branch.contains("sense") && branch["sense"].is_object()) all.push_back(&branch["sense"]);
   for (const json* step : all) {
-    if (!step->is_object() || !step->value("moves", false) || (step->contains("parts") && (*step)["parts"].is_array()))
+    if (!step->is_object() || !step->value("moves", false) ||
+        (step->contains("parts") && (*step)["parts"].is_array()))
       continue;
     StepReport r;
     r.node_id = step->value("node", "");

@@ -63,12 +63,12 @@ SimulatedDriver::SimulatedDriver(const json& world, const json& hidden,
       throw InvalidArgument("simulated world: robot '" + name + "' has no joints");
     }
     const std::size_t n = robot.joints.size();
-    robot.limits.max_velocity =
-        r.contains("max_velocity") ? Numbers(r["max_velocity"], name + " max_velocity")
-                                   : std::vector<double>(n, 1.0);
-    robot.limits.max_acceleration =
-        r.contains("max_acceleration") ? Numbers(r["max_acceleration"], name + " max_acceleration")
-                                       : std::vector<double>(n, 2.0);
+    robot.limits.max_velocity = r.contains("max_velocity")
+                                    ? Numbers(r["max_velocity"], name + " max_velocity")
+                                    : std::vector<double>(n, 1.0);
+    robot.limits.max_acceleration = r.contains("max_acceleration")
+                                        ? Numbers(r["max_acceleration"], name + " max_acceleration")
+                                        : std::vector<double>(n, 2.0);
     for (const auto& [loc, q] : ObjectOr(r, "configs").items()) {
       robot.configs[loc] = Numbers(q, "robot '" + name + "' config '" + loc + "'");
       if (robot.configs[loc].size() != n) {
@@ -105,9 +105,11 @@ SimulatedDriver::SimulatedDriver(const json& world, const json& hidden,
     weights_ = ObjectOr(hidden, "weights");
     for (const char* key : {"fail", "fail_once"}) {
       const json list = hidden.value(key, json::array());
-      if (!list.is_array()) throw InvalidArgument(std::string("hidden world: '") + key + "' must list step labels");
+      if (!list.is_array())
+        throw InvalidArgument(std::string("hidden world: '") + key + "' must list step labels");
       for (const auto& f : list) {
-        if (!f.is_string()) throw InvalidArgument(std::string("hidden world: '") + key + "' must list step labels");
+        if (!f.is_string())
+          throw InvalidArgument(std::string("hidden world: '") + key + "' must list step labels");
         (std::string(key) == "fail" ? fail_ : fail_once_).insert(f.get<std::string>());
       }
     }
@@ -115,7 +117,8 @@ SimulatedDriver::SimulatedDriver(const json& world, const json& hidden,
     if (!slip.is_array()) throw InvalidArgument("hidden world: 'slip' must list object names");
     for (const auto& o : slip) {
       if (!o.is_string() || !objects_.count(o.get<std::string>()))
-        throw InvalidArgument("hidden world: 'slip' lists '" + o.dump() + "', expected an object of the world");
+        throw InvalidArgument("hidden world: 'slip' lists '" + o.dump() +
+                              "', expected an object of the world");
       slip_.insert(o.get<std::string>());
     }
   }
@@ -138,7 +141,8 @@ DriverResult SimulatedDriver::Start() {
 DriverResult SimulatedDriver::BeginStep(const std::string& label) {
   if (fail_.count(label)) return DriverFailure("hidden world: step " + label + " fails");
   std::lock_guard lock(mutex_);
-  if (fail_once_.erase(label)) return DriverFailure("hidden world: step " + label + " fails (once)");
+  if (fail_once_.erase(label))
+    return DriverFailure("hidden world: step " + label + " fails (once)");
   return Done{};
 }
 
@@ -165,7 +169,8 @@ JointLimits SimulatedDriver::Limits(const std::string& robot) const {
   return it->second.limits;
 }
 
-void SimulatedDriver::DefineLocation(const std::string& name, const std::array<double, 3>& position) {
+void SimulatedDriver::DefineLocation(const std::string& name,
+                                     const std::array<double, 3>& position) {
   std::lock_guard lock(mutex_);
   locations_[name] = position;
 }
@@ -193,8 +198,8 @@ DriverResult SimulatedDriver::ExecuteTrajectory(const std::string& robot_name,
     Robot& robot = RobotOrThrow(robot_name);
     if (trajectory.num_joints() != robot.joints.size()) {
       return DriverFailure("trajectory has " + std::to_string(trajectory.num_joints()) +
-                                " joints, robot '" + robot_name + "' has " +
-                                std::to_string(robot.joints.size()));
+                           " joints, robot '" + robot_name + "' has " +
+                           std::to_string(robot.joints.size()));
     }
     held = robot.holding;
     if (!held.empty()) from = objects_[held].position;
@@ -268,8 +273,8 @@ DriverResult SimulatedDriver::Gripper(const std::string& robot_name, bool close,
       return DriverFailure(object + " is assembled into " + o->second.assembled_into);
     }
     if (o->second.location != robot.at) {
-      return DriverFailure(robot_name + " is at '" + robot.at + "' but " + object +
-                                " is at '" + o->second.location + "'");
+      return DriverFailure(robot_name + " is at '" + robot.at + "' but " + object + " is at '" +
+                           o->second.location + "'");
     }
     if (slip_.count(object)) {  // the gripper closes, the object slips out and stays
       robot.slipped = object;
@@ -310,7 +315,8 @@ DriverResult SimulatedDriver::Assemble(const std::string& object, const std::str
   }
   // The parent must not be the object or one of its parts (a cycle would never move).
   for (std::string p = parent; !p.empty(); p = objects_.at(p).assembled_into) {
-    if (p == object) return DriverFailure("cannot assemble " + object + " into its own part " + parent);
+    if (p == object)
+      return DriverFailure("cannot assemble " + object + " into its own part " + parent);
   }
   for (double v : p_PO_W) {
     if (!std::isfinite(v)) return DriverFailure("assembly offset of " + object + " is not finite");
@@ -362,8 +368,10 @@ json SimulatedDriver::WorldJson() const {
   std::lock_guard lock(mutex_);
   json out = {{"objects", json::object()}, {"robots", json::object()}, {"regions", json::object()}};
   for (const auto& [name, o] : objects_) {
-    out["objects"][name] = {{"position", o.position}, {"location", o.location},
-                            {"held_by", o.held_by}, {"assembled_into", o.assembled_into}};
+    out["objects"][name] = {{"position", o.position},
+                            {"location", o.location},
+                            {"held_by", o.held_by},
+                            {"assembled_into", o.assembled_into}};
   }
   for (const auto& [name, r] : robots_) {
     out["robots"][name] = {{"joints", r.joints}, {"at", r.at}, {"holding", r.holding}};

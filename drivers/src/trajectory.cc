@@ -22,10 +22,9 @@ QuinticTrajectory QuinticTrajectory::Plan(const std::vector<std::vector<double>>
   const std::size_t n = waypoints.front().size();
   if (n == 0) throw InvalidArgument("QuinticTrajectory: waypoints have 0 joints");
   if (limits.max_velocity.size() != n || limits.max_acceleration.size() != n) {
-    throw InvalidArgument("QuinticTrajectory: limits have " +
-                          std::to_string(limits.max_velocity.size()) + "/" +
-                          std::to_string(limits.max_acceleration.size()) +
-                          " entries, expected " + std::to_string(n));
+    throw InvalidArgument(
+        "QuinticTrajectory: limits have " + std::to_string(limits.max_velocity.size()) + "/" +
+        std::to_string(limits.max_acceleration.size()) + " entries, expected " + std::to_string(n));
   }
   for (std::size_t j = 0; j < n; ++j) {
     if (!(limits.max_velocity[j] > 0.0) || !(limits.max_acceleration[j] > 0.0) ||

@@ -20,10 +20,10 @@
 #include <vector>
 
 #include "cli_test_util.h"
-#include "kaboum/common/exit_code.h"
 #include "kaboum/client/cli.h"
-#include "kaboum/testing/contingent_suite.h"
+#include "kaboum/common/exit_code.h"
 #include "kaboum/common/file.h"
+#include "kaboum/testing/contingent_suite.h"
 
 namespace kaboum::client {
 namespace {
@@ -107,12 +107,14 @@ struct Instance {
   std::vector<World> hidden;  // true atoms of each hidden state (with `known`)
 };
 
-std::vector<std::pair<std::string, std::string>> TypedNames(const std::vector<Sx>& items, std::size_t from) {
+std::vector<std::pair<std::string, std::string>> TypedNames(const std::vector<Sx>& items,
+                                                            std::size_t from) {
   std::vector<std::pair<std::string, std::string>> out;
   std::size_t pending = 0;
   for (std::size_t i = from; i < items.size(); ++i) {
     if (!items[i].list && items[i].atom == "-" && i + 1 < items.size()) {
-      for (std::size_t k = out.size() - pending; k < out.size(); ++k) out[k].second = items[i + 1].atom;
+      for (std::size_t k = out.size() - pending; k < out.size(); ++k)
+        out[k].second = items[i + 1].atom;
       pending = 0;
       ++i;
       continue;
@@ -213,7 +215,8 @@ void Load(const kaboum::testing::ContingentInstance& c, Instance* in) {
           a.effect = &value;
         } else if (key == ":observe") {
           if (value.head() == "and") {
-            for (std::size_t k = 1; k < value.items.size(); ++k) a.observe.push_back(&value.items[k]);
+            for (std::size_t k = 1; k < value.items.size(); ++k)
+              a.observe.push_back(&value.items[k]);
           } else {
             a.observe.push_back(value.head() == "not" ? &value.items[1] : &value);
           }
@@ -274,7 +277,8 @@ bool Holds(const Instance& in, const Sx& f, const World& w, Binding b) {
 }
 
 // Collects the effect's deletes and adds; conditions are read in `before`.
-void Effects(const Instance& in, const Sx& e, const World& before, const Binding& b, World* add, World* del) {
+void Effects(const Instance& in, const Sx& e, const World& before, const Binding& b, World* add,
+             World* del) {
   const std::string& h = e.head();
   if (!e.list || e.items.empty()) return;
   if (h == "and") {
@@ -361,7 +365,7 @@ bool BeliefWorlds(const Instance& in, std::size_t limit, std::vector<World>* out
 
 struct Step {
   std::string op;
-  std::vector<std::string> args;  // for ":observe": the atom's words without parentheses
+  std::vector<std::string> args;            // for ":observe": the atom's words without parentheses
   std::vector<std::pair<long, long>> sons;  // one (SON) or two (TRUESON, FALSESON)
 };
 
@@ -393,12 +397,14 @@ std::map<std::pair<long, long>, Step> ParseCff(const std::string& text) {
       if (at == std::string::npos) break;
       from = at + 5;
     }
-    if (parts.size() != 3 && parts.size() != 4) throw std::runtime_error("bad step line '" + line + "'");
+    if (parts.size() != 3 && parts.size() != 4)
+      throw std::runtime_error("bad step line '" + line + "'");
     std::istringstream head(parts[0]);
     std::string id_text;
     head >> id_text;
     const auto id = Id(id_text);
-    if (id.first != layer) throw std::runtime_error("step " + id_text + " listed in layer " + std::to_string(layer));
+    if (id.first != layer)
+      throw std::runtime_error("step " + id_text + " listed in layer " + std::to_string(layer));
     Step s;
     std::istringstream words(parts[1]);
     std::string w;
@@ -406,29 +412,36 @@ std::map<std::pair<long, long>, Step> ParseCff(const std::string& text) {
     while (words >> w) {
       std::string clean;
       for (char c : w)
-        if (c != '(' && c != ')') clean += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        if (c != '(' && c != ')')
+          clean += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
       if (!clean.empty()) s.args.push_back(clean);
     }
     for (auto& c : s.op) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    const std::vector<std::string> labels = parts.size() == 3 ? std::vector<std::string>{"SON: "}
-                                                              : std::vector<std::string>{"TRUESON: ", "FALSESON: "};
+    const std::vector<std::string> labels =
+        parts.size() == 3 ? std::vector<std::string>{"SON: "}
+                          : std::vector<std::string>{"TRUESON: ", "FALSESON: "};
     for (std::size_t k = 0; k < labels.size(); ++k) {
       const std::string& p = parts[2 + k];
-      if (p.rfind(labels[k], 0) != 0) throw std::runtime_error("expected '" + labels[k] + "' in '" + line + "'");
+      if (p.rfind(labels[k], 0) != 0)
+        throw std::runtime_error("expected '" + labels[k] + "' in '" + line + "'");
       s.sons.push_back(Id(p.substr(labels[k].size())));
-      if (s.sons.back().first != layer + 1) throw std::runtime_error("son of " + id_text + " not in the next layer");
+      if (s.sons.back().first != layer + 1)
+        throw std::runtime_error("son of " + id_text + " not in the next layer");
     }
-    if (!steps.emplace(id, std::move(s)).second) throw std::runtime_error("step " + id_text + " listed twice");
+    if (!steps.emplace(id, std::move(s)).second)
+      throw std::runtime_error("step " + id_text + " listed twice");
   }
   for (const auto& [id, s] : steps)
     for (const auto& son : s.sons)
       if (son.second >= 0 && !steps.count(son))
-        throw std::runtime_error("son " + std::to_string(son.first) + "||" + std::to_string(son.second) + " missing");
+        throw std::runtime_error("son " + std::to_string(son.first) + "||" +
+                                 std::to_string(son.second) + " missing");
   return steps;
 }
 
 // Runs the plan in `w`; returns "" or what went wrong. `depth` gets the actions taken.
-std::string RunPlan(const Instance& in, const std::map<std::pair<long, long>, Step>& steps, World w, long* depth) {
+std::string RunPlan(const Instance& in, const std::map<std::pair<long, long>, Step>& steps, World w,
+                    long* depth) {
   std::pair<long, long> at{0, steps.count({0, 0}) ? 0 : -1};
   *depth = 0;
   for (long taken = 0; at.second >= 0; ++taken) {
@@ -454,7 +467,8 @@ std::string RunPlan(const Instance& in, const std::map<std::pair<long, long>, St
         w.insert(add.begin(), add.end());
       }
       if (s.sons.size() == 2) {
-        if (a.observe.size() != 1) return where + ": a sensing step of an action that observes no one atom";
+        if (a.observe.size() != 1)
+          return where + ": a sensing step of an action that observes no one atom";
         observed = Ground(*a.observe[0], b);
       }
     }
@@ -490,7 +504,8 @@ TEST_P(CffReader, AcceptsThePlan) {
   Load(c, &in);
   ASSERT_NE(in.goal, nullptr);
   std::vector<World> worlds = in.hidden;
-  for (const World& h : worlds) EXPECT_TRUE(Consistent(in, h, {})) << c.name << ": a hidden state breaks :init";
+  for (const World& h : worlds)
+    EXPECT_TRUE(Consistent(in, h, {})) << c.name << ": a hidden state breaks :init";
   std::vector<World> belief;
   const bool enumerated = BeliefWorlds(in, 4096, &belief);
   if (enumerated || worlds.empty()) worlds.insert(worlds.end(), belief.begin(), belief.end());
@@ -505,7 +520,8 @@ TEST_P(CffReader, AcceptsThePlan) {
   // The most action steps on one branch (":observe" steps are no actions); the worlds
   // follow some of the branches.
   std::map<std::pair<long, long>, long> memo;
-  const std::function<long(std::pair<long, long>)> actions_below = [&](std::pair<long, long> id) -> long {
+  const std::function<long(std::pair<long, long>)> actions_below =
+      [&](std::pair<long, long> id) -> long {
     if (id.second < 0) return 0;
     if (const auto it = memo.find(id); it != memo.end()) return it->second;
     const Step& s = steps.at(id);
@@ -522,10 +538,11 @@ TEST_P(CffReader, AcceptsThePlan) {
     EXPECT_NE(out.find(field, stats), std::string::npos) << field;
 }
 
-INSTANTIATE_TEST_SUITE_P(Instances, CffReader, ::testing::ValuesIn(kaboum::testing::ContingentInstances()),
-                         [](const ::testing::TestParamInfo<kaboum::testing::ContingentInstance>& param) {
-                           return kaboum::testing::TestNameOf(param.param.name);
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Instances, CffReader, ::testing::ValuesIn(kaboum::testing::ContingentInstances()),
+    [](const ::testing::TestParamInfo<kaboum::testing::ContingentInstance>& param) {
+      return kaboum::testing::TestNameOf(param.param.name);
+    });
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(CffReader);
 
 TEST(CffReaderData, Present) {

@@ -1,5 +1,7 @@
 // The `kaboum` command line as a user meets it: documented exit codes (0 success, 1 task
 // failure, 2 bad input/usage), readable output, --json and --dot exports.
+#include "kaboum/client/cli.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +11,6 @@
 #include <vector>
 
 #include "cli_test_util.h"
-#include "kaboum/client/cli.h"
 #include "kaboum/client/client.h"
 #include "kaboum/common/error.h"
 #include "kaboum/tamp/scene.h"
@@ -35,7 +36,8 @@ TEST(CliTest, UsageErrorsExitTwo) {
 // `kaboum plan` solves FORCE SENSING offline, prints the branching tree and exits 0.
 TEST(CliTest, PlanPrintsContingentTree) {
   std::string out;
-  ASSERT_EQ(RunKaboum({"plan", Domain("force_sensing.kab"), Domain("force_sensing_2.kab")}, &out), 0)
+  ASSERT_EQ(RunKaboum({"plan", Domain("force_sensing.kab"), Domain("force_sensing_2.kab")}, &out),
+            0)
       << out;
   EXPECT_NE(out.find("senseWeight"), std::string::npos) << out;
   EXPECT_NE(out.find("isSpillable"), std::string::npos) << out;
@@ -47,8 +49,8 @@ TEST(CliTest, PlanExportsJsonAndDot) {
   const std::string dot = (dir.path() / "plan.dot").string();
   std::string out;
   ASSERT_EQ(RunKaboum({"plan", Domain("force_sensing.kab"), Domain("force_sensing_2.kab"), "--json",
-                 "--dot", dot},
-                &out),
+                       "--dot", dot},
+                      &out),
             0);
   EXPECT_NE(out.find('{'), std::string::npos);
   std::ifstream in(dot);
@@ -93,7 +95,7 @@ TEST(CliTest, GeometryRejectsNonPositiveEpsilon) {
   const auto mesh = dir.path() / "tri.obj";
   std::ofstream(mesh) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
   EXPECT_EQ(RunKaboum({"geometry", "simplify", mesh.string(), "-e", "0", "-o",
-                 (dir.path() / "out.obj").string()}),
+                       (dir.path() / "out.obj").string()}),
             2);
 }
 
@@ -113,7 +115,9 @@ TEST(CliTest, PlanScenarioRunsEndToEnd) {
   EXPECT_EQ(RunKaboum({"plan"}), 2);
 }
 
-std::string Scenario(const std::string& name) { return (kaboum::testing::SourceDir() / "scenarios" / name).string(); }
+std::string Scenario(const std::string& name) {
+  return (kaboum::testing::SourceDir() / "scenarios" / name).string();
+}
 
 // `kaboum plan --scenario DIR --dot FILE` writes the TAMP plan tree with each moving step's
 // robot and motion summary (waypoints, duration).
@@ -138,7 +142,10 @@ TEST(CliTest, ScenarioRunExportsTimedTrajectories) {
   kaboum::testing::TempDir dir;
   const std::string file = (dir.path() / "trajectories.json").string();
   std::string out;
-  ASSERT_EQ(RunKaboum({"scenario", "run", Scenario("bartender"), "--json", "--trajectories", file}, &out), 0) << out;
+  ASSERT_EQ(
+      RunKaboum({"scenario", "run", Scenario("bartender"), "--json", "--trajectories", file}, &out),
+      0)
+      << out;
   const nlohmann::json steps = nlohmann::json::parse(ReadFile(file));
   const nlohmann::json report = nlohmann::json::parse(out);
   ASSERT_TRUE(steps.is_array());
@@ -159,7 +166,8 @@ TEST(CliTest, ScenarioRunExportsTimedTrajectories) {
       ASSERT_GE(T, 0.0);
       for (std::size_t j = 0; j < q[i].size(); ++j) {
         const double delta = std::abs(q[i][j].get<double>() - q[i - 1][j].get<double>());
-        const double limit = std::isfinite(v[static_cast<Eigen::Index>(j)]) ? v[static_cast<Eigen::Index>(j)] : 2.0;
+        const double limit =
+            std::isfinite(v[static_cast<Eigen::Index>(j)]) ? v[static_cast<Eigen::Index>(j)] : 2.0;
         if (delta > 1e-12) {
           EXPECT_LE(1.875 * delta / T, limit * (1 + 1e-9)) << s["action"] << " segment " << i;
         }
@@ -182,8 +190,10 @@ TEST(CliTest, SceneDocumentForWrapsTampScenesOnly) {
     EXPECT_EQ(doc["dir"], "bartender") << path;
     EXPECT_EQ(doc["scene"], text) << path;
   }
-  EXPECT_EQ(nlohmann::json::parse(SceneDocumentFor(Scenario("bartender"), "cells/bar"))["dir"], "cells/bar");
-  const std::string facts = (kaboum::testing::SourceDir() / "data/demo/bartender.scene.json").string();
+  EXPECT_EQ(nlohmann::json::parse(SceneDocumentFor(Scenario("bartender"), "cells/bar"))["dir"],
+            "cells/bar");
+  const std::string facts =
+      (kaboum::testing::SourceDir() / "data/demo/bartender.scene.json").string();
   EXPECT_EQ(SceneDocumentFor(facts), ReadFile(facts));
   EXPECT_THROW(SceneDocumentFor("/nonexistent/scene.json"), IoError);
 }
@@ -191,11 +201,12 @@ TEST(CliTest, SceneDocumentForWrapsTampScenesOnly) {
 // `kaboum robot check` on the committed UR-like arm: a readable report, --json with the
 // verdict, exit 0 when both guarantees hold; bad options and files exit 2.
 TEST(CliTest, RobotCheckReportsAndExits) {
-  const std::string urdf = (kaboum::testing::SourceDir() / "data/robots/ur_like_mesh/ur_like_mesh.urdf").string();
+  const std::string urdf =
+      (kaboum::testing::SourceDir() / "data/robots/ur_like_mesh/ur_like_mesh.urdf").string();
   const std::string cache = (kaboum::testing::BinaryDir() / "test-cache").string();
   std::string out;
-  ASSERT_EQ(RunKaboum({"robot", "check", urdf, "--samples", "100", "--sweeps", "3", "--hausdorff-samples", "200",
-                       "--cache-dir", cache},
+  ASSERT_EQ(RunKaboum({"robot", "check", urdf, "--samples", "100", "--sweeps", "3",
+                       "--hausdorff-samples", "200", "--cache-dir", cache},
                       &out),
             0)
       << out;
@@ -203,8 +214,8 @@ TEST(CliTest, RobotCheckReportsAndExits) {
   EXPECT_NE(out.find("tool0  [tool]"), std::string::npos) << out;
   EXPECT_NE(out.find("false negatives 0"), std::string::npos) << out;
   EXPECT_NE(out.find("PASSED"), std::string::npos) << out;
-  ASSERT_EQ(RunKaboum({"robot", "check", urdf, "--samples", "50", "--sweeps", "2", "--hausdorff-samples", "0",
-                       "--cache-dir", cache, "--json"},
+  ASSERT_EQ(RunKaboum({"robot", "check", urdf, "--samples", "50", "--sweeps", "2",
+                       "--hausdorff-samples", "0", "--cache-dir", cache, "--json"},
                       &out),
             0);
   EXPECT_NE(out.find("\"passed\": true"), std::string::npos) << out;

@@ -50,7 +50,8 @@ TEST(QuinticTrajectory, RespectsLimitsAndHitsWaypoints) {
       limits.max_acceleration.push_back(lim(rng));
     }
     std::vector<std::vector<double>> wps(2 + rng() % 3, std::vector<double>(n));
-    for (auto& w : wps) for (auto& v : w) v = q(rng);
+    for (auto& w : wps)
+      for (auto& v : w) v = q(rng);
     const auto traj = QuinticTrajectory::Plan(wps, limits);
     for (std::size_t j = 0; j < n; ++j) {
       EXPECT_NEAR(traj.Position(0.0)[j], wps.front()[j], 1e-12);
@@ -85,7 +86,8 @@ TEST(SimulatedDriver, GraspedObjectMovesWithTheHand) {
   ASSERT_TRUE(sim.Start().has_value());
   const auto limits = sim.Limits("left");
   auto go = [&](const std::string& loc) {
-    const auto traj = QuinticTrajectory::Plan({sim.ReadState().joints["left"], *sim.ConfigAt("left", loc)}, limits);
+    const auto traj = QuinticTrajectory::Plan(
+        {sim.ReadState().joints["left"], *sim.ConfigAt("left", loc)}, limits);
     return sim.ExecuteTrajectory("left", traj, loc, nullptr, nullptr);
   };
   EXPECT_FALSE(sim.Gripper("left", true, "b0").has_value());  // not at loc0 yet
@@ -109,7 +111,8 @@ TEST(SimulatedDriver, SlippingObjectStaysWhereItLay) {
   ASSERT_TRUE(sim.Start().has_value());
   const auto limits = sim.Limits("left");
   auto go = [&](const std::string& loc) {
-    const auto traj = QuinticTrajectory::Plan({sim.ReadState().joints["left"], *sim.ConfigAt("left", loc)}, limits);
+    const auto traj = QuinticTrajectory::Plan(
+        {sim.ReadState().joints["left"], *sim.ConfigAt("left", loc)}, limits);
     return sim.ExecuteTrajectory("left", traj, loc, nullptr, nullptr);
   };
   ASSERT_TRUE(go("loc0").has_value());
@@ -137,7 +140,8 @@ TEST(SimulatedDriver, StopAbortsMotion) {
   sim.Start();
   const auto traj = QuinticTrajectory::Plan({{0, 0}, {0.5, 0.2}}, sim.Limits("left"));
   int ticks = 0;
-  const auto res = sim.ExecuteTrajectory("left", traj, "loc0", nullptr, [&] { return ++ticks > 3; });
+  const auto res =
+      sim.ExecuteTrajectory("left", traj, "loc0", nullptr, [&] { return ++ticks > 3; });
   EXPECT_FALSE(res.has_value());
   EXPECT_LT(sim.ReadState().joints["left"][0], 0.5);
 }
@@ -154,7 +158,8 @@ TEST(SimulatedDriver, RejectsMalformedWorld) {
 
 // The follower runs a two-branch plan: sensing selects the branch, the world ends right.
 TEST(PlanFollower, FollowsSensingBranches) {
-  const json tree = json::parse(R"J({"id":"n0","kind":"action","action":"pickUp","args":["b0","left","loc0"],
+  const json tree =
+      json::parse(R"J({"id":"n0","kind":"action","action":"pickUp","args":["b0","left","loc0"],
     "next":{"id":"n1","kind":"sense","action":"senseIfEmpty","args":["b0"],
       "branches":{"true":{"id":"n2","kind":"action","action":"putDown","args":["b0","left","dw"],
                           "next":{"id":"n3","kind":"goal"}},
@@ -175,7 +180,8 @@ TEST(PlanFollower, FollowsSensingBranches) {
   EXPECT_EQ(out.kind, BranchOutcome::Kind::kGoal);
   EXPECT_EQ(sim.WorldJson()["regions"]["dishwasher"], json::array({"b0"}));
   std::set<std::string> succeeded;
-  for (const auto& r : reports) if (r.state == protocol::StepState::kSucceeded) succeeded.insert(r.node_id);
+  for (const auto& r : reports)
+    if (r.state == protocol::StepState::kSucceeded) succeeded.insert(r.node_id);
   EXPECT_EQ(succeeded, (std::set<std::string>{"n0", "n1", "n2"}));
 }
 
@@ -186,8 +192,12 @@ TEST(PlanFollower, ReportsInjectedFailures) {
   SimulatedDriver sim(World(), hidden, {0.0, 100.0});
   sim.Start();
   PlanFollower follower(sim, Templates());
-  const json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "pickUp"}, {"args", {"b0", "left", "loc0"}}}}}, {"sense", nullptr}};
-  const auto out = follower.RunBranch(branch, [](const StepReport&) {}, nullptr);
+  const json branch = {
+      {"branch_id", 0},
+      {"steps", {{{"node", "n0"}, {"action", "pickUp"}, {"args", {"b0", "left", "loc0"}}}}},
+      {"sense", nullptr}};
+  const auto out = follower.RunBranch(
+      branch, [](const StepReport&) {}, nullptr);
   EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
   EXPECT_EQ(out.node_id, "n0");
   EXPECT_NE(out.message.find("fails"), std::string::npos);
@@ -200,9 +210,20 @@ TEST(PlanFollower, FailOnceStepSucceedsTheSecondTime) {
   SimulatedDriver sim(World(), hidden, {0.0, 100.0});
   sim.Start();
   PlanFollower follower(sim, Templates());
-  const json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "pickUp"}, {"args", {"b0", "left", "loc0"}}}}}, {"sense", nullptr}};
-  EXPECT_EQ(follower.RunBranch(branch, [](const StepReport&) {}, nullptr).kind, BranchOutcome::Kind::kFailed);
-  EXPECT_EQ(follower.RunBranch(branch, [](const StepReport&) {}, nullptr).kind, BranchOutcome::Kind::kGoal);
+  const json branch = {
+      {"branch_id", 0},
+      {"steps", {{{"node", "n0"}, {"action", "pickUp"}, {"args", {"b0", "left", "loc0"}}}}},
+      {"sense", nullptr}};
+  EXPECT_EQ(follower
+                .RunBranch(
+                    branch, [](const StepReport&) {}, nullptr)
+                .kind,
+            BranchOutcome::Kind::kFailed);
+  EXPECT_EQ(follower
+                .RunBranch(
+                    branch, [](const StepReport&) {}, nullptr)
+                .kind,
+            BranchOutcome::Kind::kGoal);
 }
 
 // A step's own parts (the daemon's motion) replace the template's: the robot moves along
@@ -214,9 +235,12 @@ TEST(PlanFollower, RunsTheStepsOwnMotionParts) {
   const json parts = json::parse(R"J([
     {"robot": "left", "path": [[0.2, 0.1], [0.5, 0.2]], "move_to": "loc0", "grip": "close", "object": "b0"},
     {"robot": "left", "path": [[0.7, 0.0], [1.0, -0.3]], "move_to": "dw", "grip": "open", "object": "b0"}])J");
-  json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "moveIt"}, {"args", {"b0"}}}}}, {"sense", nullptr}};
+  json branch = {{"branch_id", 0},
+                 {"steps", {{{"node", "n0"}, {"action", "moveIt"}, {"args", {"b0"}}}}},
+                 {"sense", nullptr}};
   branch["steps"][0]["parts"] = parts;
-  const auto out = follower.RunBranch(branch, [](const StepReport&) {}, nullptr);
+  const auto out = follower.RunBranch(
+      branch, [](const StepReport&) {}, nullptr);
   ASSERT_EQ(out.kind, BranchOutcome::Kind::kGoal) << out.message;
   const json world = sim.WorldJson();
   EXPECT_EQ(world["robots"]["left"]["joints"], json::array({1.0, -0.3}));
@@ -230,12 +254,15 @@ TEST(PlanFollower, RefusesAMovingStepWithoutItsMotion) {
   SimulatedDriver sim(World(), Hidden(), {0.0, 100.0});
   sim.Start();
   PlanFollower follower(sim, Templates());
-  json branch = {{"branch_id", 0},
-                 {"steps", {{{"node", "n0"}, {"action", "pickUp"}, {"args", {"b0", "left", "loc0"}}},
-                            {{"node", "n1"}, {"action", "putDown"}, {"args", {"b0", "left", "dw"}}, {"moves", true}}}},
-                 {"sense", nullptr}};
+  json branch = {
+      {"branch_id", 0},
+      {"steps",
+       {{{"node", "n0"}, {"action", "pickUp"}, {"args", {"b0", "left", "loc0"}}},
+        {{"node", "n1"}, {"action", "putDown"}, {"args", {"b0", "left", "dw"}}, {"moves", true}}}},
+      {"sense", nullptr}};
   std::vector<StepReport> reports;
-  const auto out = follower.RunBranch(branch, [&](const StepReport& r) { reports.push_back(r); }, nullptr);
+  const auto out = follower.RunBranch(
+      branch, [&](const StepReport& r) { reports.push_back(r); }, nullptr);
   ASSERT_EQ(out.kind, BranchOutcome::Kind::kRefused) << out.message;
   EXPECT_EQ(out.node_id, "n1");
   EXPECT_NE(out.message.find("carries no motion"), std::string::npos) << out.message;
@@ -249,17 +276,22 @@ TEST(PlanFollower, RefusesAMovingStepWithoutItsMotion) {
 // holds at the same location takes it over (a handover), the giver's hand is then empty.
 TEST(PlanFollower, CertifiedPartsCheckTheirStartDefineLocationsAndHandOver) {
   json world = World();
-  world["robots"]["right"] = {{"joints", {0, 0}}, {"max_velocity", {1, 1}}, {"max_acceleration", {2, 2}}};
+  world["robots"]["right"] = {
+      {"joints", {0, 0}}, {"max_velocity", {1, 1}}, {"max_acceleration", {2, 2}}};
   SimulatedDriver sim(world, Hidden(), {0.0, 100.0});
   sim.Start();
   PlanFollower follower(sim, Templates());
   auto run = [&](const json& parts) {
-    json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "moveIt"}, {"args", {"b0"}}}}}, {"sense", nullptr}};
+    json branch = {{"branch_id", 0},
+                   {"steps", {{{"node", "n0"}, {"action", "moveIt"}, {"args", {"b0"}}}}},
+                   {"sense", nullptr}};
     branch["steps"][0]["parts"] = parts;
-    return follower.RunBranch(branch, [](const StepReport&) {}, nullptr);
+    return follower.RunBranch(
+        branch, [](const StepReport&) {}, nullptr);
   };
   // Starts 0.1 rad away from the robot: refused, nothing moved.
-  auto out = run(json::parse(R"J([{"robot": "left", "from": [0.1, 0], "path": [[0.5, 0.2]], "move_to": "loc0"}])J"));
+  auto out = run(json::parse(
+      R"J([{"robot": "left", "from": [0.1, 0], "path": [[0.5, 0.2]], "move_to": "loc0"}])J"));
   EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
   EXPECT_NE(out.message.find("does not start here"), std::string::npos) << out.message;
   EXPECT_EQ(sim.WorldJson()["robots"]["left"]["joints"], json::array({0.0, 0.0}));
@@ -300,9 +332,12 @@ TEST(PlanFollower, AssembledPartsMoveWithTheirParent) {
   sim.Start();
   PlanFollower follower(sim, Templates());
   auto run = [&](const json& parts) {
-    json branch = {{"branch_id", 0}, {"steps", {{{"node", "n0"}, {"action", "moveIt"}, {"args", json::array()}}}}, {"sense", nullptr}};
+    json branch = {{"branch_id", 0},
+                   {"steps", {{{"node", "n0"}, {"action", "moveIt"}, {"args", json::array()}}}},
+                   {"sense", nullptr}};
     branch["steps"][0]["parts"] = parts;
-    return follower.RunBranch(branch, [](const StepReport&) {}, nullptr);
+    return follower.RunBranch(
+        branch, [](const StepReport&) {}, nullptr);
   };
   // The bearing into the pipe (0.04 above its origin), the pipe onto the tree (0.1 above).
   auto out = run(json::parse(R"J([
@@ -313,24 +348,30 @@ TEST(PlanFollower, AssembledPartsMoveWithTheirParent) {
     {"robot": "left", "path": [[0.4, 0.1]], "move_to": "pipe@tree", "at": [0.3, -0.4, 0.8], "grip": "open",
      "object": "pipe", "assemble_into": "tree", "assembled_offset": [0, 0, 0.1]}])J"));
   ASSERT_EQ(out.kind, BranchOutcome::Kind::kGoal) << out.message;
-  auto position = [&](const std::string& o) { return sim.WorldJson()["objects"][o]["position"].get<std::vector<double>>(); };
+  auto position = [&](const std::string& o) {
+    return sim.WorldJson()["objects"][o]["position"].get<std::vector<double>>();
+  };
   auto expect_at = [&](const std::string& o, std::vector<double> p) {
     const auto q = position(o);
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(q[static_cast<std::size_t>(k)], p[static_cast<std::size_t>(k)], 1e-12) << o << " " << k;
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(q[static_cast<std::size_t>(k)], p[static_cast<std::size_t>(k)], 1e-12)
+          << o << " " << k;
   };
   expect_at("pipe", {0.3, -0.4, 0.8});
   expect_at("bearing", {0.3, -0.4, 0.84});  // carried with the pipe
   EXPECT_EQ(sim.WorldJson()["objects"]["bearing"]["assembled_into"], "pipe");
   // Parts cannot be gripped; a cycle, an unknown parent, a malformed offset and
   // assemble_into without opening the gripper are refused.
-  out = run(json::parse(R"J([{"robot": "left", "path": [[0.5, 0.1]], "move_to": "pipe@tree", "grip": "close", "object": "pipe"}])J"));
+  out = run(json::parse(
+      R"J([{"robot": "left", "path": [[0.5, 0.1]], "move_to": "pipe@tree", "grip": "close", "object": "pipe"}])J"));
   EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
   EXPECT_NE(out.message.find("pipe is assembled into tree"), std::string::npos) << out.message;
   EXPECT_FALSE(sim.Assemble("tree", "bearing", {0, 0, 0}).has_value());  // the tree's own part
   EXPECT_FALSE(sim.Assemble("tree", "nothing", {0, 0, 0}).has_value());
   EXPECT_FALSE(sim.Assemble("bearing", "tree", {0, 0, 0}).has_value());  // already assembled
   EXPECT_FALSE(sim.Assemble("tree", "pipe", {0, std::nan(""), 0}).has_value());
-  out = run(json::parse(R"J([{"robot": "left", "path": [[0.5, 0.2]], "move_to": "t0", "assemble_into": "pipe", "assembled_offset": [0, 0, 0]}])J"));
+  out = run(json::parse(
+      R"J([{"robot": "left", "path": [[0.5, 0.2]], "move_to": "t0", "assemble_into": "pipe", "assembled_offset": [0, 0, 0]}])J"));
   EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
   EXPECT_NE(out.message.find("does not open the gripper"), std::string::npos) << out.message;
   // The tree, carrying the pipe and the bearing, to the dishwasher.
@@ -345,7 +386,8 @@ TEST(PlanFollower, AssembledPartsMoveWithTheirParent) {
   EXPECT_EQ(w["regions"]["dishwasher"], json::parse(R"(["bearing", "pipe", "tree"])")) << w.dump();
   EXPECT_EQ(w["objects"]["pipe"]["assembled_into"], "tree");
   EXPECT_EQ(w["objects"]["tree"]["assembled_into"], "");
-  out = run(json::parse(R"J([{"robot": "left", "path": [[1.0, -0.2]], "move_to": "dw", "grip": "close", "object": "tree"},
+  out = run(json::parse(
+      R"J([{"robot": "left", "path": [[1.0, -0.2]], "move_to": "dw", "grip": "close", "object": "tree"},
     {"robot": "left", "path": [[1.0, -0.1]], "move_to": "dw", "grip": "open", "object": "tree", "assemble_into": "pipe",
      "assembled_offset": [0, 0]}])J"));
   EXPECT_EQ(out.kind, BranchOutcome::Kind::kFailed);
@@ -358,11 +400,15 @@ TEST(PlanFollower, AssembledPartsMoveWithTheirParent) {
 TEST(ExecutionJournal, ReportsDamagedLinesAndSkipsTornLastLine) {
   testing::TempDir dir("kaboum-exec-journal");
   const std::string path = (dir.path() / "executions.jsonl").string();
-  std::ofstream(path) << R"({"op": "started", "client_id": "c", "request_id": "r1"})" << "\n"
-                      << R"({"client_id": "c", "request_id": "r1", "ok": true, "world": {}})" << "\n"
-                      << R"({"op": "started", "client_id": "c", "request_id": 7})" << "\n"
+  std::ofstream(path) << R"({"op": "started", "client_id": "c", "request_id": "r1"})"
+                      << "\n"
+                      << R"({"client_id": "c", "request_id": "r1", "ok": true, "world": {}})"
+                      << "\n"
+                      << R"({"op": "started", "client_id": "c", "request_id": 7})"
+                      << "\n"
                       << "garbage\n"
-                      << R"({"op": "started", "client_id": "c", "request_id": "r2"})" << "\n"
+                      << R"({"op": "started", "client_id": "c", "request_id": "r2"})"
+                      << "\n"
                       << R"({"client_id": "c", "requ)";
   const ExecutionJournal j = ReadExecutionJournal(path);
   ASSERT_EQ(j.finished.size(), 1u);
