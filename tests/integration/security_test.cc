@@ -385,9 +385,9 @@ TEST_F(SecureCluster, TwoClusterDaemonsPlanOnceAndTakeOverAKilledOne) {
   ASSERT_TRUE(stats.is_object()) << r.final_status.stats_json;
   EXPECT_FALSE(stats.value("taken_over_from", std::string()).empty()) << stats.dump();
   EXPECT_NE(stats.value("taken_over_from", std::string()), r.final_status.source);
-  EXPECT_TRUE(std::any_of(r.status_history.begin(), r.status_history.end(),
-                          [](const protocol::PlanStatus& s) { return s.phase == "taken_over"; }))
-      << logs();
+  // The `taken_over` phase is one status sample among the survivor's next ones (planning,
+  // the verdict) on a keep-last status instance, so a watcher may or may not see it; the
+  // final status naming the lost daemon is what every watcher gets.
   // The survivor's journal holds the verdict.
   EXPECT_EQ(ReadSecureJournal(journals[static_cast<std::size_t>(1 - owner)]).verdicts[slow], 1)
       << logs();

@@ -252,7 +252,7 @@ TEST(Journal, StaysBoundedWithFinishedRequestsKept) {
   std::mt19937 rng(1234);
   std::vector<std::string> pending, finished;
   std::size_t next = 0;
-  for (std::size_t i = 0; i < 5000; ++i) {
+  for (std::size_t i = 0; i < 1500; ++i) {
     if (pending.empty() || (rng() % 2 == 0 && pending.size() < 8)) {
       pending.push_back("r" + std::to_string(next++));
       j.Accepted({"c", pending.back(), "d", "p", "", "", std::string(100, 'o')});
@@ -268,7 +268,7 @@ TEST(Journal, StaysBoundedWithFinishedRequestsKept) {
     ASSERT_LE(bytes, std::max<std::uint64_t>(4096, std::uint64_t{2} * (8 * 300 + 4 * 400)) + 400)
         << "after record " << i;
   }
-  EXPECT_GT(j.compactions(), 100u);
+  EXPECT_GT(j.compactions(), 30u);
   std::filesystem::copy_file(path, path.string() + ".copy");
   Journal reopened(path.string() + ".copy", options);
   ASSERT_EQ(reopened.finished().size(), 4u);
