@@ -47,11 +47,6 @@ enum PredicateTag : std::int64_t {
   kRobotTag
 };
 
-void Append(g::SweptVolume& to, const g::SweptPiece& piece) {
-  to.pieces.push_back(piece);
-  to.bounds.Extend(piece.box);
-}
-
 std::vector<Eigen::VectorXd> DenseSamples(const WorldModel& wm, const Motion& m, std::size_t i) {
   // Exact replay moves any point of the robot (or what it holds, ≤ 0.3 m beyond its reach)
   // at most about validation_step between samples (L1 joint step times the lever arm).
@@ -174,7 +169,7 @@ bool HitsStatics(const World& world, const Motion& m, bool* cached) {
         if (sweep) {
           g::PredicateOptions predicate;
           predicate.margin = wm.predicate_margin();
-          hit = g::SweptCollides(sweep->vs_statics, wm.statics_scene(), predicate);
+          hit = g::SweptCollides(sweep->all, sweep->vs_statics, wm.statics_scene(), predicate);
         } else {
           hit = ExactStatics(world, m);
         }
@@ -199,11 +194,14 @@ std::shared_ptr<const SweptVolume> SweepWithKey(const World& world, const Motion
   const auto t0 = Clock::now();
   const WorldModel::Robot& rd = wm.robot_data(m.robot);
   auto sweep = std::make_shared<SweptVolume>();
-  for (auto* view : {&sweep->all, &sweep->vs_objects, &sweep->vs_statics, &sweep->robot_only})
-    view->epsilon = wm.scene().epsilon;
+  g::SweptVolume& all = sweep->all;
+  all.epsilon = wm.scene().epsilon;
   g::SweptVolumeOptions options;
   options.epsilon = wm.scene().epsilon;
-  // One ComputeSweptVolume call per run of consecutive segments carrying the same object.
+  // One ComputeSweptVolume call per run of consecutive segments carrying the same object;
+  // their pieces are stored once, in one allocation (the first run's taken as they are when
+  // it is the only one), and the views hold indices.
+  std::vector<std::pair<std::size_t, g::SweptVolume>> parts;  // (first segment, its pieces)
   for (std::size_t begin = 0; begin + 1 < m.waypoints.size();) {
     std::size_t end = begin + 1;  // segments begin … end-1
     while (end + 1 < m.waypoints.size() && SameHeld(m.held[end], m.held[begin])) ++end;
@@ -214,25 +212,41 @@ std::shared_ptr<const SweptVolume> SweepWithKey(const World& world, const Motion
     if (m.held[begin])
       held.push_back({rd.model->tool_link(), &wm.type_data(m.held[begin]->object_type).body,
                       m.held[begin]->X_TO});
-    g::SweptVolume part = g::ComputeSweptVolume(*rd.bounded, rd.X_WB, path, options, held);
-    // Each view takes at most every piece: one allocation each instead of doubling growth
-    // (the copies and page faults of the growth were ~10% of a planning run's CPU).
-    for (auto* view : {&sweep->all, &sweep->vs_objects, &sweep->vs_statics, &sweep->robot_only})
-      view->pieces.reserve(view->pieces.size() + part.pieces.size());
-    for (g::SweptPiece& piece : part.pieces) {
-      const std::size_t segment =
-          begin +
-          std::min(static_cast<std::size_t>(std::max(0.0, std::floor(piece.s0))), end - begin - 1);
+    parts.emplace_back(begin, g::ComputeSweptVolume(*rd.bounded, rd.X_WB, path, options, held));
+    begin = end;
+  }
+  std::vector<std::size_t> firsts;  // each part's first piece in `all`
+  if (parts.size() == 1) {
+    firsts.push_back(0);
+    all.pieces = std::move(parts.front().second.pieces);
+  } else {
+    std::size_t total = 0;
+    for (const auto& [begin, part] : parts) total += part.pieces.size();
+    all.pieces.reserve(total);
+    for (const auto& [begin, part] : parts) {
+      firsts.push_back(all.pieces.size());
+      all.pieces.insert(all.pieces.end(), part.pieces.begin(), part.pieces.end());
+    }
+  }
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const std::size_t begin = parts[p].first;
+    const std::size_t last_segment =  // of this part
+        (p + 1 < parts.size() ? parts[p + 1].first : m.waypoints.size() - 1) - 1;
+    const std::size_t stop = p + 1 < parts.size() ? firsts[p + 1] : all.pieces.size();
+    for (std::size_t i = firsts[p]; i < stop; ++i) {
+      g::SweptPiece& piece = all.pieces[i];
+      const std::size_t segment = std::min(
+          begin + static_cast<std::size_t>(std::max(0.0, std::floor(piece.s0))), last_segment);
       piece.s0 += static_cast<double>(begin);
       piece.s1 += static_cast<double>(begin);
+      all.bounds.Extend(piece.box);
       const bool resting = piece.link < 0 && m.support[segment];
       const bool root = piece.link >= 0 && rd.rigid_with_root[piece.link];
-      Append(sweep->all, piece);
-      if (!resting) Append(sweep->vs_objects, piece);
-      if (!resting && !root) Append(sweep->vs_statics, piece);
-      if (piece.link >= 0) Append(sweep->robot_only, piece);
+      const auto index = static_cast<std::uint32_t>(i);
+      if (!resting) sweep->vs_objects.Add(all, index);
+      if (!resting && !root) sweep->vs_statics.Add(all, index);
+      if (piece.link >= 0) sweep->robot_only.Add(all, index);
     }
-    begin = end;
   }
   std::lock_guard lock(TablesOf(world).mutex);
   Count(world, &GeometryStats::sweep_seconds, SecondsSince(t0));
@@ -247,7 +261,7 @@ bool SweepHitsObject(const World& world, const SweptVolume& sweep, const std::st
   const auto t0 = Clock::now();
   g::PredicateOptions predicate;
   predicate.margin = wm.predicate_margin();
-  const bool hit = g::SweptCollides(held_too ? sweep.vs_objects : sweep.robot_only,
+  const bool hit = g::SweptCollides(sweep.all, held_too ? sweep.vs_objects : sweep.robot_only,
                                     wm.type_body(type_name), X_WO, predicate);
   CountCheck(world, hit, t0);
   return hit;
@@ -258,7 +272,7 @@ bool SweepHitsEnvironment(const World& world, const Motion& m, const SweptVolume
   const auto t0 = Clock::now();
   g::PredicateOptions predicate;
   predicate.margin = wm.predicate_margin();
-  const bool hit = g::SweptCollides(sweep.vs_statics, wm.statics_scene(), predicate) ||
+  const bool hit = g::SweptCollides(sweep.all, sweep.vs_statics, wm.statics_scene(), predicate) ||
                    g::SweptCollides(sweep.all, wm.others_at_home_scene(m.robot), predicate);
   CountCheck(world, hit, t0);
   return hit;
@@ -352,8 +366,8 @@ bool HitsRobotAt(const World& world, const Motion& m, int other, const Eigen::Ve
               hit = g::SweptCollides(sweep.all, od.bounded->link_body(static_cast<int>(l)),
                                      poses[l], predicate);
           if (!hit && held_other)
-            hit = g::SweptCollides(sweep.robot_only, wm.type_body(held_other->object_type), X_WH,
-                                   predicate);
+            hit = g::SweptCollides(sweep.all, sweep.robot_only,
+                                   wm.type_body(held_other->object_type), X_WH, predicate);
         } else {
           hit = ExactHitsRobotAt(world, m, other, q_other, held_other);
         }

@@ -14,9 +14,9 @@
 /// volume of the convex pieces. Prismatic joints add the bound |Δs|·Σ|Δθ|/4 per sub-segment.
 /// Held objects sweep with the link holding them.
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <cstdint>
+#include <vector>
 
 #include "kaboum/geometry/broad_phase.h"
 #include "kaboum/geometry/gjk.h"
@@ -60,6 +60,20 @@ struct SweptVolume {
   std::size_t size() const { return pieces.size(); }
 };
 
+/// Some pieces of a swept volume, by their index in its `pieces`, and the bounds of those
+/// pieces: a subset that shares the volume's pieces instead of copying them (a piece is a
+/// few hundred bytes, an index four).
+struct SweptSubset {
+  std::vector<std::uint32_t> indices;
+  Aabb bounds;
+  std::size_t size() const { return indices.size(); }
+  /// Adds `swept.pieces[i]`.
+  void Add(const SweptVolume& swept, std::uint32_t i) {
+    indices.push_back(i);
+    bounds.Extend(swept.pieces[i].box);
+  }
+};
+
 /// The swept volume of `robot` placed at X_WB moving along `path` (≥ 1 configuration; one
 /// configuration gives the static robot). Throws kaboum::InvalidArgument on a bad ε or a
 /// configuration of the wrong size, LimitExceeded past options.max_subsegments.
@@ -77,7 +91,16 @@ bool SweptCollides(const SweptVolume& swept, const BoundedScene& scene,
 bool SweptCollides(const SweptVolume& swept, const BoundedBody& body, const Pose& X_WO,
                    const PredicateOptions& options = {});
 
+/// (2) over the pieces of `swept` that `subset` selects.
+bool SweptCollides(const SweptVolume& swept, const SweptSubset& subset, const BoundedScene& scene,
+                   const PredicateOptions& options = {});
+
+/// (2) over the pieces of `swept` that `subset` selects, against one placed body.
+bool SweptCollides(const SweptVolume& swept, const SweptSubset& subset, const BoundedBody& body,
+                   const Pose& X_WO, const PredicateOptions& options = {});
+
 /// (3) Whether two swept volumes intersect (time-agnostic, as in the paper).
-bool SweptCollides(const SweptVolume& a, const SweptVolume& b, const PredicateOptions& options = {});
+bool SweptCollides(const SweptVolume& a, const SweptVolume& b,
+                   const PredicateOptions& options = {});
 
 }  // namespace kaboum::geometry

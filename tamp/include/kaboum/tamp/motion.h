@@ -46,16 +46,16 @@ struct Motion {
 using MotionResult = Expected<Motion, MotionFailure>;
 
 /// A bounding swept volume of a motion (geometry::ComputeSweptVolume per run of segments
-/// holding the same object), in views sharing the same pieces: all of them (vs other
-/// robots), without the held object on support segments (vs objects), additionally
-/// without the links rigid with the robot's root (vs statics), and the robot's links only.
+/// holding the same object): all of its pieces (vs other robots) and subsets of them by
+/// index: without the held object on support segments (vs objects), additionally without
+/// the links rigid with the robot's root (vs statics), and the robot's links only.
 /// Refers to the WorldModel's robot and object-type polytopes: valid while the model lives
 /// (a World keeps its model alive).
 struct SweptVolume {
   geometry::SweptVolume all;
-  geometry::SweptVolume vs_objects;
-  geometry::SweptVolume vs_statics;
-  geometry::SweptVolume robot_only;  ///< the robot's links, no held object
+  geometry::SweptSubset vs_objects;
+  geometry::SweptSubset vs_statics;
+  geometry::SweptSubset robot_only;  ///< the robot's links, no held object
 };
 
 /// An object standing still during a transit (PlanTransitMotion).
