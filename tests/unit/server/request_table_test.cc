@@ -143,7 +143,7 @@ TEST(RequestTable, RestoresFinishedRequestsFromTheJournal) {
     auto lock = table.Lock();
     for (const std::string id : {"a", "b", "c"}) {
       EXPECT_EQ(table.Accept(Request(id), Checked(), false), RequestTable::Admission::kQueued);
-      auto e = table.WaitForWork(lock);
+      auto e = table.queue().Take(lock);
       EXPECT_FALSE(table.BeginRun(*e));
       EXPECT_TRUE(table.StartPlanning(*e, false, RequestClock::now()));
       e->plan_json = Tree().dump();
