@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "kaboum/common/error.h"
+#include "kaboum/common/file.h"
 
 namespace kaboum::server {
 namespace {
@@ -158,23 +159,9 @@ Records ReadRecords(const std::filesystem::path& path, std::size_t retention) {
   return out;
 }
 
-[[noreturn]] void Fail(const std::string& what, const std::filesystem::path& path) {
-  throw IoError("journal: cannot " + what + " '" + path.string() + "': " + std::strerror(errno));
-}
-
-void WriteAll(int fd, const std::string& data, const std::filesystem::path& path) {
-  std::size_t done = 0;
-  while (done < data.size()) {
-    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) Fail("write", path);
-    done += static_cast<std::size_t>(n);
-  }
-}
-
 // Writes `records`' kept finished requests, then its pending requests (and their executing
-// marks) to `<path>.tmp`, fsyncs it; `hook(false)` runs next; then the file replaces `path`,
-// the folder is fsynced and `hook(true)` runs.
+// marks) through WriteFileAtomically (file and folder fsynced); `hook(false)` runs before
+// the new file replaces `path`, `hook(true)` after.
 // Returns the bytes of each pending request's records, by request, and sets `kept` to the
 // bytes of each kept finished request's record, oldest first.
 std::map<Id, std::uint64_t> WriteCompacted(const std::filesystem::path& path,
@@ -196,29 +183,10 @@ std::map<Id, std::uint64_t> WriteCompacted(const std::filesystem::path& path,
     live[id] += lines.size();
     text += lines;
   }
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) Fail("write", tmp);
-  try {
-    WriteAll(fd, text, tmp);
-    if (::fsync(fd) != 0) Fail("fsync", tmp);
-  } catch (...) {
-    ::close(fd);
-    throw;
-  }
-  ::close(fd);
-  if (hook) hook(false);
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec)
-    throw IoError("journal: cannot rename '" + tmp.string() + "' to '" + path.string() +
-                  "': " + ec.message());
-  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
-  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {  // the rename is durable once the folder is synced
-    ::fsync(dfd);
-    ::close(dfd);
-  }
+  AtomicWriteOptions write_options{Sync::kFileAndFolder, {}};
+  if (hook) write_options.before_rename = [&hook] { hook(false); };
+  if (auto written = WriteFileAtomically(path, text, write_options); !written)
+    throw IoError("journal: " + written.error().message);
   if (hook) hook(true);
   return live;
 }
